@@ -1,0 +1,98 @@
+//! Per material pair constants of the Hertz-Mindlin law, computed once per run.
+
+use super::restitution;
+use crate::scene::{DampingModel, Material, PairProps};
+use serde::{Deserialize, Serialize};
+
+/// Everything the contact kernel needs that does not depend on the two spheres' sizes.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ContactLaw {
+    /// E*, Pa: 1/E* = (1−ν1²)/E1 + (1−ν2²)/E2.
+    pub e_star: f64,
+    /// G*, Pa: 1/G* = 2(2−ν1)(1+ν1)/E1 + 2(2−ν2)(1+ν2)/E2.
+    pub g_star: f64,
+    /// −2√(5/6) β: damping force = damping · √(S m*) · v.
+    pub damping: f64,
+    pub friction: f64,
+    pub rolling_friction: f64,
+    /// Whether the normal force may pull (LIGGGHTS) or is clamped at zero (exact model).
+    pub allow_tension: bool,
+}
+
+impl ContactLaw {
+    pub fn new(a: &Material, b: &Material, props: PairProps, model: DampingModel) -> Self {
+        Self::with_beta(a, b, props, model, damping_beta(model, props.restitution))
+    }
+
+    fn with_beta(a: &Material, b: &Material, props: PairProps, model: DampingModel, beta: f64) -> Self {
+        let e_star = 1.0 / ((1.0 - a.poisson_ratio.powi(2)) / a.youngs_modulus + (1.0 - b.poisson_ratio.powi(2)) / b.youngs_modulus);
+        let g_star = 1.0
+            / (2.0 * (2.0 - a.poisson_ratio) * (1.0 + a.poisson_ratio) / a.youngs_modulus
+                + 2.0 * (2.0 - b.poisson_ratio) * (1.0 + b.poisson_ratio) / b.youngs_modulus);
+        Self::from_moduli_beta(e_star, g_star, props, model, beta)
+    }
+
+    pub fn from_moduli(e_star: f64, g_star: f64, props: PairProps, model: DampingModel) -> Self {
+        Self::from_moduli_beta(e_star, g_star, props, model, damping_beta(model, props.restitution))
+    }
+
+    fn from_moduli_beta(e_star: f64, g_star: f64, props: PairProps, model: DampingModel, beta: f64) -> Self {
+        ContactLaw {
+            e_star,
+            g_star,
+            damping: -2.0 * (5.0f64 / 6.0).sqrt() * beta,
+            friction: props.friction,
+            rolling_friction: props.rolling_friction,
+            allow_tension: model == DampingModel::Liggghts,
+        }
+    }
+}
+
+/// β of the chosen damping model for restitution e.
+pub fn damping_beta(model: DampingModel, e: f64) -> f64 {
+    match model {
+        DampingModel::Exact => restitution::exact_beta(e),
+        DampingModel::Liggghts => restitution::liggghts_beta(e),
+    }
+}
+
+/// The laws for every pair of materials (particles and walls share the material indices).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct ContactTable {
+    n: usize,
+    laws: Vec<ContactLaw>,
+}
+
+impl ContactTable {
+    pub fn new(materials: &[Material], pairs: &[PairProps], model: DampingModel) -> Self {
+        let n = materials.len();
+        // The bisection for β costs tens of ms: do it once per distinct restitution.
+        let mut betas: Vec<(f64, f64)> = Vec::new();
+        let mut laws = Vec::with_capacity(n * n);
+        for a in 0..n {
+            for b in 0..n {
+                let props = pairs[a * n + b];
+                let e = props.restitution;
+                let beta = match betas.iter().find(|(ek, _)| *ek == e) {
+                    Some(&(_, beta)) => beta,
+                    None => {
+                        let beta = damping_beta(model, e);
+                        betas.push((e, beta));
+                        beta
+                    }
+                };
+                laws.push(ContactLaw::with_beta(&materials[a], &materials[b], props, model, beta));
+            }
+        }
+        ContactTable { n, laws }
+    }
+
+    pub fn uniform(law: ContactLaw) -> Self {
+        ContactTable { n: 1, laws: vec![law] }
+    }
+
+    #[inline(always)]
+    pub fn get(&self, a: u16, b: u16) -> &ContactLaw {
+        &self.laws[a as usize * self.n + b as usize]
+    }
+}

@@ -1,0 +1,21 @@
+//! The discrete element method for spheres: Hertz-Mindlin contacts, plane walls, a Verlet
+//! neighbour list and a velocity-Verlet integrator. Knows nothing of fluids: the coupling
+//! talks to it only through the per-particle external force and torque.
+
+pub mod contact_law;
+pub mod diagnostics;
+pub mod hertz_mindlin;
+pub mod integrator;
+pub mod neighbour;
+pub mod particles;
+pub mod restitution;
+pub mod time_step;
+pub mod walls;
+pub mod world;
+
+pub use contact_law::{ContactLaw, ContactTable};
+pub use particles::Particles;
+pub use walls::PlaneWall;
+pub use world::{DemWorld, StepFault};
+
+pub type Vec3 = nalgebra::Vector3<f64>;

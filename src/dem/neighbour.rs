@@ -1,0 +1,262 @@
+//! Verlet neighbour list built from a cell list, with the contact history of each pair.
+//!
+//! A half list (i < j), stored CSR by i with each segment sorted by j, so that
+//! - the pair kernel runs over pairs in parallel and writes one result per pair, and the
+//!   per-particle sums read those results in a fixed order: the same bits whatever the thread count;
+//! - the history of the old list carries over to the new one by a merge of sorted segments.
+//! The list is rebuilt only when some particle has moved more than half the skin.
+
+use super::Vec3;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub struct NeighbourList {
+    pub skin: f64,
+    /// Pairs of particle i: `offsets[i]..offsets[i + 1]`.
+    pub offsets: Vec<u32>,
+    pub pair_i: Vec<u32>,
+    pub pair_j: Vec<u32>,
+    /// Mindlin tangential spring of each pair (zero when not in contact).
+    pub history: Vec<Vec3>,
+    /// The pairs where particle j is the second member: `j_pairs[j_offsets[j]..j_offsets[j + 1]]`.
+    pub j_offsets: Vec<u32>,
+    pub j_pairs: Vec<u32>,
+    /// Positions at the last build.
+    reference: Vec<Vec3>,
+    pub builds: u64,
+    #[serde(skip)]
+    scratch: Scratch,
+}
+
+#[derive(Clone, Debug, Default)]
+struct Scratch {
+    cell_of: Vec<u32>,
+    cell_start: Vec<u32>,
+    cell_items: Vec<u32>,
+    counts: Vec<u32>,
+    offsets: Vec<u32>,
+    pair_j: Vec<u32>,
+    history: Vec<Vec3>,
+}
+
+/// Lets parallel workers write disjoint, precomputed ranges of one buffer.
+#[derive(Clone, Copy)]
+struct SharedMut<T>(*mut T);
+unsafe impl<T> Send for SharedMut<T> {}
+unsafe impl<T> Sync for SharedMut<T> {}
+
+struct Grid {
+    origin: Vec3,
+    inv_cell: f64,
+    dims: [usize; 3],
+}
+
+impl Grid {
+    #[inline(always)]
+    fn coords(&self, x: &Vec3) -> [usize; 3] {
+        let mut c = [0usize; 3];
+        for k in 0..3 {
+            let f = ((x[k] - self.origin[k]) * self.inv_cell).floor();
+            // Particles outside the box land in the border cells: still found, never out of bounds.
+            c[k] = if f < 0.0 { 0 } else { (f as usize).min(self.dims[k] - 1) };
+        }
+        c
+    }
+    #[inline(always)]
+    fn index(&self, c: [usize; 3]) -> usize {
+        (c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]
+    }
+}
+
+impl NeighbourList {
+    pub fn new(skin: f64) -> Self {
+        NeighbourList { skin, ..Default::default() }
+    }
+
+    pub fn pair_count(&self) -> usize {
+        self.pair_j.len()
+    }
+
+    /// Whether any particle has moved more than skin/2 since the last build (or none was made).
+    pub fn needs_rebuild(&self, position: &[Vec3]) -> bool {
+        if self.reference.len() != position.len() {
+            return true;
+        }
+        let half = 0.5 * self.skin;
+        let limit = half * half;
+        position
+            .par_iter()
+            .zip(self.reference.par_iter())
+            .any(|(x, r)| (x - r).norm_squared() > limit)
+    }
+
+    /// Rebuild from the positions; `lo`, `hi` bound the region the cells cover.
+    pub fn build(&mut self, position: &[Vec3], radius: &[f64], lo: &Vec3, hi: &Vec3) {
+        let n = position.len();
+        let r_max = radius.iter().cloned().fold(0.0, f64::max);
+        let cutoff = 2.0 * r_max + self.skin;
+        let span = hi - lo;
+        let mut dims = [1usize; 3];
+        for k in 0..3 {
+            dims[k] = ((span[k] / cutoff).floor() as usize).clamp(1, 1 << 20);
+        }
+        // Keep the cell count bounded for sparse clouds in huge boxes.
+        while dims[0] * dims[1] * dims[2] > 8 * n.max(1) + 64 {
+            for d in dims.iter_mut() {
+                *d = (*d / 2).max(1);
+            }
+        }
+        let cell = (0..3).map(|k| span[k] / dims[k] as f64).fold(0.0, f64::max).max(cutoff);
+        let grid = Grid { origin: *lo, inv_cell: 1.0 / cell, dims };
+        let n_cells = dims[0] * dims[1] * dims[2];
+
+        let s = &mut self.scratch;
+        // Counting sort of particles by cell; items within a cell stay in index order.
+        s.cell_of.resize(n, 0);
+        s.cell_of.par_iter_mut().zip(position.par_iter()).for_each(|(c, x)| *c = grid.index(grid.coords(x)) as u32);
+        s.cell_start.clear();
+        s.cell_start.resize(n_cells + 1, 0);
+        for &c in &s.cell_of {
+            s.cell_start[c as usize + 1] += 1;
+        }
+        for c in 0..n_cells {
+            s.cell_start[c + 1] += s.cell_start[c];
+        }
+        s.cell_items.resize(n, 0);
+        {
+            let mut fill = s.cell_start.clone();
+            for (i, &c) in s.cell_of.iter().enumerate() {
+                s.cell_items[fill[c as usize] as usize] = i as u32;
+                fill[c as usize] += 1;
+            }
+        }
+
+        let skin = self.skin;
+        let visit = |i: usize, out: &mut dyn FnMut(u32)| {
+            let xi = position[i];
+            let ri = radius[i];
+            let c = grid.coords(&xi);
+            for dz in -1i64..=1 {
+                let z = c[2] as i64 + dz;
+                if z < 0 || z >= dims[2] as i64 {
+                    continue;
+                }
+                for dy in -1i64..=1 {
+                    let y = c[1] as i64 + dy;
+                    if y < 0 || y >= dims[1] as i64 {
+                        continue;
+                    }
+                    for dx in -1i64..=1 {
+                        let x = c[0] as i64 + dx;
+                        if x < 0 || x >= dims[0] as i64 {
+                            continue;
+                        }
+                        let cell = grid.index([x as usize, y as usize, z as usize]);
+                        let (a, b) = (s.cell_start[cell] as usize, s.cell_start[cell + 1] as usize);
+                        for &j in &s.cell_items[a..b] {
+                            if (j as usize) <= i {
+                                continue;
+                            }
+                            let reach = ri + radius[j as usize] + skin;
+                            if (xi - position[j as usize]).norm_squared() < reach * reach {
+                                out(j);
+                            }
+                        }
+                    }
+                }
+            }
+        };
+
+        // Pass 1: count; pass 2: fill each particle's own range, then sort it by j.
+        s.counts.resize(n, 0);
+        s.counts.par_iter_mut().enumerate().for_each(|(i, c)| {
+            let mut k = 0u32;
+            visit(i, &mut |_| k += 1);
+            *c = k;
+        });
+        s.offsets.clear();
+        s.offsets.resize(n + 1, 0);
+        for i in 0..n {
+            s.offsets[i + 1] = s.offsets[i] + s.counts[i];
+        }
+        let total = s.offsets[n] as usize;
+        s.pair_j.resize(total, 0);
+        {
+            let ptr = SharedMut(s.pair_j.as_mut_ptr());
+            let offsets = &s.offsets;
+            (0..n).into_par_iter().for_each(|i| {
+                let ptr = ptr;
+                let start = offsets[i] as usize;
+                let len = (offsets[i + 1] - offsets[i]) as usize;
+                // SAFETY: ranges [offsets[i], offsets[i+1]) are disjoint and inside the buffer.
+                let seg = unsafe { std::slice::from_raw_parts_mut(ptr.0.add(start), len) };
+                let mut k = 0;
+                visit(i, &mut |j| {
+                    seg[k] = j;
+                    k += 1;
+                });
+                seg.sort_unstable();
+            });
+        }
+
+        // Carry the contact history over: merge each particle's old and new sorted segments.
+        s.history.resize(total, Vec3::zeros());
+        {
+            let old_off = &self.offsets;
+            let old_j = &self.pair_j;
+            let old_h = &self.history;
+            let new_off = &s.offsets;
+            let new_j = &s.pair_j;
+            let ptr = SharedMut(s.history.as_mut_ptr());
+            let have_old = old_off.len() == n + 1;
+            (0..n).into_par_iter().for_each(|i| {
+                let ptr = ptr;
+                let (a, b) = (new_off[i] as usize, new_off[i + 1] as usize);
+                // SAFETY: disjoint ranges as above.
+                let seg = unsafe { std::slice::from_raw_parts_mut(ptr.0.add(a), b - a) };
+                if !have_old {
+                    seg.iter_mut().for_each(|h| *h = Vec3::zeros());
+                    return;
+                }
+                let (mut p, q) = (old_off[i] as usize, old_off[i + 1] as usize);
+                for (k, &j) in new_j[a..b].iter().enumerate() {
+                    while p < q && old_j[p] < j {
+                        p += 1;
+                    }
+                    seg[k] = if p < q && old_j[p] == j { old_h[p] } else { Vec3::zeros() };
+                }
+            });
+        }
+
+        std::mem::swap(&mut self.offsets, &mut s.offsets);
+        std::mem::swap(&mut self.pair_j, &mut s.pair_j);
+        std::mem::swap(&mut self.history, &mut s.history);
+
+        self.pair_i.resize(total, 0);
+        for i in 0..n {
+            let (a, b) = (self.offsets[i] as usize, self.offsets[i + 1] as usize);
+            self.pair_i[a..b].iter_mut().for_each(|v| *v = i as u32);
+        }
+        // Transpose: for each j, its pairs in increasing pair index (a fixed summation order).
+        self.j_offsets.clear();
+        self.j_offsets.resize(n + 1, 0);
+        for &j in &self.pair_j {
+            self.j_offsets[j as usize + 1] += 1;
+        }
+        for i in 0..n {
+            self.j_offsets[i + 1] += self.j_offsets[i];
+        }
+        self.j_pairs.resize(total, 0);
+        s.counts.iter_mut().for_each(|c| *c = 0);
+        for (p, &j) in self.pair_j.iter().enumerate() {
+            let j = j as usize;
+            self.j_pairs[(self.j_offsets[j] + s.counts[j]) as usize] = p as u32;
+            s.counts[j] += 1;
+        }
+
+        self.reference.clear();
+        self.reference.extend_from_slice(position);
+        self.builds += 1;
+    }
+}

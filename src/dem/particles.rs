@@ -1,0 +1,76 @@
+//! Struct-of-arrays particle storage: each hot loop touches only the arrays it needs.
+
+use super::Vec3;
+use crate::scene::{Material, ParticleSet};
+use serde::{Deserialize, Serialize};
+
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub struct Particles {
+    pub position: Vec<Vec3>,
+    pub velocity: Vec<Vec3>,
+    /// Angular velocity, rad/s.
+    pub spin: Vec<Vec3>,
+    /// Total force of the last force evaluation (contacts + gravity + external).
+    pub force: Vec<Vec3>,
+    pub torque: Vec<Vec3>,
+    /// Set by the coupling before each step; kept until changed.
+    pub external_force: Vec<Vec3>,
+    pub external_torque: Vec<Vec3>,
+    pub radius: Vec<f64>,
+    pub mass: Vec<f64>,
+    pub inv_mass: Vec<f64>,
+    /// 1/I with I = m d²/10 = 2/5 m r² (solid sphere).
+    pub inv_inertia: Vec<f64>,
+    pub material: Vec<u16>,
+}
+
+impl Particles {
+    pub fn len(&self) -> usize {
+        self.position.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.position.is_empty()
+    }
+
+    pub fn from_set(set: &ParticleSet, materials: &[Material]) -> Self {
+        let mut p = Particles::default();
+        for k in 0..set.len() {
+            let density = materials[set.material[k] as usize].density;
+            p.push(
+                set.position[k],
+                set.velocity[k],
+                set.spin[k],
+                0.5 * set.diameter[k],
+                density,
+                set.material[k],
+            );
+        }
+        p
+    }
+
+    pub fn push(&mut self, position: Vec3, velocity: Vec3, spin: Vec3, radius: f64, density: f64, material: u16) {
+        let mass = density * 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3);
+        let inertia = 0.4 * mass * radius * radius;
+        self.position.push(position);
+        self.velocity.push(velocity);
+        self.spin.push(spin);
+        self.force.push(Vec3::zeros());
+        self.torque.push(Vec3::zeros());
+        self.external_force.push(Vec3::zeros());
+        self.external_torque.push(Vec3::zeros());
+        self.radius.push(radius);
+        self.mass.push(mass);
+        self.inv_mass.push(1.0 / mass);
+        self.inv_inertia.push(1.0 / inertia);
+        self.material.push(material);
+    }
+
+    pub fn volume(&self, i: usize) -> f64 {
+        4.0 / 3.0 * std::f64::consts::PI * self.radius[i].powi(3)
+    }
+
+    pub fn max_radius(&self) -> f64 {
+        self.radius.iter().cloned().fold(0.0, f64::max)
+    }
+}

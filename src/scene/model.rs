@@ -1,0 +1,166 @@
+//! The validated, resolved case: what every later stage (DEM, coupling, fluid, output) reads.
+//! Nothing here is raw TOML; `scene::load` turns the case file into these types or fails with a
+//! `CaseError` that names the key and line.
+
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+
+pub type Vec3 = nalgebra::Vector3<f64>;
+
+/// A contact material (particles and walls share one namespace).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Material {
+    pub name: String,
+    /// kg/m³ (unused for wall-only materials, but still must be positive).
+    pub density: f64,
+    /// Young's modulus E, Pa.
+    pub youngs_modulus: f64,
+    /// Poisson ratio ν, in (-1, 0.5).
+    pub poisson_ratio: f64,
+    /// Coefficient of restitution e, in (0, 1].
+    pub restitution: f64,
+    /// Sliding (Coulomb) friction μs ≥ 0.
+    pub friction: f64,
+    /// Rolling friction μr ≥ 0 (constant directional torque model).
+    pub rolling_friction: f64,
+}
+
+/// Pair properties for one (material, material) combination, after overrides are applied.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PairProps {
+    pub restitution: f64,
+    pub friction: f64,
+    pub rolling_friction: f64,
+}
+
+/// An infinite plane wall. `normal` is a unit vector pointing into the domain (the side the
+/// particles are on).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Wall {
+    pub name: String,
+    pub point: Vec3,
+    pub normal: Vec3,
+    pub material: usize,
+}
+
+/// The initial particles, struct-of-arrays, in SI units.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ParticleSet {
+    pub position: Vec<Vec3>,
+    pub velocity: Vec<Vec3>,
+    pub spin: Vec<Vec3>,
+    pub diameter: Vec<f64>,
+    /// Index into `Scene::materials`.
+    pub material: Vec<u16>,
+}
+
+impl ParticleSet {
+    pub fn len(&self) -> usize {
+        self.position.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.position.is_empty()
+    }
+    pub fn push(&mut self, position: Vec3, velocity: Vec3, spin: Vec3, diameter: f64, material: u16) {
+        self.position.push(position);
+        self.velocity.push(velocity);
+        self.spin.push(spin);
+        self.diameter.push(diameter);
+        self.material.push(material);
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum TimeStep {
+    /// Δt = fraction × the smallest Rayleigh time of the particles.
+    Auto { fraction: f64 },
+    Fixed(f64),
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TimeSettings {
+    /// Simulated end time, s.
+    pub end: f64,
+    pub dt: TimeStep,
+    /// Interval between VTK frames and CSV rows, s.
+    pub output_interval: f64,
+    /// Interval between checkpoints, s (None: only at the end and on a signal).
+    pub checkpoint_interval: Option<f64>,
+}
+
+/// How the normal (and tangential) damping coefficient is derived from the restitution e.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum DampingModel {
+    /// Calibrated for the damped Hertz spring so that the rebound ratio equals e (default).
+    Exact,
+    /// β = ln e / √(ln² e + π²), the linear-spring relation used by LIGGGHTS and EDEM.
+    Liggghts,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DemSettings {
+    pub damping: DampingModel,
+    /// Verlet skin, m (absolute).
+    pub skin: f64,
+    /// Fault limit: the run stops when an overlap exceeds this fraction of the smaller diameter.
+    pub max_overlap_fraction: f64,
+    pub rolling_resistance: bool,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum FluidBackend {
+    None,
+    Wc,
+    OpenFoam,
+}
+
+impl FluidBackend {
+    pub fn name(self) -> &'static str {
+        match self {
+            FluidBackend::None => "none",
+            FluidBackend::Wc => "wc",
+            FluidBackend::OpenFoam => "openfoam",
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FluidSettings {
+    pub backend: FluidBackend,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OutputSettings {
+    /// Write VTK particle frames and the .pvd series.
+    pub vtk: bool,
+}
+
+/// The whole case, validated.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Scene {
+    pub name: String,
+    /// The case file and the folder it is in (relative paths in the case resolve against it).
+    pub case_file: PathBuf,
+    pub domain_min: Vec3,
+    pub domain_max: Vec3,
+    pub gravity: Vec3,
+    pub materials: Vec<Material>,
+    /// Symmetric n × n table over material indices: `pairs[a * n + b]`.
+    pub pairs: Vec<PairProps>,
+    pub walls: Vec<Wall>,
+    pub particles: ParticleSet,
+    pub time: TimeSettings,
+    pub dem: DemSettings,
+    pub fluid: FluidSettings,
+    pub output: OutputSettings,
+    /// Seed of every random generator in the case (fills, velocities).
+    pub seed: u64,
+    /// Things worth telling the user that do not stop the run.
+    pub warnings: Vec<String>,
+}
+
+impl Scene {
+    pub fn pair(&self, a: usize, b: usize) -> PairProps {
+        self.pairs[a * self.materials.len() + b]
+    }
+}

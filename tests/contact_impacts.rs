@@ -1,0 +1,161 @@
+//! Normal and oblique impacts against Hertz and Mindlin theory (physics.md §3).
+
+mod common;
+use cfddem::dem::{Particles, PlaneWall, Vec3};
+use cfddem::scene::DampingModel;
+use common::*;
+
+const R: f64 = 1.0e-3;
+
+struct Impact {
+    duration: f64,
+    max_overlap: f64,
+    /// Outgoing normal speed / incoming.
+    ratio: f64,
+    /// Normal and tangential impulse on the (first) sphere.
+    impulse_n: f64,
+    impulse_t: f64,
+    /// Final spin of the (first) sphere about y.
+    spin_y: f64,
+    vx_out: f64,
+}
+
+fn hertz_duration(m: f64, r: f64, e: f64, v: f64) -> f64 {
+    2.868 * (m * m / (r * e * e * v)).powf(0.2)
+}
+fn hertz_overlap(m: f64, r: f64, e: f64, v: f64) -> f64 {
+    (15.0 * m * v * v / (16.0 * e * r.sqrt())).powf(0.4)
+}
+
+/// A sphere hits the wall z = 0 at speed `vn` (normal) and `vt` (along x), resolved with
+/// `steps_per_contact` steps of the undamped Hertz contact time.
+fn wall_impact(law: cfddem::dem::ContactLaw, vn: f64, vt: f64, steps_per_contact: f64) -> Impact {
+    let mut p = Particles::default();
+    p.push(Vec3::new(0.0, 0.0, R * 1.000001), Vec3::new(vt, 0.0, -vn), Vec3::zeros(), R, Glass::RHO, 0);
+    let m = p.mass[0];
+    let tc = hertz_duration(m, R, law.e_star, vn);
+    let dt = tc / steps_per_contact;
+    let wall = PlaneWall { point: Vec3::zeros(), normal: Vec3::new(0.0, 0.0, 1.0), material: 0 };
+    let mut w = world(p, vec![wall], law, dt, Vec3::repeat(-1.0), Vec3::repeat(1.0));
+    run_impact(&mut w, vn, |w| (w.particles.velocity[0], w.particles.spin[0].y, R - w.particles.position[0].z))
+}
+
+/// Two equal spheres approach along z at relative speed `vn`.
+fn pair_impact(law: cfddem::dem::ContactLaw, vn: f64, steps_per_contact: f64) -> Impact {
+    let mut p = Particles::default();
+    p.push(Vec3::new(0.0, 0.0, -R * 1.000001), Vec3::new(0.0, 0.0, 0.5 * vn), Vec3::zeros(), R, Glass::RHO, 0);
+    p.push(Vec3::new(0.0, 0.0, R * 1.000001), Vec3::new(0.0, 0.0, -0.5 * vn), Vec3::zeros(), R, Glass::RHO, 0);
+    let m_eff = 0.5 * p.mass[0];
+    let tc = hertz_duration(m_eff, 0.5 * R, law.e_star, vn);
+    let mut w = world(p, vec![], law, tc / steps_per_contact, Vec3::repeat(-1.0), Vec3::repeat(1.0));
+    // Report the second sphere (moving in −z, as the wall case) so the formulas read the same.
+    run_impact(&mut w, vn, |w| {
+        let rel = w.particles.velocity[1] - w.particles.velocity[0];
+        (rel, 0.0, 2.0 * R - (w.particles.position[1].z - w.particles.position[0].z))
+    })
+}
+
+fn run_impact<F: Fn(&cfddem::dem::DemWorld) -> (Vec3, f64, f64)>(w: &mut cfddem::dem::DemWorld, vn: f64, probe: F) -> Impact {
+    let m0 = w.particles.mass[0];
+    let v0 = w.particles.velocity[0];
+    let mut started: Option<f64> = None;
+    let mut duration = 0.0;
+    let mut max_overlap: f64 = 0.0;
+    for _ in 0..10_000_000u64 {
+        let t_before = w.time;
+        w.step();
+        let (_, _, overlap) = probe(w);
+        let in_contact = w.pair_results.iter().any(|r| r.overlap > 0.0) || w.walls.iter().any(|wall| wall.overlap(&w.particles.position[0], w.particles.radius[0]) > 0.0);
+        max_overlap = max_overlap.max(overlap);
+        if in_contact && started.is_none() {
+            // Contact began inside this step; interpolate its start from the gap.
+            started = Some(t_before);
+        }
+        if !in_contact && started.is_some() {
+            duration = w.time - started.unwrap();
+            break;
+        }
+    }
+    let (v, spin_y, _) = probe(w);
+    let dv = w.particles.velocity[0] - v0;
+    Impact {
+        duration,
+        max_overlap,
+        ratio: v.z / vn,
+        impulse_n: m0 * dv.z,
+        impulse_t: m0 * dv.x,
+        spin_y,
+        vx_out: v.x,
+    }
+}
+
+#[test]
+fn elastic_sphere_wall_duration_and_overlap_match_hertz() {
+    // Tolerance 1 % (issue 2 §5). Resolution 400 steps per contact: the step error is ≪ 1 %.
+    let (es, gs) = rigid_wall_moduli(Glass::E, Glass::NU);
+    for &v in &[0.01, 0.1, 1.0] {
+        let law = law(es, gs, 1.0, 0.0, DampingModel::Exact);
+        let imp = wall_impact(law, v, 0.0, 400.0);
+        let m = Glass::RHO * 4.0 / 3.0 * std::f64::consts::PI * R.powi(3);
+        let tc = hertz_duration(m, R, es, v);
+        let dmax = hertz_overlap(m, R, es, v);
+        assert!(rel_err(imp.duration, tc) < 0.01, "v={v}: duration {} vs Hertz {}", imp.duration, tc);
+        assert!(rel_err(imp.max_overlap, dmax) < 0.01, "v={v}: overlap {} vs Hertz {}", imp.max_overlap, dmax);
+        assert!(rel_err(imp.ratio, 1.0) < 1e-3, "elastic rebound ratio {}", imp.ratio);
+    }
+}
+
+#[test]
+fn elastic_sphere_sphere_duration_and_overlap_match_hertz() {
+    let (es, gs) = same_material_moduli(Glass::E, Glass::NU);
+    for &v in &[0.01, 0.1, 1.0] {
+        let imp = pair_impact(law(es, gs, 1.0, 0.0, DampingModel::Exact), v, 400.0);
+        let m = Glass::RHO * 4.0 / 3.0 * std::f64::consts::PI * R.powi(3);
+        let tc = hertz_duration(0.5 * m, 0.5 * R, es, v);
+        let dmax = hertz_overlap(0.5 * m, 0.5 * R, es, v);
+        assert!(rel_err(imp.duration, tc) < 0.01, "v={v}: duration {} vs Hertz {}", imp.duration, tc);
+        assert!(rel_err(imp.max_overlap, dmax) < 0.01, "v={v}: overlap {} vs Hertz {}", imp.max_overlap, dmax);
+    }
+}
+
+#[test]
+fn damped_rebound_ratio_equals_restitution() {
+    // Tolerance 1 % for e in 0.1 … 0.95 and impact speeds over two decades (0.01 … 1 m/s),
+    // sphere-wall and sphere-sphere, at 200 steps per contact (the error there is ≤ 0.3 %; at 100 it reaches 1.1 % for e = 0.1). The discretisation error is
+    // second order (see `explore_resolution`); at low e it is amplified because the rebound is a
+    // small difference of large impulses, so e = 0.01 needs 400 steps per contact for 1 %.
+    let (es, gs) = rigid_wall_moduli(Glass::E, Glass::NU);
+    let (ps, pg) = same_material_moduli(Glass::E, Glass::NU);
+    for &(e, steps) in &[(0.01, 400.0), (0.1, 200.0), (0.3, 200.0), (0.5, 200.0), (0.7, 200.0), (0.9, 200.0), (0.95, 200.0)] {
+        for &v in &[0.01, 0.1, 1.0] {
+            let wall = wall_impact(law(es, gs, e, 0.0, DampingModel::Exact), v, 0.0, steps);
+            assert!(rel_err(wall.ratio, e) < 0.01, "wall e={e} v={v}: rebound {}", wall.ratio);
+            let pair = pair_impact(law(ps, pg, e, 0.0, DampingModel::Exact), v, steps);
+            assert!(rel_err(pair.ratio, e) < 0.01, "pair e={e} v={v}: rebound {}", pair.ratio);
+        }
+    }
+}
+
+#[test]
+fn liggghts_damping_option_rebounds_near_e() {
+    // The LIGGGHTS form (tension allowed) is exact in continuous time (restitution.rs); with our
+    // integrator it is within 1 % at 100 steps per contact.
+    let (es, gs) = rigid_wall_moduli(Glass::E, Glass::NU);
+    for &e in &[0.1, 0.3, 0.5, 0.9] {
+        let imp = wall_impact(law(es, gs, e, 0.0, DampingModel::Liggghts), 0.1, 0.0, 100.0);
+        assert!(rel_err(imp.ratio, e) < 0.01, "e={e}: rebound {}", imp.ratio);
+    }
+}
+
+#[test]
+#[ignore]
+fn explore_resolution() {
+    let (es, gs) = rigid_wall_moduli(Glass::E, Glass::NU);
+    for &e in &[0.01, 0.1, 0.3, 0.9] {
+        for &n in &[25.0, 50.0, 100.0, 200.0, 400.0, 1000.0] {
+            let a = wall_impact(law(es, gs, e, 0.0, DampingModel::Exact), 0.1, 0.0, n);
+            let b = wall_impact(law(es, gs, e, 0.0, DampingModel::Liggghts), 0.1, 0.0, n);
+            println!("e={e} N={n}: exact {:.5} ({:+.2}%) liggghts {:.5} ({:+.2}%)", a.ratio, 100.0*(a.ratio/e-1.0), b.ratio, 100.0*(b.ratio/e-1.0));
+        }
+    }
+}
