@@ -159,3 +159,107 @@ fn explore_resolution() {
         }
     }
 }
+
+#[test]
+fn gross_sliding_tangential_impulse_is_mu_times_normal_impulse() {
+    // Tolerance 1 %. Sliding throughout needs v_t > 7/2 μ (1 + e) v_n at the contact point;
+    // we use ten times that.
+    let (es, gs) = rigid_wall_moduli(Glass::E, Glass::NU);
+    for &(mu, e) in &[(0.3, 0.9), (0.1, 0.5), (0.5, 1.0)] {
+        let vn = 0.1;
+        let vt = 10.0 * 3.5 * mu * (1.0 + e) * vn;
+        let imp = wall_impact(law(es, gs, e, mu, DampingModel::Exact), vn, vt, 400.0);
+        let ratio = imp.impulse_t.abs() / imp.impulse_n.abs();
+        assert!(rel_err(ratio, mu) < 0.01, "mu={mu} e={e}: J_t/J_n = {ratio}");
+        // Sliding friction spins the sphere up: ω = r J_t / I, a consistency check on the torque.
+        let m = Glass::RHO * 4.0 / 3.0 * std::f64::consts::PI * R.powi(3);
+        let spin = R * imp.impulse_t.abs() / (0.4 * m * R * R);
+        assert!(rel_err(imp.spin_y, spin) < 1e-6, "spin {} vs {}", imp.spin_y, spin);
+    }
+}
+
+/// Mindlin theory of an elastic oblique impact on a wall in the form DEM uses (Maw, Barber &
+/// Fawcett 1976, with the no-slip spring of Mindlin and the Coulomb cut-off): the contact
+/// point's tangential displacement x obeys m_t ẍ = −S_t(δ) x with m_t = 2m/7 (a sphere free to
+/// spin) while |S_t x| ≤ μ F_n, beside the Hertz normal motion. Integrated here on its own, with
+/// a 4-variable RK4 at 200,000 steps per contact, independent of the DEM pipeline. Returns the
+/// rebound tangential velocity of the contact point over the incoming one, and the fraction of
+/// the contact time spent sliding.
+fn mindlin_reference(e_star: f64, g_star: f64, m: f64, r: f64, vn: f64, vt: f64, mu: f64) -> (f64, f64) {
+    let m_t = 2.0 * m / 7.0;
+    let tc = hertz_duration(m, r, e_star, vn);
+    let h = tc / 200_000.0;
+    // State: δ, δ̇, x, u (u = contact-point tangential velocity, u0 = 1 per unit tan θ · vn).
+    let acc = |d: f64, x: f64| -> (f64, f64) {
+        if d <= 0.0 {
+            return (0.0, 0.0);
+        }
+        let sq = (r * d).sqrt();
+        (-(4.0 / 3.0) * e_star * sq * d / m, -8.0 * g_star * sq * x / m_t)
+    };
+    let (mut d, mut dv, mut x, mut u) = (0.0, vn, 0.0, vt);
+    let (mut steps, mut sliding) = (0u64, 0u64);
+    loop {
+        let (a1, b1) = acc(d, x);
+        let (a2, b2) = acc(d + 0.5 * h * dv, x + 0.5 * h * u);
+        let (a3, b3) = acc(d + 0.5 * h * (dv + 0.5 * h * a1), x + 0.5 * h * (u + 0.5 * h * b1));
+        let (a4, b4) = acc(d + h * (dv + 0.5 * h * a2), x + h * (u + 0.5 * h * b2));
+        let nd = d + h * dv + h * h / 6.0 * (a1 + a2 + a3);
+        let nx = x + h * u + h * h / 6.0 * (b1 + b2 + b3);
+        dv += h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
+        u += h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4);
+        d = nd;
+        x = nx;
+        if d <= 0.0 {
+            return (u / vt, sliding as f64 / steps as f64);
+        }
+        let fn_ = 4.0 / 3.0 * e_star * (r * d).sqrt() * d;
+        let st = 8.0 * g_star * (r * d).sqrt();
+        steps += 1;
+        if st * x.abs() > mu * fn_ {
+            x = x.signum() * mu * fn_ / st;
+            sliding += 1;
+        }
+    }
+}
+
+#[test]
+fn sticking_impact_when_tangential_follows_normal_reverses_contact_velocity() {
+    // With S_t/m_t = (2/3) S_n/m (G*/E* = 1/21) the tangential spring tracks the overlap,
+    // x = (v_t/v_n) δ, so the contact point's tangential velocity reverses exactly, J_t = 4/7 m v_t
+    // and the rebound spin is ω = 10 v_t/(7 r). Tolerance 1 %.
+    let e_star = 1.0e9;
+    let law = law(e_star, e_star / 21.0, 1.0, 1.0, DampingModel::Exact);
+    let (vn, vt) = (0.1, 0.05); // tan θ = 0.5 ≤ 7μ/2: sticks throughout
+    let imp = wall_impact(law, vn, vt, 1000.0);
+    let spin = 10.0 * vt / (7.0 * R);
+    assert!(rel_err(imp.spin_y, spin) < 0.01, "spin {} vs Mindlin {}", imp.spin_y, spin);
+    let u_out = imp.vx_out - R * imp.spin_y;
+    assert!(rel_err(u_out, -vt) < 0.01, "contact-point velocity {} vs {}", u_out, -vt);
+}
+
+#[test]
+fn sticking_impact_at_small_incidence_follows_mindlin() {
+    // Glass on a rigid wall, μ = 0.3, elastic, at small incidence (tan θ = 0.2 μ): the contact
+    // sticks for most of the impact (micro-slip only as F_n vanishes at the start and end, as in
+    // Mindlin-Deresiewicz). With ν = 0.3 the tangential spring oscillates about twice as fast as
+    // the normal one, so the contact-point velocity ends near +v_t rather than reversed; the
+    // rebound contact-point velocity equals the reference within 1 % and the spin within 1 % of
+    // the full-stick scale 10 v_t/(7r).
+    let (es, gs) = rigid_wall_moduli(Glass::E, Glass::NU);
+    let mu = 0.3;
+    let m = Glass::RHO * 4.0 / 3.0 * std::f64::consts::PI * R.powi(3);
+    let vn = 0.1;
+    let vt = 0.2 * mu * vn;
+    let (u_ratio, slide_fraction) = mindlin_reference(es, gs, m, R, vn, vt, mu);
+    assert!(slide_fraction < 0.5, "reference should mostly stick, slid {slide_fraction}");
+    let imp = wall_impact(law(es, gs, 1.0, mu, DampingModel::Exact), vn, vt, 1000.0);
+    let j_t = 2.0 * m / 7.0 * (vt - u_ratio * vt);
+    let spin = R * j_t / (0.4 * m * R * R);
+    let scale = 10.0 * vt / (7.0 * R);
+    assert!((imp.spin_y - spin).abs() < 0.01 * scale, "spin {} vs Mindlin {}", imp.spin_y, spin);
+    let u_out = imp.vx_out - R * imp.spin_y;
+    assert!(rel_err(u_out, u_ratio * vt) < 0.01, "contact-point velocity {} vs {}", u_out, u_ratio * vt);
+    // Sticking, not sliding: the impulse ratio stays below μ.
+    assert!(imp.impulse_t.abs() < mu * imp.impulse_n.abs());
+}
