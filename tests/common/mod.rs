@@ -39,3 +39,42 @@ pub fn world(particles: Particles, walls: Vec<PlaneWall>, law: ContactLaw, dt: f
 pub fn rel_err(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs()
 }
+
+/// The dem-bed material (cases.md): E = 5 MPa, ν = 0.3, ρ = 2500.
+pub fn soft_glass(restitution: f64, friction: f64) -> ContactLaw {
+    let (es, gs) = same_material_moduli(5.0e6, 0.3);
+    law(es, gs, restitution, friction, DampingModel::Exact)
+}
+
+/// Spheres of diameter `d` on a simple-cubic lattice of spacing `a`, first site at a/2, with
+/// velocities uniform in ±`v_amp` per component from a fixed seed. Returns the particles and
+/// the box that holds the lattice (with `extra_layers` of empty space on top).
+pub fn lattice(n: [usize; 3], a: f64, d: f64, v_amp: f64, seed: u64, extra_layers: usize) -> (Particles, Vec3) {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+    let mut p = Particles::default();
+    for k in 0..n[2] {
+        for j in 0..n[1] {
+            for i in 0..n[0] {
+                let x = Vec3::new((i as f64 + 0.5) * a, (j as f64 + 0.5) * a, (k as f64 + 0.5) * a);
+                let v = Vec3::new(rng.gen_range(-v_amp..v_amp), rng.gen_range(-v_amp..v_amp), rng.gen_range(-v_amp..v_amp));
+                p.push(x, v, Vec3::zeros(), 0.5 * d, 2500.0, 0);
+            }
+        }
+    }
+    (p, Vec3::new(n[0] as f64 * a, n[1] as f64 * a, (n[2] + extra_layers) as f64 * a))
+}
+
+/// The six faces of the box [0, hi] as walls of material 0.
+pub fn box_walls(hi: Vec3) -> Vec<PlaneWall> {
+    let mut w = Vec::new();
+    for k in 0..3 {
+        let mut n = Vec3::zeros();
+        n[k] = 1.0;
+        w.push(PlaneWall { point: Vec3::zeros(), normal: n, material: 0 });
+        let mut p = Vec3::zeros();
+        p[k] = hi[k];
+        w.push(PlaneWall { point: p, normal: -n, material: 0 });
+    }
+    w
+}

@@ -1,0 +1,87 @@
+//! Conservation laws and determinism of the DEM integrator.
+
+mod common;
+use cfddem::dem::diagnostics::diagnostics;
+use cfddem::dem::{ContactTable, DemWorld, Vec3};
+use common::*;
+
+#[test]
+fn elastic_frictionless_gas_conserves_energy() {
+    // 1,000 spheres (d = 1 mm, dem-bed material, e = 1, μ = 0) with random velocities up to
+    // 0.5 m/s in a closed box, no gravity: 10^5 steps at Δt = 1e-6 s (≈ 0.016 T_R, ~100 steps per
+    // contact at 0.5 m/s). Total energy (kinetic + Hertz elastic) drifts < 0.1 %.
+    let (p, hi) = lattice([10, 10, 10], 2.0e-3, 1.0e-3, 0.5, 7, 0);
+    let law = soft_glass(1.0, 0.0);
+    let mut w = DemWorld::new(p, box_walls(hi), ContactTable::uniform(law), Vec3::zeros(), 1.0e-6, Vec3::zeros(), hi, 2.0e-4);
+    w.max_overlap_fraction = 0.5;
+    let e0 = diagnostics(&w).total_energy();
+    let mut worst: f64 = 0.0;
+    let mut collisions = 0;
+    for s in 0..100_000 {
+        w.step();
+        if s % 1000 == 999 {
+            let d = diagnostics(&w);
+            collisions += d.contacts;
+            worst = worst.max((d.total_energy() - e0).abs() / e0);
+        }
+    }
+    assert!(collisions > 100, "the gas must collide: {collisions} contacts sampled");
+    assert!(worst < 1.0e-3, "energy drift {worst:e}");
+    w.check_faults().unwrap();
+}
+
+#[test]
+fn isolated_cloud_conserves_linear_momentum() {
+    // A cloud of 512 spheres with random velocities, no walls, no gravity, with damping (e = 0.5),
+    // friction (μ = 0.5) and rolling friction: pair forces are exactly antisymmetric, so the total
+    // momentum changes only by summation round-off: |ΔP| < 1e-12 Σ m|v|.
+    let (p, hi) = lattice([8, 8, 8], 1.05e-3, 1.0e-3, 0.3, 11, 0);
+    let mut law = soft_glass(0.5, 0.5);
+    law.rolling_friction = 0.1;
+    let mut w = DemWorld::new(p, vec![], ContactTable::uniform(law), Vec3::zeros(), 1.0e-5, Vec3::repeat(-0.05), hi + Vec3::repeat(0.05), 2.0e-4);
+    let d0 = diagnostics(&w);
+    let scale: f64 = (0..w.particles.len()).map(|i| w.particles.mass[i] * w.particles.velocity[i].norm()).sum();
+    let mut contacts = 0;
+    for _ in 0..5000 {
+        w.step();
+        contacts = contacts.max(w.pair_results.iter().filter(|r| r.overlap > 0.0).count());
+    }
+    let d1 = diagnostics(&w);
+    assert!(contacts > 50, "the cloud must collide: {contacts}");
+    assert!(d1.kinetic_translational < d0.kinetic_translational, "damping must dissipate");
+    for k in 0..3 {
+        let dp = (d1.momentum[k] - d0.momentum[k]).abs();
+        assert!(dp < 1e-12 * scale, "momentum component {k} changed by {dp:e} (scale {scale:e})");
+    }
+}
+
+fn dense_bed(threads: usize, steps: usize) -> DemWorld {
+    // 4,000 spheres (lattice spacing 1.05 d) collapsing under gravity with friction, damping and
+    // rolling resistance in a closed box: a dense, sheared packing with many contacts.
+    let (p, hi) = lattice([20, 20, 10], 1.05e-3, 1.0e-3, 0.2, 3, 5);
+    let mut law = soft_glass(0.5, 0.5);
+    law.rolling_friction = 0.05;
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    pool.install(|| {
+        let mut w = DemWorld::new(p, box_walls(hi), ContactTable::uniform(law), Vec3::new(0.0, 0.0, -9.81), 1.0e-5, Vec3::zeros(), hi, 2.0e-4);
+        for _ in 0..steps {
+            w.step();
+        }
+        w
+    })
+}
+
+#[test]
+fn one_and_two_threads_give_identical_bits() {
+    let a = dense_bed(1, 10_000);
+    let b = dense_bed(2, 10_000);
+    assert!(a.pair_results.iter().filter(|r| r.overlap > 0.0).count() > 4000, "must be dense");
+    assert!(a.neighbours.builds > 1, "the list must have been rebuilt");
+    let bits = |w: &DemWorld| -> Vec<u64> {
+        let p = &w.particles;
+        (0..p.len()).flat_map(|i| p.position[i].iter().chain(p.velocity[i].iter()).chain(p.spin[i].iter()).map(|x| x.to_bits()).collect::<Vec<_>>()).collect()
+    };
+    assert!(bits(&a) == bits(&b), "1 and 2 threads differ");
+    let hist = |w: &DemWorld| -> Vec<u64> { w.neighbours.history.iter().flat_map(|h| h.iter().map(|x| x.to_bits()).collect::<Vec<_>>()).collect() };
+    assert!(hist(&a) == hist(&b), "contact history differs");
+}
