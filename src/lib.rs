@@ -2,7 +2,11 @@
 //!
 //! Data flows one way through the stages, one module each:
 //! `scene` (the case file) → `dem` (particles, contacts, walls) → `output` (VTK, CSV, summary).
-//! The coupling and fluid back-ends plug in between `dem` and `output`.
+//! The coupling and fluid back-ends plug in between `dem` and `output`; `run` strings the stages
+//! together and `bench` measures them.
 
+pub mod bench;
 pub mod dem;
+pub mod output;
+pub mod run;
 pub mod scene;

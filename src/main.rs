@@ -1,1 +1,143 @@
-fn main() {}
+//! The `cfddem` command line: run, check, bench.
+
+use cfddem::run::{run, RunOptions};
+use cfddem::scene::{self, FluidBackend};
+use clap::{Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "cfddem", version, about = "CFD-DEM co-simulation of particle-laden liquid flows")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Fluid {
+    None,
+    Wc,
+    Openfoam,
+}
+
+impl From<Fluid> for FluidBackend {
+    fn from(f: Fluid) -> Self {
+        match f {
+            Fluid::None => FluidBackend::None,
+            Fluid::Wc => FluidBackend::Wc,
+            Fluid::Openfoam => FluidBackend::OpenFoam,
+        }
+    }
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a case (a case folder holding case.toml, or the .toml file itself).
+    Run {
+        case: PathBuf,
+        /// Output folder (default: out/<case name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Fluid back-end, overriding the case file's [fluid] backend.
+        #[arg(long, value_enum)]
+        fluid: Option<Fluid>,
+        /// Do not write VTK frames.
+        #[arg(long)]
+        no_vtk: bool,
+        /// No progress output.
+        #[arg(long, short)]
+        quiet: bool,
+    },
+    /// Validate a case and print the derived numbers (particles, mass, Rayleigh time, Δt, ...).
+    Check {
+        case: PathBuf,
+        /// Print the report as JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Benchmarks (see BENCHMARKS.md).
+    Bench {
+        #[command(subcommand)]
+        what: BenchCommand,
+    },
+}
+
+#[derive(Subcommand)]
+enum BenchCommand {
+    /// The dem-bed case: particle-steps per second of a settled dense bed.
+    Dem {
+        /// Particle count (a lattice of nx × ny × 25; 10,000 → 20 × 20 × 25, 100,000 → 50 × 80 × 25).
+        #[arg(long, default_value_t = 10_000)]
+        particles: usize,
+        /// Worker threads; a list such as 1,2 runs each.
+        #[arg(long, value_delimiter = ',', default_value = "1")]
+        threads: Vec<usize>,
+        /// Untimed settling steps.
+        #[arg(long, default_value_t = 20_000)]
+        settle_steps: u64,
+        /// Timed steps (default: 5,000, or 1,000 at 100,000 particles and more).
+        #[arg(long)]
+        steps: Option<u64>,
+        /// Also run LIGGGHTS on the same set-up, with as many MPI ranks as threads, and print the ratio.
+        #[arg(long)]
+        liggghts: bool,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Run { case, out, threads, fluid, no_vtk, quiet } => {
+            let scene = match scene::load(&case) {
+                Ok(s) => s,
+                Err(e) => return fail(&e.to_string(), 2),
+            };
+            for w in &scene.warnings {
+                eprintln!("warning: {w}");
+            }
+            let out_dir = out.unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
+            let opts = RunOptions { out_dir: out_dir.clone(), threads, fluid: fluid.map(Into::into), progress: !quiet, vtk: !no_vtk };
+            match run(&scene, &opts) {
+                Ok(s) => {
+                    println!(
+                        "{}: {} particles, {:.4} s simulated in {} DEM steps, {:.1} s wall ({:.3e} particle-steps/s, {} threads)",
+                        s.case, s.particles, s.simulated_seconds, s.dem_steps, s.wall_seconds, s.particle_steps_per_second, s.threads
+                    );
+                    println!("  largest overlap {:.3} % of d, final kinetic energy {:.3e} J", 100.0 * s.max_overlap_over_d, s.final_kinetic_energy);
+                    println!("  output in {} (summary.json, series.csv, particles.pvd)", out_dir.display());
+                    ExitCode::SUCCESS
+                }
+                Err(e) => fail(&e.to_string(), e.exit_code() as u8),
+            }
+        }
+        Command::Check { case, json } => match scene::load(&case) {
+            Ok(s) => {
+                let report = scene::check::report(&s);
+                if json {
+                    println!("{}", serde_json::to_string_pretty(&report).expect("report serialises"));
+                } else {
+                    print!("{report}");
+                }
+                ExitCode::SUCCESS
+            }
+            Err(e) => fail(&e.to_string(), 2),
+        },
+        Command::Bench { what } => match what {
+            BenchCommand::Dem { particles, threads, settle_steps, steps, liggghts } => {
+                let steps = steps.unwrap_or(if particles >= 100_000 { 1_000 } else { 5_000 });
+                match cfddem::bench::dem::run(particles, &threads, settle_steps, steps, liggghts) {
+                    Ok(()) => ExitCode::SUCCESS,
+                    Err(e) => fail(&e, 1),
+                }
+            }
+        },
+    }
+}
+
+fn fail(message: &str, code: u8) -> ExitCode {
+    eprintln!("error: {message}");
+    ExitCode::from(code)
+}

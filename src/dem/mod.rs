@@ -9,6 +9,7 @@ pub mod integrator;
 pub mod neighbour;
 pub mod particles;
 pub mod restitution;
+pub mod setup;
 pub mod time_step;
 pub mod walls;
 pub mod world;

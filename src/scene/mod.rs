@@ -1,3 +1,35 @@
 //! The case file: read (serde + toml), validate, generate particles, report derived numbers.
+//!
+//! `load` / `load_str` give a validated `Scene` or a one-line `CaseError` naming file, line and
+//! key; `check::report` gives the derived numbers `cfddem check` prints.
+
+mod build;
+pub mod budget;
+pub mod check;
+mod checks;
+mod csv_file;
+mod ctx;
+mod dem_settings;
+pub mod derived;
+mod diameter;
+mod domain;
+mod error;
+mod fill;
+mod grid;
+mod lattice;
+mod list;
+mod load;
+mod locate;
+mod materials;
 mod model;
+mod origin;
+mod placement;
+mod precount;
+mod raw;
+mod seeds;
+mod timing;
+
+pub use error::CaseError;
+pub use load::{load, load_str};
+pub use materials::mixed as mixing_rule;
 pub use model::*;

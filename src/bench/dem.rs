@@ -1,0 +1,165 @@
+//! `cfddem bench dem`: the dem-bed case (cases.md) — a lattice of 1 mm spheres settled into a
+//! dense bed, then timed with no output. Optionally runs LIGGGHTS on the same set-up
+//! (benches/peers/liggghts-dem-bed.sh) on the same cores and prints the ratio.
+
+use crate::dem::setup::world_from_scene;
+use crate::scene;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Lattice spacing a = 1.1 d, d = 1 mm.
+const A: f64 = 1.1e-3;
+
+/// nx × ny × 25 with nx ≤ ny, nx·ny = N/25 (10,000 → 20 × 20, 100,000 → 50 × 80 as in cases.md).
+pub fn lattice_for(particles: usize) -> [usize; 3] {
+    match particles {
+        10_000 => [20, 20, 25],
+        100_000 => [50, 80, 25],
+        n => {
+            let layer = n.div_ceil(25).max(1);
+            let nx = (layer as f64).sqrt().floor().max(1.0) as usize;
+            [nx, layer.div_ceil(nx), 25]
+        }
+    }
+}
+
+/// The dem-bed case file for a lattice of `n` sites (`openfoam-case/dem-bed/case.toml` is this
+/// text for 20 × 20 × 25; a test keeps the two equal).
+pub fn case_text(n: [usize; 3], end_steps: u64) -> String {
+    let [nx, ny, nz] = n;
+    format!(
+        r#"# DEM benchmark bed (../shared/cases.md, "The DEM benchmark bed"); the same set-up as
+# ../shared/bench/in.liggghts_settle: {nx} x {ny} x {nz} spheres of d = 1 mm on a lattice of spacing
+# 1.1 d, random velocities in ±0.05 m/s, settling in a closed box. LIGGGHTS damping form, so the
+# two codes integrate the same equations.
+name = "dem-bed"
+seed = 1
+
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [{lx}, {ly}, {lz}]
+gravity = [0.0, 0.0, -9.81]
+wall_material = "glass"
+
+[[materials]]
+name = "glass"
+density = 2500.0
+youngs_modulus = 5.0e6
+poisson_ratio = 0.3
+restitution = 0.9
+friction = 0.5
+
+[[particles.lattice]]
+material = "glass"
+diameter = 0.001
+origin = [{h}, {h}, {h}]
+spacing = {a}
+count = [{nx}, {ny}, {nz}]
+random_velocity = 0.05
+
+[time]
+end = {end}
+dt = 1.0e-5
+output_interval = 0.01
+
+[dem]
+damping = "liggghts"
+skin = 0.0002
+"#,
+        lx = toml_float(nx as f64 * A),
+        ly = toml_float(ny as f64 * A),
+        lz = toml_float((nz + 2) as f64 * A),
+        h = toml_float(0.5 * A),
+        a = toml_float(A),
+        end = toml_float(end_steps as f64 * 1.0e-5),
+    )
+}
+
+/// A float for a case file, rounded to 12 significant digits (0.022, not 0.022000000000000002).
+fn toml_float(v: f64) -> String {
+    let s = format!("{:.12e}", v);
+    let r: f64 = s.parse().unwrap_or(v);
+    let t = format!("{r}");
+    if t.contains('.') || t.contains('e') {
+        t
+    } else {
+        format!("{t}.0")
+    }
+}
+
+pub struct DemBenchResult {
+    pub particles: usize,
+    pub threads: usize,
+    pub steps: u64,
+    pub seconds: f64,
+    pub particle_steps_per_second: f64,
+    pub contacts: usize,
+}
+
+pub fn measure(n: [usize; 3], threads: usize, settle: u64, steps: u64) -> Result<DemBenchResult, String> {
+    let text = case_text(n, settle + steps);
+    let scene = scene::load_str(&text, Path::new("dem-bed/case.toml")).map_err(|e| e.to_string())?;
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| e.to_string())?;
+    pool.install(|| {
+        let mut world = world_from_scene(&scene, scene.time_step());
+        for _ in 0..settle {
+            world.step();
+        }
+        world.check_faults().map_err(|e| e.to_string())?;
+        let t0 = Instant::now();
+        for _ in 0..steps {
+            world.step();
+        }
+        let seconds = t0.elapsed().as_secs_f64();
+        world.check_faults().map_err(|e| e.to_string())?;
+        let contacts = world.pair_results.iter().filter(|r| r.overlap > 0.0).count();
+        let np = world.particles.len();
+        Ok(DemBenchResult { particles: np, threads, steps, seconds, particle_steps_per_second: np as f64 * steps as f64 / seconds, contacts })
+    })
+}
+
+fn peer_script() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("benches/peers/liggghts-dem-bed.sh")
+}
+
+/// Runs the LIGGGHTS peer script and returns its particle-steps per second.
+pub fn liggghts(n: [usize; 3], ranks: usize, settle: u64, steps: u64) -> Result<f64, String> {
+    let out = std::process::Command::new("bash")
+        .arg(peer_script())
+        .args([n[0], n[1], n[2]].map(|v| v.to_string()))
+        .args([settle.to_string(), steps.to_string(), ranks.to_string()])
+        .stderr(std::process::Stdio::inherit())
+        .output()
+        .map_err(|e| format!("cannot start the LIGGGHTS peer script {}: {e}", peer_script().display()))?;
+    let text = String::from_utf8_lossy(&out.stdout);
+    if !out.status.success() {
+        return Err(format!("the LIGGGHTS peer script failed ({}): {text}", out.status));
+    }
+    let line = text.lines().rev().find(|l| l.starts_with("LIGGGHTS ")).ok_or("the LIGGGHTS peer script printed no result line")?;
+    println!("{line}");
+    line.split_whitespace()
+        .find_map(|f| f.strip_prefix("particle_steps_per_second="))
+        .and_then(|v| v.parse().ok())
+        .ok_or_else(|| format!("cannot read particle_steps_per_second from: {line}"))
+}
+
+pub fn run(particles: usize, threads: &[usize], settle: u64, steps: u64, with_liggghts: bool) -> Result<(), String> {
+    let n = lattice_for(particles);
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| s.lines().find(|l| l.starts_with("model name")).map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string()))
+        .unwrap_or_else(|| "unknown CPU".into());
+    println!("cfddem bench dem: {} x {} x {} = {} particles, settle {settle} steps, time {steps} steps; {cpu}", n[0], n[1], n[2], n[0] * n[1] * n[2]);
+    for &t in threads {
+        let r = measure(n, t, settle, steps)?;
+        println!(
+            "cfddem particles={} steps={} threads={} seconds={:.3} particle_steps_per_second={:.4e} contacts={}",
+            r.particles, r.steps, r.threads, r.seconds, r.particle_steps_per_second, r.contacts
+        );
+        if with_liggghts {
+            let peer = liggghts(n, t, settle, steps)?;
+            println!("ratio cfddem/LIGGGHTS at {t} thread(s) vs {t} rank(s): {:.2}", r.particle_steps_per_second / peer);
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,3 @@
+//! `cfddem bench …`: reproducible throughput measurements (BENCHMARKS.md quotes their output).
+
+pub mod dem;

@@ -1,0 +1,27 @@
+//! `summary.json`: the run's figures for scripts, tests and comparisons (cases.md lists the keys).
+
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary {
+    pub case: String,
+    pub backend: String,
+    pub particles: usize,
+    pub cells: usize,
+    pub simulated_seconds: f64,
+    pub wall_seconds: f64,
+    pub dem_steps: u64,
+    pub fluid_steps: u64,
+    /// Largest Mach number reached (wc back-end only; null otherwise).
+    pub max_mach: Option<f64>,
+    pub dem_dt: f64,
+    pub threads: usize,
+    pub particle_steps_per_second: f64,
+    pub neighbour_list_builds: u64,
+    pub final_kinetic_energy: f64,
+    pub max_overlap_over_d: f64,
+    /// The case's own figures (cases.md), e.g. terminal_velocity for sedimentation.
+    #[serde(flatten)]
+    pub figures: BTreeMap<String, serde_json::Value>,
+}

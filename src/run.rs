@@ -1,0 +1,180 @@
+//! `cfddem run`: the pipeline scene → dem → (coupling → fluid) → output, with progress, fault
+//! checks and the summary.
+
+use crate::dem::diagnostics::diagnostics;
+use crate::dem::setup::world_from_scene;
+use crate::dem::{DemWorld, StepFault};
+use crate::output::{FrameSeries, ParticleFrame, SeriesWriter, Summary};
+use crate::scene::{FluidBackend, Scene};
+use std::collections::BTreeMap;
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    pub out_dir: PathBuf,
+    /// Worker threads (None: all cores).
+    pub threads: Option<usize>,
+    /// Overrides the case file's `[fluid] backend`.
+    pub fluid: Option<FluidBackend>,
+    /// Show a progress bar / progress lines.
+    pub progress: bool,
+    /// Write VTK frames (the case's `[output] vtk` and this must both be on).
+    pub vtk: bool,
+}
+
+/// Every way a run can fail, each with the exit code the CLI returns.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error("{0}")]
+    Case(String),
+    #[error("the run stopped: {0}")]
+    Fault(StepFault),
+    #[error("{0}")]
+    Io(String),
+}
+
+impl RunError {
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            RunError::Case(_) => 2,
+            RunError::Fault(_) => 3,
+            RunError::Io(_) => 1,
+        }
+    }
+}
+
+fn io(what: &str, path: &std::path::Path) -> impl Fn(std::io::Error) -> RunError {
+    let what = what.to_string();
+    let path = path.display().to_string();
+    move |e| RunError::Io(format!("cannot write {what} {path}: {e}"))
+}
+
+/// Checks for NaN, escaped particles and excessive overlap run every this many steps.
+const FAULT_CHECK_INTERVAL: u64 = 100;
+
+pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, RunError> {
+    let backend = opts.fluid.unwrap_or(scene.fluid.backend);
+    if backend != FluidBackend::None {
+        return Err(RunError::Case(format!(
+            "fluid backend \"{}\" is not available in this build yet: run with --fluid none (dry DEM)",
+            backend.name()
+        )));
+    }
+    let threads = opts.threads.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| RunError::Io(format!("cannot start {threads} worker threads: {e}")))?;
+    pool.install(|| run_dem(scene, opts, threads))
+}
+
+fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize) -> Result<Summary, RunError> {
+    let out = &opts.out_dir;
+    std::fs::create_dir_all(out).map_err(io("the output folder", out))?;
+    let dt = scene.time_step();
+    let mut world = world_from_scene(scene, dt);
+    let total_steps = (scene.time.end / dt).round().max(1.0) as u64;
+    let steps_per_output = (scene.time.output_interval / dt).round().max(1.0) as u64;
+
+    let series_path = out.join("series.csv");
+    let mut series = SeriesWriter::create(&series_path).map_err(io("the series", &series_path))?;
+    let mut frames = FrameSeries::new(out, "particles").map_err(io("VTK frames in", out))?;
+    let vtk = opts.vtk && scene.output.vtk;
+    let output = |world: &DemWorld, series: &mut SeriesWriter, frames: &mut FrameSeries| -> Result<(), RunError> {
+        series.row(&diagnostics(world)).map_err(io("the series", &series_path))?;
+        if vtk {
+            frames.write(ParticleFrame::from_world(world)).map_err(io("a VTK frame in", out))?;
+        }
+        Ok(())
+    };
+
+    world.compute_forces();
+    output(&world, &mut series, &mut frames)?;
+    let mut progress = Progress::new(opts.progress, total_steps, scene.time.end);
+    let started = Instant::now();
+    while world.steps < total_steps {
+        world.step();
+        if world.steps % FAULT_CHECK_INTERVAL == 0 || world.steps == total_steps {
+            if let Err(fault) = world.check_faults() {
+                // Keep the state that failed for inspection.
+                let _ = frames.write(ParticleFrame::from_world(&world));
+                progress.finish();
+                return Err(RunError::Fault(fault));
+            }
+            progress.update(world.steps, world.time);
+        }
+        if world.steps % steps_per_output == 0 || world.steps == total_steps {
+            output(&world, &mut series, &mut frames)?;
+        }
+    }
+    progress.finish();
+    let wall = started.elapsed().as_secs_f64();
+    let d = diagnostics(&world);
+    let summary = Summary {
+        case: scene.name.clone(),
+        backend: FluidBackend::None.name().into(),
+        particles: world.particles.len(),
+        cells: 0,
+        simulated_seconds: world.time,
+        wall_seconds: wall,
+        dem_steps: world.steps,
+        fluid_steps: 0,
+        max_mach: None,
+        dem_dt: dt,
+        threads,
+        particle_steps_per_second: world.particles.len() as f64 * world.steps as f64 / wall.max(1e-9),
+        neighbour_list_builds: world.neighbours.builds,
+        final_kinetic_energy: d.kinetic_translational + d.kinetic_rotational,
+        max_overlap_over_d: d.max_overlap_over_d,
+        figures: BTreeMap::new(),
+    };
+    let path = out.join("summary.json");
+    let json = serde_json::to_vec_pretty(&summary).expect("summary serialises");
+    crate::output::write_atomic(&path, &json).map_err(io("the summary", &path))?;
+    Ok(summary)
+}
+
+/// A progress bar with ETA on a terminal; plain lines every 10 % otherwise (logs, CI).
+struct Progress {
+    bar: Option<indicatif::ProgressBar>,
+    plain: bool,
+    total: u64,
+    end_time: f64,
+    started: Instant,
+    next_plain: u64,
+}
+
+impl Progress {
+    fn new(enabled: bool, total: u64, end_time: f64) -> Self {
+        let tty = std::io::stderr().is_terminal();
+        let bar = (enabled && tty).then(|| {
+            let b = indicatif::ProgressBar::new(total);
+            b.set_style(
+                indicatif::ProgressStyle::with_template("{bar:40.cyan/blue} {percent:>3}% {msg} ETA {eta}")
+                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            b
+        });
+        Progress { bar, plain: enabled && !tty, total, end_time, started: Instant::now(), next_plain: total / 10 }
+    }
+
+    fn update(&mut self, step: u64, time: f64) {
+        let rate = step as f64 / self.started.elapsed().as_secs_f64().max(1e-9);
+        if let Some(b) = &self.bar {
+            b.set_position(step);
+            b.set_message(format!("t = {time:.4} / {:.4} s, {rate:.0} steps/s", self.end_time));
+        } else if self.plain && step >= self.next_plain {
+            let eta = (self.total - step) as f64 / rate.max(1e-9);
+            eprintln!("{:3.0}%  t = {time:.4} / {:.4} s  {rate:.0} steps/s  ETA {eta:.0} s", 100.0 * step as f64 / self.total as f64, self.end_time);
+            self.next_plain += (self.total / 10).max(1);
+        }
+    }
+
+    fn finish(&mut self) {
+        if let Some(b) = self.bar.take() {
+            b.finish_and_clear();
+        }
+    }
+}

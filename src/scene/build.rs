@@ -1,0 +1,161 @@
+//! Raw case → validated `Scene`, in the order that fails cheapest first: sections, then the
+//! memory budget (before any particle exists), then the particles, then Δt (which needs them).
+
+use super::checks::{num, Res};
+use super::ctx::Ctx;
+use super::dem_settings::build_dem;
+use super::derived::{impact_speed, shortest_contact, smallest_rayleigh};
+use super::domain::build_domain;
+use super::grid::Grid;
+use super::materials::{build_pairs, build_materials, PairTable};
+use super::model::{FluidBackend, FluidSettings, OutputSettings, ParticleSet, Scene};
+use super::origin::Origins;
+use super::raw::{RawBackend, RawCase};
+use super::timing::{build_time, check_dt};
+use super::{csv_file, fill, lattice, list, placement, precount};
+use std::path::Path;
+
+/// Fewer Δt per shortest contact than this resolve the contact force poorly.
+pub const MIN_STEPS_PER_CONTACT: f64 = 20.0;
+
+pub fn build(ctx: &Ctx, raw: RawCase) -> Res<Scene> {
+    let mut warnings = Vec::new();
+    let name = case_name(ctx, raw.name.as_deref())?;
+    let seed = raw.seed.unwrap_or(1);
+    let materials = build_materials(ctx, &raw.materials)?;
+    let PairTable { props: pairs, explicit } = build_pairs(ctx, &materials, &raw.interactions)?;
+    let domain = build_domain(ctx, &raw.domain, &raw.walls, &materials)?;
+    let time = build_time(ctx, &raw.time, &mut warnings)?;
+
+    let csv_paths = (raw.particles.file.iter().enumerate())
+        .map(|(i, f)| csv_file::resolve(ctx, i, f))
+        .collect::<Res<Vec<_>>>()?;
+    precount::check_budget(ctx, &raw.particles, &csv_paths)?;
+    let fills = (raw.particles.fill.iter().enumerate())
+        .map(|(i, f)| fill::validate(ctx, i, f, seed, &materials, &domain))
+        .collect::<Res<Vec<_>>>()?;
+
+    let side = domain.smallest_side();
+    let mut particles = ParticleSet::default();
+    let mut origins = Origins { of: Vec::new(), files: csv_paths.clone() };
+    list::add_list(ctx, &raw.particles.list, &materials, side, &mut particles, &mut origins)?;
+    for (i, path) in csv_paths.iter().enumerate() {
+        csv_file::read(i, path, &materials, side, &mut particles, &mut origins)?;
+    }
+    for (i, l) in raw.particles.lattice.iter().enumerate() {
+        lattice::add_lattice(ctx, i, l, seed, &materials, side, &mut particles, &mut origins)?;
+    }
+    placement::check_inside(ctx, &domain, &particles, &origins)?;
+    let largest = particles.diameter.iter().copied().chain(fills.iter().map(fill::Fill::max_diameter)).fold(0.0, f64::max);
+    let expected = particles.len() + fills.iter().map(|f| f.count() as usize).sum::<usize>();
+    let mut grid = Grid::new(domain.min, domain.max, largest, expected);
+    warnings.extend(placement::check_overlaps(ctx, &particles, &origins, &mut grid)?);
+    for f in &fills {
+        fill::place(ctx, f, &domain, &mut particles, &mut origins, &mut grid)?;
+    }
+
+    let Some(rayleigh) = smallest_rayleigh(&materials, &particles) else {
+        return Err(ctx
+            .err("particles", "the case has no particles")
+            .hint("add [[particles.list]], [[particles.file]], [[particles.lattice]] or [[particles.fill]] entries"));
+    };
+    let dt = check_dt(ctx, &time, &rayleigh, &materials, &mut warnings)?;
+    let dem = build_dem(ctx, &raw.dem, largest, &materials, &pairs)?;
+    let backend = match raw.fluid.backend {
+        None | Some(RawBackend::None) => FluidBackend::None,
+        Some(RawBackend::Wc) => FluidBackend::Wc,
+        Some(RawBackend::Openfoam) => FluidBackend::OpenFoam,
+    };
+    let mut scene = Scene {
+        name,
+        case_file: ctx.file.to_path_buf(),
+        domain_min: domain.min,
+        domain_max: domain.max,
+        gravity: domain.gravity,
+        materials,
+        pairs,
+        walls: domain.walls,
+        particles,
+        time,
+        dem,
+        fluid: FluidSettings { backend },
+        output: OutputSettings { vtk: raw.output.vtk.unwrap_or(true) },
+        seed,
+        warnings,
+    };
+    let mut more: Vec<String> = mixing_warnings(&scene, &explicit).into_iter().collect();
+    more.extend(contact_warnings(&scene, dt));
+    scene.warnings.extend(more);
+    Ok(scene)
+}
+
+/// `name`, or the case folder's name.
+fn case_name(ctx: &Ctx, name: Option<&str>) -> Res<String> {
+    if let Some(n) = name {
+        if n.trim().is_empty() || n.contains(['/', '\\']) {
+            return Err(ctx
+                .err("name", "the case name must be non-empty and contain no / or \\")
+                .hint("it names the output folder; leave it out to use the case folder's name"));
+        }
+        return Ok(n.to_string());
+    }
+    let abs = std::path::absolute(ctx.file).unwrap_or_else(|_| ctx.file.to_path_buf());
+    let folder = abs.parent().and_then(Path::file_name).or_else(|| abs.file_stem());
+    Ok(folder.map_or_else(|| "case".to_string(), |f| f.to_string_lossy().into_owned()))
+}
+
+/// Pairs that can touch (particle-particle, particle-wall) of two different materials with no
+/// `[[interactions]]` entry.
+fn mixing_warnings(scene: &Scene, explicit: &[bool]) -> Option<String> {
+    let n = scene.materials.len();
+    let mut used = vec![false; n];
+    for &m in &scene.particles.material {
+        used[m as usize] = true;
+    }
+    let mut walls = vec![false; n];
+    for w in &scene.walls {
+        walls[w.material] = true;
+    }
+    let mut names = Vec::new();
+    for a in 0..n {
+        for b in a + 1..n {
+            let touch = (used[a] && used[b]) || (used[a] && walls[b]) || (walls[a] && used[b]);
+            if touch && !explicit[a * n + b] {
+                names.push(format!("{}-{}", scene.materials[a].name, scene.materials[b].name));
+            }
+        }
+    }
+    (!names.is_empty()).then(|| {
+        format!(
+            "no [[interactions]] entry for {}: these pairs use the mixing rule (geometric mean of the two materials' restitution, friction and rolling friction)",
+            names.join(", ")
+        )
+    })
+}
+
+fn contact_warnings(scene: &Scene, dt: f64) -> Vec<String> {
+    let mut out = Vec::new();
+    let (v, why) = impact_speed(scene);
+    let Some(c) = shortest_contact(scene, v) else { return out };
+    let steps = c.duration / dt;
+    if steps < MIN_STEPS_PER_CONTACT {
+        out.push(format!(
+            "the shortest contact ({}) lasts about {} s at the impact speed {} m/s ({why}): only {:.1} steps of Δt = {} s, fewer than {MIN_STEPS_PER_CONTACT}; lower dt (or dt_fraction)",
+            c.pair,
+            num(c.duration),
+            num(v),
+            steps,
+            num(dt)
+        ));
+    }
+    if c.max_overlap_fraction > scene.dem.max_overlap_fraction {
+        out.push(format!(
+            "at the impact speed {} m/s ({why}) the Hertz overlap of {} reaches {:.1} % of d, above dem.max_overlap = {} %: the run may stop; stiffen the material (youngs_modulus) or raise max_overlap",
+            num(v),
+            c.pair,
+            100.0 * c.max_overlap_fraction,
+            100.0 * scene.dem.max_overlap_fraction
+        ));
+    }
+    out
+}

@@ -1,0 +1,130 @@
+//! Numbers derived from a scene: the Rayleigh time that sets Δt, the characteristic impact and
+//! its Hertz contact duration. Shared by validation (warnings) and `cfddem check`.
+
+use super::model::{Material, ParticleSet, Scene, TimeStep};
+use crate::dem::time_step::{effective, effective_modulus, hertz_contact_duration, hertz_max_overlap, rayleigh_time};
+use std::f64::consts::PI;
+
+/// Below this (m/s) an impact speed is treated as this: a resting bed still has contacts of
+/// finite duration, and t_c → ∞ as v → 0.
+pub const MIN_IMPACT_SPEED: f64 = 1e-3;
+
+/// The particle with the smallest Rayleigh time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RayleighMin {
+    pub time: f64,
+    pub particle: usize,
+    pub material: usize,
+    pub diameter: f64,
+}
+
+pub fn smallest_rayleigh(materials: &[Material], particles: &ParticleSet) -> Option<RayleighMin> {
+    let mut best: Option<RayleighMin> = None;
+    for i in 0..particles.len() {
+        let m = particles.material[i] as usize;
+        let Some(mat) = materials.get(m) else { continue };
+        let d = particles.diameter[i];
+        let t = rayleigh_time(0.5 * d, mat.density, mat.youngs_modulus, mat.poisson_ratio);
+        if best.is_none_or(|b| t < b.time) {
+            best = Some(RayleighMin { time: t, particle: i, material: m, diameter: d });
+        }
+    }
+    best
+}
+
+/// Δt for a time-step setting: the fixed value, or fraction × the smallest Rayleigh time
+/// (NaN for `Auto` without particles; a loaded `Scene` always has particles).
+pub fn resolve_dt(dt: TimeStep, rayleigh: Option<&RayleighMin>) -> f64 {
+    match dt {
+        TimeStep::Fixed(dt) => dt,
+        TimeStep::Auto { fraction } => rayleigh.map_or(f64::NAN, |r| fraction * r.time),
+    }
+}
+
+impl Scene {
+    /// The DEM time step Δt in s (computes the smallest Rayleigh time for `dt = "auto"`: O(N),
+    /// call once).
+    pub fn time_step(&self) -> f64 {
+        resolve_dt(self.time.dt, smallest_rayleigh(&self.materials, &self.particles).as_ref())
+    }
+}
+
+/// The characteristic impact speed v_c = max(largest initial speed, √(2|g|H), 1e-3 m/s), H the
+/// height of the domain along g; and which of the three it is.
+pub fn impact_speed(scene: &Scene) -> (f64, &'static str) {
+    let vmax = scene.particles.velocity.iter().map(|v| v.norm()).fold(0.0, f64::max);
+    let g = scene.gravity.norm();
+    let height = if g > 0.0 {
+        (scene.domain_max - scene.domain_min).dot(&scene.gravity.map(f64::abs)) / g
+    } else {
+        0.0
+    };
+    let fall = (2.0 * g * height).sqrt();
+    if vmax >= fall && vmax >= MIN_IMPACT_SPEED {
+        (vmax, "largest initial particle speed")
+    } else if fall >= MIN_IMPACT_SPEED {
+        (fall, "free fall over the domain height, sqrt(2|g|H)")
+    } else {
+        (MIN_IMPACT_SPEED, "floor of 1e-3 m/s")
+    }
+}
+
+/// The shortest elastic Hertz contact among the kinds of contact the scene can have.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ContactEstimate {
+    pub duration: f64,
+    /// δ_max / d of the smaller sphere in that contact.
+    pub max_overlap_fraction: f64,
+    /// e.g. "glass d = 1 mm on glass d = 1 mm" or "glass d = 1 mm on wall steel".
+    pub pair: String,
+}
+
+/// Over every pair of particle materials (each at its smallest diameter, the shortest contact)
+/// and every particle material against every wall material.
+pub fn shortest_contact(scene: &Scene, v: f64) -> Option<ContactEstimate> {
+    let n = scene.materials.len();
+    let mut smallest = vec![f64::INFINITY; n];
+    for (&m, &d) in scene.particles.material.iter().zip(&scene.particles.diameter) {
+        if let Some(s) = smallest.get_mut(m as usize) {
+            *s = s.min(d);
+        }
+    }
+    let present: Vec<usize> = (0..n).filter(|&m| smallest[m].is_finite()).collect();
+    let mass = |m: usize| scene.materials[m].density * PI * smallest[m].powi(3) / 6.0;
+    let mut best: Option<ContactEstimate> = None;
+    let mut consider = |m_eff: f64, r_eff: f64, e_eff: f64, d_small: f64, pair: String| {
+        let t = hertz_contact_duration(m_eff, r_eff, e_eff, v);
+        if t.is_finite() && best.as_ref().is_none_or(|b| t < b.duration) {
+            let overlap = hertz_max_overlap(m_eff, r_eff, e_eff, v) / d_small;
+            best = Some(ContactEstimate { duration: t, max_overlap_fraction: overlap, pair });
+        }
+    };
+    let label = |m: usize| format!("{} d = {} m", scene.materials[m].name, super::checks::num(smallest[m]));
+    for (ai, &a) in present.iter().enumerate() {
+        let ma = &scene.materials[a];
+        for &b in &present[ai..] {
+            let mb = &scene.materials[b];
+            consider(
+                effective(mass(a), mass(b)),
+                effective(0.5 * smallest[a], 0.5 * smallest[b]),
+                effective_modulus(ma.youngs_modulus, ma.poisson_ratio, mb.youngs_modulus, mb.poisson_ratio),
+                smallest[a].min(smallest[b]),
+                format!("{} on {}", label(a), label(b)),
+            );
+        }
+        let mut wall_materials: Vec<usize> = scene.walls.iter().map(|w| w.material).collect();
+        wall_materials.sort_unstable();
+        wall_materials.dedup();
+        for w in wall_materials {
+            let Some(mw) = scene.materials.get(w) else { continue };
+            consider(
+                mass(a),
+                0.5 * smallest[a],
+                effective_modulus(ma.youngs_modulus, ma.poisson_ratio, mw.youngs_modulus, mw.poisson_ratio),
+                smallest[a],
+                format!("{} on wall material {}", label(a), mw.name),
+            );
+        }
+    }
+    best
+}

@@ -1,0 +1,67 @@
+//! `[[particles.lattice]]`: a simple-cubic block of equal spheres.
+//!
+//! Sites are generated x fastest, then y, then z; site (i, j, k) is at
+//! `origin + (i·ax, j·ay, k·az)`. `random_velocity` adds a seeded uniform ±value per component.
+
+use super::checks::{diameter, non_negative, opt_vec3, positive, vec3, Res};
+use super::ctx::Ctx;
+use super::materials::material_index;
+use super::model::{Material, ParticleSet, Vec3};
+use super::origin::{Origin, Origins};
+use super::raw::RawLattice;
+use super::seeds;
+
+pub fn add_lattice(
+    ctx: &Ctx,
+    entry: usize,
+    raw: &RawLattice,
+    global_seed: u64,
+    materials: &[Material],
+    smallest_side: f64,
+    out: &mut ParticleSet,
+    origins: &mut Origins,
+) -> Res<()> {
+    let k = |field: &str| format!("particles.lattice[{entry}].{field}");
+    let m = material_index(ctx, materials, &k("material"), &raw.material)?;
+    let d = diameter(ctx, &k("diameter"), raw.diameter, smallest_side)?;
+    let origin = vec3(ctx, &k("origin"), raw.origin)?;
+    let mut a = Vec3::zeros();
+    for axis in 0..3 {
+        // One number is written as `spacing = x`; name the component only when it was a list.
+        let key = match ctx.loc.value_text(&k(&format!("spacing[{axis}]"))) {
+            Some(_) => k(&format!("spacing[{axis}]")),
+            None => k("spacing"),
+        };
+        a[axis] = positive(ctx, &key, raw.spacing.0[axis], "the distance between neighbouring site centres in m, usually a little more than the diameter")?;
+    }
+    for (axis, &n) in raw.count.iter().enumerate() {
+        if n == 0 {
+            return Err(ctx
+                .err(&k(&format!("count[{axis}]")), "must be at least 1")
+                .hint("count = [nx, ny, nz] sites along x, y, z"));
+        }
+    }
+    let v0 = opt_vec3(ctx, &k("velocity"), raw.velocity)?;
+    let rv = match raw.random_velocity {
+        Some(x) => non_negative(ctx, &k("random_velocity"), x, "the half-width of the uniform random velocity in m/s")?,
+        None => 0.0,
+    };
+    let mut rng = seeds::rng(seeds::derive(global_seed, seeds::LATTICE_STREAM, entry));
+    let [nx, ny, nz] = raw.count;
+    for kz in 0..nz {
+        for jy in 0..ny {
+            for ix in 0..nx {
+                let x = origin + Vec3::new(ix as f64 * a.x, jy as f64 * a.y, kz as f64 * a.z);
+                let v = if rv > 0.0 {
+                    let r = Vec3::new(seeds::signed_unit(&mut rng), seeds::signed_unit(&mut rng), seeds::signed_unit(&mut rng));
+                    v0 + r * rv
+                } else {
+                    v0
+                };
+                out.push(x, v, Vec3::zeros(), d, m as u16);
+                origins.of.push(Origin::Lattice { entry, site: [ix, jy, kz] });
+            }
+        }
+    }
+    Ok(())
+}
