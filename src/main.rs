@@ -7,7 +7,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "cfddem", version, about = "CFD-DEM co-simulation of particle-laden liquid flows")]
+#[command(
+    name = "cfddem",
+    version,
+    about = "CFD-DEM co-simulation of particle-laden liquid flows"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -90,7 +94,14 @@ enum BenchCommand {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
-        Command::Run { case, out, threads, fluid, no_vtk, quiet } => {
+        Command::Run {
+            case,
+            out,
+            threads,
+            fluid,
+            no_vtk,
+            quiet,
+        } => {
             let scene = match scene::load(&case) {
                 Ok(s) => s,
                 Err(e) => return fail(&e.to_string(), 2),
@@ -99,15 +110,28 @@ fn main() -> ExitCode {
                 eprintln!("warning: {w}");
             }
             let out_dir = out.unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
-            let opts = RunOptions { out_dir: out_dir.clone(), threads, fluid: fluid.map(Into::into), progress: !quiet, vtk: !no_vtk };
+            let opts = RunOptions {
+                out_dir: out_dir.clone(),
+                threads,
+                fluid: fluid.map(Into::into),
+                progress: !quiet,
+                vtk: !no_vtk,
+            };
             match run(&scene, &opts) {
                 Ok(s) => {
                     println!(
                         "{}: {} particles, {:.4} s simulated in {} DEM steps, {:.1} s wall ({:.3e} particle-steps/s, {} threads)",
                         s.case, s.particles, s.simulated_seconds, s.dem_steps, s.wall_seconds, s.particle_steps_per_second, s.threads
                     );
-                    println!("  largest overlap {:.3} % of d, final kinetic energy {:.3e} J", 100.0 * s.max_overlap_over_d, s.final_kinetic_energy);
-                    println!("  output in {} (summary.json, series.csv, particles.pvd)", out_dir.display());
+                    println!(
+                        "  largest overlap {:.3} % of d, final kinetic energy {:.3e} J",
+                        100.0 * s.max_overlap_over_d,
+                        s.final_kinetic_energy
+                    );
+                    println!(
+                        "  output in {} (summary.json, series.csv, particles.pvd)",
+                        out_dir.display()
+                    );
                     ExitCode::SUCCESS
                 }
                 Err(e) => fail(&e.to_string(), e.exit_code() as u8),
@@ -117,7 +141,10 @@ fn main() -> ExitCode {
             Ok(s) => {
                 let report = scene::check::report(&s);
                 if json {
-                    println!("{}", serde_json::to_string_pretty(&report).expect("report serialises"));
+                    println!(
+                        "{}",
+                        serde_json::to_string_pretty(&report).expect("report serialises")
+                    );
                 } else {
                     print!("{report}");
                 }
@@ -126,7 +153,13 @@ fn main() -> ExitCode {
             Err(e) => fail(&e.to_string(), 2),
         },
         Command::Bench { what } => match what {
-            BenchCommand::Dem { particles, threads, settle_steps, steps, liggghts } => {
+            BenchCommand::Dem {
+                particles,
+                threads,
+                settle_steps,
+                steps,
+                liggghts,
+            } => {
                 let steps = steps.unwrap_or(if particles >= 100_000 { 1_000 } else { 5_000 });
                 match cfddem::bench::dem::run(particles, &threads, settle_steps, steps, liggghts) {
                     Ok(()) => ExitCode::SUCCESS,

@@ -12,7 +12,16 @@ fn elastic_frictionless_gas_conserves_energy() {
     // contact at 0.5 m/s). Total energy (kinetic + Hertz elastic) drifts < 0.1 %.
     let (p, hi) = lattice([10, 10, 10], 2.0e-3, 1.0e-3, 0.5, 7, 0);
     let law = soft_glass(1.0, 0.0);
-    let mut w = DemWorld::new(p, box_walls(hi), ContactTable::uniform(law), Vec3::zeros(), 1.0e-6, Vec3::zeros(), hi, 2.0e-4);
+    let mut w = DemWorld::new(
+        p,
+        box_walls(hi),
+        ContactTable::uniform(law),
+        Vec3::zeros(),
+        1.0e-6,
+        Vec3::zeros(),
+        hi,
+        2.0e-4,
+    );
     w.max_overlap_fraction = 0.5;
     let e0 = diagnostics(&w).total_energy();
     let mut worst: f64 = 0.0;
@@ -25,7 +34,10 @@ fn elastic_frictionless_gas_conserves_energy() {
             worst = worst.max((d.total_energy() - e0).abs() / e0);
         }
     }
-    assert!(collisions > 100, "the gas must collide: {collisions} contacts sampled");
+    assert!(
+        collisions > 100,
+        "the gas must collide: {collisions} contacts sampled"
+    );
     assert!(worst < 1.0e-3, "energy drift {worst:e}");
     w.check_faults().unwrap();
 }
@@ -38,9 +50,20 @@ fn isolated_cloud_conserves_linear_momentum() {
     let (p, hi) = lattice([8, 8, 8], 1.05e-3, 1.0e-3, 0.3, 11, 0);
     let mut law = soft_glass(0.5, 0.5);
     law.rolling_friction = 0.1;
-    let mut w = DemWorld::new(p, vec![], ContactTable::uniform(law), Vec3::zeros(), 1.0e-5, Vec3::repeat(-0.05), hi + Vec3::repeat(0.05), 2.0e-4);
+    let mut w = DemWorld::new(
+        p,
+        vec![],
+        ContactTable::uniform(law),
+        Vec3::zeros(),
+        1.0e-5,
+        Vec3::repeat(-0.05),
+        hi + Vec3::repeat(0.05),
+        2.0e-4,
+    );
     let d0 = diagnostics(&w);
-    let scale: f64 = (0..w.particles.len()).map(|i| w.particles.mass[i] * w.particles.velocity[i].norm()).sum();
+    let scale: f64 = (0..w.particles.len())
+        .map(|i| w.particles.mass[i] * w.particles.velocity[i].norm())
+        .sum();
     let mut contacts = 0;
     for _ in 0..5000 {
         w.step();
@@ -48,10 +71,16 @@ fn isolated_cloud_conserves_linear_momentum() {
     }
     let d1 = diagnostics(&w);
     assert!(contacts > 50, "the cloud must collide: {contacts}");
-    assert!(d1.kinetic_translational < d0.kinetic_translational, "damping must dissipate");
+    assert!(
+        d1.kinetic_translational < d0.kinetic_translational,
+        "damping must dissipate"
+    );
     for k in 0..3 {
         let dp = (d1.momentum[k] - d0.momentum[k]).abs();
-        assert!(dp < 1e-12 * scale, "momentum component {k} changed by {dp:e} (scale {scale:e})");
+        assert!(
+            dp < 1e-12 * scale,
+            "momentum component {k} changed by {dp:e} (scale {scale:e})"
+        );
     }
 }
 
@@ -61,9 +90,21 @@ fn dense_bed(threads: usize, steps: usize) -> DemWorld {
     let (p, hi) = lattice([20, 20, 10], 1.05e-3, 1.0e-3, 0.2, 3, 5);
     let mut law = soft_glass(0.5, 0.5);
     law.rolling_friction = 0.05;
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
     pool.install(|| {
-        let mut w = DemWorld::new(p, box_walls(hi), ContactTable::uniform(law), Vec3::new(0.0, 0.0, -9.81), 1.0e-5, Vec3::zeros(), hi, 2.0e-4);
+        let mut w = DemWorld::new(
+            p,
+            box_walls(hi),
+            ContactTable::uniform(law),
+            Vec3::new(0.0, 0.0, -9.81),
+            1.0e-5,
+            Vec3::zeros(),
+            hi,
+            2.0e-4,
+        );
         for _ in 0..steps {
             w.step();
         }
@@ -75,13 +116,31 @@ fn dense_bed(threads: usize, steps: usize) -> DemWorld {
 fn one_and_two_threads_give_identical_bits() {
     let a = dense_bed(1, 10_000);
     let b = dense_bed(2, 10_000);
-    assert!(a.pair_results.iter().filter(|r| r.overlap > 0.0).count() > 4000, "must be dense");
+    assert!(
+        a.pair_results.iter().filter(|r| r.overlap > 0.0).count() > 4000,
+        "must be dense"
+    );
     assert!(a.neighbours.builds > 1, "the list must have been rebuilt");
     let bits = |w: &DemWorld| -> Vec<u64> {
         let p = &w.particles;
-        (0..p.len()).flat_map(|i| p.position[i].iter().chain(p.velocity[i].iter()).chain(p.spin[i].iter()).map(|x| x.to_bits()).collect::<Vec<_>>()).collect()
+        (0..p.len())
+            .flat_map(|i| {
+                p.position[i]
+                    .iter()
+                    .chain(p.velocity[i].iter())
+                    .chain(p.spin[i].iter())
+                    .map(|x| x.to_bits())
+                    .collect::<Vec<_>>()
+            })
+            .collect()
     };
     assert!(bits(&a) == bits(&b), "1 and 2 threads differ");
-    let hist = |w: &DemWorld| -> Vec<u64> { w.neighbours.history.iter().flat_map(|h| h.iter().map(|x| x.to_bits()).collect::<Vec<_>>()).collect() };
+    let hist = |w: &DemWorld| -> Vec<u64> {
+        w.neighbours
+            .history
+            .iter()
+            .flat_map(|h| h.iter().map(|x| x.to_bits()).collect::<Vec<_>>())
+            .collect()
+    };
     assert!(hist(&a) == hist(&b), "contact history differs");
 }

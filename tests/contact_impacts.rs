@@ -31,31 +31,84 @@ fn hertz_overlap(m: f64, r: f64, e: f64, v: f64) -> f64 {
 /// `steps_per_contact` steps of the undamped Hertz contact time.
 fn wall_impact(law: cfddem::dem::ContactLaw, vn: f64, vt: f64, steps_per_contact: f64) -> Impact {
     let mut p = Particles::default();
-    p.push(Vec3::new(0.0, 0.0, R * 1.000001), Vec3::new(vt, 0.0, -vn), Vec3::zeros(), R, Glass::RHO, 0);
+    p.push(
+        Vec3::new(0.0, 0.0, R * 1.000001),
+        Vec3::new(vt, 0.0, -vn),
+        Vec3::zeros(),
+        R,
+        Glass::RHO,
+        0,
+    );
     let m = p.mass[0];
     let tc = hertz_duration(m, R, law.e_star, vn);
     let dt = tc / steps_per_contact;
-    let wall = PlaneWall { point: Vec3::zeros(), normal: Vec3::new(0.0, 0.0, 1.0), material: 0 };
-    let mut w = world(p, vec![wall], law, dt, Vec3::repeat(-1.0), Vec3::repeat(1.0));
-    run_impact(&mut w, vn, |w| (w.particles.velocity[0], w.particles.spin[0].y, R - w.particles.position[0].z))
+    let wall = PlaneWall {
+        point: Vec3::zeros(),
+        normal: Vec3::new(0.0, 0.0, 1.0),
+        material: 0,
+    };
+    let mut w = world(
+        p,
+        vec![wall],
+        law,
+        dt,
+        Vec3::repeat(-1.0),
+        Vec3::repeat(1.0),
+    );
+    run_impact(&mut w, vn, |w| {
+        (
+            w.particles.velocity[0],
+            w.particles.spin[0].y,
+            R - w.particles.position[0].z,
+        )
+    })
 }
 
 /// Two equal spheres approach along z at relative speed `vn`.
 fn pair_impact(law: cfddem::dem::ContactLaw, vn: f64, steps_per_contact: f64) -> Impact {
     let mut p = Particles::default();
-    p.push(Vec3::new(0.0, 0.0, -R * 1.000001), Vec3::new(0.0, 0.0, 0.5 * vn), Vec3::zeros(), R, Glass::RHO, 0);
-    p.push(Vec3::new(0.0, 0.0, R * 1.000001), Vec3::new(0.0, 0.0, -0.5 * vn), Vec3::zeros(), R, Glass::RHO, 0);
+    p.push(
+        Vec3::new(0.0, 0.0, -R * 1.000001),
+        Vec3::new(0.0, 0.0, 0.5 * vn),
+        Vec3::zeros(),
+        R,
+        Glass::RHO,
+        0,
+    );
+    p.push(
+        Vec3::new(0.0, 0.0, R * 1.000001),
+        Vec3::new(0.0, 0.0, -0.5 * vn),
+        Vec3::zeros(),
+        R,
+        Glass::RHO,
+        0,
+    );
     let m_eff = 0.5 * p.mass[0];
     let tc = hertz_duration(m_eff, 0.5 * R, law.e_star, vn);
-    let mut w = world(p, vec![], law, tc / steps_per_contact, Vec3::repeat(-1.0), Vec3::repeat(1.0));
+    let mut w = world(
+        p,
+        vec![],
+        law,
+        tc / steps_per_contact,
+        Vec3::repeat(-1.0),
+        Vec3::repeat(1.0),
+    );
     // Report the second sphere (moving in −z, as the wall case) so the formulas read the same.
     run_impact(&mut w, vn, |w| {
         let rel = w.particles.velocity[1] - w.particles.velocity[0];
-        (rel, 0.0, 2.0 * R - (w.particles.position[1].z - w.particles.position[0].z))
+        (
+            rel,
+            0.0,
+            2.0 * R - (w.particles.position[1].z - w.particles.position[0].z),
+        )
     })
 }
 
-fn run_impact<F: Fn(&cfddem::dem::DemWorld) -> (Vec3, f64, f64)>(w: &mut cfddem::dem::DemWorld, vn: f64, probe: F) -> Impact {
+fn run_impact<F: Fn(&cfddem::dem::DemWorld) -> (Vec3, f64, f64)>(
+    w: &mut cfddem::dem::DemWorld,
+    vn: f64,
+    probe: F,
+) -> Impact {
     let m0 = w.particles.mass[0];
     let v0 = w.particles.velocity[0];
     let mut started: Option<f64> = None;
@@ -65,7 +118,10 @@ fn run_impact<F: Fn(&cfddem::dem::DemWorld) -> (Vec3, f64, f64)>(w: &mut cfddem:
         let t_before = w.time;
         w.step();
         let (_, _, overlap) = probe(w);
-        let in_contact = w.pair_results.iter().any(|r| r.overlap > 0.0) || w.walls.iter().any(|wall| wall.overlap(&w.particles.position[0], w.particles.radius[0]) > 0.0);
+        let in_contact = w.pair_results.iter().any(|r| r.overlap > 0.0)
+            || w.walls
+                .iter()
+                .any(|wall| wall.overlap(&w.particles.position[0], w.particles.radius[0]) > 0.0);
         max_overlap = max_overlap.max(overlap);
         if in_contact && started.is_none() {
             // Contact began inside this step; interpolate its start from the gap.
@@ -99,9 +155,23 @@ fn elastic_sphere_wall_duration_and_overlap_match_hertz() {
         let m = Glass::RHO * 4.0 / 3.0 * std::f64::consts::PI * R.powi(3);
         let tc = hertz_duration(m, R, es, v);
         let dmax = hertz_overlap(m, R, es, v);
-        assert!(rel_err(imp.duration, tc) < 0.01, "v={v}: duration {} vs Hertz {}", imp.duration, tc);
-        assert!(rel_err(imp.max_overlap, dmax) < 0.01, "v={v}: overlap {} vs Hertz {}", imp.max_overlap, dmax);
-        assert!(rel_err(imp.ratio, 1.0) < 1e-3, "elastic rebound ratio {}", imp.ratio);
+        assert!(
+            rel_err(imp.duration, tc) < 0.01,
+            "v={v}: duration {} vs Hertz {}",
+            imp.duration,
+            tc
+        );
+        assert!(
+            rel_err(imp.max_overlap, dmax) < 0.01,
+            "v={v}: overlap {} vs Hertz {}",
+            imp.max_overlap,
+            dmax
+        );
+        assert!(
+            rel_err(imp.ratio, 1.0) < 1e-3,
+            "elastic rebound ratio {}",
+            imp.ratio
+        );
     }
 }
 
@@ -113,8 +183,18 @@ fn elastic_sphere_sphere_duration_and_overlap_match_hertz() {
         let m = Glass::RHO * 4.0 / 3.0 * std::f64::consts::PI * R.powi(3);
         let tc = hertz_duration(0.5 * m, 0.5 * R, es, v);
         let dmax = hertz_overlap(0.5 * m, 0.5 * R, es, v);
-        assert!(rel_err(imp.duration, tc) < 0.01, "v={v}: duration {} vs Hertz {}", imp.duration, tc);
-        assert!(rel_err(imp.max_overlap, dmax) < 0.01, "v={v}: overlap {} vs Hertz {}", imp.max_overlap, dmax);
+        assert!(
+            rel_err(imp.duration, tc) < 0.01,
+            "v={v}: duration {} vs Hertz {}",
+            imp.duration,
+            tc
+        );
+        assert!(
+            rel_err(imp.max_overlap, dmax) < 0.01,
+            "v={v}: overlap {} vs Hertz {}",
+            imp.max_overlap,
+            dmax
+        );
     }
 }
 
@@ -126,12 +206,28 @@ fn damped_rebound_ratio_equals_restitution() {
     // small difference of large impulses, so e = 0.01 needs 400 steps per contact for 1 %.
     let (es, gs) = rigid_wall_moduli(Glass::E, Glass::NU);
     let (ps, pg) = same_material_moduli(Glass::E, Glass::NU);
-    for &(e, steps) in &[(0.01, 400.0), (0.1, 200.0), (0.3, 200.0), (0.5, 200.0), (0.7, 200.0), (0.9, 200.0), (0.95, 200.0)] {
+    for &(e, steps) in &[
+        (0.01, 400.0),
+        (0.1, 200.0),
+        (0.3, 200.0),
+        (0.5, 200.0),
+        (0.7, 200.0),
+        (0.9, 200.0),
+        (0.95, 200.0),
+    ] {
         for &v in &[0.01, 0.1, 1.0] {
             let wall = wall_impact(law(es, gs, e, 0.0, DampingModel::Exact), v, 0.0, steps);
-            assert!(rel_err(wall.ratio, e) < 0.01, "wall e={e} v={v}: rebound {}", wall.ratio);
+            assert!(
+                rel_err(wall.ratio, e) < 0.01,
+                "wall e={e} v={v}: rebound {}",
+                wall.ratio
+            );
             let pair = pair_impact(law(ps, pg, e, 0.0, DampingModel::Exact), v, steps);
-            assert!(rel_err(pair.ratio, e) < 0.01, "pair e={e} v={v}: rebound {}", pair.ratio);
+            assert!(
+                rel_err(pair.ratio, e) < 0.01,
+                "pair e={e} v={v}: rebound {}",
+                pair.ratio
+            );
         }
     }
 }
@@ -155,7 +251,13 @@ fn explore_resolution() {
         for &n in &[25.0, 50.0, 100.0, 200.0, 400.0, 1000.0] {
             let a = wall_impact(law(es, gs, e, 0.0, DampingModel::Exact), 0.1, 0.0, n);
             let b = wall_impact(law(es, gs, e, 0.0, DampingModel::Liggghts), 0.1, 0.0, n);
-            println!("e={e} N={n}: exact {:.5} ({:+.2}%) liggghts {:.5} ({:+.2}%)", a.ratio, 100.0*(a.ratio/e-1.0), b.ratio, 100.0*(b.ratio/e-1.0));
+            println!(
+                "e={e} N={n}: exact {:.5} ({:+.2}%) liggghts {:.5} ({:+.2}%)",
+                a.ratio,
+                100.0 * (a.ratio / e - 1.0),
+                b.ratio,
+                100.0 * (b.ratio / e - 1.0)
+            );
         }
     }
 }
@@ -170,11 +272,19 @@ fn gross_sliding_tangential_impulse_is_mu_times_normal_impulse() {
         let vt = 10.0 * 3.5 * mu * (1.0 + e) * vn;
         let imp = wall_impact(law(es, gs, e, mu, DampingModel::Exact), vn, vt, 400.0);
         let ratio = imp.impulse_t.abs() / imp.impulse_n.abs();
-        assert!(rel_err(ratio, mu) < 0.01, "mu={mu} e={e}: J_t/J_n = {ratio}");
+        assert!(
+            rel_err(ratio, mu) < 0.01,
+            "mu={mu} e={e}: J_t/J_n = {ratio}"
+        );
         // Sliding friction spins the sphere up: ω = r J_t / I, a consistency check on the torque.
         let m = Glass::RHO * 4.0 / 3.0 * std::f64::consts::PI * R.powi(3);
         let spin = R * imp.impulse_t.abs() / (0.4 * m * R * R);
-        assert!(rel_err(imp.spin_y, spin) < 1e-6, "spin {} vs {}", imp.spin_y, spin);
+        assert!(
+            rel_err(imp.spin_y, spin) < 1e-6,
+            "spin {} vs {}",
+            imp.spin_y,
+            spin
+        );
     }
 }
 
@@ -185,7 +295,15 @@ fn gross_sliding_tangential_impulse_is_mu_times_normal_impulse() {
 /// a 4-variable RK4 at 200,000 steps per contact, independent of the DEM pipeline. Returns the
 /// rebound tangential velocity of the contact point over the incoming one, and the fraction of
 /// the contact time spent sliding.
-fn mindlin_reference(e_star: f64, g_star: f64, m: f64, r: f64, vn: f64, vt: f64, mu: f64) -> (f64, f64) {
+fn mindlin_reference(
+    e_star: f64,
+    g_star: f64,
+    m: f64,
+    r: f64,
+    vn: f64,
+    vt: f64,
+    mu: f64,
+) -> (f64, f64) {
     let m_t = 2.0 * m / 7.0;
     let tc = hertz_duration(m, r, e_star, vn);
     let h = tc / 200_000.0;
@@ -195,14 +313,20 @@ fn mindlin_reference(e_star: f64, g_star: f64, m: f64, r: f64, vn: f64, vt: f64,
             return (0.0, 0.0);
         }
         let sq = (r * d).sqrt();
-        (-(4.0 / 3.0) * e_star * sq * d / m, -8.0 * g_star * sq * x / m_t)
+        (
+            -(4.0 / 3.0) * e_star * sq * d / m,
+            -8.0 * g_star * sq * x / m_t,
+        )
     };
     let (mut d, mut dv, mut x, mut u) = (0.0, vn, 0.0, vt);
     let (mut steps, mut sliding) = (0u64, 0u64);
     loop {
         let (a1, b1) = acc(d, x);
         let (a2, b2) = acc(d + 0.5 * h * dv, x + 0.5 * h * u);
-        let (a3, b3) = acc(d + 0.5 * h * (dv + 0.5 * h * a1), x + 0.5 * h * (u + 0.5 * h * b1));
+        let (a3, b3) = acc(
+            d + 0.5 * h * (dv + 0.5 * h * a1),
+            x + 0.5 * h * (u + 0.5 * h * b1),
+        );
         let (a4, b4) = acc(d + h * (dv + 0.5 * h * a2), x + h * (u + 0.5 * h * b2));
         let nd = d + h * dv + h * h / 6.0 * (a1 + a2 + a3);
         let nx = x + h * u + h * h / 6.0 * (b1 + b2 + b3);
@@ -233,9 +357,19 @@ fn sticking_impact_when_tangential_follows_normal_reverses_contact_velocity() {
     let (vn, vt) = (0.1, 0.05); // tan θ = 0.5 ≤ 7μ/2: sticks throughout
     let imp = wall_impact(law, vn, vt, 1000.0);
     let spin = 10.0 * vt / (7.0 * R);
-    assert!(rel_err(imp.spin_y, spin) < 0.01, "spin {} vs Mindlin {}", imp.spin_y, spin);
+    assert!(
+        rel_err(imp.spin_y, spin) < 0.01,
+        "spin {} vs Mindlin {}",
+        imp.spin_y,
+        spin
+    );
     let u_out = imp.vx_out - R * imp.spin_y;
-    assert!(rel_err(u_out, -vt) < 0.01, "contact-point velocity {} vs {}", u_out, -vt);
+    assert!(
+        rel_err(u_out, -vt) < 0.01,
+        "contact-point velocity {} vs {}",
+        u_out,
+        -vt
+    );
 }
 
 #[test]
@@ -252,14 +386,27 @@ fn sticking_impact_at_small_incidence_follows_mindlin() {
     let vn = 0.1;
     let vt = 0.2 * mu * vn;
     let (u_ratio, slide_fraction) = mindlin_reference(es, gs, m, R, vn, vt, mu);
-    assert!(slide_fraction < 0.5, "reference should mostly stick, slid {slide_fraction}");
+    assert!(
+        slide_fraction < 0.5,
+        "reference should mostly stick, slid {slide_fraction}"
+    );
     let imp = wall_impact(law(es, gs, 1.0, mu, DampingModel::Exact), vn, vt, 1000.0);
     let j_t = 2.0 * m / 7.0 * (vt - u_ratio * vt);
     let spin = R * j_t / (0.4 * m * R * R);
     let scale = 10.0 * vt / (7.0 * R);
-    assert!((imp.spin_y - spin).abs() < 0.01 * scale, "spin {} vs Mindlin {}", imp.spin_y, spin);
+    assert!(
+        (imp.spin_y - spin).abs() < 0.01 * scale,
+        "spin {} vs Mindlin {}",
+        imp.spin_y,
+        spin
+    );
     let u_out = imp.vx_out - R * imp.spin_y;
-    assert!(rel_err(u_out, u_ratio * vt) < 0.01, "contact-point velocity {} vs {}", u_out, u_ratio * vt);
+    assert!(
+        rel_err(u_out, u_ratio * vt) < 0.01,
+        "contact-point velocity {} vs {}",
+        u_out,
+        u_ratio * vt
+    );
     // Sticking, not sliding: the impulse ratio stays below μ.
     assert!(imp.impulse_t.abs() < mu * imp.impulse_n.abs());
 }

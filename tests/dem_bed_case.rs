@@ -3,14 +3,32 @@
 
 #[test]
 fn shipped_dem_bed_case_is_the_benchmark_case() {
-    let shipped = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/openfoam-case/dem-bed/case.toml")).unwrap();
+    let shipped = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/openfoam-case/dem-bed/case.toml"
+    ))
+    .unwrap();
     let generated = cfddem::bench::dem::case_text([20, 20, 25], 25_000);
     if std::env::var_os("CFDDEM_WRITE_CASES").is_some() {
-        std::fs::write(concat!(env!("CARGO_MANIFEST_DIR"), "/openfoam-case/dem-bed/case.toml"), &generated).unwrap();
+        std::fs::write(
+            concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/openfoam-case/dem-bed/case.toml"
+            ),
+            &generated,
+        )
+        .unwrap();
         return;
     }
-    assert_eq!(shipped, generated, "regenerate with CFDDEM_WRITE_CASES=1 cargo test --test dem_bed_case");
-    let scene = cfddem::scene::load(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/openfoam-case/dem-bed"))).unwrap();
+    assert_eq!(
+        shipped, generated,
+        "regenerate with CFDDEM_WRITE_CASES=1 cargo test --test dem_bed_case"
+    );
+    let scene = cfddem::scene::load(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/openfoam-case/dem-bed"
+    )))
+    .unwrap();
     assert_eq!(scene.particles.len(), 10_000);
     assert_eq!(scene.time_step(), 1.0e-5);
 }

@@ -96,16 +96,26 @@ pub struct DemBenchResult {
     pub contacts: usize,
 }
 
-pub fn measure(n: [usize; 3], threads: usize, settle: u64, steps: u64) -> Result<DemBenchResult, String> {
+pub fn measure(
+    n: [usize; 3],
+    threads: usize,
+    settle: u64,
+    steps: u64,
+) -> Result<DemBenchResult, String> {
     let text = case_text(n, settle + steps);
-    let scene = scene::load_str(&text, Path::new("dem-bed/case.toml")).map_err(|e| e.to_string())?;
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| e.to_string())?;
+    let scene =
+        scene::load_str(&text, Path::new("dem-bed/case.toml")).map_err(|e| e.to_string())?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| e.to_string())?;
     pool.install(|| {
         let mut world = world_from_scene(&scene, scene.time_step());
         for _ in 0..settle {
             world.step();
         }
         world.check_faults().map_err(|e| e.to_string())?;
+        world.phase_times = Default::default();
         let t0 = Instant::now();
         for _ in 0..steps {
             world.step();
@@ -114,6 +124,15 @@ pub fn measure(n: [usize; 3], threads: usize, settle: u64, steps: u64) -> Result
         world.check_faults().map_err(|e| e.to_string())?;
         let contacts = world.pair_results.iter().filter(|r| r.overlap > 0.0).count();
         let np = world.particles.len();
+        let pt = world.phase_times;
+        eprintln!(
+            "  split: pairs {:.0} %, sums+walls {:.0} %, neighbour check/build {:.0} % ({} builds), integration {:.0} %",
+            100.0 * pt.pairs / seconds,
+            100.0 * pt.sums / seconds,
+            100.0 * pt.neighbours / seconds,
+            world.neighbours.builds,
+            100.0 * pt.integrate / seconds
+        );
         Ok(DemBenchResult { particles: np, threads, steps, seconds, particle_steps_per_second: np as f64 * steps as f64 / seconds, contacts })
     })
 }
@@ -130,12 +149,24 @@ pub fn liggghts(n: [usize; 3], ranks: usize, settle: u64, steps: u64) -> Result<
         .args([settle.to_string(), steps.to_string(), ranks.to_string()])
         .stderr(std::process::Stdio::inherit())
         .output()
-        .map_err(|e| format!("cannot start the LIGGGHTS peer script {}: {e}", peer_script().display()))?;
+        .map_err(|e| {
+            format!(
+                "cannot start the LIGGGHTS peer script {}: {e}",
+                peer_script().display()
+            )
+        })?;
     let text = String::from_utf8_lossy(&out.stdout);
     if !out.status.success() {
-        return Err(format!("the LIGGGHTS peer script failed ({}): {text}", out.status));
+        return Err(format!(
+            "the LIGGGHTS peer script failed ({}): {text}",
+            out.status
+        ));
     }
-    let line = text.lines().rev().find(|l| l.starts_with("LIGGGHTS ")).ok_or("the LIGGGHTS peer script printed no result line")?;
+    let line = text
+        .lines()
+        .rev()
+        .find(|l| l.starts_with("LIGGGHTS "))
+        .ok_or("the LIGGGHTS peer script printed no result line")?;
     println!("{line}");
     line.split_whitespace()
         .find_map(|f| f.strip_prefix("particle_steps_per_second="))
@@ -143,11 +174,21 @@ pub fn liggghts(n: [usize; 3], ranks: usize, settle: u64, steps: u64) -> Result<
         .ok_or_else(|| format!("cannot read particle_steps_per_second from: {line}"))
 }
 
-pub fn run(particles: usize, threads: &[usize], settle: u64, steps: u64, with_liggghts: bool) -> Result<(), String> {
+pub fn run(
+    particles: usize,
+    threads: &[usize],
+    settle: u64,
+    steps: u64,
+    with_liggghts: bool,
+) -> Result<(), String> {
     let n = lattice_for(particles);
     let cpu = std::fs::read_to_string("/proc/cpuinfo")
         .ok()
-        .and_then(|s| s.lines().find(|l| l.starts_with("model name")).map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string()))
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
+        })
         .unwrap_or_else(|| "unknown CPU".into());
     println!("cfddem bench dem: {} x {} x {} = {} particles, settle {settle} steps, time {steps} steps; {cpu}", n[0], n[1], n[2], n[0] * n[1] * n[2]);
     for &t in threads {
@@ -158,7 +199,10 @@ pub fn run(particles: usize, threads: &[usize], settle: u64, steps: u64, with_li
         );
         if with_liggghts {
             let peer = liggghts(n, t, settle, steps)?;
-            println!("ratio cfddem/LIGGGHTS at {t} thread(s) vs {t} rank(s): {:.2}", r.particle_steps_per_second / peer);
+            println!(
+                "ratio cfddem/LIGGGHTS at {t} thread(s) vs {t} rank(s): {:.2}",
+                r.particle_steps_per_second / peer
+            );
         }
     }
     Ok(())

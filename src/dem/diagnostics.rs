@@ -21,7 +21,11 @@ pub fn det_sum<F: Fn(usize) -> f64 + Sync>(n: usize, f: F) -> f64 {
 pub fn det_sum_vec<F: Fn(usize) -> Vec3 + Sync>(n: usize, f: F) -> Vec3 {
     let parts: Vec<Vec3> = (0..n.div_ceil(CHUNK))
         .into_par_iter()
-        .map(|c| (c * CHUNK..((c + 1) * CHUNK).min(n)).map(&f).fold(Vec3::zeros(), |a, b| a + b))
+        .map(|c| {
+            (c * CHUNK..((c + 1) * CHUNK).min(n))
+                .map(&f)
+                .fold(Vec3::zeros(), |a, b| a + b)
+        })
         .collect();
     parts.iter().fold(Vec3::zeros(), |a, b| a + b)
 }
@@ -83,7 +87,13 @@ pub fn diagnostics(world: &DemWorld) -> Diagnostics {
     let contacts = res.par_iter().filter(|r| r.overlap > 0.0).count();
     let wall_contacts = (0..n)
         .into_par_iter()
-        .map(|i| world.walls.iter().filter(|w| w.overlap(&p.position[i], p.radius[i]) > 0.0).count())
+        .map(|i| {
+            world
+                .walls
+                .iter()
+                .filter(|w| w.overlap(&p.position[i], p.radius[i]) > 0.0)
+                .count()
+        })
         .sum();
     Diagnostics {
         time: world.time,
@@ -109,15 +119,44 @@ pub fn max_overlap_fraction(world: &DemWorld) -> (f64, String) {
             let (i, j) = (nl.pair_i[k] as usize, nl.pair_j[k] as usize);
             (res[k].overlap / (2.0 * p.radius[i].min(p.radius[j])), k)
         })
-        .reduce(|| (0.0, usize::MAX), |a, b| if b.0 > a.0 || (b.0 == a.0 && b.1 < a.1) { b } else { a });
+        .reduce(
+            || (0.0, usize::MAX),
+            |a, b| {
+                if b.0 > a.0 || (b.0 == a.0 && b.1 < a.1) {
+                    b
+                } else {
+                    a
+                }
+            },
+        );
     let wall = (0..p.len())
         .into_par_iter()
-        .flat_map_iter(|i| world.walls.iter().enumerate().map(move |(w, wall)| (wall.overlap(&p.position[i], p.radius[i]) / (2.0 * p.radius[i]), i, w)))
-        .reduce(|| (0.0, usize::MAX, 0), |a, b| if b.0 > a.0 || (b.0 == a.0 && b.1 < a.1) { b } else { a });
+        .flat_map_iter(|i| {
+            world.walls.iter().enumerate().map(move |(w, wall)| {
+                (
+                    wall.overlap(&p.position[i], p.radius[i]) / (2.0 * p.radius[i]),
+                    i,
+                    w,
+                )
+            })
+        })
+        .reduce(
+            || (0.0, usize::MAX, 0),
+            |a, b| {
+                if b.0 > a.0 || (b.0 == a.0 && b.1 < a.1) {
+                    b
+                } else {
+                    a
+                }
+            },
+        );
     if wall.0 > pair.0 {
         (wall.0, format!("particle {} on wall {}", wall.1, wall.2))
     } else if pair.1 != usize::MAX {
-        (pair.0, format!("particles {} and {}", nl.pair_i[pair.1], nl.pair_j[pair.1]))
+        (
+            pair.0,
+            format!("particles {} and {}", nl.pair_i[pair.1], nl.pair_j[pair.1]),
+        )
     } else {
         (0.0, "no contact".into())
     }

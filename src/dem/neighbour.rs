@@ -59,7 +59,11 @@ impl Grid {
         for k in 0..3 {
             let f = ((x[k] - self.origin[k]) * self.inv_cell).floor();
             // Particles outside the box land in the border cells: still found, never out of bounds.
-            c[k] = if f < 0.0 { 0 } else { (f as usize).min(self.dims[k] - 1) };
+            c[k] = if f < 0.0 {
+                0
+            } else {
+                (f as usize).min(self.dims[k] - 1)
+            };
         }
         c
     }
@@ -71,7 +75,10 @@ impl Grid {
 
 impl NeighbourList {
     pub fn new(skin: f64) -> Self {
-        NeighbourList { skin, ..Default::default() }
+        NeighbourList {
+            skin,
+            ..Default::default()
+        }
     }
 
     pub fn pair_count(&self) -> usize {
@@ -107,14 +114,24 @@ impl NeighbourList {
                 *d = (*d / 2).max(1);
             }
         }
-        let cell = (0..3).map(|k| span[k] / dims[k] as f64).fold(0.0, f64::max).max(cutoff);
-        let grid = Grid { origin: *lo, inv_cell: 1.0 / cell, dims };
+        let cell = (0..3)
+            .map(|k| span[k] / dims[k] as f64)
+            .fold(0.0, f64::max)
+            .max(cutoff);
+        let grid = Grid {
+            origin: *lo,
+            inv_cell: 1.0 / cell,
+            dims,
+        };
         let n_cells = dims[0] * dims[1] * dims[2];
 
         let s = &mut self.scratch;
         // Counting sort of particles by cell; items within a cell stay in index order.
         s.cell_of.resize(n, 0);
-        s.cell_of.par_iter_mut().zip(position.par_iter()).for_each(|(c, x)| *c = grid.index(grid.coords(x)) as u32);
+        s.cell_of
+            .par_iter_mut()
+            .zip(position.par_iter())
+            .for_each(|(c, x)| *c = grid.index(grid.coords(x)) as u32);
         s.cell_start.clear();
         s.cell_start.resize(n_cells + 1, 0);
         for &c in &s.cell_of {
@@ -224,7 +241,11 @@ impl NeighbourList {
                     while p < q && old_j[p] < j {
                         p += 1;
                     }
-                    seg[k] = if p < q && old_j[p] == j { old_h[p] } else { Vec3::zeros() };
+                    seg[k] = if p < q && old_j[p] == j {
+                        old_h[p]
+                    } else {
+                        Vec3::zeros()
+                    };
                 }
             });
         }

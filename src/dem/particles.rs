@@ -13,6 +13,10 @@ pub struct Particles {
     /// Total force of the last force evaluation (contacts + gravity + external).
     pub force: Vec<Vec3>,
     pub torque: Vec<Vec3>,
+    /// Velocity and spin predicted at the end of the step (v + ½Δt a after the first kick): what
+    /// the velocity-dependent contact forces use, which makes damping second-order in Δt.
+    pub velocity_predicted: Vec<Vec3>,
+    pub spin_predicted: Vec<Vec3>,
     /// Set by the coupling before each step; kept until changed.
     pub external_force: Vec<Vec3>,
     pub external_torque: Vec<Vec3>,
@@ -49,7 +53,15 @@ impl Particles {
         p
     }
 
-    pub fn push(&mut self, position: Vec3, velocity: Vec3, spin: Vec3, radius: f64, density: f64, material: u16) {
+    pub fn push(
+        &mut self,
+        position: Vec3,
+        velocity: Vec3,
+        spin: Vec3,
+        radius: f64,
+        density: f64,
+        material: u16,
+    ) {
         let mass = density * 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3);
         let inertia = 0.4 * mass * radius * radius;
         self.position.push(position);
@@ -57,6 +69,8 @@ impl Particles {
         self.spin.push(spin);
         self.force.push(Vec3::zeros());
         self.torque.push(Vec3::zeros());
+        self.velocity_predicted.push(velocity);
+        self.spin_predicted.push(spin);
         self.external_force.push(Vec3::zeros());
         self.external_torque.push(Vec3::zeros());
         self.radius.push(radius);

@@ -8,10 +8,23 @@ pub fn world_from_scene(scene: &Scene, dt: f64) -> DemWorld {
     let walls = scene
         .walls
         .iter()
-        .map(|w| PlaneWall { point: w.point, normal: w.normal, material: w.material as u16 })
+        .map(|w| PlaneWall {
+            point: w.point,
+            normal: w.normal,
+            material: w.material as u16,
+        })
         .collect();
     let laws = ContactTable::new(&scene.materials, &scene.pairs, scene.dem.damping);
-    let mut world = DemWorld::new(particles, walls, laws, scene.gravity, dt, scene.domain_min, scene.domain_max, scene.dem.skin);
+    let mut world = DemWorld::new(
+        particles,
+        walls,
+        laws,
+        scene.gravity,
+        dt,
+        scene.domain_min,
+        scene.domain_max,
+        scene.dem.skin,
+    );
     world.max_overlap_fraction = scene.dem.max_overlap_fraction;
     world
 }

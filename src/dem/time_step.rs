@@ -63,7 +63,7 @@ mod tests {
         // d = 1 mm, ρ = 2500, E = 5 MPa, ν = 0.3, by hand:
         // G = 5e6 / 2.6 = 1.923077e6 Pa; √(ρ/G) = √1.3e-3 = 0.036055513;
         // π R = 1.5707963e-3; denominator 0.1631·0.3 + 0.8766 = 0.92553.
-        let expected = 1.5707963267948966e-3 * 0.036055512754639895 / 0.92553;
+        let expected = 1.570_796_326_794_896_6e-3 * 0.036_055_512_754_639_9 / 0.92553;
         assert!(rel(rayleigh_time(0.5e-3, 2500.0, 5.0e6, 0.3), expected) < 1e-12);
         assert!(rel(expected, 6.11929e-5) < 1e-5);
     }
@@ -110,6 +110,8 @@ mod tests {
 
     #[test]
     fn the_warning_fraction_is_below_the_stability_limit() {
-        assert!(DT_AUTO_FRACTION < DT_WARN_FRACTION && DT_WARN_FRACTION < DT_STABILITY_FRACTION);
+        const {
+            assert!(DT_AUTO_FRACTION < DT_WARN_FRACTION && DT_WARN_FRACTION < DT_STABILITY_FRACTION)
+        };
     }
 }

@@ -3,11 +3,12 @@
 //! walls, gravity and the coupling's external force → kick ½Δt.
 
 use super::hertz_mindlin::{contact_force, rolling_torque};
-use super::integrator::{drift, kick};
+use super::integrator::{drift, kick, kick_and_predict};
 use super::neighbour::NeighbourList;
 use super::{ContactTable, Particles, PlaneWall, Vec3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use std::time::Instant;
 
 /// The result of one pair contact, written by the pair kernel and read by the per-particle sums.
 #[derive(Clone, Copy, Debug, Default, Serialize, Deserialize)]
@@ -18,6 +19,21 @@ pub struct PairResult {
     pub torque_j: Vec3,
     /// Overlap δ (≤ 0: not in contact).
     pub overlap: f64,
+}
+
+/// Wall-clock seconds spent in each stage of the step (for benchmarks and cost reports).
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize)]
+pub struct PhaseTimes {
+    pub integrate: f64,
+    pub neighbours: f64,
+    pub pairs: f64,
+    pub sums: f64,
+}
+
+impl PhaseTimes {
+    pub fn total(&self) -> f64 {
+        self.integrate + self.neighbours + self.pairs + self.sums
+    }
 }
 
 /// Why a step could not go on; the message names the quantity, where and when.
@@ -43,6 +59,8 @@ pub struct DemWorld {
     pub bounds_hi: Vec3,
     /// Fault limit on δ/d.
     pub max_overlap_fraction: f64,
+    #[serde(skip)]
+    pub phase_times: PhaseTimes,
     forces_ready: bool,
 }
 
@@ -74,6 +92,7 @@ impl DemWorld {
             bounds_lo,
             bounds_hi,
             max_overlap_fraction: 0.1,
+            phase_times: PhaseTimes::default(),
             forces_ready: false,
         }
     }
@@ -84,36 +103,49 @@ impl DemWorld {
             self.compute_forces();
         }
         let half = 0.5 * self.dt;
-        kick(&mut self.particles, half);
+        let t0 = Instant::now();
+        kick_and_predict(&mut self.particles, half);
         drift(&mut self.particles, self.dt);
+        self.phase_times.integrate += t0.elapsed().as_secs_f64();
         self.compute_forces();
+        let t1 = Instant::now();
         kick(&mut self.particles, half);
+        self.phase_times.integrate += t1.elapsed().as_secs_f64();
         self.time += self.dt;
         self.steps += 1;
     }
 
     /// Forces and torques at the current positions and (half-step) velocities.
     pub fn compute_forces(&mut self) {
+        let t0 = Instant::now();
         if self.neighbours.needs_rebuild(&self.particles.position) {
             // Cells cover the box with a margin, so a particle pushed slightly through a wall is
             // still found; a particle far outside is reported by `check_faults`.
             let margin = Vec3::repeat(2.0 * self.particles.max_radius() + self.neighbours.skin);
-            self.neighbours
-                .build(&self.particles.position, &self.particles.radius, &(self.bounds_lo - margin), &(self.bounds_hi + margin));
-            self.pair_results.resize(self.neighbours.pair_count(), PairResult::default());
+            self.neighbours.build(
+                &self.particles.position,
+                &self.particles.radius,
+                &(self.bounds_lo - margin),
+                &(self.bounds_hi + margin),
+            );
+            self.pair_results
+                .resize(self.neighbours.pair_count(), PairResult::default());
         }
+        let t1 = Instant::now();
         self.pair_forces();
+        let t2 = Instant::now();
         self.sum_forces();
+        let t3 = Instant::now();
+        self.phase_times.neighbours += (t1 - t0).as_secs_f64();
+        self.phase_times.pairs += (t2 - t1).as_secs_f64();
+        self.phase_times.sums += (t3 - t2).as_secs_f64();
         self.forces_ready = true;
     }
 
     fn pair_forces(&mut self) {
         let p = &self.particles;
         let (x, r, m, inv_i, mat) = (&p.position, &p.radius, &p.mass, &p.inv_inertia, &p.material);
-        let (vh, wh, f_old, t_old, inv_m) = (&p.velocity, &p.spin, &p.force, &p.torque, &p.inv_mass);
-        let hdt = 0.5 * self.dt;
-        let v = |i: usize| vh[i] + f_old[i] * (hdt * inv_m[i]);
-        let w = |i: usize| wh[i] + t_old[i] * (hdt * inv_i[i]);
+        let (v, w) = (&p.velocity_predicted, &p.spin_predicted);
         let nl = &mut self.neighbours;
         let (pi, pj) = (&nl.pair_i, &nl.pair_j);
         let laws = &self.laws;
@@ -137,8 +169,8 @@ impl DemWorld {
                 let dist = dist2.sqrt();
                 let n = d / dist;
                 let delta = sum_r - dist;
-                let (wi, wj) = (w(i), w(j));
-                let v_rel = (v(i) - v(j)) - (wi * r[i] + wj * r[j]).cross(&n);
+                let (wi, wj) = (w[i], w[j]);
+                let v_rel = (v[i] - v[j]) - (wi * r[i] + wj * r[j]).cross(&n);
                 let r_eff = r[i] * r[j] / sum_r;
                 let m_eff = m[i] * m[j] / (m[i] + m[j]);
                 let law = laws.get(mat[i], mat[j]);
@@ -147,19 +179,24 @@ impl DemWorld {
                 let mut t_i = n_x_ft * (-r[i]);
                 let mut t_j = n_x_ft * (-r[j]);
                 if law.rolling_friction > 0.0 {
-                    let t_r = rolling_torque(law, r_eff, cf.normal, &(wi - wj), inv_i[i] + inv_i[j], dt);
+                    let t_r =
+                        rolling_torque(law, r_eff, cf.normal, &(wi - wj), inv_i[i] + inv_i[j], dt);
                     t_i += t_r;
                     t_j -= t_r;
                 }
-                *out = PairResult { force: n * cf.normal + cf.tangential, torque_i: t_i, torque_j: t_j, overlap: delta };
+                *out = PairResult {
+                    force: n * cf.normal + cf.tangential,
+                    torque_i: t_i,
+                    torque_j: t_j,
+                    overlap: delta,
+                };
             });
     }
 
     fn sum_forces(&mut self) {
         let p = &mut self.particles;
-        let (x, vh, wh, r, m, mat) = (&p.position, &p.velocity, &p.spin, &p.radius, &p.mass, &p.material);
-        let (inv_m, inv_i) = (&p.inv_mass, &p.inv_inertia);
-        let hdt = 0.5 * self.dt;
+        let (x, r, m, mat) = (&p.position, &p.radius, &p.mass, &p.material);
+        let (vp, wp) = (&p.velocity_predicted, &p.spin_predicted);
         let (ext_f, ext_t) = (&p.external_force, &p.external_torque);
         let nl = &self.neighbours;
         let results = &self.pair_results;
@@ -177,8 +214,7 @@ impl DemWorld {
             .enumerate()
             .with_min_len(256)
             .for_each(|(i, ((f_out, t_out), hist))| {
-                let v_i = vh[i] + *f_out * (hdt * inv_m[i]);
-                let w_i = wh[i] + *t_out * (hdt * inv_i[i]);
+                let (v_i, w_i) = (vp[i], wp[i]);
                 let mut f = g * m[i] + ext_f[i];
                 let mut t = ext_t[i];
                 for res in &results[nl.offsets[i] as usize..nl.offsets[i + 1] as usize] {
@@ -197,7 +233,9 @@ impl DemWorld {
                 for (wall, spring) in walls.iter().zip(hist.iter_mut()) {
                     let delta = wall.overlap(&x[i], r[i]);
                     if delta <= 0.0 {
-                        *spring = Vec3::zeros();
+                        if *spring != Vec3::zeros() {
+                            *spring = Vec3::zeros();
+                        }
                         continue;
                     }
                     let n = wall.normal;
@@ -217,7 +255,9 @@ impl DemWorld {
         let p = &self.particles;
         let t = self.time;
         let bad = (0..p.len()).into_par_iter().find_first(|&i| {
-            !(p.position[i].iter().all(|c| c.is_finite()) && p.velocity[i].iter().all(|c| c.is_finite()) && p.spin[i].iter().all(|c| c.is_finite()))
+            !(p.position[i].iter().all(|c| c.is_finite())
+                && p.velocity[i].iter().all(|c| c.is_finite())
+                && p.spin[i].iter().all(|c| c.is_finite()))
         });
         if let Some(i) = bad {
             return Err(StepFault(format!(

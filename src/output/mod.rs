@@ -12,7 +12,10 @@ pub use vtk::{FrameSeries, ParticleFrame};
 /// Write `bytes` to `path` atomically: a temporary file beside it, then a rename, so a crash
 /// never leaves a half-written file under the final name.
 pub fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> std::io::Result<()> {
-    let tmp = path.with_extension(format!("{}.tmp", path.extension().and_then(|e| e.to_str()).unwrap_or("")));
+    let tmp = path.with_extension(format!(
+        "{}.tmp",
+        path.extension().and_then(|e| e.to_str()).unwrap_or("")
+    ));
     std::fs::write(&tmp, bytes)?;
     std::fs::rename(&tmp, path)
 }

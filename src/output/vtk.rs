@@ -3,7 +3,10 @@
 
 use crate::dem::{DemWorld, Vec3};
 use std::path::{Path, PathBuf};
-use vtkio::model::{Attribute, Attributes, ByteOrder, CellType, Cells, DataSet, UnstructuredGridPiece, Version, VertexNumbers, Vtk};
+use vtkio::model::{
+    Attribute, Attributes, ByteOrder, CellType, Cells, DataSet, UnstructuredGridPiece, Version,
+    VertexNumbers, Vtk,
+};
 
 /// The per-particle fields of one frame, copied out of the world.
 pub struct ParticleFrame {
@@ -41,7 +44,10 @@ impl ParticleFrame {
         let piece = UnstructuredGridPiece {
             points: self.position.into(),
             cells: Cells {
-                cell_verts: VertexNumbers::XML { connectivity: (0..n).collect(), offsets: (1..=n).collect() },
+                cell_verts: VertexNumbers::XML {
+                    connectivity: (0..n).collect(),
+                    offsets: (1..=n).collect(),
+                },
                 types: vec![CellType::Vertex; n as usize],
             },
             data: Attributes {
@@ -65,7 +71,8 @@ impl ParticleFrame {
         };
         let tmp = path.with_extension("vtu.tmp");
         let file = std::fs::File::create(&tmp)?;
-        vtk.write_xml(std::io::BufWriter::new(file)).map_err(|e| std::io::Error::other(format!("{e:?}")))?;
+        vtk.write_xml(std::io::BufWriter::new(file))
+            .map_err(|e| std::io::Error::other(format!("{e:?}")))?;
         std::fs::rename(&tmp, path)
     }
 }
@@ -81,7 +88,11 @@ pub struct FrameSeries {
 impl FrameSeries {
     pub fn new(dir: &Path, stem: &str) -> std::io::Result<Self> {
         std::fs::create_dir_all(dir.join("vtk"))?;
-        Ok(FrameSeries { dir: dir.to_path_buf(), stem: stem.to_string(), frames: Vec::new() })
+        Ok(FrameSeries {
+            dir: dir.to_path_buf(),
+            stem: stem.to_string(),
+            frames: Vec::new(),
+        })
     }
 
     pub fn write(&mut self, frame: ParticleFrame) -> std::io::Result<PathBuf> {
@@ -105,7 +116,9 @@ impl FrameSeries {
     fn write_pvd(&self) -> std::io::Result<()> {
         let mut s = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>\n");
         for (t, f) in &self.frames {
-            s.push_str(&format!("    <DataSet timestep=\"{t:.9e}\" group=\"\" part=\"0\" file=\"{f}\"/>\n"));
+            s.push_str(&format!(
+                "    <DataSet timestep=\"{t:.9e}\" group=\"\" part=\"0\" file=\"{f}\"/>\n"
+            ));
         }
         s.push_str("  </Collection>\n</VTKFile>\n");
         super::write_atomic(&self.dir.join(format!("{}.pvd", self.stem)), s.as_bytes())

@@ -34,7 +34,9 @@ pub fn available_memory() -> (f64, &'static str) {
     std::fs::read_to_string("/proc/meminfo")
         .ok()
         .and_then(|s| parse_mem_available(&s))
-        .map_or((FALLBACK_AVAILABLE, "assumed (no /proc/meminfo)"), |b| (b, "MemAvailable"))
+        .map_or((FALLBACK_AVAILABLE, "assumed (no /proc/meminfo)"), |b| {
+            (b, "MemAvailable")
+        })
 }
 
 fn parse_mem_available(meminfo: &str) -> Option<f64> {

@@ -7,7 +7,7 @@ use super::dem_settings::build_dem;
 use super::derived::{impact_speed, shortest_contact, smallest_rayleigh};
 use super::domain::build_domain;
 use super::grid::Grid;
-use super::materials::{build_pairs, build_materials, PairTable};
+use super::materials::{build_materials, build_pairs, PairTable};
 use super::model::{FluidBackend, FluidSettings, OutputSettings, ParticleSet, Scene};
 use super::origin::Origins;
 use super::raw::{RawBackend, RawCase};
@@ -23,7 +23,10 @@ pub fn build(ctx: &Ctx, raw: RawCase) -> Res<Scene> {
     let name = case_name(ctx, raw.name.as_deref())?;
     let seed = raw.seed.unwrap_or(1);
     let materials = build_materials(ctx, &raw.materials)?;
-    let PairTable { props: pairs, explicit } = build_pairs(ctx, &materials, &raw.interactions)?;
+    let PairTable {
+        props: pairs,
+        explicit,
+    } = build_pairs(ctx, &materials, &raw.interactions)?;
     let domain = build_domain(ctx, &raw.domain, &raw.walls, &materials)?;
     let time = build_time(ctx, &raw.time, &mut warnings)?;
 
@@ -37,19 +40,45 @@ pub fn build(ctx: &Ctx, raw: RawCase) -> Res<Scene> {
 
     let side = domain.smallest_side();
     let mut particles = ParticleSet::default();
-    let mut origins = Origins { of: Vec::new(), files: csv_paths.clone() };
-    list::add_list(ctx, &raw.particles.list, &materials, side, &mut particles, &mut origins)?;
+    let mut origins = Origins {
+        of: Vec::new(),
+        files: csv_paths.clone(),
+    };
+    list::add_list(
+        ctx,
+        &raw.particles.list,
+        &materials,
+        side,
+        &mut particles,
+        &mut origins,
+    )?;
     for (i, path) in csv_paths.iter().enumerate() {
         csv_file::read(i, path, &materials, side, &mut particles, &mut origins)?;
     }
     for (i, l) in raw.particles.lattice.iter().enumerate() {
-        lattice::add_lattice(ctx, i, l, seed, &materials, side, &mut particles, &mut origins)?;
+        lattice::add_lattice(
+            ctx,
+            i,
+            l,
+            seed,
+            &materials,
+            &domain,
+            &mut particles,
+            &mut origins,
+        )?;
     }
     placement::check_inside(ctx, &domain, &particles, &origins)?;
-    let largest = particles.diameter.iter().copied().chain(fills.iter().map(fill::Fill::max_diameter)).fold(0.0, f64::max);
+    let largest = particles
+        .diameter
+        .iter()
+        .copied()
+        .chain(fills.iter().map(fill::Fill::max_diameter))
+        .fold(0.0, f64::max);
     let expected = particles.len() + fills.iter().map(|f| f.count() as usize).sum::<usize>();
     let mut grid = Grid::new(domain.min, domain.max, largest, expected);
-    warnings.extend(placement::check_overlaps(ctx, &particles, &origins, &mut grid)?);
+    warnings.extend(placement::check_overlaps(
+        ctx, &particles, &origins, &mut grid,
+    )?);
     for f in &fills {
         fill::place(ctx, f, &domain, &mut particles, &mut origins, &mut grid)?;
     }
@@ -79,7 +108,9 @@ pub fn build(ctx: &Ctx, raw: RawCase) -> Res<Scene> {
         time,
         dem,
         fluid: FluidSettings { backend },
-        output: OutputSettings { vtk: raw.output.vtk.unwrap_or(true) },
+        output: OutputSettings {
+            vtk: raw.output.vtk.unwrap_or(true),
+        },
         seed,
         warnings,
     };
@@ -94,13 +125,19 @@ fn case_name(ctx: &Ctx, name: Option<&str>) -> Res<String> {
     if let Some(n) = name {
         if n.trim().is_empty() || n.contains(['/', '\\']) {
             return Err(ctx
-                .err("name", "the case name must be non-empty and contain no / or \\")
+                .err(
+                    "name",
+                    "the case name must be non-empty and contain no / or \\",
+                )
                 .hint("it names the output folder; leave it out to use the case folder's name"));
         }
         return Ok(n.to_string());
     }
     let abs = std::path::absolute(ctx.file).unwrap_or_else(|_| ctx.file.to_path_buf());
-    let folder = abs.parent().and_then(Path::file_name).or_else(|| abs.file_stem());
+    let folder = abs
+        .parent()
+        .and_then(Path::file_name)
+        .or_else(|| abs.file_stem());
     Ok(folder.map_or_else(|| "case".to_string(), |f| f.to_string_lossy().into_owned()))
 }
 
@@ -119,9 +156,12 @@ fn mixing_warnings(scene: &Scene, explicit: &[bool]) -> Option<String> {
     let mut names = Vec::new();
     for a in 0..n {
         for b in a + 1..n {
-            let touch = (used[a] && used[b]) || (used[a] && walls[b]) || (walls[a] && used[b]);
+            let touch = (used[a] && (used[b] || walls[b])) || (walls[a] && used[b]);
             if touch && !explicit[a * n + b] {
-                names.push(format!("{}-{}", scene.materials[a].name, scene.materials[b].name));
+                names.push(format!(
+                    "{}-{}",
+                    scene.materials[a].name, scene.materials[b].name
+                ));
             }
         }
     }
@@ -136,7 +176,9 @@ fn mixing_warnings(scene: &Scene, explicit: &[bool]) -> Option<String> {
 fn contact_warnings(scene: &Scene, dt: f64) -> Vec<String> {
     let mut out = Vec::new();
     let (v, why) = impact_speed(scene);
-    let Some(c) = shortest_contact(scene, v) else { return out };
+    let Some(c) = shortest_contact(scene, v) else {
+        return out;
+    };
     let steps = c.duration / dt;
     if steps < MIN_STEPS_PER_CONTACT {
         out.push(format!(

@@ -1,6 +1,9 @@
 //! `cfddem check`: the derived numbers of a case, as text for people and as JSON (`Serialize`).
 
-use super::budget::{bytes, memory_estimate, MemoryEstimate, BYTES_PER_PAIR, PAIRS_PER_PARTICLE, STATE_BYTES_PER_PARTICLE};
+use super::budget::{
+    bytes, memory_estimate, MemoryEstimate, BYTES_PER_PAIR, PAIRS_PER_PARTICLE,
+    STATE_BYTES_PER_PARTICLE,
+};
 use super::checks::num;
 use super::derived::{impact_speed, resolve_dt, shortest_contact, smallest_rayleigh};
 use super::model::{Scene, TimeStep};
@@ -79,13 +82,20 @@ pub struct CheckReport {
 pub fn report(scene: &Scene) -> CheckReport {
     let p = &scene.particles;
     let mut per_material: Vec<MaterialCount> = (scene.materials.iter())
-        .map(|m| MaterialCount { material: m.name.clone(), count: 0, mass: 0.0 })
+        .map(|m| MaterialCount {
+            material: m.name.clone(),
+            count: 0,
+            mass: 0.0,
+        })
         .collect();
     let mut volume = 0.0;
     for (&m, &d) in p.material.iter().zip(&p.diameter) {
         let v = PI * d * d * d / 6.0;
         volume += v;
-        if let (Some(entry), Some(mat)) = (per_material.get_mut(m as usize), scene.materials.get(m as usize)) {
+        if let (Some(entry), Some(mat)) = (
+            per_material.get_mut(m as usize),
+            scene.materials.get(m as usize),
+        ) {
             entry.count += 1;
             entry.mass += mat.density * v;
         }
@@ -109,10 +119,17 @@ pub fn report(scene: &Scene) -> CheckReport {
         steps_per_contact: c.duration / dt,
         max_overlap_fraction: c.max_overlap_fraction,
     });
-    let count = |x: f64| if x.is_finite() && x > 0.0 { x.min(u64::MAX as f64) as u64 } else { 0 };
+    let count = |x: f64| {
+        if x.is_finite() && x > 0.0 {
+            x.min(u64::MAX as f64) as u64
+        } else {
+            0
+        }
+    };
     // A hair of slack so that end = 0.25, dt = 1e-5 is 25 000 steps, not 25 001.
     let steps = count((scene.time.end / dt * (1.0 - 1e-12)).ceil());
-    let output_frames = count((scene.time.end / scene.time.output_interval * (1.0 + 1e-12)).floor()) + 1;
+    let output_frames =
+        count((scene.time.end / scene.time.output_interval * (1.0 + 1e-12)).floor()) + 1;
     CheckReport {
         case: scene.name.clone(),
         case_file: scene.case_file.display().to_string(),
@@ -129,7 +146,10 @@ pub fn report(scene: &Scene) -> CheckReport {
         rayleigh: rayleigh.map(|r| RayleighReport {
             time: r.time,
             particle: r.particle,
-            material: scene.materials.get(r.material).map_or_else(String::new, |m| m.name.clone()),
+            material: scene
+                .materials
+                .get(r.material)
+                .map_or_else(String::new, |m| m.name.clone()),
             diameter: r.diameter,
         }),
         dt,
@@ -146,12 +166,31 @@ impl fmt::Display for CheckReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let v3 = |a: &[f64; 3]| format!("{} × {} × {}", num(a[0]), num(a[1]), num(a[2]));
         writeln!(f, "case            {}  ({})", self.case, self.case_file)?;
-        let per: Vec<String> = self.per_material.iter().map(|m| format!("{} {}", m.material, m.count)).collect();
-        writeln!(f, "particles       {}  ({})", self.particles, per.join(", "))?;
+        let per: Vec<String> = self
+            .per_material
+            .iter()
+            .map(|m| format!("{} {}", m.material, m.count))
+            .collect();
+        writeln!(
+            f,
+            "particles       {}  ({})",
+            self.particles,
+            per.join(", ")
+        )?;
         writeln!(f, "particle mass   {} kg", num(self.total_mass))?;
-        writeln!(f, "domain          {} m = {} m³", v3(&self.domain_size), num(self.domain_volume))?;
+        writeln!(
+            f,
+            "domain          {} m = {} m³",
+            v3(&self.domain_size),
+            num(self.domain_volume)
+        )?;
         writeln!(f, "solid fraction  {:.4}", self.solid_fraction)?;
-        writeln!(f, "diameter        {} … {} m", num(self.diameter_min), num(self.diameter_max))?;
+        writeln!(
+            f,
+            "diameter        {} … {} m",
+            num(self.diameter_min),
+            num(self.diameter_max)
+        )?;
         match &self.rayleigh {
             Some(r) => writeln!(
                 f,
@@ -163,7 +202,12 @@ impl fmt::Display for CheckReport {
             )?,
             None => writeln!(f, "Rayleigh time   -  (no particles)")?,
         }
-        writeln!(f, "time step       Δt = {} s  ({})", num(self.dt), self.dt_rule)?;
+        writeln!(
+            f,
+            "time step       Δt = {} s  ({})",
+            num(self.dt),
+            self.dt_rule
+        )?;
         match &self.contact {
             Some(c) => {
                 writeln!(
@@ -174,11 +218,20 @@ impl fmt::Display for CheckReport {
                     100.0 * c.max_overlap_fraction,
                     c.pair
                 )?;
-                writeln!(f, "impact speed    v_c = {} m/s  ({})", num(c.impact_speed), c.impact_speed_from)?;
+                writeln!(
+                    f,
+                    "impact speed    v_c = {} m/s  ({})",
+                    num(c.impact_speed),
+                    c.impact_speed_from
+                )?;
             }
             None => writeln!(f, "contact         -")?,
         }
-        writeln!(f, "run             {} steps, {} output frames", self.steps, self.output_frames)?;
+        writeln!(
+            f,
+            "run             {} steps, {} output frames",
+            self.steps, self.output_frames
+        )?;
         writeln!(
             f,
             "memory          ≈ {}  (N × {} B state + N × {} × {} B neighbour pairs)",

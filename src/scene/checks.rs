@@ -54,7 +54,13 @@ pub fn diameter(ctx: &Ctx, key: &str, d: f64, smallest_side: f64) -> Res<f64> {
     positive(ctx, key, d, "a particle diameter in m, e.g. 0.001 for 1 mm")?;
     if d > smallest_side {
         return Err(ctx
-            .err(key, format!("the diameter is larger than the smallest side of the domain box ({} m)", smallest_side))
+            .err(
+                key,
+                format!(
+                    "the diameter is larger than the smallest side of the domain box ({} m)",
+                    smallest_side
+                ),
+            )
             .hint("diameters are in m: 1 mm = 0.001"));
     }
     Ok(d)

@@ -2,7 +2,9 @@
 //! its Hertz contact duration. Shared by validation (warnings) and `cfddem check`.
 
 use super::model::{Material, ParticleSet, Scene, TimeStep};
-use crate::dem::time_step::{effective, effective_modulus, hertz_contact_duration, hertz_max_overlap, rayleigh_time};
+use crate::dem::time_step::{
+    effective, effective_modulus, hertz_contact_duration, hertz_max_overlap, rayleigh_time,
+};
 use std::f64::consts::PI;
 
 /// Below this (m/s) an impact speed is treated as this: a resting bed still has contacts of
@@ -22,11 +24,18 @@ pub fn smallest_rayleigh(materials: &[Material], particles: &ParticleSet) -> Opt
     let mut best: Option<RayleighMin> = None;
     for i in 0..particles.len() {
         let m = particles.material[i] as usize;
-        let Some(mat) = materials.get(m) else { continue };
+        let Some(mat) = materials.get(m) else {
+            continue;
+        };
         let d = particles.diameter[i];
         let t = rayleigh_time(0.5 * d, mat.density, mat.youngs_modulus, mat.poisson_ratio);
         if best.is_none_or(|b| t < b.time) {
-            best = Some(RayleighMin { time: t, particle: i, material: m, diameter: d });
+            best = Some(RayleighMin {
+                time: t,
+                particle: i,
+                material: m,
+                diameter: d,
+            });
         }
     }
     best
@@ -45,14 +54,22 @@ impl Scene {
     /// The DEM time step Δt in s (computes the smallest Rayleigh time for `dt = "auto"`: O(N),
     /// call once).
     pub fn time_step(&self) -> f64 {
-        resolve_dt(self.time.dt, smallest_rayleigh(&self.materials, &self.particles).as_ref())
+        resolve_dt(
+            self.time.dt,
+            smallest_rayleigh(&self.materials, &self.particles).as_ref(),
+        )
     }
 }
 
 /// The characteristic impact speed v_c = max(largest initial speed, √(2|g|H), 1e-3 m/s), H the
 /// height of the domain along g; and which of the three it is.
 pub fn impact_speed(scene: &Scene) -> (f64, &'static str) {
-    let vmax = scene.particles.velocity.iter().map(|v| v.norm()).fold(0.0, f64::max);
+    let vmax = scene
+        .particles
+        .velocity
+        .iter()
+        .map(|v| v.norm())
+        .fold(0.0, f64::max);
     let g = scene.gravity.norm();
     let height = if g > 0.0 {
         (scene.domain_max - scene.domain_min).dot(&scene.gravity.map(f64::abs)) / g
@@ -84,7 +101,12 @@ pub struct ContactEstimate {
 pub fn shortest_contact(scene: &Scene, v: f64) -> Option<ContactEstimate> {
     let n = scene.materials.len();
     let mut smallest = vec![f64::INFINITY; n];
-    for (&m, &d) in scene.particles.material.iter().zip(&scene.particles.diameter) {
+    for (&m, &d) in scene
+        .particles
+        .material
+        .iter()
+        .zip(&scene.particles.diameter)
+    {
         if let Some(s) = smallest.get_mut(m as usize) {
             *s = s.min(d);
         }
@@ -96,10 +118,20 @@ pub fn shortest_contact(scene: &Scene, v: f64) -> Option<ContactEstimate> {
         let t = hertz_contact_duration(m_eff, r_eff, e_eff, v);
         if t.is_finite() && best.as_ref().is_none_or(|b| t < b.duration) {
             let overlap = hertz_max_overlap(m_eff, r_eff, e_eff, v) / d_small;
-            best = Some(ContactEstimate { duration: t, max_overlap_fraction: overlap, pair });
+            best = Some(ContactEstimate {
+                duration: t,
+                max_overlap_fraction: overlap,
+                pair,
+            });
         }
     };
-    let label = |m: usize| format!("{} d = {} m", scene.materials[m].name, super::checks::num(smallest[m]));
+    let label = |m: usize| {
+        format!(
+            "{} d = {} m",
+            scene.materials[m].name,
+            super::checks::num(smallest[m])
+        )
+    };
     for (ai, &a) in present.iter().enumerate() {
         let ma = &scene.materials[a];
         for &b in &present[ai..] {
@@ -107,7 +139,12 @@ pub fn shortest_contact(scene: &Scene, v: f64) -> Option<ContactEstimate> {
             consider(
                 effective(mass(a), mass(b)),
                 effective(0.5 * smallest[a], 0.5 * smallest[b]),
-                effective_modulus(ma.youngs_modulus, ma.poisson_ratio, mb.youngs_modulus, mb.poisson_ratio),
+                effective_modulus(
+                    ma.youngs_modulus,
+                    ma.poisson_ratio,
+                    mb.youngs_modulus,
+                    mb.poisson_ratio,
+                ),
                 smallest[a].min(smallest[b]),
                 format!("{} on {}", label(a), label(b)),
             );
@@ -116,11 +153,18 @@ pub fn shortest_contact(scene: &Scene, v: f64) -> Option<ContactEstimate> {
         wall_materials.sort_unstable();
         wall_materials.dedup();
         for w in wall_materials {
-            let Some(mw) = scene.materials.get(w) else { continue };
+            let Some(mw) = scene.materials.get(w) else {
+                continue;
+            };
             consider(
                 mass(a),
                 0.5 * smallest[a],
-                effective_modulus(ma.youngs_modulus, ma.poisson_ratio, mw.youngs_modulus, mw.poisson_ratio),
+                effective_modulus(
+                    ma.youngs_modulus,
+                    ma.poisson_ratio,
+                    mw.youngs_modulus,
+                    mw.poisson_ratio,
+                ),
                 smallest[a],
                 format!("{} on wall material {}", label(a), mw.name),
             );

@@ -17,16 +17,43 @@ const MAX_DRAWS: usize = 100_000;
 /// Checks the spec; `key` is `particles.fill[i].species[j].diameter`.
 pub fn validate(ctx: &Ctx, key: &str, spec: &DiameterSpec, smallest_side: f64) -> Res<()> {
     let (min, max) = match spec {
-        DiameterSpec::Fixed(d) => return super::checks::diameter(ctx, key, *d, smallest_side).map(|_| ()),
+        DiameterSpec::Fixed(d) => {
+            return super::checks::diameter(ctx, key, *d, smallest_side).map(|_| ())
+        }
         DiameterSpec::Distribution(Distribution::Uniform { min, max }) => (*min, *max),
-        DiameterSpec::Distribution(Distribution::Normal { mean, std, min, max }) => {
+        DiameterSpec::Distribution(Distribution::Normal {
+            mean,
+            std,
+            min,
+            max,
+        }) => {
             positive(ctx, &format!("{key}.mean"), *mean, "the mean diameter in m")?;
-            positive(ctx, &format!("{key}.std"), *std, "the standard deviation in m; use a fixed diameter for no spread")?;
+            positive(
+                ctx,
+                &format!("{key}.std"),
+                *std,
+                "the standard deviation in m; use a fixed diameter for no spread",
+            )?;
             (*min, *max)
         }
-        DiameterSpec::Distribution(Distribution::Lognormal { median, sigma, min, max }) => {
-            positive(ctx, &format!("{key}.median"), *median, "the median diameter in m")?;
-            positive(ctx, &format!("{key}.sigma"), *sigma, "the standard deviation of ln d (dimensionless, e.g. 0.1)")?;
+        DiameterSpec::Distribution(Distribution::Lognormal {
+            median,
+            sigma,
+            min,
+            max,
+        }) => {
+            positive(
+                ctx,
+                &format!("{key}.median"),
+                *median,
+                "the median diameter in m",
+            )?;
+            positive(
+                ctx,
+                &format!("{key}.sigma"),
+                *sigma,
+                "the standard deviation of ln d (dimensionless, e.g. 0.1)",
+            )?;
             (*min, *max)
         }
     };
@@ -34,14 +61,23 @@ pub fn validate(ctx: &Ctx, key: &str, spec: &DiameterSpec, smallest_side: f64) -
     super::checks::diameter(ctx, &format!("{key}.max"), max, smallest_side)?;
     if min >= max {
         return Err(ctx
-            .err(&format!("{key}.max"), format!("max must be greater than min ({min} m)"))
+            .err(
+                &format!("{key}.max"),
+                format!("max must be greater than min ({min} m)"),
+            )
             .hint("for equal spheres write diameter = <number>"));
     }
     if let DiameterSpec::Distribution(dist) = spec {
         let p = window_probability(dist);
         if p < MIN_WINDOW_PROBABILITY {
             return Err(ctx
-                .err(key, format!("the window [min, max] holds only {:.2} % of the distribution", 100.0 * p))
+                .err(
+                    key,
+                    format!(
+                        "the window [min, max] holds only {:.2} % of the distribution",
+                        100.0 * p
+                    ),
+                )
                 .hint("widen [min, max] or move it around the mean/median"));
         }
     }
@@ -53,7 +89,9 @@ pub fn bounds(spec: &DiameterSpec) -> (f64, f64) {
     match spec {
         DiameterSpec::Fixed(d) => (*d, *d),
         DiameterSpec::Distribution(
-            Distribution::Uniform { min, max } | Distribution::Normal { min, max, .. } | Distribution::Lognormal { min, max, .. },
+            Distribution::Uniform { min, max }
+            | Distribution::Normal { min, max, .. }
+            | Distribution::Lognormal { min, max, .. },
         ) => (*min, *max),
     }
 }
@@ -62,18 +100,35 @@ pub fn bounds(spec: &DiameterSpec) -> (f64, f64) {
 pub fn sample(spec: &DiameterSpec, rng: &mut Pcg64) -> Option<f64> {
     match spec {
         DiameterSpec::Fixed(d) => Some(*d),
-        DiameterSpec::Distribution(Distribution::Uniform { min, max }) => Some(min + unit(rng) * (max - min)),
-        DiameterSpec::Distribution(Distribution::Normal { mean, std, min, max }) => {
-            truncated(rng, *min, *max, |rng| mean + std * standard_normal(rng))
+        DiameterSpec::Distribution(Distribution::Uniform { min, max }) => {
+            Some(min + unit(rng) * (max - min))
         }
-        DiameterSpec::Distribution(Distribution::Lognormal { median, sigma, min, max }) => {
-            truncated(rng, *min, *max, |rng| median * (sigma * standard_normal(rng)).exp())
-        }
+        DiameterSpec::Distribution(Distribution::Normal {
+            mean,
+            std,
+            min,
+            max,
+        }) => truncated(rng, *min, *max, |rng| mean + std * standard_normal(rng)),
+        DiameterSpec::Distribution(Distribution::Lognormal {
+            median,
+            sigma,
+            min,
+            max,
+        }) => truncated(rng, *min, *max, |rng| {
+            median * (sigma * standard_normal(rng)).exp()
+        }),
     }
 }
 
-fn truncated(rng: &mut Pcg64, min: f64, max: f64, mut draw: impl FnMut(&mut Pcg64) -> f64) -> Option<f64> {
-    (0..MAX_DRAWS).map(|_| draw(rng)).find(|d| (min..=max).contains(d))
+fn truncated(
+    rng: &mut Pcg64,
+    min: f64,
+    max: f64,
+    mut draw: impl FnMut(&mut Pcg64) -> f64,
+) -> Option<f64> {
+    (0..MAX_DRAWS)
+        .map(|_| draw(rng))
+        .find(|d| (min..=max).contains(d))
 }
 
 /// Box-Muller, cosine branch only (one normal per two uniforms keeps the stream simple).
@@ -86,10 +141,18 @@ fn standard_normal(rng: &mut Pcg64) -> f64 {
 fn window_probability(dist: &Distribution) -> f64 {
     match *dist {
         Distribution::Uniform { .. } => 1.0,
-        Distribution::Normal { mean, std, min, max } => normal_cdf((max - mean) / std) - normal_cdf((min - mean) / std),
-        Distribution::Lognormal { median, sigma, min, max } => {
-            normal_cdf((max / median).ln() / sigma) - normal_cdf((min / median).ln() / sigma)
-        }
+        Distribution::Normal {
+            mean,
+            std,
+            min,
+            max,
+        } => normal_cdf((max - mean) / std) - normal_cdf((min - mean) / std),
+        Distribution::Lognormal {
+            median,
+            sigma,
+            min,
+            max,
+        } => normal_cdf((max / median).ln() / sigma) - normal_cdf((min / median).ln() / sigma),
     }
 }
 
@@ -106,7 +169,10 @@ fn erfc(x: f64) -> f64 {
         + t * (1.00002368
             + t * (0.37409196
                 + t * (0.09678418
-                    + t * (-0.18628806 + t * (0.27886807 + t * (-1.13520398 + t * (1.48851587 + t * (-0.82215223 + t * 0.17087277))))))));
+                    + t * (-0.18628806
+                        + t * (0.27886807
+                            + t * (-1.13520398
+                                + t * (1.48851587 + t * (-0.82215223 + t * 0.17087277))))))));
     let r = t * poly.exp();
     if x >= 0.0 {
         r
@@ -129,9 +195,16 @@ mod tests {
 
     #[test]
     fn samples_stay_in_the_window_with_the_right_mean() {
-        let spec = DiameterSpec::Distribution(Distribution::Normal { mean: 1e-3, std: 1e-4, min: 8e-4, max: 1.2e-3 });
+        let spec = DiameterSpec::Distribution(Distribution::Normal {
+            mean: 1e-3,
+            std: 1e-4,
+            min: 8e-4,
+            max: 1.2e-3,
+        });
         let mut r = rng(5);
-        let xs: Vec<f64> = (0..20_000).map(|_| sample(&spec, &mut r).unwrap()).collect();
+        let xs: Vec<f64> = (0..20_000)
+            .map(|_| sample(&spec, &mut r).unwrap())
+            .collect();
         assert!(xs.iter().all(|&d| (8e-4..=1.2e-3).contains(&d)));
         let mean = xs.iter().sum::<f64>() / xs.len() as f64;
         assert!((mean - 1e-3).abs() < 5e-6, "mean {mean}");
@@ -139,9 +212,16 @@ mod tests {
 
     #[test]
     fn lognormal_median_is_the_median() {
-        let spec = DiameterSpec::Distribution(Distribution::Lognormal { median: 1e-3, sigma: 0.1, min: 5e-4, max: 2e-3 });
+        let spec = DiameterSpec::Distribution(Distribution::Lognormal {
+            median: 1e-3,
+            sigma: 0.1,
+            min: 5e-4,
+            max: 2e-3,
+        });
         let mut r = rng(9);
-        let mut xs: Vec<f64> = (0..20_001).map(|_| sample(&spec, &mut r).unwrap()).collect();
+        let mut xs: Vec<f64> = (0..20_001)
+            .map(|_| sample(&spec, &mut r).unwrap())
+            .collect();
         xs.sort_by(f64::total_cmp);
         assert!((xs[10_000] / 1e-3 - 1.0).abs() < 0.01);
     }

@@ -3,7 +3,7 @@
 //! Box walls become ordinary `Wall`s (named "x-", "x+", ...) ahead of the extra walls, so the DEM
 //! handles one kind of wall. The box itself always bounds the initial particles, walls or not.
 
-use super::checks::{vec3, Res};
+use super::checks::{num, vec3, Res};
 use super::ctx::Ctx;
 use super::materials::{defined, material_index};
 use super::model::{Material, Vec3, Wall};
@@ -34,14 +34,25 @@ impl Domain {
     }
 }
 
-pub fn build_domain(ctx: &Ctx, raw: &RawDomain, extra: &[RawWall], materials: &[Material]) -> Res<Domain> {
+pub fn build_domain(
+    ctx: &Ctx,
+    raw: &RawDomain,
+    extra: &[RawWall],
+    materials: &[Material],
+) -> Res<Domain> {
     let min = vec3(ctx, "domain.min", raw.min)?;
     let max = vec3(ctx, "domain.max", raw.max)?;
     for axis in 0..3 {
         if min[axis] >= max[axis] {
             let name = ["x", "y", "z"][axis];
             return Err(ctx
-                .err(&format!("domain.max[{axis}]"), format!("domain.max must be greater than domain.min along {name} (min {} m)", min[axis]))
+                .err(
+                    &format!("domain.max[{axis}]"),
+                    format!(
+                        "domain.max must be greater than domain.min along {name} (min {} m)",
+                        min[axis]
+                    ),
+                )
                 .hint("min and max are the opposite corners of the box, in m"));
         }
     }
@@ -51,12 +62,25 @@ pub fn build_domain(ctx: &Ctx, raw: &RawDomain, extra: &[RawWall], materials: &[
     };
     if gravity.norm() > GRAVITY_LIMIT {
         return Err(ctx
-            .err("domain.gravity", format!("the gravity magnitude {:.4} m/s2 is above {GRAVITY_LIMIT}", gravity.norm()))
+            .err(
+                "domain.gravity",
+                format!(
+                    "the gravity magnitude {} m/s2 is above {GRAVITY_LIMIT}",
+                    num(gravity.norm())
+                ),
+            )
             .hint("gravity is in m/s2: [0.0, 0.0, -9.81]"));
     }
-    let faces = raw.box_walls.clone().unwrap_or_else(|| BoxFace::ALL.to_vec());
+    let faces = raw
+        .box_walls
+        .clone()
+        .unwrap_or_else(|| BoxFace::ALL.to_vec());
     let mut walls = Vec::new();
     let mut wall_keys = Vec::new();
+    // A wall_material given for an open box is unused, but a misspelt name is still reported.
+    if let (true, Some(name)) = (faces.is_empty(), &raw.wall_material) {
+        material_index(ctx, materials, "domain.wall_material", name)?;
+    }
     if !faces.is_empty() {
         let Some(name) = &raw.wall_material else {
             return Err(ctx
@@ -67,14 +91,24 @@ pub fn build_domain(ctx: &Ctx, raw: &RawDomain, extra: &[RawWall], materials: &[
         for (i, &face) in faces.iter().enumerate() {
             if faces[..i].contains(&face) {
                 return Err(ctx
-                    .err(&format!("domain.box_walls[{i}]"), format!("the face \"{}\" is listed twice", face.name()))
-                    .hint("list each of \"x-\", \"x+\", \"y-\", \"y+\", \"z-\", \"z+\" at most once"));
+                    .err(
+                        &format!("domain.box_walls[{i}]"),
+                        format!("the face \"{}\" is listed twice", face.name()),
+                    )
+                    .hint(
+                        "list each of \"x-\", \"x+\", \"y-\", \"y+\", \"z-\", \"z+\" at most once",
+                    ));
             }
             let (axis, upper) = face.axis();
             let mut normal = Vec3::zeros();
             normal[axis] = if upper { -1.0 } else { 1.0 };
             let point = if upper { max } else { min };
-            walls.push(Wall { name: face.name().to_string(), point, normal, material });
+            walls.push(Wall {
+                name: face.name().to_string(),
+                point,
+                normal,
+                material,
+            });
             wall_keys.push(format!("domain.box_walls[{i}]"));
         }
     }
@@ -84,15 +118,27 @@ pub fn build_domain(ctx: &Ctx, raw: &RawDomain, extra: &[RawWall], materials: &[
         let point = vec3(ctx, &format!("{key}.point"), w.point)?;
         let normal = vec3(ctx, &format!("{key}.normal"), w.normal)?;
         let len = normal.norm();
-        if !(len > 0.0) || !len.is_finite() {
+        if len == 0.0 || !len.is_finite() {
             return Err(ctx
                 .err(&format!("{key}.normal"), "the normal is the zero vector")
                 .hint("give the direction pointing into the domain, e.g. [0.0, 0.0, 1.0] for a floor; it is normalised on load"));
         }
         let material = material_index(ctx, materials, &format!("{key}.material"), &w.material)?;
         let name = w.name.clone().unwrap_or_else(|| key.clone());
-        walls.push(Wall { name, point, normal: normal / len, material });
+        walls.push(Wall {
+            name,
+            point,
+            normal: normal / len,
+            material,
+        });
         wall_keys.push(key);
     }
-    Ok(Domain { min, max, gravity, walls, first_extra, wall_keys })
+    Ok(Domain {
+        min,
+        max,
+        gravity,
+        walls,
+        first_extra,
+        wall_keys,
+    })
 }

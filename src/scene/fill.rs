@@ -46,22 +46,42 @@ pub struct Fill {
 
 impl Fill {
     pub fn count(&self) -> u64 {
-        self.species.iter().map(|s| s.count).fold(0, u64::saturating_add)
+        self.species
+            .iter()
+            .map(|s| s.count)
+            .fold(0, u64::saturating_add)
     }
 
     pub fn max_diameter(&self) -> f64 {
-        self.species.iter().map(|s| diameter::bounds(&s.diameter).1).fold(0.0, f64::max)
+        self.species
+            .iter()
+            .map(|s| diameter::bounds(&s.diameter).1)
+            .fold(0.0, f64::max)
     }
 }
 
-pub fn validate(ctx: &Ctx, entry: usize, raw: &RawFill, global_seed: u64, materials: &[Material], domain: &Domain) -> Res<Fill> {
+pub fn validate(
+    ctx: &Ctx,
+    entry: usize,
+    raw: &RawFill,
+    global_seed: u64,
+    materials: &[Material],
+    domain: &Domain,
+) -> Res<Fill> {
     let k = |field: &str| format!("particles.fill[{entry}].{field}");
     let rmin = vec3(ctx, &k("region_min"), raw.region_min)?;
     let rmax = vec3(ctx, &k("region_max"), raw.region_max)?;
     for axis in 0..3 {
         if rmin[axis] >= rmax[axis] {
             return Err(ctx
-                .err(&k(&format!("region_max[{axis}]")), format!("region_max must be greater than region_min along {} ({} m)", ["x", "y", "z"][axis], rmin[axis]))
+                .err(
+                    &k(&format!("region_max[{axis}]")),
+                    format!(
+                        "region_max must be greater than region_min along {} ({} m)",
+                        ["x", "y", "z"][axis],
+                        rmin[axis]
+                    ),
+                )
                 .hint("region_min and region_max are the opposite corners of the fill box, in m"));
         }
     }
@@ -69,8 +89,15 @@ pub fn validate(ctx: &Ctx, entry: usize, raw: &RawFill, global_seed: u64, materi
     let hi = rmax.inf(&domain.max);
     if (0..3).any(|a| lo[a] >= hi[a]) {
         return Err(ctx
-            .err(&k("region_min"), "the fill region does not overlap the domain box")
-            .hint(format!("place it inside domain.min..domain.max = {:?}..{:?}", domain.min.as_slice(), domain.max.as_slice())));
+            .err(
+                &k("region_min"),
+                "the fill region does not overlap the domain box",
+            )
+            .hint(format!(
+                "place it inside domain.min..domain.max = {:?}..{:?}",
+                domain.min.as_slice(),
+                domain.max.as_slice()
+            )));
     }
     if raw.species.is_empty() {
         return Err(ctx
@@ -85,14 +112,30 @@ pub fn validate(ctx: &Ctx, entry: usize, raw: &RawFill, global_seed: u64, materi
         let (_, dmax) = diameter::bounds(&s.diameter);
         if (0..3).any(|a| hi[a] - lo[a] < dmax) {
             return Err(ctx
-                .err(&ks("diameter"), "the fill region (inside the domain) is thinner than the diameter")
+                .err(
+                    &ks("diameter"),
+                    "the fill region (inside the domain) is thinner than the diameter",
+                )
                 .hint("enlarge region_min..region_max or use smaller particles"));
         }
         let velocity = opt_vec3(ctx, &ks("velocity"), s.velocity)?;
-        species.push(Species { material, count: s.count, diameter: s.diameter.clone(), velocity });
+        species.push(Species {
+            material,
+            count: s.count,
+            diameter: s.diameter.clone(),
+            velocity,
+        });
     }
-    let seed = raw.seed.unwrap_or_else(|| seeds::derive(global_seed, seeds::FILL_STREAM, entry));
-    Ok(Fill { entry, lo, hi, seed, species })
+    let seed = raw
+        .seed
+        .unwrap_or_else(|| seeds::derive(global_seed, seeds::FILL_STREAM, entry));
+    Ok(Fill {
+        entry,
+        lo,
+        hi,
+        seed,
+        species,
+    })
 }
 
 /// One sphere waiting to be placed.
@@ -101,21 +144,36 @@ struct Pending {
     diameter: f64,
 }
 
-pub fn place(ctx: &Ctx, fill: &Fill, domain: &Domain, out: &mut ParticleSet, origins: &mut Origins, grid: &mut Grid) -> Res<()> {
+pub fn place(
+    ctx: &Ctx,
+    fill: &Fill,
+    domain: &Domain,
+    out: &mut ParticleSet,
+    origins: &mut Origins,
+    grid: &mut Grid,
+) -> Res<()> {
     let mut rng = seeds::rng(fill.seed);
     let mut pending = Vec::with_capacity(fill.count() as usize);
     for (j, s) in fill.species.iter().enumerate() {
         for _ in 0..s.count {
             let Some(d) = diameter::sample(&s.diameter, &mut rng) else {
                 return Err(ctx
-                    .err(&format!("particles.fill[{}].species[{j}].diameter", fill.entry), "could not draw a diameter inside [min, max]")
+                    .err(
+                        &format!("particles.fill[{}].species[{j}].diameter", fill.entry),
+                        "could not draw a diameter inside [min, max]",
+                    )
                     .hint("widen [min, max]"));
             };
-            pending.push(Pending { species: j, diameter: d });
+            pending.push(Pending {
+                species: j,
+                diameter: d,
+            });
         }
     }
     seeds::shuffle(&mut rng, &mut pending);
-    let (dmin, dmax) = pending.iter().fold((f64::INFINITY, 0.0f64), |(a, b), p| (a.min(p.diameter), b.max(p.diameter)));
+    let (dmin, dmax) = pending.iter().fold((f64::INFINITY, 0.0f64), |(a, b), p| {
+        (a.min(p.diameter), b.max(p.diameter))
+    });
     if dmax > WIDE_RATIO * dmin {
         pending.sort_by(|a, b| b.diameter.total_cmp(&a.diameter));
     }
@@ -126,7 +184,11 @@ pub fn place(ctx: &Ctx, fill: &Fill, domain: &Domain, out: &mut ParticleSet, ori
         let span = (fill.hi.add_scalar(-r) - lo).sup(&Vec3::zeros());
         let mut found = None;
         for _ in 0..MAX_TRIES {
-            let u = Vec3::new(seeds::unit(&mut rng), seeds::unit(&mut rng), seeds::unit(&mut rng));
+            let u = Vec3::new(
+                seeds::unit(&mut rng),
+                seeds::unit(&mut rng),
+                seeds::unit(&mut rng),
+            );
             let x = lo + span.component_mul(&u);
             if extra_walls.iter().any(|w| (x - w.point).dot(&w.normal) < r) {
                 continue;
@@ -146,7 +208,10 @@ pub fn place(ctx: &Ctx, fill: &Fill, domain: &Domain, out: &mut ParticleSet, ori
         let s = &fill.species[p.species];
         grid.insert(out.len(), &x);
         out.push(x, s.velocity, Vec3::zeros(), p.diameter, s.material);
-        origins.of.push(Origin::Fill { entry: fill.entry, species: p.species });
+        origins.of.push(Origin::Fill {
+            entry: fill.entry,
+            species: p.species,
+        });
     }
     Ok(())
 }

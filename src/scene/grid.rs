@@ -32,7 +32,11 @@ impl Grid {
         let dims = loop {
             let dim = |l: f64| ((l / h).ceil().max(1.0)).min(MAX_CELLS as f64) as usize;
             let dims = [dim(size.x), dim(size.y), dim(size.z)];
-            if dims.iter().try_fold(1usize, |a, &d| a.checked_mul(d)).is_some_and(|n| n <= MAX_CELLS) {
+            if dims
+                .iter()
+                .try_fold(1usize, |a, &d| a.checked_mul(d))
+                .is_some_and(|n| n <= MAX_CELLS)
+            {
                 break dims;
             }
             h *= 2.0;
@@ -51,7 +55,11 @@ impl Grid {
         for (axis, c) in c.iter_mut().enumerate() {
             let f = ((p[axis] - self.min[axis]) * self.inv_h).floor();
             // Clamped: particles exactly on (or rounding past) the far face stay in the last cell.
-            *c = if f > 0.0 { (f as usize).min(self.dims[axis] - 1) } else { 0 };
+            *c = if f > 0.0 {
+                (f as usize).min(self.dims[axis] - 1)
+            } else {
+                0
+            };
         }
         c
     }
@@ -72,7 +80,8 @@ impl Grid {
     /// returns whether it did.
     pub fn any_near(&self, p: &Vec3, mut f: impl FnMut(usize) -> bool) -> bool {
         let c = self.coord(p);
-        let range = |axis: usize| c[axis].saturating_sub(1)..=(c[axis] + 1).min(self.dims[axis] - 1);
+        let range =
+            |axis: usize| c[axis].saturating_sub(1)..=(c[axis] + 1).min(self.dims[axis] - 1);
         for z in range(2) {
             for y in range(1) {
                 for x in range(0) {
@@ -97,7 +106,12 @@ mod tests {
     #[test]
     fn finds_neighbours_across_cells_and_not_far_ones() {
         let mut g = Grid::new(Vec3::zeros(), Vec3::new(1.0, 1.0, 1.0), 0.1, 10);
-        let pts = [Vec3::new(0.05, 0.05, 0.05), Vec3::new(0.14, 0.05, 0.05), Vec3::new(0.9, 0.9, 0.9), Vec3::new(1.0, 1.0, 1.0)];
+        let pts = [
+            Vec3::new(0.05, 0.05, 0.05),
+            Vec3::new(0.14, 0.05, 0.05),
+            Vec3::new(0.9, 0.9, 0.9),
+            Vec3::new(1.0, 1.0, 1.0),
+        ];
         for (i, p) in pts.iter().enumerate() {
             g.insert(i, p);
         }

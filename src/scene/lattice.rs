@@ -3,27 +3,29 @@
 //! Sites are generated x fastest, then y, then z; site (i, j, k) is at
 //! `origin + (i·ax, j·ay, k·az)`. `random_velocity` adds a seeded uniform ±value per component.
 
-use super::checks::{diameter, non_negative, opt_vec3, positive, vec3, Res};
+use super::checks::{diameter, non_negative, num, opt_vec3, positive, vec3, Res};
 use super::ctx::Ctx;
+use super::domain::Domain;
 use super::materials::material_index;
 use super::model::{Material, ParticleSet, Vec3};
 use super::origin::{Origin, Origins};
 use super::raw::RawLattice;
 use super::seeds;
 
+#[allow(clippy::too_many_arguments)]
 pub fn add_lattice(
     ctx: &Ctx,
     entry: usize,
     raw: &RawLattice,
     global_seed: u64,
     materials: &[Material],
-    smallest_side: f64,
+    domain: &Domain,
     out: &mut ParticleSet,
     origins: &mut Origins,
 ) -> Res<()> {
     let k = |field: &str| format!("particles.lattice[{entry}].{field}");
     let m = material_index(ctx, materials, &k("material"), &raw.material)?;
-    let d = diameter(ctx, &k("diameter"), raw.diameter, smallest_side)?;
+    let d = diameter(ctx, &k("diameter"), raw.diameter, domain.smallest_side())?;
     let origin = vec3(ctx, &k("origin"), raw.origin)?;
     let mut a = Vec3::zeros();
     for axis in 0..3 {
@@ -43,9 +45,15 @@ pub fn add_lattice(
     }
     let v0 = opt_vec3(ctx, &k("velocity"), raw.velocity)?;
     let rv = match raw.random_velocity {
-        Some(x) => non_negative(ctx, &k("random_velocity"), x, "the half-width of the uniform random velocity in m/s")?,
+        Some(x) => non_negative(
+            ctx,
+            &k("random_velocity"),
+            x,
+            "the half-width of the uniform random velocity in m/s",
+        )?,
         None => 0.0,
     };
+    check_bounds(ctx, entry, origin, a, raw.count, d, domain)?;
     let mut rng = seeds::rng(seeds::derive(global_seed, seeds::LATTICE_STREAM, entry));
     let [nx, ny, nz] = raw.count;
     for kz in 0..nz {
@@ -53,15 +61,67 @@ pub fn add_lattice(
             for ix in 0..nx {
                 let x = origin + Vec3::new(ix as f64 * a.x, jy as f64 * a.y, kz as f64 * a.z);
                 let v = if rv > 0.0 {
-                    let r = Vec3::new(seeds::signed_unit(&mut rng), seeds::signed_unit(&mut rng), seeds::signed_unit(&mut rng));
+                    let r = Vec3::new(
+                        seeds::signed_unit(&mut rng),
+                        seeds::signed_unit(&mut rng),
+                        seeds::signed_unit(&mut rng),
+                    );
                     v0 + r * rv
                 } else {
                     v0
                 };
                 out.push(x, v, Vec3::zeros(), d, m as u16);
-                origins.of.push(Origin::Lattice { entry, site: [ix, jy, kz] });
+                origins.of.push(Origin::Lattice {
+                    entry,
+                    site: [ix, jy, kz],
+                });
             }
         }
+    }
+    Ok(())
+}
+
+/// The lattice's corner sites must lie inside the box: checked before generating, so that a
+/// lattice of millions of sites that pokes out of the box fails at once.
+fn check_bounds(
+    ctx: &Ctx,
+    entry: usize,
+    origin: Vec3,
+    a: Vec3,
+    count: [u64; 3],
+    d: f64,
+    domain: &Domain,
+) -> Res<()> {
+    let (min, max) = (domain.min, domain.max);
+    const AXES: [&str; 3] = ["x", "y", "z"];
+    let r = 0.5 * d;
+    let tol = 1e-9 * d;
+    for axis in 0..3 {
+        let first = origin[axis];
+        let last = origin[axis] + (count[axis] - 1) as f64 * a[axis];
+        let (face, bound) = if first - r < min[axis] - tol {
+            ("-", min[axis])
+        } else if last + r > max[axis] + tol {
+            ("+", max[axis])
+        } else {
+            continue;
+        };
+        return Err(ctx
+            .err(
+                &format!("particles.lattice[{entry}]"),
+                format!(
+                    "the sites along {} run from {} to {} m, so the spheres (d = {} m) reach beyond the {}{} side of the domain box ({} = {} m)",
+                    AXES[axis],
+                    num(first),
+                    num(last),
+                    num(d),
+                    AXES[axis],
+                    face,
+                    AXES[axis],
+                    num(bound),
+                ),
+            )
+            .hint("move origin, or reduce spacing or count; site centres must stay d/2 inside the box"));
     }
     Ok(())
 }

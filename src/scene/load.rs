@@ -10,7 +10,11 @@ use std::path::{Path, PathBuf};
 
 /// Loads a case: `path` is a case folder (read `<dir>/case.toml`) or a `.toml` file.
 pub fn load(path: &Path) -> Result<Scene, CaseError> {
-    let file: PathBuf = if path.is_dir() { path.join("case.toml") } else { path.to_path_buf() };
+    let file: PathBuf = if path.is_dir() {
+        path.join("case.toml")
+    } else {
+        path.to_path_buf()
+    };
     let text = std::fs::read_to_string(&file).map_err(|e| {
         let hint = if path.is_dir() {
             "a case folder must hold case.toml; or pass the .toml file itself"
@@ -46,7 +50,10 @@ fn serde_error(ctx: &Ctx, text: &str, e: &toml::de::Error) -> CaseError {
     let mut key = span.as_ref().and_then(|s| ctx.loc.path_at(s.start));
     let line = span.as_ref().map(|s| line_of_offset(text, s.start));
     // "missing field `end`" points at the table; name the key that is missing.
-    if let Some(field) = message.strip_prefix("missing field `").and_then(|m| m.strip_suffix('`')) {
+    if let Some(field) = message
+        .strip_prefix("missing field `")
+        .and_then(|m| m.strip_suffix('`'))
+    {
         key = Some(match key {
             Some(k) => format!("{k}.{field}"),
             None => field.to_string(),

@@ -29,29 +29,58 @@ pub fn build_materials(ctx: &Ctx, raw: &[RawMaterial]) -> Res<Vec<Material>> {
             .hint("add at least one [[materials]] table with name, density, youngs_modulus, poisson_ratio, restitution, friction"));
     }
     if raw.len() > u16::MAX as usize {
-        return Err(ctx.err("materials", format!("{} materials are defined", raw.len())).hint(format!("at most {} are supported", u16::MAX)));
+        return Err(ctx
+            .err("materials", format!("{} materials are defined", raw.len()))
+            .hint(format!("at most {} are supported", u16::MAX)));
     }
     let mut out: Vec<Material> = Vec::with_capacity(raw.len());
     for (i, m) in raw.iter().enumerate() {
         let k = |field: &str| format!("materials[{i}].{field}");
         if m.name.trim().is_empty() {
-            return Err(ctx.err(&k("name"), "the material name is empty").hint("give it a name such as \"glass\""));
+            return Err(ctx
+                .err(&k("name"), "the material name is empty")
+                .hint("give it a name such as \"glass\""));
         }
         if let Some(j) = out.iter().position(|o| o.name == m.name) {
             return Err(ctx
-                .err(&k("name"), format!("duplicate material name, already defined as materials[{j}]"))
+                .err(
+                    &k("name"),
+                    format!("duplicate material name, already defined as materials[{j}]"),
+                )
                 .hint("material names must be unique; rename one of them"));
         }
-        let density = positive(ctx, &k("density"), m.density, "a density in kg/m3, e.g. 2500 for glass")?;
+        let density = positive(
+            ctx,
+            &k("density"),
+            m.density,
+            "a density in kg/m3, e.g. 2500 for glass",
+        )?;
         if !(DENSITY_RANGE.0..=DENSITY_RANGE.1).contains(&density) {
             return Err(ctx
-                .err(&k("density"), format!("the density is outside the plausible range [{:e}, {:e}] kg/m3", DENSITY_RANGE.0, DENSITY_RANGE.1))
+                .err(
+                    &k("density"),
+                    format!(
+                        "the density is outside the plausible range [{:e}, {:e}] kg/m3",
+                        DENSITY_RANGE.0, DENSITY_RANGE.1
+                    ),
+                )
                 .hint("density is in kg/m3: glass 2500, steel 7800, water 1000"));
         }
-        let e = positive(ctx, &k("youngs_modulus"), m.youngs_modulus, "E is in Pa: 5 MPa = 5.0e6")?;
+        let e = positive(
+            ctx,
+            &k("youngs_modulus"),
+            m.youngs_modulus,
+            "E is in Pa: 5 MPa = 5.0e6",
+        )?;
         if !(MODULUS_RANGE.0..=MODULUS_RANGE.1).contains(&e) {
             return Err(ctx
-                .err(&k("youngs_modulus"), format!("Young's modulus is outside the plausible range [{:e}, {:e}] Pa", MODULUS_RANGE.0, MODULUS_RANGE.1))
+                .err(
+                    &k("youngs_modulus"),
+                    format!(
+                        "Young's modulus is outside the plausible range [{:e}, {:e}] Pa",
+                        MODULUS_RANGE.0, MODULUS_RANGE.1
+                    ),
+                )
                 .hint("E is in Pa: 5 MPa = 5.0e6, glass 6.3e10, steel 2.1e11"));
         }
         let nu = finite(ctx, &k("poisson_ratio"), m.poisson_ratio)?;
@@ -61,9 +90,19 @@ pub fn build_materials(ctx: &Ctx, raw: &[RawMaterial]) -> Res<Vec<Material>> {
             ));
         }
         let restitution = restitution(ctx, &k("restitution"), m.restitution)?;
-        let friction = non_negative(ctx, &k("friction"), m.friction, "the sliding friction coefficient must be >= 0 (glass on glass: about 0.3-0.5)")?;
+        let friction = non_negative(
+            ctx,
+            &k("friction"),
+            m.friction,
+            "the sliding friction coefficient must be >= 0 (glass on glass: about 0.3-0.5)",
+        )?;
         let rolling_friction = match m.rolling_friction {
-            Some(v) => non_negative(ctx, &k("rolling_friction"), v, "the rolling friction coefficient must be >= 0; 0 turns rolling resistance off")?,
+            Some(v) => non_negative(
+                ctx,
+                &k("rolling_friction"),
+                v,
+                "the rolling friction coefficient must be >= 0; 0 turns rolling resistance off",
+            )?,
             None => 0.0,
         };
         out.push(Material {
@@ -95,11 +134,18 @@ pub fn material_index(ctx: &Ctx, materials: &[Material], key: &str, name: &str) 
     materials
         .iter()
         .position(|m| m.name == name)
-        .ok_or_else(|| ctx.err(key, format!("unknown material \"{name}\"")).hint(format!("defined materials: {}", defined(materials))))
+        .ok_or_else(|| {
+            ctx.err(key, format!("unknown material \"{name}\""))
+                .hint(format!("defined materials: {}", defined(materials)))
+        })
 }
 
 pub fn defined(materials: &[Material]) -> String {
-    materials.iter().map(|m| format!("\"{}\"", m.name)).collect::<Vec<_>>().join(", ")
+    materials
+        .iter()
+        .map(|m| format!("\"{}\"", m.name))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 fn geometric_mean(a: f64, b: f64) -> f64 {
@@ -135,11 +181,24 @@ pub fn build_pairs(ctx: &Ctx, materials: &[Material], raw: &[RawInteraction]) ->
     let mut seen: Vec<Option<usize>> = vec![None; n * n];
     for (i, it) in raw.iter().enumerate() {
         let k = |field: &str| format!("interactions[{i}].{field}");
-        let a = material_index(ctx, materials, &format!("interactions[{i}].materials[0]"), &it.materials[0])?;
-        let b = material_index(ctx, materials, &format!("interactions[{i}].materials[1]"), &it.materials[1])?;
+        let a = material_index(
+            ctx,
+            materials,
+            &format!("interactions[{i}].materials[0]"),
+            &it.materials[0],
+        )?;
+        let b = material_index(
+            ctx,
+            materials,
+            &format!("interactions[{i}].materials[1]"),
+            &it.materials[1],
+        )?;
         if let Some(j) = seen[a * n + b] {
             return Err(ctx
-                .err(&k("materials"), format!("the pair is already set by interactions[{j}]"))
+                .err(
+                    &k("materials"),
+                    format!("the pair is already set by interactions[{j}]"),
+                )
                 .hint("give each pair of materials at most one [[interactions]] entry"));
         }
         seen[a * n + b] = Some(i);
@@ -149,10 +208,20 @@ pub fn build_pairs(ctx: &Ctx, materials: &[Material], raw: &[RawInteraction]) ->
             p.restitution = restitution(ctx, &k("restitution"), e)?;
         }
         if let Some(f) = it.friction {
-            p.friction = non_negative(ctx, &k("friction"), f, "the sliding friction coefficient must be >= 0")?;
+            p.friction = non_negative(
+                ctx,
+                &k("friction"),
+                f,
+                "the sliding friction coefficient must be >= 0",
+            )?;
         }
         if let Some(f) = it.rolling_friction {
-            p.rolling_friction = non_negative(ctx, &k("rolling_friction"), f, "the rolling friction coefficient must be >= 0")?;
+            p.rolling_friction = non_negative(
+                ctx,
+                &k("rolling_friction"),
+                f,
+                "the rolling friction coefficient must be >= 0",
+            )?;
         }
         for idx in [a * n + b, b * n + a] {
             props[idx] = p;

@@ -3,8 +3,12 @@
 //! `load` / `load_str` give a validated `Scene` or a one-line `CaseError` naming file, line and
 //! key; `check::report` gives the derived numbers `cfddem check` prints.
 
-mod build;
+// A load fails at most once per run: a 160-byte error with all its context is cheaper to read
+// than a boxed one is to build.
+#![allow(clippy::result_large_err)]
+
 pub mod budget;
+mod build;
 pub mod check;
 mod checks;
 mod csv_file;

@@ -61,7 +61,14 @@ impl ParticleSet {
     pub fn is_empty(&self) -> bool {
         self.position.is_empty()
     }
-    pub fn push(&mut self, position: Vec3, velocity: Vec3, spin: Vec3, diameter: f64, material: u16) {
+    pub fn push(
+        &mut self,
+        position: Vec3,
+        velocity: Vec3,
+        spin: Vec3,
+        diameter: f64,
+        material: u16,
+    ) {
         self.position.push(position);
         self.velocity.push(velocity);
         self.spin.push(spin);
@@ -73,7 +80,9 @@ impl ParticleSet {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum TimeStep {
     /// Δt = fraction × the smallest Rayleigh time of the particles.
-    Auto { fraction: f64 },
+    Auto {
+        fraction: f64,
+    },
     Fixed(f64),
 }
 

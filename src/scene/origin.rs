@@ -6,11 +6,22 @@ use std::path::PathBuf;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Origin {
-    List { index: usize },
+    List {
+        index: usize,
+    },
     /// `line` is the CSV line of the particle's row.
-    File { entry: usize, line: usize },
-    Lattice { entry: usize, site: [u64; 3] },
-    Fill { entry: usize, species: usize },
+    File {
+        entry: usize,
+        line: usize,
+    },
+    Lattice {
+        entry: usize,
+        site: [u64; 3],
+    },
+    Fill {
+        entry: usize,
+        species: usize,
+    },
 }
 
 /// One origin per particle (same order as the `ParticleSet`) plus the resolved CSV paths.
@@ -28,9 +39,14 @@ impl Origins {
             Some(Origin::List { index }) => format!("particles.list[{index}]"),
             Some(Origin::File { entry, line }) => format!("particles.file[{entry}] line {line}"),
             Some(Origin::Lattice { entry, site }) => {
-                format!("particles.lattice[{entry}] site [{}, {}, {}]", site[0], site[1], site[2])
+                format!(
+                    "particles.lattice[{entry}] site [{}, {}, {}]",
+                    site[0], site[1], site[2]
+                )
             }
-            Some(Origin::Fill { entry, species }) => format!("particles.fill[{entry}].species[{species}]"),
+            Some(Origin::Fill { entry, species }) => {
+                format!("particles.fill[{entry}].species[{species}]")
+            }
             None => "unknown source".to_string(),
         }
     }
@@ -45,14 +61,24 @@ impl Origins {
                     .key(format!("particles.file[{entry}]"))
             }
             // The message states the position; the key points at the line that sets it.
-            Some(Origin::List { index }) => at(ctx, format!("particles.list[{index}].position"), message),
-            Some(Origin::Lattice { entry, .. }) => at(ctx, format!("particles.lattice[{entry}]"), message),
-            Some(Origin::Fill { entry, species }) => at(ctx, format!("particles.fill[{entry}].species[{species}]"), message),
+            Some(Origin::List { index }) => {
+                at(ctx, format!("particles.list[{index}].position"), message)
+            }
+            Some(Origin::Lattice { entry, .. }) => {
+                at(ctx, format!("particles.lattice[{entry}]"), message)
+            }
+            Some(Origin::Fill { entry, species }) => at(
+                ctx,
+                format!("particles.fill[{entry}].species[{species}]"),
+                message,
+            ),
             None => CaseError::new(ctx.file, message),
         }
     }
 }
 
 fn at(ctx: &Ctx, key: String, message: impl Into<String>) -> CaseError {
-    CaseError::new(ctx.file, message).line(ctx.loc.line_of(&key)).key(key)
+    CaseError::new(ctx.file, message)
+        .line(ctx.loc.line_of(&key))
+        .key(key)
 }

@@ -15,25 +15,46 @@ pub const OVERLAP_ERROR_FRACTION: f64 = 0.01;
 const OVERLAP_IGNORE_FRACTION: f64 = 1e-9;
 
 /// Every sphere lies wholly inside the box and on the inner side of every extra wall.
-pub fn check_inside(ctx: &Ctx, domain: &Domain, particles: &ParticleSet, origins: &Origins) -> Res<()> {
+pub fn check_inside(
+    ctx: &Ctx,
+    domain: &Domain,
+    particles: &ParticleSet,
+    origins: &Origins,
+) -> Res<()> {
     const AXES: [&str; 3] = ["x", "y", "z"];
     for i in 0..particles.len() {
         let p = particles.position[i];
         let d = particles.diameter[i];
         let r = 0.5 * d;
         let tol = OVERLAP_IGNORE_FRACTION * d;
-        let what = || format!("particle {i} ({}) at {} with d = {} m", origins.describe(i), pos(&p), num(d));
+        let what = || {
+            format!(
+                "particle {i} ({}) at {} with d = {} m",
+                origins.describe(i),
+                pos(&p),
+                num(d)
+            )
+        };
         for a in 0..3 {
             let below = domain.min[a] - (p[a] - r);
             let above = (p[a] + r) - domain.max[a];
             if below > tol || above > tol {
-                let (face, bound, by) = if below > tol { ("-", domain.min[a], below) } else { ("+", domain.max[a], above) };
+                let (face, bound, by) = if below > tol {
+                    ("-", domain.min[a], below)
+                } else {
+                    ("+", domain.max[a], above)
+                };
                 return Err(origins
                     .error(ctx, i, format!("{} reaches {} m beyond the {}{} side of the domain box ({} = {} m)", what(), num(by), AXES[a], face, AXES[a], num(bound)))
                     .hint(format!("keep every centre at least d/2 inside domain.min..domain.max (here {} <= {} <= {})", num(domain.min[a] + r), AXES[a], num(domain.max[a] - r))));
             }
         }
-        for (w, key) in domain.walls.iter().zip(&domain.wall_keys).skip(domain.first_extra) {
+        for (w, key) in domain
+            .walls
+            .iter()
+            .zip(&domain.wall_keys)
+            .skip(domain.first_extra)
+        {
             let s = (p - w.point).dot(&w.normal);
             if s < r - tol {
                 let how = if s < 0.0 {
@@ -52,7 +73,12 @@ pub fn check_inside(ctx: &Ctx, domain: &Domain, particles: &ParticleSet, origins
 
 /// Overlaps between all particles in `particles`: an error above 1 % of the smaller diameter,
 /// otherwise a summary warning. Inserts every particle into `grid`.
-pub fn check_overlaps(ctx: &Ctx, particles: &ParticleSet, origins: &Origins, grid: &mut Grid) -> Res<Option<String>> {
+pub fn check_overlaps(
+    ctx: &Ctx,
+    particles: &ParticleSet,
+    origins: &Origins,
+    grid: &mut Grid,
+) -> Res<Option<String>> {
     let mut slight = 0usize;
     let mut worst: Option<(usize, usize, f64)> = None;
     for i in 0..particles.len() {

@@ -18,27 +18,54 @@ pub fn build_time(ctx: &Ctx, raw: &RawTime, warnings: &mut Vec<String>) -> Res<T
         RawDt::Fixed(dt) => {
             positive(ctx, "time.dt", dt, "a time step in s, or dt = \"auto\"")?;
             if raw.dt_fraction.is_some() {
-                warnings.push("time.dt_fraction is ignored because time.dt is a fixed number".to_string());
+                warnings.push(
+                    "time.dt_fraction is ignored because time.dt is a fixed number".to_string(),
+                );
             }
             TimeStep::Fixed(dt)
         }
         RawDt::Auto => {
             let fraction = raw.dt_fraction.unwrap_or(DT_AUTO_FRACTION);
-            positive(ctx, "time.dt_fraction", fraction, "a fraction of the Rayleigh time in (0, 0.5], typically 0.2")?;
+            positive(
+                ctx,
+                "time.dt_fraction",
+                fraction,
+                "a fraction of the Rayleigh time in (0, 0.5], typically 0.2",
+            )?;
             if fraction > DT_STABILITY_FRACTION {
                 return Err(ctx
-                    .err("time.dt_fraction", format!("must be at most {DT_STABILITY_FRACTION}: larger steps are not stable"))
+                    .err(
+                        "time.dt_fraction",
+                        format!(
+                            "must be at most {DT_STABILITY_FRACTION}: larger steps are not stable"
+                        ),
+                    )
                     .hint("use a fraction in (0, 0.5]; 0.2 is the usual choice"));
             }
             TimeStep::Auto { fraction }
         }
     };
-    let output_interval = positive(ctx, "time.output_interval", raw.output_interval, "the time between output frames in s")?;
+    let output_interval = positive(
+        ctx,
+        "time.output_interval",
+        raw.output_interval,
+        "the time between output frames in s",
+    )?;
     let checkpoint_interval = match raw.checkpoint_interval {
-        Some(c) => Some(positive(ctx, "time.checkpoint_interval", c, "the time between checkpoints in s")?),
+        Some(c) => Some(positive(
+            ctx,
+            "time.checkpoint_interval",
+            c,
+            "the time between checkpoints in s",
+        )?),
         None => None,
     };
-    Ok(TimeSettings { end, dt, output_interval, checkpoint_interval })
+    Ok(TimeSettings {
+        end,
+        dt,
+        output_interval,
+        checkpoint_interval,
+    })
 }
 
 /// Checks Δt against the smallest Rayleigh time and the other intervals.
@@ -55,7 +82,9 @@ pub fn check_dt(
         "smallest Rayleigh time T_R = {} s, particle {} ({}, d = {} m)",
         num(tr),
         rayleigh.particle,
-        materials.get(rayleigh.material).map_or("?", |m| m.name.as_str()),
+        materials
+            .get(rayleigh.material)
+            .map_or("?", |m| m.name.as_str()),
         num(rayleigh.diameter)
     );
     if let TimeStep::Fixed(_) = time.dt {
@@ -85,7 +114,13 @@ pub fn check_dt(
     }
     if time.end < dt {
         return Err(ctx
-            .err("time.end", format!("the end time is shorter than one time step (Δt = {} s)", num(dt)))
+            .err(
+                "time.end",
+                format!(
+                    "the end time is shorter than one time step (Δt = {} s)",
+                    num(dt)
+                ),
+            )
             .hint("time.end is the simulated time in s; make it at least Δt"));
     }
     if time.output_interval < dt {
@@ -97,7 +132,11 @@ pub fn check_dt(
     }
     if let Some(c) = time.checkpoint_interval {
         if c < dt {
-            warnings.push(format!("time.checkpoint_interval = {} s is shorter than Δt = {} s", num(c), num(dt)));
+            warnings.push(format!(
+                "time.checkpoint_interval = {} s is shorter than Δt = {} s",
+                num(c),
+                num(dt)
+            ));
         }
     }
     Ok(dt)
