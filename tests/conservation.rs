@@ -67,7 +67,7 @@ fn isolated_cloud_conserves_linear_momentum() {
     let mut contacts = 0;
     for _ in 0..5000 {
         w.step();
-        contacts = contacts.max(w.pair_results.iter().filter(|r| r.overlap > 0.0).count());
+        contacts = contacts.max(w.contact_count());
     }
     let d1 = diagnostics(&w);
     assert!(contacts > 50, "the cloud must collide: {contacts}");
@@ -116,10 +116,7 @@ fn dense_bed(threads: usize, steps: usize) -> DemWorld {
 fn one_and_two_threads_give_identical_bits() {
     let a = dense_bed(1, 10_000);
     let b = dense_bed(2, 10_000);
-    assert!(
-        a.pair_results.iter().filter(|r| r.overlap > 0.0).count() > 4000,
-        "must be dense"
-    );
+    assert!(a.contact_count() > 4000, "must be dense");
     assert!(a.neighbours.builds > 1, "the list must have been rebuilt");
     let bits = |w: &DemWorld| -> Vec<u64> {
         let p = &w.particles;

@@ -118,7 +118,7 @@ fn run_impact<F: Fn(&cfddem::dem::DemWorld) -> (Vec3, f64, f64)>(
         let t_before = w.time;
         w.step();
         let (_, _, overlap) = probe(w);
-        let in_contact = w.pair_results.iter().any(|r| r.overlap > 0.0)
+        let in_contact = w.pair_overlap.iter().any(|&d| d > 0.0)
             || w.walls
                 .iter()
                 .any(|wall| wall.overlap(&w.particles.position[0], w.particles.radius[0]) > 0.0);

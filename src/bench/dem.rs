@@ -122,16 +122,18 @@ pub fn measure(
         }
         let seconds = t0.elapsed().as_secs_f64();
         world.check_faults().map_err(|e| e.to_string())?;
-        let contacts = world.pair_results.iter().filter(|r| r.overlap > 0.0).count();
+        let contacts = world.contact_count();
         let np = world.particles.len();
         let pt = world.phase_times;
         eprintln!(
-            "  split: pairs {:.0} %, sums+walls {:.0} %, neighbour check/build {:.0} % ({} builds), integration {:.0} %",
+            "  split: pairs {:.0} %, sums+walls {:.0} %, neighbour check/build {:.0} % ({} builds), integration {:.0} %; {:.2} list pairs and {:.2} contacts per particle",
             100.0 * pt.pairs / seconds,
             100.0 * pt.sums / seconds,
             100.0 * pt.neighbours / seconds,
             world.neighbours.builds,
-            100.0 * pt.integrate / seconds
+            100.0 * pt.integrate / seconds,
+            world.neighbours.pair_count() as f64 / world.particles.len() as f64,
+            contacts as f64 / world.particles.len() as f64
         );
         Ok(DemBenchResult { particles: np, threads, steps, seconds, particle_steps_per_second: np as f64 * steps as f64 / seconds, contacts })
     })

@@ -13,6 +13,8 @@ pub struct ContactLaw {
     pub g_star: f64,
     /// −2√(5/6) β: damping force = damping · √(S m*) · v.
     pub damping: f64,
+    /// √(S_t/S_n) = √(4G*/E*): the tangential damping is this times the normal one.
+    pub tangential_damping_ratio: f64,
     pub friction: f64,
     pub rolling_friction: f64,
     /// Whether the normal force may pull (LIGGGHTS) or is clamped at zero (exact model).
@@ -61,6 +63,7 @@ impl ContactLaw {
             e_star,
             g_star,
             damping: -2.0 * (5.0f64 / 6.0).sqrt() * beta,
+            tangential_damping_ratio: (4.0 * g_star / e_star).sqrt(),
             friction: props.friction,
             rolling_friction: props.rolling_friction,
             allow_tension: model == DampingModel::Liggghts,

@@ -60,9 +60,9 @@ pub fn diagnostics(world: &DemWorld) -> Diagnostics {
     let pg = det_sum(n, |i| -p.mass[i] * g.dot(&p.position[i]));
     let mom = det_sum_vec(n, |i| p.velocity[i] * p.mass[i]);
     let nl = &world.neighbours;
-    let res = &world.pair_results;
+    let res = &world.pair_overlap;
     let pair_elastic = det_sum(res.len(), |k| {
-        let d = res[k].overlap;
+        let d = res[k];
         if d <= 0.0 {
             return 0.0;
         }
@@ -84,7 +84,7 @@ pub fn diagnostics(world: &DemWorld) -> Diagnostics {
             })
             .sum()
     });
-    let contacts = res.par_iter().filter(|r| r.overlap > 0.0).count();
+    let contacts = res.par_iter().filter(|&&d| d > 0.0).count();
     let wall_contacts = (0..n)
         .into_par_iter()
         .map(|i| {
@@ -112,12 +112,12 @@ pub fn diagnostics(world: &DemWorld) -> Diagnostics {
 pub fn max_overlap_fraction(world: &DemWorld) -> (f64, String) {
     let p = &world.particles;
     let nl = &world.neighbours;
-    let res = &world.pair_results;
+    let res = &world.pair_overlap;
     let pair = (0..res.len())
         .into_par_iter()
         .map(|k| {
             let (i, j) = (nl.pair_i[k] as usize, nl.pair_j[k] as usize);
-            (res[k].overlap / (2.0 * p.radius[i].min(p.radius[j])), k)
+            (res[k] / (2.0 * p.radius[i].min(p.radius[j])), k)
         })
         .reduce(
             || (0.0, usize::MAX),

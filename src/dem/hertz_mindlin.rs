@@ -27,8 +27,10 @@ pub fn contact_force(
     let sqrt_rd = (r_eff * delta).sqrt();
     let s_n = 2.0 * law.e_star * sqrt_rd;
     let v_n = v_rel.dot(n);
+    // −2√(5/6)β √(S m*): S_t = (4G*/E*) S_n, so the tangential one is a fixed multiple.
+    let damp_n = law.damping * (s_n * m_eff).sqrt();
     // 4/3 E* √R* δ^{3/2} = 2/3 S_n δ.
-    let mut f_n = (2.0 / 3.0) * s_n * delta - law.damping * (s_n * m_eff).sqrt() * v_n;
+    let mut f_n = (2.0 / 3.0) * s_n * delta - damp_n * v_n;
     if !law.allow_tension && f_n < 0.0 {
         f_n = 0.0;
     }
@@ -56,7 +58,7 @@ pub fn contact_force(
         xi = -f / s_t;
         f
     } else {
-        let f = f_spring - law.damping * (s_t * m_eff).sqrt() * v_t;
+        let f = f_spring - damp_n * law.tangential_damping_ratio * v_t;
         let f2 = f.norm_squared();
         if f2 > limit * limit {
             f * (limit / f2.sqrt())

@@ -42,7 +42,7 @@ struct Scratch {
 
 /// Lets parallel workers write disjoint, precomputed ranges of one buffer.
 #[derive(Clone, Copy)]
-struct SharedMut<T>(*mut T);
+pub(crate) struct SharedMut<T>(pub(crate) *mut T);
 unsafe impl<T> Send for SharedMut<T> {}
 unsafe impl<T> Sync for SharedMut<T> {}
 

@@ -4,21 +4,20 @@
 
 use super::hertz_mindlin::{contact_force, rolling_torque};
 use super::integrator::{drift, kick, kick_and_predict};
-use super::neighbour::NeighbourList;
+use super::neighbour::{NeighbourList, SharedMut};
 use super::{ContactTable, Particles, PlaneWall, Vec3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
-/// The result of one pair contact, written by the pair kernel and read by the per-particle sums.
+/// The result of one pair contact, written by the pair kernel and read by the per-particle sums
+/// (meaningful only where `pair_overlap` > 0: the sums skip the rest reading 8 bytes a pair).
 #[derive(Clone, Copy, Debug, Default, Serialize, Deserialize)]
 pub struct PairResult {
     /// Force on i (j gets −force).
     pub force: Vec3,
     pub torque_i: Vec3,
     pub torque_j: Vec3,
-    /// Overlap δ (≤ 0: not in contact).
-    pub overlap: f64,
 }
 
 /// Wall-clock seconds spent in each stage of the step (for benchmarks and cost reports).
@@ -54,6 +53,11 @@ pub struct DemWorld {
     /// Mindlin spring of each (particle, wall): `wall_history[i * max(1, walls.len()) + w]`.
     pub wall_history: Vec<Vec3>,
     pub pair_results: Vec<PairResult>,
+    /// Overlap δ of each pair in the neighbour list (≤ 0: not in contact).
+    pub pair_overlap: Vec<f64>,
+    /// Per particle, a bit per wall that may touch it before the next neighbour rebuild
+    /// (within r + skin at the last build); with more than 64 walls every wall is checked.
+    wall_candidates: Vec<u64>,
     /// The box the cell list covers (the domain); particles beyond it are a fault.
     pub bounds_lo: Vec3,
     pub bounds_hi: Vec3,
@@ -89,6 +93,8 @@ impl DemWorld {
             neighbours: NeighbourList::new(skin),
             wall_history: vec![Vec3::zeros(); n * nw.max(1)],
             pair_results: Vec::new(),
+            pair_overlap: Vec::new(),
+            wall_candidates: Vec::new(),
             bounds_lo,
             bounds_hi,
             max_overlap_fraction: 0.1,
@@ -128,8 +134,13 @@ impl DemWorld {
                 &(self.bounds_lo - margin),
                 &(self.bounds_hi + margin),
             );
+            // Results of pairs not in contact stay zero, so the per-particle sums need no branch.
+            self.pair_results.clear();
             self.pair_results
                 .resize(self.neighbours.pair_count(), PairResult::default());
+            self.pair_overlap.clear();
+            self.pair_overlap.resize(self.neighbours.pair_count(), 0.0);
+            self.update_wall_candidates();
         }
         let t1 = Instant::now();
         self.pair_forces();
@@ -142,55 +153,113 @@ impl DemWorld {
         self.forces_ready = true;
     }
 
+    /// Contacts in the last force evaluation (particle-particle).
+    pub fn contact_count(&self) -> usize {
+        self.pair_overlap.iter().filter(|&&d| d > 0.0).count()
+    }
+
+    fn update_wall_candidates(&mut self) {
+        let p = &self.particles;
+        let walls = &self.walls;
+        let reach = self.neighbours.skin;
+        self.wall_candidates.resize(p.len(), 0);
+        self.wall_candidates
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(1024)
+            .for_each(|(i, mask)| {
+                *mask = if walls.len() > 64 {
+                    u64::MAX
+                } else {
+                    walls
+                        .iter()
+                        .enumerate()
+                        .filter(|(_, w)| w.overlap(&p.position[i], p.radius[i] + reach) > 0.0)
+                        .fold(0u64, |m, (k, _)| m | (1u64 << k))
+                };
+            });
+    }
+
     fn pair_forces(&mut self) {
         let p = &self.particles;
         let (x, r, m, inv_i, mat) = (&p.position, &p.radius, &p.mass, &p.inv_inertia, &p.material);
         let (v, w) = (&p.velocity_predicted, &p.spin_predicted);
         let nl = &mut self.neighbours;
-        let (pi, pj) = (&nl.pair_i, &nl.pair_j);
+        let offsets = &nl.offsets;
+        let pj = &nl.pair_j;
         let laws = &self.laws;
         let dt = self.dt;
-        self.pair_results
-            .par_iter_mut()
-            .zip(nl.history.par_iter_mut())
-            .enumerate()
-            .with_min_len(512)
-            .for_each(|(k, (out, spring))| {
-                let i = pi[k] as usize;
-                let j = pj[k] as usize;
-                let d = x[i] - x[j];
+        let n = p.len();
+        let results = SharedMut(self.pair_results.as_mut_ptr());
+        let overlaps = SharedMut(self.pair_overlap.as_mut_ptr());
+        let springs = SharedMut(nl.history.as_mut_ptr());
+        // One task per particle i over its own pairs (i, j > i): i's data is loaded once, and each
+        // task writes only its own range of the pair arrays.
+        (0..n).into_par_iter().with_min_len(128).for_each(|i| {
+            let (a, b) = (offsets[i] as usize, offsets[i + 1] as usize);
+            let (results, overlaps, springs) = (results, overlaps, springs);
+            // SAFETY: the CSR ranges a..b of different i are disjoint and inside the arrays, which
+            // the neighbour build sized to the pair count.
+            let (out_seg, ov_seg, sp_seg) = unsafe {
+                (
+                    std::slice::from_raw_parts_mut(results.0.add(a), b - a),
+                    std::slice::from_raw_parts_mut(overlaps.0.add(a), b - a),
+                    std::slice::from_raw_parts_mut(springs.0.add(a), b - a),
+                )
+            };
+            let (xi, ri, mi, vi, wi, mat_i, inv_ii) =
+                (x[i], r[i], m[i], v[i], w[i], mat[i], inv_i[i]);
+            for (k, &j) in pj[a..b].iter().enumerate() {
+                let j = j as usize;
+                debug_assert!(j < n);
+                // SAFETY: the neighbour list only holds particle indices < n.
+                let (xj, rj) = unsafe { (*x.get_unchecked(j), *r.get_unchecked(j)) };
+                let d = xi - xj;
                 let dist2 = d.norm_squared();
-                let sum_r = r[i] + r[j];
+                let sum_r = ri + rj;
+                let overlap = &mut ov_seg[k];
                 if dist2 >= sum_r * sum_r {
-                    *spring = Vec3::zeros();
-                    out.overlap = 0.0;
-                    return;
+                    if *overlap > 0.0 {
+                        sp_seg[k] = Vec3::zeros();
+                        *overlap = 0.0;
+                        out_seg[k] = PairResult::default();
+                    }
+                    continue;
                 }
+                let (mj, vj, wj, mat_j) = unsafe {
+                    (
+                        *m.get_unchecked(j),
+                        *v.get_unchecked(j),
+                        *w.get_unchecked(j),
+                        *mat.get_unchecked(j),
+                    )
+                };
                 let dist = dist2.sqrt();
-                let n = d / dist;
+                let n = d * (1.0 / dist);
                 let delta = sum_r - dist;
-                let (wi, wj) = (w[i], w[j]);
-                let v_rel = (v[i] - v[j]) - (wi * r[i] + wj * r[j]).cross(&n);
-                let r_eff = r[i] * r[j] / sum_r;
-                let m_eff = m[i] * m[j] / (m[i] + m[j]);
-                let law = laws.get(mat[i], mat[j]);
-                let cf = contact_force(law, r_eff, m_eff, delta, &n, &v_rel, spring, dt);
+                *overlap = delta;
+                let v_rel = (vi - vj) - (wi * ri + wj * rj).cross(&n);
+                let r_eff = ri * rj / sum_r;
+                let m_eff = mi * mj / (mi + mj);
+                let law = laws.get(mat_i, mat_j);
+                let cf = contact_force(law, r_eff, m_eff, delta, &n, &v_rel, &mut sp_seg[k], dt);
                 let n_x_ft = n.cross(&cf.tangential);
-                let mut t_i = n_x_ft * (-r[i]);
-                let mut t_j = n_x_ft * (-r[j]);
+                let mut t_i = n_x_ft * (-ri);
+                let mut t_j = n_x_ft * (-rj);
                 if law.rolling_friction > 0.0 {
+                    let inv_ij = unsafe { *inv_i.get_unchecked(j) };
                     let t_r =
-                        rolling_torque(law, r_eff, cf.normal, &(wi - wj), inv_i[i] + inv_i[j], dt);
+                        rolling_torque(law, r_eff, cf.normal, &(wi - wj), inv_ii + inv_ij, dt);
                     t_i += t_r;
                     t_j -= t_r;
                 }
-                *out = PairResult {
+                out_seg[k] = PairResult {
                     force: n * cf.normal + cf.tangential,
                     torque_i: t_i,
                     torque_j: t_j,
-                    overlap: delta,
                 };
-            });
+            }
+        });
     }
 
     fn sum_forces(&mut self) {
@@ -200,6 +269,7 @@ impl DemWorld {
         let (ext_f, ext_t) = (&p.external_force, &p.external_torque);
         let nl = &self.neighbours;
         let results = &self.pair_results;
+        let candidates = &self.wall_candidates;
         let walls = &self.walls;
         let laws = &self.laws;
         let g = self.gravity;
@@ -218,24 +288,23 @@ impl DemWorld {
                 let mut f = g * m[i] + ext_f[i];
                 let mut t = ext_t[i];
                 for res in &results[nl.offsets[i] as usize..nl.offsets[i + 1] as usize] {
-                    if res.overlap > 0.0 {
-                        f += res.force;
-                        t += res.torque_i;
-                    }
+                    f += res.force;
+                    t += res.torque_i;
                 }
                 for &k in &nl.j_pairs[nl.j_offsets[i] as usize..nl.j_offsets[i + 1] as usize] {
                     let res = &results[k as usize];
-                    if res.overlap > 0.0 {
-                        f -= res.force;
-                        t += res.torque_j;
-                    }
+                    f -= res.force;
+                    t += res.torque_j;
                 }
-                for (wall, spring) in walls.iter().zip(hist.iter_mut()) {
+                let mut mask = candidates[i];
+                while mask != 0 {
+                    let w = mask.trailing_zeros() as usize;
+                    mask &= mask - 1;
+                    let Some(wall) = walls.get(w) else { break };
+                    let spring = &mut hist[w];
                     let delta = wall.overlap(&x[i], r[i]);
                     if delta <= 0.0 {
-                        if *spring != Vec3::zeros() {
-                            *spring = Vec3::zeros();
-                        }
+                        *spring = Vec3::zeros();
                         continue;
                     }
                     let n = wall.normal;
