@@ -85,6 +85,9 @@ enum BenchCommand {
         /// Timed steps (default: 5,000, or 1,000 at 100,000 particles and more).
         #[arg(long)]
         steps: Option<u64>,
+        /// Timed runs per thread count (medians are reported; with --liggghts the two alternate).
+        #[arg(long, default_value_t = 3)]
+        repeat: usize,
         /// Also run LIGGGHTS on the same set-up, with as many MPI ranks as threads, and print the ratio.
         #[arg(long)]
         liggghts: bool,
@@ -141,10 +144,7 @@ fn main() -> ExitCode {
             Ok(s) => {
                 let report = scene::check::report(&s);
                 if json {
-                    println!(
-                        "{}",
-                        serde_json::to_string_pretty(&report).expect("report serialises")
-                    );
+                    println!("{}", serde_json::to_string_pretty(&report).expect("report serialises"));
                 } else {
                     print!("{report}");
                 }
@@ -158,10 +158,11 @@ fn main() -> ExitCode {
                 threads,
                 settle_steps,
                 steps,
+                repeat,
                 liggghts,
             } => {
                 let steps = steps.unwrap_or(if particles >= 100_000 { 1_000 } else { 5_000 });
-                match cfddem::bench::dem::run(particles, &threads, settle_steps, steps, liggghts) {
+                match cfddem::bench::dem::run(particles, &threads, settle_steps, steps, repeat, liggghts) {
                     Ok(()) => ExitCode::SUCCESS,
                     Err(e) => fail(&e, 1),
                 }

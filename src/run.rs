@@ -62,11 +62,9 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, RunError> {
             backend.name()
         )));
     }
-    let threads = opts.threads.unwrap_or_else(|| {
-        std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1)
-    });
+    let threads = opts
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -86,10 +84,7 @@ fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize) -> Result<Summary, 
     let mut series = SeriesWriter::create(&series_path).map_err(io("the series", &series_path))?;
     let mut frames = FrameSeries::new(out, "particles").map_err(io("VTK frames in", out))?;
     let vtk = opts.vtk && scene.output.vtk;
-    let output = |world: &DemWorld,
-                  series: &mut SeriesWriter,
-                  frames: &mut FrameSeries|
-     -> Result<(), RunError> {
+    let output = |world: &DemWorld, series: &mut SeriesWriter, frames: &mut FrameSeries| -> Result<(), RunError> {
         series
             .row(&diagnostics(world))
             .map_err(io("the series", &series_path))?;
@@ -135,8 +130,7 @@ fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize) -> Result<Summary, 
         max_mach: None,
         dem_dt: dt,
         threads,
-        particle_steps_per_second: world.particles.len() as f64 * world.steps as f64
-            / wall.max(1e-9),
+        particle_steps_per_second: world.particles.len() as f64 * world.steps as f64 / wall.max(1e-9),
         neighbour_list_builds: world.neighbours.builds,
         final_kinetic_energy: d.kinetic_translational + d.kinetic_rotational,
         max_overlap_over_d: d.max_overlap_over_d,
@@ -164,10 +158,8 @@ impl Progress {
         let bar = (enabled && tty).then(|| {
             let b = indicatif::ProgressBar::new(total);
             b.set_style(
-                indicatif::ProgressStyle::with_template(
-                    "{bar:40.cyan/blue} {percent:>3}% {msg} ETA {eta}",
-                )
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+                indicatif::ProgressStyle::with_template("{bar:40.cyan/blue} {percent:>3}% {msg} ETA {eta}")
+                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
             );
             b
         });
@@ -185,10 +177,7 @@ impl Progress {
         let rate = step as f64 / self.started.elapsed().as_secs_f64().max(1e-9);
         if let Some(b) = &self.bar {
             b.set_position(step);
-            b.set_message(format!(
-                "t = {time:.4} / {:.4} s, {rate:.0} steps/s",
-                self.end_time
-            ));
+            b.set_message(format!("t = {time:.4} / {:.4} s, {rate:.0} steps/s", self.end_time));
         } else if self.plain && step >= self.next_plain {
             let eta = (self.total - step) as f64 / rate.max(1e-9);
             eprintln!(

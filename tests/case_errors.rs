@@ -20,10 +20,7 @@ fn error_of(name: &str) -> CaseError {
 fn expect(name: &str, file: &str, line: Option<usize>, words: &[&str]) {
     let e = error_of(name);
     let text = e.to_string();
-    assert!(
-        !text.contains('\n'),
-        "{name}: message is not one line: {text}"
-    );
+    assert!(!text.contains('\n'), "{name}: message is not one line: {text}");
     assert_eq!(e.line, line, "{name}: wrong line in {text}");
     assert!(e.file.ends_with(file), "{name}: wrong file in {text}");
     let prefix = match line {
@@ -41,11 +38,7 @@ fn expect(name: &str, file: &str, line: Option<usize>, words: &[&str]) {
 
 fn toml(name: &str, line: Option<usize>, key: &str, words: &[&str]) {
     expect(name, name, line, words);
-    assert_eq!(
-        error_of(name).key.as_deref(),
-        Some(key),
-        "{name}: wrong key"
-    );
+    assert_eq!(error_of(name).key.as_deref(), Some(key), "{name}: wrong key");
 }
 
 #[test]
@@ -54,11 +47,7 @@ fn malformed_toml() {
         "malformed.toml",
         "malformed.toml",
         Some(20),
-        &[
-            "TOML syntax error",
-            "invalid table header",
-            "fix the TOML syntax",
-        ],
+        &["TOML syntax error", "invalid table header", "fix the TOML syntax"],
     );
 }
 
@@ -68,12 +57,7 @@ fn unknown_key_at_top_level() {
         "unknown_key_top.toml",
         Some(2),
         "endtime",
-        &[
-            "unknown field `endtime`",
-            "expected one of",
-            "`seed`",
-            "spelling",
-        ],
+        &["unknown field `endtime`", "expected one of", "`seed`", "spelling"],
     );
 }
 
@@ -163,11 +147,7 @@ fn unknown_material() {
         "unknown_material.toml",
         Some(16),
         "particles.list[0].material",
-        &[
-            "\"glas\"",
-            "unknown material",
-            "defined materials: \"glass\"",
-        ],
+        &["\"glas\"", "unknown material", "defined materials: \"glass\""],
     );
 }
 
@@ -187,13 +167,7 @@ fn particle_outside_the_box() {
         "outside_box.toml",
         Some(23),
         "particles.list[1].position",
-        &[
-            "particle 1",
-            "(0.005, 0.005, 0.0097)",
-            "z+",
-            "beyond",
-            "d/2 inside",
-        ],
+        &["particle 1", "(0.005, 0.005, 0.0097)", "z+", "beyond", "d/2 inside"],
     );
 }
 
@@ -250,12 +224,7 @@ fn dt_above_the_stability_limit() {
         "dt_unstable.toml",
         Some(22),
         "time.dt",
-        &[
-            "= 1.0e-4",
-            "stability limit",
-            "T_R = 6.119e-5 s",
-            "dt = \"auto\"",
-        ],
+        &["= 1.0e-4", "stability limit", "T_R = 6.119e-5 s", "dt = \"auto\""],
     );
 }
 
@@ -265,11 +234,7 @@ fn missing_csv() {
         "missing_csv.toml",
         Some(16),
         "particles.file[0].path",
-        &[
-            "no such file",
-            "tests/cases/bad/no-such-file.csv",
-            "relative",
-        ],
+        &["no such file", "tests/cases/bad/no-such-file.csv", "relative"],
     );
 }
 
@@ -358,10 +323,7 @@ fn every_bad_file_is_tested_here() {
     let source = include_str!("case_errors.rs");
     for f in case_files(BAD) {
         let name = f.file_name().unwrap().to_string_lossy().into_owned();
-        assert!(
-            source.contains(&format!("\"{name}\"")),
-            "{name} has no test"
-        );
+        assert!(source.contains(&format!("\"{name}\"")), "{name} has no test");
     }
 }
 

@@ -4,9 +4,7 @@
 #![allow(clippy::result_large_err)]
 
 use cfddem::dem::time_step::rayleigh_time;
-use cfddem::scene::{
-    check, load, load_str, mixing_rule, DampingModel, FluidBackend, Scene, TimeStep, Vec3,
-};
+use cfddem::scene::{check, load, load_str, mixing_rule, DampingModel, FluidBackend, Scene, TimeStep, Vec3};
 use std::path::Path;
 
 fn good(name: &str) -> Scene {
@@ -31,10 +29,7 @@ fn assert_no_overlaps(s: &Scene) {
         for j in 0..i {
             let reach = 0.5 * (p.diameter[i] + p.diameter[j]);
             let d2 = (p.position[i] - p.position[j]).norm_squared();
-            assert!(
-                d2 >= reach * reach * (1.0 - 1e-12),
-                "particles {i} and {j} overlap"
-            );
+            assert!(d2 >= reach * reach * (1.0 - 1e-12), "particles {i} and {j} overlap");
         }
     }
 }
@@ -78,11 +73,7 @@ fn lattice_sites_are_exact() {
     let v = &s.particles.velocity;
     assert!(v.iter().all(|v| v.iter().all(|c| c.abs() <= 0.05)));
     assert!(v.iter().any(|v| v.x > 0.03) && v.iter().any(|v| v.x < -0.03));
-    assert_eq!(
-        s.particles.velocity,
-        good("lattice").particles.velocity,
-        "reproducible"
-    );
+    assert_eq!(s.particles.velocity, good("lattice").particles.velocity, "reproducible");
     assert!(s.particles.spin.iter().all(|w| *w == Vec3::zeros()));
 }
 
@@ -123,10 +114,7 @@ fn fill_count_region_no_overlaps() {
         let (x, r) = (p.position[i], 0.5 * p.diameter[i]);
         assert!((0.0008..=0.0012).contains(&p.diameter[i]));
         // Region z from 0.005 to 0.04, clipped by the box to 0.03.
-        assert!(
-            x.x >= r && x.x <= 0.01 - r && x.y >= r && x.y <= 0.01 - r,
-            "{i}"
-        );
+        assert!(x.x >= r && x.x <= 0.01 - r && x.y >= r && x.y <= 0.01 - r, "{i}");
         assert!(x.z >= 0.005 + r && x.z <= 0.03 - r, "{i}");
         let v = if p.material[i] == 1 {
             Vec3::new(0.0, 0.0, -0.1)
@@ -163,12 +151,7 @@ fn fill_is_reproducible_and_seed_dependent() {
 
 #[test]
 fn auto_dt_is_the_fraction_of_the_smallest_rayleigh_time() {
-    for (case, fraction) in [
-        ("fill", 0.2),
-        ("csv", 0.2),
-        ("segregation", 0.2),
-        ("list", 0.15),
-    ] {
+    for (case, fraction) in [("fill", 0.2), ("csv", 0.2), ("segregation", 0.2), ("list", 0.15)] {
         let s = good(case);
         assert_eq!(s.time.dt, TimeStep::Auto { fraction });
         let dt = fraction * smallest_rayleigh_by_hand(&s);
@@ -195,12 +178,7 @@ fn segregation_fill_of_10000_is_fast_and_mixed() {
         .iter()
         .all(|x| (0..3).all(|a| x[a] >= 0.0005 && x[a] <= [0.02, 0.02, 0.06][a] - 0.0005)));
     let r = check::report(&s);
-    assert!(
-        rel(
-            r.solid_fraction,
-            10_000.0 * std::f64::consts::PI * 1e-9 / 6.0 / 2.4e-5
-        ) < 1e-12
-    );
+    assert!(rel(r.solid_fraction, 10_000.0 * std::f64::consts::PI * 1e-9 / 6.0 / 2.4e-5) < 1e-12);
     assert!((r.solid_fraction - 0.218).abs() < 0.001);
     assert_eq!(s.fluid.backend, FluidBackend::Wc);
 }
@@ -216,16 +194,10 @@ fn list_values_overrides_and_mixing() {
     assert_eq!(p.diameter[2], 0.002);
     let idx = |n: &str| s.materials.iter().position(|m| m.name == n).unwrap();
     let (glass, steel, pom) = (idx("glass"), idx("steel"), idx("pom"));
-    assert_eq!(
-        p.material.to_vec(),
-        vec![glass as u16, pom as u16, steel as u16]
-    );
+    assert_eq!(p.material.to_vec(), vec![glass as u16, pom as u16, steel as u16]);
     // Override, with the value it leaves out mixed: √(0.01 · 0) = 0.
     let gs = s.pair(glass, steel);
-    assert_eq!(
-        (gs.restitution, gs.friction, gs.rolling_friction),
-        (0.7, 0.3, 0.0)
-    );
+    assert_eq!((gs.restitution, gs.friction, gs.rolling_friction), (0.7, 0.3, 0.0));
     assert_eq!(s.pair(steel, glass), gs);
     // Mixing rule: geometric mean.
     let gp = s.pair(glass, pom);
@@ -234,21 +206,10 @@ fn list_values_overrides_and_mixing() {
     assert_eq!(gp, mixing_rule(&s.materials[glass], &s.materials[pom]));
     // Same material: its own values.
     let gg = s.pair(glass, glass);
-    assert_eq!(
-        (gg.restitution, gg.friction, gg.rolling_friction),
-        (0.9, 0.4, 0.01)
-    );
-    let mixing: Vec<&String> = s
-        .warnings
-        .iter()
-        .filter(|w| w.contains("mixing rule"))
-        .collect();
+    assert_eq!((gg.restitution, gg.friction, gg.rolling_friction), (0.9, 0.4, 0.01));
+    let mixing: Vec<&String> = s.warnings.iter().filter(|w| w.contains("mixing rule")).collect();
     assert_eq!(mixing.len(), 1);
-    assert!(
-        mixing[0].contains("glass-pom")
-            && mixing[0].contains("steel-pom")
-            && !mixing[0].contains("glass-steel")
-    );
+    assert!(mixing[0].contains("glass-pom") && mixing[0].contains("steel-pom") && !mixing[0].contains("glass-steel"));
 }
 
 #[test]
@@ -358,11 +319,7 @@ fn check_report_text_and_json() {
 /// A two-particle case for the warning rules; `time` is spliced into `[time]` (with
 /// `end = 0.1` unless it sets `end`), `z2` places the second sphere.
 fn two(z2: f64, time: &str) -> Result<Scene, cfddem::scene::CaseError> {
-    let end = if time.contains("end =") {
-        ""
-    } else {
-        "end = 0.1"
-    };
+    let end = if time.contains("end =") { "" } else { "end = 0.1" };
     let t = format!(
         r#"
 [domain]
@@ -412,17 +369,9 @@ fn slight_overlap_is_a_warning() {
 fn dt_rules() {
     // T_R = 6.119e-5 s: 0.4 T_R warns, 0.2 T_R does not, 0.6 T_R is refused.
     let s = two(0.007, "dt = 2.45e-5").unwrap();
-    assert!(
-        s.warnings.iter().any(|w| w.contains("0.40 T_R")),
-        "{:?}",
-        s.warnings
-    );
+    assert!(s.warnings.iter().any(|w| w.contains("0.40 T_R")), "{:?}", s.warnings);
     let s = two(0.007, "dt = 1.2e-5").unwrap();
-    assert!(
-        !s.warnings.iter().any(|w| w.contains("T_R")),
-        "{:?}",
-        s.warnings
-    );
+    assert!(!s.warnings.iter().any(|w| w.contains("T_R")), "{:?}", s.warnings);
     let e = two(0.007, "dt = 3.7e-5").unwrap_err();
     assert!(e.to_string().contains("stability limit"));
     // output_interval < Δt: a warning; end < Δt: an error.
@@ -433,11 +382,7 @@ fn dt_rules() {
     let e = two(0.007, "dt_fraction = 0.6").unwrap_err();
     assert!(e.to_string().contains("time.dt_fraction"), "{e}");
     let s = two(0.007, "dt_fraction = 0.35").unwrap();
-    assert!(
-        s.warnings.iter().any(|w| w.contains("0.35 T_R")),
-        "{:?}",
-        s.warnings
-    );
+    assert!(s.warnings.iter().any(|w| w.contains("0.35 T_R")), "{:?}", s.warnings);
 }
 
 #[test]

@@ -4,10 +4,7 @@
 use std::process::Command;
 
 fn cfddem(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_cfddem"))
-        .args(args)
-        .output()
-        .unwrap()
+    Command::new(env!("CARGO_BIN_EXE_cfddem")).args(args).output().unwrap()
 }
 
 #[test]
@@ -42,12 +39,7 @@ fn every_bad_case_exits_2_with_one_line_and_no_panic() {
                 path.display()
             );
             let lines: Vec<&str> = err.lines().filter(|l| !l.starts_with("warning:")).collect();
-            assert_eq!(
-                lines.len(),
-                1,
-                "{}: expected one error line, got {err}",
-                path.display()
-            );
+            assert_eq!(lines.len(), 1, "{}: expected one error line, got {err}", path.display());
             assert!(lines[0].starts_with("error: "), "{err}");
         }
     }
@@ -67,10 +59,7 @@ fn missing_case_and_bad_option_are_clear() {
 
 #[test]
 fn check_prints_derived_numbers() {
-    let out = cfddem(&[
-        "check",
-        concat!(env!("CARGO_MANIFEST_DIR"), "/openfoam-case/dem-bed"),
-    ]);
+    let out = cfddem(&["check", concat!(env!("CARGO_MANIFEST_DIR"), "/openfoam-case/dem-bed")]);
     assert!(out.status.success());
     let text = String::from_utf8_lossy(&out.stdout);
     for needle in [
@@ -81,10 +70,7 @@ fn check_prints_derived_numbers() {
         "25000 steps",
         "memory",
     ] {
-        assert!(
-            text.contains(needle),
-            "check output lacks {needle:?}:\n{text}"
-        );
+        assert!(text.contains(needle), "check output lacks {needle:?}:\n{text}");
     }
     let out = cfddem(&[
         "check",
@@ -108,14 +94,9 @@ fn run_writes_vtk_series_and_summary() {
         "--out",
         out_dir.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out_dir.join("summary.json")).unwrap())
-            .unwrap();
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("summary.json")).unwrap()).unwrap();
     for key in [
         "case",
         "backend",
@@ -135,10 +116,7 @@ fn run_writes_vtk_series_and_summary() {
     let first = out_dir.join("vtk/particles_000000.vtu");
     let vtu = std::fs::read_to_string(first).unwrap();
     for field in ["diameter", "velocity", "spin", "force", "material"] {
-        assert!(
-            vtu.contains(&format!("Name=\"{field}\"")),
-            "vtu lacks {field}"
-        );
+        assert!(vtu.contains(&format!("Name=\"{field}\"")), "vtu lacks {field}");
     }
     let _ = std::fs::remove_dir_all(&out_dir);
 }

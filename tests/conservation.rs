@@ -34,10 +34,7 @@ fn elastic_frictionless_gas_conserves_energy() {
             worst = worst.max((d.total_energy() - e0).abs() / e0);
         }
     }
-    assert!(
-        collisions > 100,
-        "the gas must collide: {collisions} contacts sampled"
-    );
+    assert!(collisions > 100, "the gas must collide: {collisions} contacts sampled");
     assert!(worst < 1.0e-3, "energy drift {worst:e}");
     w.check_faults().unwrap();
 }
@@ -90,10 +87,7 @@ fn dense_bed(threads: usize, steps: usize) -> DemWorld {
     let (p, hi) = lattice([20, 20, 10], 1.05e-3, 1.0e-3, 0.2, 3, 5);
     let mut law = soft_glass(0.5, 0.5);
     law.rolling_friction = 0.05;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     pool.install(|| {
         let mut w = DemWorld::new(
             p,

@@ -47,14 +47,7 @@ fn wall_impact(law: cfddem::dem::ContactLaw, vn: f64, vt: f64, steps_per_contact
         normal: Vec3::new(0.0, 0.0, 1.0),
         material: 0,
     };
-    let mut w = world(
-        p,
-        vec![wall],
-        law,
-        dt,
-        Vec3::repeat(-1.0),
-        Vec3::repeat(1.0),
-    );
+    let mut w = world(p, vec![wall], law, dt, Vec3::repeat(-1.0), Vec3::repeat(1.0));
     run_impact(&mut w, vn, |w| {
         (
             w.particles.velocity[0],
@@ -167,11 +160,7 @@ fn elastic_sphere_wall_duration_and_overlap_match_hertz() {
             imp.max_overlap,
             dmax
         );
-        assert!(
-            rel_err(imp.ratio, 1.0) < 1e-3,
-            "elastic rebound ratio {}",
-            imp.ratio
-        );
+        assert!(rel_err(imp.ratio, 1.0) < 1e-3, "elastic rebound ratio {}", imp.ratio);
     }
 }
 
@@ -272,19 +261,11 @@ fn gross_sliding_tangential_impulse_is_mu_times_normal_impulse() {
         let vt = 10.0 * 3.5 * mu * (1.0 + e) * vn;
         let imp = wall_impact(law(es, gs, e, mu, DampingModel::Exact), vn, vt, 400.0);
         let ratio = imp.impulse_t.abs() / imp.impulse_n.abs();
-        assert!(
-            rel_err(ratio, mu) < 0.01,
-            "mu={mu} e={e}: J_t/J_n = {ratio}"
-        );
+        assert!(rel_err(ratio, mu) < 0.01, "mu={mu} e={e}: J_t/J_n = {ratio}");
         // Sliding friction spins the sphere up: ω = r J_t / I, a consistency check on the torque.
         let m = Glass::RHO * 4.0 / 3.0 * std::f64::consts::PI * R.powi(3);
         let spin = R * imp.impulse_t.abs() / (0.4 * m * R * R);
-        assert!(
-            rel_err(imp.spin_y, spin) < 1e-6,
-            "spin {} vs {}",
-            imp.spin_y,
-            spin
-        );
+        assert!(rel_err(imp.spin_y, spin) < 1e-6, "spin {} vs {}", imp.spin_y, spin);
     }
 }
 
@@ -295,15 +276,7 @@ fn gross_sliding_tangential_impulse_is_mu_times_normal_impulse() {
 /// a 4-variable RK4 at 200,000 steps per contact, independent of the DEM pipeline. Returns the
 /// rebound tangential velocity of the contact point over the incoming one, and the fraction of
 /// the contact time spent sliding.
-fn mindlin_reference(
-    e_star: f64,
-    g_star: f64,
-    m: f64,
-    r: f64,
-    vn: f64,
-    vt: f64,
-    mu: f64,
-) -> (f64, f64) {
+fn mindlin_reference(e_star: f64, g_star: f64, m: f64, r: f64, vn: f64, vt: f64, mu: f64) -> (f64, f64) {
     let m_t = 2.0 * m / 7.0;
     let tc = hertz_duration(m, r, e_star, vn);
     let h = tc / 200_000.0;
@@ -313,20 +286,14 @@ fn mindlin_reference(
             return (0.0, 0.0);
         }
         let sq = (r * d).sqrt();
-        (
-            -(4.0 / 3.0) * e_star * sq * d / m,
-            -8.0 * g_star * sq * x / m_t,
-        )
+        (-(4.0 / 3.0) * e_star * sq * d / m, -8.0 * g_star * sq * x / m_t)
     };
     let (mut d, mut dv, mut x, mut u) = (0.0, vn, 0.0, vt);
     let (mut steps, mut sliding) = (0u64, 0u64);
     loop {
         let (a1, b1) = acc(d, x);
         let (a2, b2) = acc(d + 0.5 * h * dv, x + 0.5 * h * u);
-        let (a3, b3) = acc(
-            d + 0.5 * h * (dv + 0.5 * h * a1),
-            x + 0.5 * h * (u + 0.5 * h * b1),
-        );
+        let (a3, b3) = acc(d + 0.5 * h * (dv + 0.5 * h * a1), x + 0.5 * h * (u + 0.5 * h * b1));
         let (a4, b4) = acc(d + h * (dv + 0.5 * h * a2), x + h * (u + 0.5 * h * b2));
         let nd = d + h * dv + h * h / 6.0 * (a1 + a2 + a3);
         let nx = x + h * u + h * h / 6.0 * (b1 + b2 + b3);

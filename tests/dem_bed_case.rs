@@ -3,18 +3,12 @@
 
 #[test]
 fn shipped_dem_bed_case_is_the_benchmark_case() {
-    let shipped = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/openfoam-case/dem-bed/case.toml"
-    ))
-    .unwrap();
+    let shipped =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/openfoam-case/dem-bed/case.toml")).unwrap();
     let generated = cfddem::bench::dem::case_text([20, 20, 25], 25_000);
     if std::env::var_os("CFDDEM_WRITE_CASES").is_some() {
         std::fs::write(
-            concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/openfoam-case/dem-bed/case.toml"
-            ),
+            concat!(env!("CARGO_MANIFEST_DIR"), "/openfoam-case/dem-bed/case.toml"),
             &generated,
         )
         .unwrap();

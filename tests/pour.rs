@@ -26,10 +26,7 @@ fn poured_bed_comes_to_rest_with_small_overlaps() {
     // At rest: rms speed below 1 mm/s, i.e. kinetic energy per particle below ½ m (1e-3 m/s)².
     let m = 2500.0 * std::f64::consts::PI / 6.0 * 1.0e-9;
     let ke = summary["final_kinetic_energy"].as_f64().unwrap();
-    assert!(
-        ke / 10_000.0 < 0.5 * m * 1.0e-6,
-        "not at rest: kinetic energy {ke:e} J"
-    );
+    assert!(ke / 10_000.0 < 0.5 * m * 1.0e-6, "not at rest: kinetic energy {ke:e} J");
     let overlap = summary["max_overlap_over_d"].as_f64().unwrap();
     assert!(overlap < 0.01, "largest overlap {overlap} d");
     // Every particle is in the bed: the series shows contacts with the floor and each other.

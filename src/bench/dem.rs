@@ -96,15 +96,18 @@ pub struct DemBenchResult {
     pub contacts: usize,
 }
 
+/// Settles the bed, then times `repeats` blocks of `steps` steps; `between` runs after each
+/// block (the peer, so the two codes alternate on the same cores). Returns each block.
 pub fn measure(
     n: [usize; 3],
     threads: usize,
     settle: u64,
     steps: u64,
-) -> Result<DemBenchResult, String> {
-    let text = case_text(n, settle + steps);
-    let scene =
-        scene::load_str(&text, Path::new("dem-bed/case.toml")).map_err(|e| e.to_string())?;
+    repeats: usize,
+    mut between: impl FnMut() -> Result<(), String> + Send,
+) -> Result<Vec<DemBenchResult>, String> {
+    let text = case_text(n, settle + steps * repeats as u64);
+    let scene = scene::load_str(&text, Path::new("dem-bed/case.toml")).map_err(|e| e.to_string())?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -115,27 +118,37 @@ pub fn measure(
             world.step();
         }
         world.check_faults().map_err(|e| e.to_string())?;
-        world.phase_times = Default::default();
-        let t0 = Instant::now();
-        for _ in 0..steps {
-            world.step();
+        let mut blocks = Vec::with_capacity(repeats);
+        for _ in 0..repeats {
+            world.phase_times = Default::default();
+            let t0 = Instant::now();
+            for _ in 0..steps {
+                world.step();
+            }
+            let seconds = t0.elapsed().as_secs_f64();
+            world.check_faults().map_err(|e| e.to_string())?;
+            let contacts = world.contact_count();
+            let np = world.particles.len();
+            let pt = world.phase_times;
+            eprintln!(
+                "  split: pairs {:.0} %, sums+walls {:.0} %, neighbour check/build {:.0} % ({} builds), integration {:.0} %; {:.2} list pairs and {:.2} contacts per particle",
+                100.0 * pt.pairs / seconds,
+                100.0 * pt.sums / seconds,
+                100.0 * pt.neighbours / seconds,
+                world.neighbours.builds,
+                100.0 * pt.integrate / seconds,
+                world.neighbours.pair_count() as f64 / np as f64,
+                contacts as f64 / np as f64
+            );
+            let r = DemBenchResult { particles: np, threads, steps, seconds, particle_steps_per_second: np as f64 * steps as f64 / seconds, contacts };
+            println!(
+                "cfddem particles={} steps={} threads={} seconds={:.3} particle_steps_per_second={:.4e} contacts={}",
+                r.particles, r.steps, r.threads, r.seconds, r.particle_steps_per_second, r.contacts
+            );
+            blocks.push(r);
+            between()?;
         }
-        let seconds = t0.elapsed().as_secs_f64();
-        world.check_faults().map_err(|e| e.to_string())?;
-        let contacts = world.contact_count();
-        let np = world.particles.len();
-        let pt = world.phase_times;
-        eprintln!(
-            "  split: pairs {:.0} %, sums+walls {:.0} %, neighbour check/build {:.0} % ({} builds), integration {:.0} %; {:.2} list pairs and {:.2} contacts per particle",
-            100.0 * pt.pairs / seconds,
-            100.0 * pt.sums / seconds,
-            100.0 * pt.neighbours / seconds,
-            world.neighbours.builds,
-            100.0 * pt.integrate / seconds,
-            world.neighbours.pair_count() as f64 / world.particles.len() as f64,
-            contacts as f64 / world.particles.len() as f64
-        );
-        Ok(DemBenchResult { particles: np, threads, steps, seconds, particle_steps_per_second: np as f64 * steps as f64 / seconds, contacts })
+        Ok(blocks)
     })
 }
 
@@ -151,18 +164,10 @@ pub fn liggghts(n: [usize; 3], ranks: usize, settle: u64, steps: u64) -> Result<
         .args([settle.to_string(), steps.to_string(), ranks.to_string()])
         .stderr(std::process::Stdio::inherit())
         .output()
-        .map_err(|e| {
-            format!(
-                "cannot start the LIGGGHTS peer script {}: {e}",
-                peer_script().display()
-            )
-        })?;
+        .map_err(|e| format!("cannot start the LIGGGHTS peer script {}: {e}", peer_script().display()))?;
     let text = String::from_utf8_lossy(&out.stdout);
     if !out.status.success() {
-        return Err(format!(
-            "the LIGGGHTS peer script failed ({}): {text}",
-            out.status
-        ));
+        return Err(format!("the LIGGGHTS peer script failed ({}): {text}", out.status));
     }
     let line = text
         .lines()
@@ -176,11 +181,19 @@ pub fn liggghts(n: [usize; 3], ranks: usize, settle: u64, steps: u64) -> Result<
         .ok_or_else(|| format!("cannot read particle_steps_per_second from: {line}"))
 }
 
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    v[v.len() / 2]
+}
+
+/// Runs cfddem (and LIGGGHTS) `repeats` times, alternating, and prints the medians and ratio:
+/// this machine's speed drifts by ±20 % from minute to minute, which alternation cancels.
 pub fn run(
     particles: usize,
     threads: &[usize],
     settle: u64,
     steps: u64,
+    repeats: usize,
     with_liggghts: bool,
 ) -> Result<(), String> {
     let n = lattice_for(particles);
@@ -192,18 +205,33 @@ pub fn run(
                 .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
         })
         .unwrap_or_else(|| "unknown CPU".into());
-    println!("cfddem bench dem: {} x {} x {} = {} particles, settle {settle} steps, time {steps} steps; {cpu}", n[0], n[1], n[2], n[0] * n[1] * n[2]);
+    println!(
+        "cfddem bench dem: {} x {} x {} = {} particles, settle {settle} steps, time {steps} steps; {cpu}",
+        n[0],
+        n[1],
+        n[2],
+        n[0] * n[1] * n[2]
+    );
+    let repeats = repeats.max(1);
     for &t in threads {
-        let r = measure(n, t, settle, steps)?;
+        let mut peer = Vec::new();
+        let blocks = measure(n, t, settle, steps, repeats, || {
+            if with_liggghts {
+                peer.push(liggghts(n, t, settle, steps)?);
+            }
+            Ok(())
+        })?;
+        let ours = median(blocks.iter().map(|b| b.particle_steps_per_second).collect());
         println!(
-            "cfddem particles={} steps={} threads={} seconds={:.3} particle_steps_per_second={:.4e} contacts={}",
-            r.particles, r.steps, r.threads, r.seconds, r.particle_steps_per_second, r.contacts
+            "median cfddem {} particles, {t} thread(s): {ours:.4e} particle-steps/s over {repeats} runs",
+            blocks[0].particles
         );
         if with_liggghts {
-            let peer = liggghts(n, t, settle, steps)?;
+            let theirs = median(peer);
+            println!("median LIGGGHTS {t} rank(s): {theirs:.4e} particle-steps/s over {repeats} runs");
             println!(
                 "ratio cfddem/LIGGGHTS at {t} thread(s) vs {t} rank(s): {:.2}",
-                r.particle_steps_per_second / peer
+                ours / theirs
             );
         }
     }

@@ -26,16 +26,9 @@ impl ContactLaw {
         Self::with_beta(a, b, props, model, damping_beta(model, props.restitution))
     }
 
-    fn with_beta(
-        a: &Material,
-        b: &Material,
-        props: PairProps,
-        model: DampingModel,
-        beta: f64,
-    ) -> Self {
+    fn with_beta(a: &Material, b: &Material, props: PairProps, model: DampingModel, beta: f64) -> Self {
         let e_star = 1.0
-            / ((1.0 - a.poisson_ratio.powi(2)) / a.youngs_modulus
-                + (1.0 - b.poisson_ratio.powi(2)) / b.youngs_modulus);
+            / ((1.0 - a.poisson_ratio.powi(2)) / a.youngs_modulus + (1.0 - b.poisson_ratio.powi(2)) / b.youngs_modulus);
         let g_star = 1.0
             / (2.0 * (2.0 - a.poisson_ratio) * (1.0 + a.poisson_ratio) / a.youngs_modulus
                 + 2.0 * (2.0 - b.poisson_ratio) * (1.0 + b.poisson_ratio) / b.youngs_modulus);
@@ -43,22 +36,10 @@ impl ContactLaw {
     }
 
     pub fn from_moduli(e_star: f64, g_star: f64, props: PairProps, model: DampingModel) -> Self {
-        Self::from_moduli_beta(
-            e_star,
-            g_star,
-            props,
-            model,
-            damping_beta(model, props.restitution),
-        )
+        Self::from_moduli_beta(e_star, g_star, props, model, damping_beta(model, props.restitution))
     }
 
-    fn from_moduli_beta(
-        e_star: f64,
-        g_star: f64,
-        props: PairProps,
-        model: DampingModel,
-        beta: f64,
-    ) -> Self {
+    fn from_moduli_beta(e_star: f64, g_star: f64, props: PairProps, model: DampingModel, beta: f64) -> Self {
         ContactLaw {
             e_star,
             g_star,
@@ -104,23 +85,14 @@ impl ContactTable {
                         beta
                     }
                 };
-                laws.push(ContactLaw::with_beta(
-                    &materials[a],
-                    &materials[b],
-                    props,
-                    model,
-                    beta,
-                ));
+                laws.push(ContactLaw::with_beta(&materials[a], &materials[b], props, model, beta));
             }
         }
         ContactTable { n, laws }
     }
 
     pub fn uniform(law: ContactLaw) -> Self {
-        ContactTable {
-            n: 1,
-            laws: vec![law],
-        }
+        ContactTable { n: 1, laws: vec![law] }
     }
 
     #[inline(always)]

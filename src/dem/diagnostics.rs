@@ -132,13 +132,11 @@ pub fn max_overlap_fraction(world: &DemWorld) -> (f64, String) {
     let wall = (0..p.len())
         .into_par_iter()
         .flat_map_iter(|i| {
-            world.walls.iter().enumerate().map(move |(w, wall)| {
-                (
-                    wall.overlap(&p.position[i], p.radius[i]) / (2.0 * p.radius[i]),
-                    i,
-                    w,
-                )
-            })
+            world
+                .walls
+                .iter()
+                .enumerate()
+                .map(move |(w, wall)| (wall.overlap(&p.position[i], p.radius[i]) / (2.0 * p.radius[i]), i, w))
         })
         .reduce(
             || (0.0, usize::MAX, 0),

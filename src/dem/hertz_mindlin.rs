@@ -76,14 +76,7 @@ pub fn contact_force(
 /// Constant directional torque rolling resistance on sphere i, −μr R* |F_n| ω̂_rel, capped so
 /// that one step cannot reverse the relative spin (which would make it chatter).
 #[inline(always)]
-pub fn rolling_torque(
-    law: &ContactLaw,
-    r_eff: f64,
-    f_n: f64,
-    w_rel: &Vec3,
-    inv_inertia_sum: f64,
-    dt: f64,
-) -> Vec3 {
+pub fn rolling_torque(law: &ContactLaw, r_eff: f64, f_n: f64, w_rel: &Vec3, inv_inertia_sum: f64, dt: f64) -> Vec3 {
     let w = w_rel.norm();
     if law.rolling_friction == 0.0 || w == 0.0 {
         return Vec3::zeros();

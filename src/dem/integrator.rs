@@ -10,11 +10,7 @@ pub fn kick_and_predict(p: &mut Particles, half_dt: f64) {
     p.velocity
         .par_iter_mut()
         .zip(p.spin.par_iter_mut())
-        .zip(
-            p.velocity_predicted
-                .par_iter_mut()
-                .zip(p.spin_predicted.par_iter_mut()),
-        )
+        .zip(p.velocity_predicted.par_iter_mut().zip(p.spin_predicted.par_iter_mut()))
         .enumerate()
         .with_min_len(1024)
         .for_each(|(i, ((v, w), (vp, wp)))| {

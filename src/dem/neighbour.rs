@@ -59,11 +59,7 @@ impl Grid {
         for k in 0..3 {
             let f = ((x[k] - self.origin[k]) * self.inv_cell).floor();
             // Particles outside the box land in the border cells: still found, never out of bounds.
-            c[k] = if f < 0.0 {
-                0
-            } else {
-                (f as usize).min(self.dims[k] - 1)
-            };
+            c[k] = if f < 0.0 { 0 } else { (f as usize).min(self.dims[k] - 1) };
         }
         c
     }
@@ -114,10 +110,7 @@ impl NeighbourList {
                 *d = (*d / 2).max(1);
             }
         }
-        let cell = (0..3)
-            .map(|k| span[k] / dims[k] as f64)
-            .fold(0.0, f64::max)
-            .max(cutoff);
+        let cell = (0..3).map(|k| span[k] / dims[k] as f64).fold(0.0, f64::max).max(cutoff);
         let grid = Grid {
             origin: *lo,
             inv_cell: 1.0 / cell,

@@ -53,15 +53,7 @@ impl Particles {
         p
     }
 
-    pub fn push(
-        &mut self,
-        position: Vec3,
-        velocity: Vec3,
-        spin: Vec3,
-        radius: f64,
-        density: f64,
-        material: u16,
-    ) {
+    pub fn push(&mut self, position: Vec3, velocity: Vec3, spin: Vec3, radius: f64, density: f64, material: u16) {
         let mass = density * 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3);
         let inertia = 0.4 * mass * radius * radius;
         self.position.push(position);

@@ -60,14 +60,8 @@ pub fn rebound_ratio(alpha: f64, allow_tension: bool) -> f64 {
     let mut t = 0.0;
     loop {
         let (k1x, k1v) = (v, accel(x, v));
-        let (k2x, k2v) = (
-            v + 0.5 * h * k1v,
-            accel(x + 0.5 * h * k1x, v + 0.5 * h * k1v),
-        );
-        let (k3x, k3v) = (
-            v + 0.5 * h * k2v,
-            accel(x + 0.5 * h * k2x, v + 0.5 * h * k2v),
-        );
+        let (k2x, k2v) = (v + 0.5 * h * k1v, accel(x + 0.5 * h * k1x, v + 0.5 * h * k1v));
+        let (k3x, k3v) = (v + 0.5 * h * k2v, accel(x + 0.5 * h * k2x, v + 0.5 * h * k2v));
         let (k4x, k4v) = (v + h * k3v, accel(x + h * k3x, v + h * k3v));
         let xn = x + h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x);
         let vn = v + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);

@@ -110,8 +110,6 @@ mod tests {
 
     #[test]
     fn the_warning_fraction_is_below_the_stability_limit() {
-        const {
-            assert!(DT_AUTO_FRACTION < DT_WARN_FRACTION && DT_WARN_FRACTION < DT_STABILITY_FRACTION)
-        };
+        const { assert!(DT_AUTO_FRACTION < DT_WARN_FRACTION && DT_WARN_FRACTION < DT_STABILITY_FRACTION) };
     }
 }

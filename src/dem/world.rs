@@ -207,8 +207,7 @@ impl DemWorld {
                     std::slice::from_raw_parts_mut(springs.0.add(a), b - a),
                 )
             };
-            let (xi, ri, mi, vi, wi, mat_i, inv_ii) =
-                (x[i], r[i], m[i], v[i], w[i], mat[i], inv_i[i]);
+            let (xi, ri, mi, vi, wi, mat_i, inv_ii) = (x[i], r[i], m[i], v[i], w[i], mat[i], inv_i[i]);
             for (k, &j) in pj[a..b].iter().enumerate() {
                 let j = j as usize;
                 debug_assert!(j < n);
@@ -248,8 +247,7 @@ impl DemWorld {
                 let mut t_j = n_x_ft * (-rj);
                 if law.rolling_friction > 0.0 {
                     let inv_ij = unsafe { *inv_i.get_unchecked(j) };
-                    let t_r =
-                        rolling_torque(law, r_eff, cf.normal, &(wi - wj), inv_ii + inv_ij, dt);
+                    let t_r = rolling_torque(law, r_eff, cf.normal, &(wi - wj), inv_ii + inv_ij, dt);
                     t_i += t_r;
                     t_j -= t_r;
                 }

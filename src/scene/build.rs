@@ -26,10 +26,7 @@ pub fn build(ctx: &Ctx, raw: RawCase) -> Res<Scene> {
     let name = case_name(ctx, raw.name.as_deref())?;
     let seed = raw.seed.unwrap_or(1);
     let materials = build_materials(ctx, &raw.materials)?;
-    let PairTable {
-        props: pairs,
-        explicit,
-    } = build_pairs(ctx, &materials, &raw.interactions)?;
+    let PairTable { props: pairs, explicit } = build_pairs(ctx, &materials, &raw.interactions)?;
     let domain = build_domain(ctx, &raw.domain, &raw.walls, &materials)?;
     let time = build_time(ctx, &raw.time, &mut warnings)?;
 
@@ -47,28 +44,12 @@ pub fn build(ctx: &Ctx, raw: RawCase) -> Res<Scene> {
         of: Vec::new(),
         files: csv_paths.clone(),
     };
-    list::add_list(
-        ctx,
-        &raw.particles.list,
-        &materials,
-        side,
-        &mut particles,
-        &mut origins,
-    )?;
+    list::add_list(ctx, &raw.particles.list, &materials, side, &mut particles, &mut origins)?;
     for (i, path) in csv_paths.iter().enumerate() {
         csv_file::read(i, path, &materials, side, &mut particles, &mut origins)?;
     }
     for (i, l) in raw.particles.lattice.iter().enumerate() {
-        lattice::add_lattice(
-            ctx,
-            i,
-            l,
-            seed,
-            &materials,
-            &domain,
-            &mut particles,
-            &mut origins,
-        )?;
+        lattice::add_lattice(ctx, i, l, seed, &materials, &domain, &mut particles, &mut origins)?;
     }
     placement::check_inside(ctx, &domain, &particles, &origins)?;
     let largest = particles
@@ -79,9 +60,7 @@ pub fn build(ctx: &Ctx, raw: RawCase) -> Res<Scene> {
         .fold(0.0, f64::max);
     let expected = particles.len() + fills.iter().map(|f| f.count() as usize).sum::<usize>();
     let mut grid = Grid::new(domain.min, domain.max, largest, expected);
-    warnings.extend(placement::check_overlaps(
-        ctx, &particles, &origins, &mut grid,
-    )?);
+    warnings.extend(placement::check_overlaps(ctx, &particles, &origins, &mut grid)?);
     for f in &fills {
         fill::place(ctx, f, &domain, &mut particles, &mut origins, &mut grid)?;
     }
@@ -128,19 +107,13 @@ fn case_name(ctx: &Ctx, name: Option<&str>) -> Res<String> {
     if let Some(n) = name {
         if n.trim().is_empty() || n.contains(['/', '\\']) {
             return Err(ctx
-                .err(
-                    "name",
-                    "the case name must be non-empty and contain no / or \\",
-                )
+                .err("name", "the case name must be non-empty and contain no / or \\")
                 .hint("it names the output folder; leave it out to use the case folder's name"));
         }
         return Ok(n.to_string());
     }
     let abs = std::path::absolute(ctx.file).unwrap_or_else(|_| ctx.file.to_path_buf());
-    let folder = abs
-        .parent()
-        .and_then(Path::file_name)
-        .or_else(|| abs.file_stem());
+    let folder = abs.parent().and_then(Path::file_name).or_else(|| abs.file_stem());
     Ok(folder.map_or_else(|| "case".to_string(), |f| f.to_string_lossy().into_owned()))
 }
 
@@ -161,10 +134,7 @@ fn mixing_warnings(scene: &Scene, explicit: &[bool]) -> Option<String> {
         for b in a + 1..n {
             let touch = (used[a] && (used[b] || walls[b])) || (walls[a] && used[b]);
             if touch && !explicit[a * n + b] {
-                names.push(format!(
-                    "{}-{}",
-                    scene.materials[a].name, scene.materials[b].name
-                ));
+                names.push(format!("{}-{}", scene.materials[a].name, scene.materials[b].name));
             }
         }
     }

@@ -1,8 +1,7 @@
 //! `cfddem check`: the derived numbers of a case, as text for people and as JSON (`Serialize`).
 
 use super::budget::{
-    bytes, memory_estimate, MemoryEstimate, BYTES_PER_PAIR, PAIRS_PER_PARTICLE,
-    STATE_BYTES_PER_PARTICLE,
+    bytes, memory_estimate, MemoryEstimate, BYTES_PER_PAIR, PAIRS_PER_PARTICLE, STATE_BYTES_PER_PARTICLE,
 };
 use super::checks::num;
 use super::derived::{impact_speed, resolve_dt, shortest_contact, smallest_rayleigh};
@@ -92,10 +91,7 @@ pub fn report(scene: &Scene) -> CheckReport {
     for (&m, &d) in p.material.iter().zip(&p.diameter) {
         let v = PI * d * d * d / 6.0;
         volume += v;
-        if let (Some(entry), Some(mat)) = (
-            per_material.get_mut(m as usize),
-            scene.materials.get(m as usize),
-        ) {
+        if let (Some(entry), Some(mat)) = (per_material.get_mut(m as usize), scene.materials.get(m as usize)) {
             entry.count += 1;
             entry.mass += mat.density * v;
         }
@@ -128,8 +124,7 @@ pub fn report(scene: &Scene) -> CheckReport {
     };
     // A hair of slack so that end = 0.25, dt = 1e-5 is 25 000 steps, not 25 001.
     let steps = count((scene.time.end / dt * (1.0 - 1e-12)).ceil());
-    let output_frames =
-        count((scene.time.end / scene.time.output_interval * (1.0 + 1e-12)).floor()) + 1;
+    let output_frames = count((scene.time.end / scene.time.output_interval * (1.0 + 1e-12)).floor()) + 1;
     CheckReport {
         case: scene.name.clone(),
         case_file: scene.case_file.display().to_string(),
@@ -171,12 +166,7 @@ impl fmt::Display for CheckReport {
             .iter()
             .map(|m| format!("{} {}", m.material, m.count))
             .collect();
-        writeln!(
-            f,
-            "particles       {}  ({})",
-            self.particles,
-            per.join(", ")
-        )?;
+        writeln!(f, "particles       {}  ({})", self.particles, per.join(", "))?;
         writeln!(f, "particle mass   {} kg", num(self.total_mass))?;
         writeln!(
             f,
@@ -202,12 +192,7 @@ impl fmt::Display for CheckReport {
             )?,
             None => writeln!(f, "Rayleigh time   -  (no particles)")?,
         }
-        writeln!(
-            f,
-            "time step       Δt = {} s  ({})",
-            num(self.dt),
-            self.dt_rule
-        )?;
+        writeln!(f, "time step       Δt = {} s  ({})", num(self.dt), self.dt_rule)?;
         match &self.contact {
             Some(c) => {
                 writeln!(

@@ -66,16 +66,12 @@ fn columns(path: &Path, entry: usize, header: &csv::StringRecord) -> Res<Columns
     for (i, name) in header.iter().enumerate() {
         if let Some(r) = REQUIRED.iter().position(|&c| c == name) {
             if required[r] != usize::MAX {
-                return Err(err("the column is listed twice".into())
-                    .column(name)
-                    .hint(HEADER_HINT));
+                return Err(err("the column is listed twice".into()).column(name).hint(HEADER_HINT));
             }
             required[r] = i;
         } else if let Some(o) = OPTIONAL.iter().position(|&c| c == name) {
             if optional[o].is_some() {
-                return Err(err("the column is listed twice".into())
-                    .column(name)
-                    .hint(HEADER_HINT));
+                return Err(err("the column is listed twice".into()).column(name).hint(HEADER_HINT));
             }
             optional[o] = Some(i);
         } else {
@@ -85,11 +81,9 @@ fn columns(path: &Path, entry: usize, header: &csv::StringRecord) -> Res<Columns
         }
     }
     if let Some(r) = required.iter().position(|&c| c == usize::MAX) {
-        return Err(
-            err(format!("the required column {} is missing", REQUIRED[r]))
-                .column(REQUIRED[r])
-                .hint(HEADER_HINT),
-        );
+        return Err(err(format!("the required column {} is missing", REQUIRED[r]))
+            .column(REQUIRED[r])
+            .hint(HEADER_HINT));
     }
     Ok(Columns { required, optional })
 }
@@ -104,26 +98,20 @@ pub fn read(
     origins: &mut Origins,
 ) -> Res<()> {
     let key = format!("particles.file[{entry}]");
-    let io_err = |e: &dyn std::fmt::Display| {
-        CaseError::new(path, format!("cannot read the file: {e}")).key(key.clone())
-    };
+    let io_err =
+        |e: &dyn std::fmt::Display| CaseError::new(path, format!("cannot read the file: {e}")).key(key.clone());
     let mut reader = csv::ReaderBuilder::new()
         .has_headers(true)
         .trim(csv::Trim::All)
         .comment(Some(b'#'))
         .from_path(path)
         .map_err(|e| io_err(&e))?;
-    let header = reader
-        .headers()
-        .map_err(|e| csv_error(path, &key, e))?
-        .clone();
+    let header = reader.headers().map_err(|e| csv_error(path, &key, e))?.clone();
     if header.is_empty() || header.iter().all(str::is_empty) {
-        return Err(
-            CaseError::new(path, "the file is empty or has no header row")
-                .line(Some(1))
-                .key(key)
-                .hint(HEADER_HINT),
-        );
+        return Err(CaseError::new(path, "the file is empty or has no header row")
+            .line(Some(1))
+            .key(key)
+            .hint(HEADER_HINT));
     }
     let cols = columns(path, entry, &header)?;
     let mut record = csv::StringRecord::new();
@@ -145,10 +133,8 @@ pub fn read(
             let text = record.get(col).unwrap_or("");
             match text.parse::<f64>() {
                 Ok(v) if v.is_finite() => Ok(v),
-                Ok(_) => Err(field_err(col, "is not a finite number")
-                    .hint("write a finite number in SI units")),
-                Err(_) => Err(field_err(col, "is not a number")
-                    .hint("write a number in SI units, e.g. 0.001")),
+                Ok(_) => Err(field_err(col, "is not a finite number").hint("write a finite number in SI units")),
+                Err(_) => Err(field_err(col, "is not a number").hint("write a number in SI units, e.g. 0.001")),
             }
         };
         let optional = |o: usize| cols.optional[o].map_or(Ok(0.0), number);
@@ -156,17 +142,18 @@ pub fn read(
         let p = Vec3::new(number(cx)?, number(cy)?, number(cz)?);
         let d = number(cd)?;
         if d <= 0.0 {
-            return Err(field_err(cd, "the diameter must be > 0")
-                .hint("a particle diameter in m, e.g. 0.001 for 1 mm"));
+            return Err(field_err(cd, "the diameter must be > 0").hint("a particle diameter in m, e.g. 0.001 for 1 mm"));
         }
         if d > smallest_side {
-            return Err(field_err(cd, &format!("the diameter is larger than the smallest side of the domain box ({smallest_side} m)"))
-                .hint("diameters are in m: 1 mm = 0.001"));
+            return Err(field_err(
+                cd,
+                &format!("the diameter is larger than the smallest side of the domain box ({smallest_side} m)"),
+            )
+            .hint("diameters are in m: 1 mm = 0.001"));
         }
         let name = record.get(cm).unwrap_or("");
         let Some(m) = materials.iter().position(|m| m.name == name) else {
-            return Err(field_err(cm, "unknown material")
-                .hint(format!("defined materials: {}", defined(materials))));
+            return Err(field_err(cm, "unknown material").hint(format!("defined materials: {}", defined(materials))));
         };
         let v = Vec3::new(optional(0)?, optional(1)?, optional(2)?);
         let w = Vec3::new(optional(3)?, optional(4)?, optional(5)?);
@@ -179,9 +166,7 @@ pub fn read(
 fn csv_error(path: &Path, key: &str, e: csv::Error) -> CaseError {
     let line = e.position().map(|p| p.line() as usize);
     let msg = match e.kind() {
-        csv::ErrorKind::UnequalLengths {
-            expected_len, len, ..
-        } => {
+        csv::ErrorKind::UnequalLengths { expected_len, len, .. } => {
             format!("the row has {len} fields but the header has {expected_len}")
         }
         csv::ErrorKind::Utf8 { .. } => "the row is not valid UTF-8".to_string(),

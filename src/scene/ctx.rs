@@ -23,9 +23,7 @@ impl<'a> Ctx<'a> {
 
     /// An error at `key`, showing the value as written in the file when there is one.
     pub fn err(&self, key: &str, message: impl Into<String>) -> CaseError {
-        let e = CaseError::new(self.file, message)
-            .line(self.loc.line_of(key))
-            .key(key);
+        let e = CaseError::new(self.file, message).line(self.loc.line_of(key)).key(key);
         match self.loc.value_text(key) {
             Some(v) => e.value(v),
             None => e,

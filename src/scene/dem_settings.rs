@@ -49,8 +49,8 @@ pub fn build_dem(
         }
         None => DEFAULT_MAX_OVERLAP,
     };
-    let rolling_resistance = materials.iter().any(|m| m.rolling_friction > 0.0)
-        || pairs.iter().any(|p| p.rolling_friction > 0.0);
+    let rolling_resistance =
+        materials.iter().any(|m| m.rolling_friction > 0.0) || pairs.iter().any(|p| p.rolling_friction > 0.0);
     Ok(DemSettings {
         damping,
         skin,

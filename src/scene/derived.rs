@@ -2,9 +2,7 @@
 //! its Hertz contact duration. Shared by validation (warnings) and `cfddem check`.
 
 use super::model::{Material, ParticleSet, Scene, TimeStep};
-use crate::dem::time_step::{
-    effective, effective_modulus, hertz_contact_duration, hertz_max_overlap, rayleigh_time,
-};
+use crate::dem::time_step::{effective, effective_modulus, hertz_contact_duration, hertz_max_overlap, rayleigh_time};
 use std::f64::consts::PI;
 
 /// Below this (m/s) an impact speed is treated as this: a resting bed still has contacts of
@@ -64,12 +62,7 @@ impl Scene {
 /// The characteristic impact speed v_c = max(largest initial speed, √(2|g|H), 1e-3 m/s), H the
 /// height of the domain along g; and which of the three it is.
 pub fn impact_speed(scene: &Scene) -> (f64, &'static str) {
-    let vmax = scene
-        .particles
-        .velocity
-        .iter()
-        .map(|v| v.norm())
-        .fold(0.0, f64::max);
+    let vmax = scene.particles.velocity.iter().map(|v| v.norm()).fold(0.0, f64::max);
     let g = scene.gravity.norm();
     let height = if g > 0.0 {
         (scene.domain_max - scene.domain_min).dot(&scene.gravity.map(f64::abs)) / g
@@ -101,12 +94,7 @@ pub struct ContactEstimate {
 pub fn shortest_contact(scene: &Scene, v: f64) -> Option<ContactEstimate> {
     let n = scene.materials.len();
     let mut smallest = vec![f64::INFINITY; n];
-    for (&m, &d) in scene
-        .particles
-        .material
-        .iter()
-        .zip(&scene.particles.diameter)
-    {
+    for (&m, &d) in scene.particles.material.iter().zip(&scene.particles.diameter) {
         if let Some(s) = smallest.get_mut(m as usize) {
             *s = s.min(d);
         }
@@ -125,13 +113,7 @@ pub fn shortest_contact(scene: &Scene, v: f64) -> Option<ContactEstimate> {
             });
         }
     };
-    let label = |m: usize| {
-        format!(
-            "{} d = {} m",
-            scene.materials[m].name,
-            super::checks::num(smallest[m])
-        )
-    };
+    let label = |m: usize| format!("{} d = {} m", scene.materials[m].name, super::checks::num(smallest[m]));
     for (ai, &a) in present.iter().enumerate() {
         let ma = &scene.materials[a];
         for &b in &present[ai..] {
@@ -139,12 +121,7 @@ pub fn shortest_contact(scene: &Scene, v: f64) -> Option<ContactEstimate> {
             consider(
                 effective(mass(a), mass(b)),
                 effective(0.5 * smallest[a], 0.5 * smallest[b]),
-                effective_modulus(
-                    ma.youngs_modulus,
-                    ma.poisson_ratio,
-                    mb.youngs_modulus,
-                    mb.poisson_ratio,
-                ),
+                effective_modulus(ma.youngs_modulus, ma.poisson_ratio, mb.youngs_modulus, mb.poisson_ratio),
                 smallest[a].min(smallest[b]),
                 format!("{} on {}", label(a), label(b)),
             );
@@ -159,12 +136,7 @@ pub fn shortest_contact(scene: &Scene, v: f64) -> Option<ContactEstimate> {
             consider(
                 mass(a),
                 0.5 * smallest[a],
-                effective_modulus(
-                    ma.youngs_modulus,
-                    ma.poisson_ratio,
-                    mw.youngs_modulus,
-                    mw.poisson_ratio,
-                ),
+                effective_modulus(ma.youngs_modulus, ma.poisson_ratio, mw.youngs_modulus, mw.poisson_ratio),
                 smallest[a],
                 format!("{} on wall material {}", label(a), mw.name),
             );

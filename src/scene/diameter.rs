@@ -17,16 +17,9 @@ const MAX_DRAWS: usize = 100_000;
 /// Checks the spec; `key` is `particles.fill[i].species[j].diameter`.
 pub fn validate(ctx: &Ctx, key: &str, spec: &DiameterSpec, smallest_side: f64) -> Res<()> {
     let (min, max) = match spec {
-        DiameterSpec::Fixed(d) => {
-            return super::checks::diameter(ctx, key, *d, smallest_side).map(|_| ())
-        }
+        DiameterSpec::Fixed(d) => return super::checks::diameter(ctx, key, *d, smallest_side).map(|_| ()),
         DiameterSpec::Distribution(Distribution::Uniform { min, max }) => (*min, *max),
-        DiameterSpec::Distribution(Distribution::Normal {
-            mean,
-            std,
-            min,
-            max,
-        }) => {
+        DiameterSpec::Distribution(Distribution::Normal { mean, std, min, max }) => {
             positive(ctx, &format!("{key}.mean"), *mean, "the mean diameter in m")?;
             positive(
                 ctx,
@@ -42,12 +35,7 @@ pub fn validate(ctx: &Ctx, key: &str, spec: &DiameterSpec, smallest_side: f64) -
             min,
             max,
         }) => {
-            positive(
-                ctx,
-                &format!("{key}.median"),
-                *median,
-                "the median diameter in m",
-            )?;
+            positive(ctx, &format!("{key}.median"), *median, "the median diameter in m")?;
             positive(
                 ctx,
                 &format!("{key}.sigma"),
@@ -61,10 +49,7 @@ pub fn validate(ctx: &Ctx, key: &str, spec: &DiameterSpec, smallest_side: f64) -
     super::checks::diameter(ctx, &format!("{key}.max"), max, smallest_side)?;
     if min >= max {
         return Err(ctx
-            .err(
-                &format!("{key}.max"),
-                format!("max must be greater than min ({min} m)"),
-            )
+            .err(&format!("{key}.max"), format!("max must be greater than min ({min} m)"))
             .hint("for equal spheres write diameter = <number>"));
     }
     if let DiameterSpec::Distribution(dist) = spec {
@@ -100,35 +85,21 @@ pub fn bounds(spec: &DiameterSpec) -> (f64, f64) {
 pub fn sample(spec: &DiameterSpec, rng: &mut Pcg64) -> Option<f64> {
     match spec {
         DiameterSpec::Fixed(d) => Some(*d),
-        DiameterSpec::Distribution(Distribution::Uniform { min, max }) => {
-            Some(min + unit(rng) * (max - min))
+        DiameterSpec::Distribution(Distribution::Uniform { min, max }) => Some(min + unit(rng) * (max - min)),
+        DiameterSpec::Distribution(Distribution::Normal { mean, std, min, max }) => {
+            truncated(rng, *min, *max, |rng| mean + std * standard_normal(rng))
         }
-        DiameterSpec::Distribution(Distribution::Normal {
-            mean,
-            std,
-            min,
-            max,
-        }) => truncated(rng, *min, *max, |rng| mean + std * standard_normal(rng)),
         DiameterSpec::Distribution(Distribution::Lognormal {
             median,
             sigma,
             min,
             max,
-        }) => truncated(rng, *min, *max, |rng| {
-            median * (sigma * standard_normal(rng)).exp()
-        }),
+        }) => truncated(rng, *min, *max, |rng| median * (sigma * standard_normal(rng)).exp()),
     }
 }
 
-fn truncated(
-    rng: &mut Pcg64,
-    min: f64,
-    max: f64,
-    mut draw: impl FnMut(&mut Pcg64) -> f64,
-) -> Option<f64> {
-    (0..MAX_DRAWS)
-        .map(|_| draw(rng))
-        .find(|d| (min..=max).contains(d))
+fn truncated(rng: &mut Pcg64, min: f64, max: f64, mut draw: impl FnMut(&mut Pcg64) -> f64) -> Option<f64> {
+    (0..MAX_DRAWS).map(|_| draw(rng)).find(|d| (min..=max).contains(d))
 }
 
 /// Box-Muller, cosine branch only (one normal per two uniforms keeps the stream simple).
@@ -141,12 +112,7 @@ fn standard_normal(rng: &mut Pcg64) -> f64 {
 fn window_probability(dist: &Distribution) -> f64 {
     match *dist {
         Distribution::Uniform { .. } => 1.0,
-        Distribution::Normal {
-            mean,
-            std,
-            min,
-            max,
-        } => normal_cdf((max - mean) / std) - normal_cdf((min - mean) / std),
+        Distribution::Normal { mean, std, min, max } => normal_cdf((max - mean) / std) - normal_cdf((min - mean) / std),
         Distribution::Lognormal {
             median,
             sigma,
@@ -171,8 +137,7 @@ fn erfc(x: f64) -> f64 {
                 + t * (0.09678418
                     + t * (-0.18628806
                         + t * (0.27886807
-                            + t * (-1.13520398
-                                + t * (1.48851587 + t * (-0.82215223 + t * 0.17087277))))))));
+                            + t * (-1.13520398 + t * (1.48851587 + t * (-0.82215223 + t * 0.17087277))))))));
     let r = t * poly.exp();
     if x >= 0.0 {
         r
@@ -202,9 +167,7 @@ mod tests {
             max: 1.2e-3,
         });
         let mut r = rng(5);
-        let xs: Vec<f64> = (0..20_000)
-            .map(|_| sample(&spec, &mut r).unwrap())
-            .collect();
+        let xs: Vec<f64> = (0..20_000).map(|_| sample(&spec, &mut r).unwrap()).collect();
         assert!(xs.iter().all(|&d| (8e-4..=1.2e-3).contains(&d)));
         let mean = xs.iter().sum::<f64>() / xs.len() as f64;
         assert!((mean - 1e-3).abs() < 5e-6, "mean {mean}");
@@ -219,9 +182,7 @@ mod tests {
             max: 2e-3,
         });
         let mut r = rng(9);
-        let mut xs: Vec<f64> = (0..20_001)
-            .map(|_| sample(&spec, &mut r).unwrap())
-            .collect();
+        let mut xs: Vec<f64> = (0..20_001).map(|_| sample(&spec, &mut r).unwrap()).collect();
         xs.sort_by(f64::total_cmp);
         assert!((xs[10_000] / 1e-3 - 1.0).abs() < 0.01);
     }

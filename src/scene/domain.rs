@@ -34,12 +34,7 @@ impl Domain {
     }
 }
 
-pub fn build_domain(
-    ctx: &Ctx,
-    raw: &RawDomain,
-    extra: &[RawWall],
-    materials: &[Material],
-) -> Res<Domain> {
+pub fn build_domain(ctx: &Ctx, raw: &RawDomain, extra: &[RawWall], materials: &[Material]) -> Res<Domain> {
     let min = vec3(ctx, "domain.min", raw.min)?;
     let max = vec3(ctx, "domain.max", raw.max)?;
     for axis in 0..3 {
@@ -71,10 +66,7 @@ pub fn build_domain(
             )
             .hint("gravity is in m/s2: [0.0, 0.0, -9.81]"));
     }
-    let faces = raw
-        .box_walls
-        .clone()
-        .unwrap_or_else(|| BoxFace::ALL.to_vec());
+    let faces = raw.box_walls.clone().unwrap_or_else(|| BoxFace::ALL.to_vec());
     let mut walls = Vec::new();
     let mut wall_keys = Vec::new();
     // A wall_material given for an open box is unused, but a misspelt name is still reported.
@@ -84,8 +76,14 @@ pub fn build_domain(
     if !faces.is_empty() {
         let Some(name) = &raw.wall_material else {
             return Err(ctx
-                .err("domain.wall_material", "is required when box_walls is not empty (the default is all six faces)")
-                .hint(format!("the box walls need a material: add wall_material = one of {}, or box_walls = [] for an open box", defined(materials))));
+                .err(
+                    "domain.wall_material",
+                    "is required when box_walls is not empty (the default is all six faces)",
+                )
+                .hint(format!(
+                    "the box walls need a material: add wall_material = one of {}, or box_walls = [] for an open box",
+                    defined(materials)
+                )));
         };
         let material = material_index(ctx, materials, "domain.wall_material", name)?;
         for (i, &face) in faces.iter().enumerate() {
@@ -95,9 +93,7 @@ pub fn build_domain(
                         &format!("domain.box_walls[{i}]"),
                         format!("the face \"{}\" is listed twice", face.name()),
                     )
-                    .hint(
-                        "list each of \"x-\", \"x+\", \"y-\", \"y+\", \"z-\", \"z+\" at most once",
-                    ));
+                    .hint("list each of \"x-\", \"x+\", \"y-\", \"y+\", \"z-\", \"z+\" at most once"));
             }
             let (axis, upper) = face.axis();
             let mut normal = Vec3::zeros();

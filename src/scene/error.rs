@@ -119,14 +119,11 @@ mod tests {
 
     #[test]
     fn display_is_one_line_with_all_parts() {
-        let e = CaseError::new(
-            Path::new("dem-bed/case.toml"),
-            "the Poisson ratio must be in (-1, 0.5)",
-        )
-        .line(Some(14))
-        .key("materials[0].poisson_ratio")
-        .value("0.5")
-        .hint("glass: 0.22");
+        let e = CaseError::new(Path::new("dem-bed/case.toml"), "the Poisson ratio must be in (-1, 0.5)")
+            .line(Some(14))
+            .key("materials[0].poisson_ratio")
+            .value("0.5")
+            .hint("glass: 0.22");
         assert_eq!(
             e.to_string(),
             "dem-bed/case.toml:14: materials[0].poisson_ratio = 0.5: the Poisson ratio must be in (-1, 0.5); glass: 0.22"
@@ -135,14 +132,8 @@ mod tests {
 
     #[test]
     fn multi_line_messages_are_joined() {
-        let e = CaseError::new(
-            Path::new("a.toml"),
-            "invalid table header\nexpected `.`, `]`",
-        );
-        assert_eq!(
-            e.to_string(),
-            "a.toml: invalid table header; expected `.`, `]`"
-        );
+        let e = CaseError::new(Path::new("a.toml"), "invalid table header\nexpected `.`, `]`");
+        assert_eq!(e.to_string(), "a.toml: invalid table header; expected `.`, `]`");
         assert!(!e.to_string().contains('\n'));
     }
 

@@ -46,10 +46,7 @@ pub struct Fill {
 
 impl Fill {
     pub fn count(&self) -> u64 {
-        self.species
-            .iter()
-            .map(|s| s.count)
-            .fold(0, u64::saturating_add)
+        self.species.iter().map(|s| s.count).fold(0, u64::saturating_add)
     }
 
     pub fn max_diameter(&self) -> f64 {
@@ -89,10 +86,7 @@ pub fn validate(
     let hi = rmax.inf(&domain.max);
     if (0..3).any(|a| lo[a] >= hi[a]) {
         return Err(ctx
-            .err(
-                &k("region_min"),
-                "the fill region does not overlap the domain box",
-            )
+            .err(&k("region_min"), "the fill region does not overlap the domain box")
             .hint(format!(
                 "place it inside domain.min..domain.max = {:?}..{:?}",
                 domain.min.as_slice(),
@@ -184,11 +178,7 @@ pub fn place(
         let span = (fill.hi.add_scalar(-r) - lo).sup(&Vec3::zeros());
         let mut found = None;
         for _ in 0..MAX_TRIES {
-            let u = Vec3::new(
-                seeds::unit(&mut rng),
-                seeds::unit(&mut rng),
-                seeds::unit(&mut rng),
-            );
+            let u = Vec3::new(seeds::unit(&mut rng), seeds::unit(&mut rng), seeds::unit(&mut rng));
             let x = lo + span.component_mul(&u);
             if extra_walls.iter().any(|w| (x - w.point).dot(&w.normal) < r) {
                 continue;

@@ -80,8 +80,7 @@ impl Grid {
     /// returns whether it did.
     pub fn any_near(&self, p: &Vec3, mut f: impl FnMut(usize) -> bool) -> bool {
         let c = self.coord(p);
-        let range =
-            |axis: usize| c[axis].saturating_sub(1)..=(c[axis] + 1).min(self.dims[axis] - 1);
+        let range = |axis: usize| c[axis].saturating_sub(1)..=(c[axis] + 1).min(self.dims[axis] - 1);
         for z in range(2) {
             for y in range(1) {
                 for x in range(0) {

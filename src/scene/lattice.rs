@@ -34,7 +34,12 @@ pub fn add_lattice(
             Some(_) => k(&format!("spacing[{axis}]")),
             None => k("spacing"),
         };
-        a[axis] = positive(ctx, &key, raw.spacing.0[axis], "the distance between neighbouring site centres in m, usually a little more than the diameter")?;
+        a[axis] = positive(
+            ctx,
+            &key,
+            raw.spacing.0[axis],
+            "the distance between neighbouring site centres in m, usually a little more than the diameter",
+        )?;
     }
     for (axis, &n) in raw.count.iter().enumerate() {
         if n == 0 {
@@ -83,15 +88,7 @@ pub fn add_lattice(
 
 /// The lattice's corner sites must lie inside the box: checked before generating, so that a
 /// lattice of millions of sites that pokes out of the box fails at once.
-fn check_bounds(
-    ctx: &Ctx,
-    entry: usize,
-    origin: Vec3,
-    a: Vec3,
-    count: [u64; 3],
-    d: f64,
-    domain: &Domain,
-) -> Res<()> {
+fn check_bounds(ctx: &Ctx, entry: usize, origin: Vec3, a: Vec3, count: [u64; 3], d: f64, domain: &Domain) -> Res<()> {
     let (min, max) = (domain.min, domain.max);
     const AXES: [&str; 3] = ["x", "y", "z"];
     let r = 0.5 * d;

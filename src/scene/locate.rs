@@ -112,10 +112,7 @@ impl<'t> Locator<'t> {
 
 pub fn line_of_offset(text: &str, offset: usize) -> usize {
     let end = offset.min(text.len());
-    1 + text.as_bytes()[..end]
-        .iter()
-        .filter(|&&b| b == b'\n')
-        .count()
+    1 + text.as_bytes()[..end].iter().filter(|&&b| b == b'\n').count()
 }
 
 fn contains(span: &Range<usize>, offset: usize) -> bool {
@@ -172,10 +169,7 @@ fn own_span(node: Node) -> Option<Range<usize>> {
 fn extent(node: Node) -> Option<Range<usize>> {
     let mut acc = own_span(node);
     for child in children(node) {
-        for span in [child.key_span.clone(), extent(child.node)]
-            .into_iter()
-            .flatten()
-        {
+        for span in [child.key_span.clone(), extent(child.node)].into_iter().flatten() {
             acc = Some(match acc {
                 Some(a) => a.start.min(span.start)..a.end.max(span.end),
                 None => span,
@@ -268,10 +262,7 @@ diameter = { distribution = "uniform", min = 1 }
         // A key left at its default: the line of the table that would hold it.
         assert_eq!(l.line_of("materials[1].friction"), Some(9));
         assert_eq!(l.line_of("particles.fill[0].species[1].count"), Some(18));
-        assert_eq!(
-            l.line_of("particles.fill[0].species[1].diameter.min"),
-            Some(19)
-        );
+        assert_eq!(l.line_of("particles.fill[0].species[1].diameter.min"), Some(19));
         assert_eq!(l.line_of("nothing.here"), None);
         assert_eq!(l.value_text("materials[1].restitution"), Some("1.5"));
         assert_eq!(l.value_text("materials[1].name"), Some("\"b\""));
@@ -284,10 +275,7 @@ diameter = { distribution = "uniform", min = 1 }
         let l = Locator::new(TEXT);
         let at = |needle: &str| l.path_at(TEXT.find(needle).unwrap());
         assert_eq!(at("1.5").as_deref(), Some("materials[1].restitution"));
-        assert_eq!(
-            at("count = 2").as_deref(),
-            Some("particles.fill[0].species[1].count")
-        );
+        assert_eq!(at("count = 2").as_deref(), Some("particles.fill[0].species[1].count"));
         assert_eq!(
             at("min = 1").as_deref(),
             Some("particles.fill[0].species[1].diameter.min")

@@ -49,12 +49,7 @@ pub fn build_materials(ctx: &Ctx, raw: &[RawMaterial]) -> Res<Vec<Material>> {
                 )
                 .hint("material names must be unique; rename one of them"));
         }
-        let density = positive(
-            ctx,
-            &k("density"),
-            m.density,
-            "a density in kg/m3, e.g. 2500 for glass",
-        )?;
+        let density = positive(ctx, &k("density"), m.density, "a density in kg/m3, e.g. 2500 for glass")?;
         if !(DENSITY_RANGE.0..=DENSITY_RANGE.1).contains(&density) {
             return Err(ctx
                 .err(
@@ -66,12 +61,7 @@ pub fn build_materials(ctx: &Ctx, raw: &[RawMaterial]) -> Res<Vec<Material>> {
                 )
                 .hint("density is in kg/m3: glass 2500, steel 7800, water 1000"));
         }
-        let e = positive(
-            ctx,
-            &k("youngs_modulus"),
-            m.youngs_modulus,
-            "E is in Pa: 5 MPa = 5.0e6",
-        )?;
+        let e = positive(ctx, &k("youngs_modulus"), m.youngs_modulus, "E is in Pa: 5 MPa = 5.0e6")?;
         if !(MODULUS_RANGE.0..=MODULUS_RANGE.1).contains(&e) {
             return Err(ctx
                 .err(
@@ -123,21 +113,18 @@ fn restitution(ctx: &Ctx, key: &str, e: f64) -> Res<f64> {
     if e > 0.0 && e <= 1.0 {
         Ok(e)
     } else {
-        Err(ctx
-            .err(key, "the coefficient of restitution must be in (0, 1]")
-            .hint("1 is a perfectly elastic bounce, small values are very dissipative (glass: about 0.9); 0 is not supported"))
+        Err(ctx.err(key, "the coefficient of restitution must be in (0, 1]").hint(
+            "1 is a perfectly elastic bounce, small values are very dissipative (glass: about 0.9); 0 is not supported",
+        ))
     }
 }
 
 /// The index of a material by name, or an error listing the defined names.
 pub fn material_index(ctx: &Ctx, materials: &[Material], key: &str, name: &str) -> Res<usize> {
-    materials
-        .iter()
-        .position(|m| m.name == name)
-        .ok_or_else(|| {
-            ctx.err(key, format!("unknown material \"{name}\""))
-                .hint(format!("defined materials: {}", defined(materials)))
-        })
+    materials.iter().position(|m| m.name == name).ok_or_else(|| {
+        ctx.err(key, format!("unknown material \"{name}\""))
+            .hint(format!("defined materials: {}", defined(materials)))
+    })
 }
 
 pub fn defined(materials: &[Material]) -> String {
@@ -195,10 +182,7 @@ pub fn build_pairs(ctx: &Ctx, materials: &[Material], raw: &[RawInteraction]) ->
         )?;
         if let Some(j) = seen[a * n + b] {
             return Err(ctx
-                .err(
-                    &k("materials"),
-                    format!("the pair is already set by interactions[{j}]"),
-                )
+                .err(&k("materials"), format!("the pair is already set by interactions[{j}]"))
                 .hint("give each pair of materials at most one [[interactions]] entry"));
         }
         seen[a * n + b] = Some(i);
@@ -208,12 +192,7 @@ pub fn build_pairs(ctx: &Ctx, materials: &[Material], raw: &[RawInteraction]) ->
             p.restitution = restitution(ctx, &k("restitution"), e)?;
         }
         if let Some(f) = it.friction {
-            p.friction = non_negative(
-                ctx,
-                &k("friction"),
-                f,
-                "the sliding friction coefficient must be >= 0",
-            )?;
+            p.friction = non_negative(ctx, &k("friction"), f, "the sliding friction coefficient must be >= 0")?;
         }
         if let Some(f) = it.rolling_friction {
             p.rolling_friction = non_negative(

@@ -61,14 +61,7 @@ impl ParticleSet {
     pub fn is_empty(&self) -> bool {
         self.position.is_empty()
     }
-    pub fn push(
-        &mut self,
-        position: Vec3,
-        velocity: Vec3,
-        spin: Vec3,
-        diameter: f64,
-        material: u16,
-    ) {
+    pub fn push(&mut self, position: Vec3, velocity: Vec3, spin: Vec3, diameter: f64, material: u16) {
         self.position.push(position);
         self.velocity.push(velocity);
         self.spin.push(spin);

@@ -61,24 +61,16 @@ impl Origins {
                     .key(format!("particles.file[{entry}]"))
             }
             // The message states the position; the key points at the line that sets it.
-            Some(Origin::List { index }) => {
-                at(ctx, format!("particles.list[{index}].position"), message)
+            Some(Origin::List { index }) => at(ctx, format!("particles.list[{index}].position"), message),
+            Some(Origin::Lattice { entry, .. }) => at(ctx, format!("particles.lattice[{entry}]"), message),
+            Some(Origin::Fill { entry, species }) => {
+                at(ctx, format!("particles.fill[{entry}].species[{species}]"), message)
             }
-            Some(Origin::Lattice { entry, .. }) => {
-                at(ctx, format!("particles.lattice[{entry}]"), message)
-            }
-            Some(Origin::Fill { entry, species }) => at(
-                ctx,
-                format!("particles.fill[{entry}].species[{species}]"),
-                message,
-            ),
             None => CaseError::new(ctx.file, message),
         }
     }
 }
 
 fn at(ctx: &Ctx, key: String, message: impl Into<String>) -> CaseError {
-    CaseError::new(ctx.file, message)
-        .line(ctx.loc.line_of(&key))
-        .key(key)
+    CaseError::new(ctx.file, message).line(ctx.loc.line_of(&key)).key(key)
 }

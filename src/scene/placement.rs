@@ -15,12 +15,7 @@ pub const OVERLAP_ERROR_FRACTION: f64 = 0.01;
 const OVERLAP_IGNORE_FRACTION: f64 = 1e-9;
 
 /// Every sphere lies wholly inside the box and on the inner side of every extra wall.
-pub fn check_inside(
-    ctx: &Ctx,
-    domain: &Domain,
-    particles: &ParticleSet,
-    origins: &Origins,
-) -> Res<()> {
+pub fn check_inside(ctx: &Ctx, domain: &Domain, particles: &ParticleSet, origins: &Origins) -> Res<()> {
     const AXES: [&str; 3] = ["x", "y", "z"];
     for i in 0..particles.len() {
         let p = particles.position[i];
@@ -45,16 +40,28 @@ pub fn check_inside(
                     ("+", domain.max[a], above)
                 };
                 return Err(origins
-                    .error(ctx, i, format!("{} reaches {} m beyond the {}{} side of the domain box ({} = {} m)", what(), num(by), AXES[a], face, AXES[a], num(bound)))
-                    .hint(format!("keep every centre at least d/2 inside domain.min..domain.max (here {} <= {} <= {})", num(domain.min[a] + r), AXES[a], num(domain.max[a] - r))));
+                    .error(
+                        ctx,
+                        i,
+                        format!(
+                            "{} reaches {} m beyond the {}{} side of the domain box ({} = {} m)",
+                            what(),
+                            num(by),
+                            AXES[a],
+                            face,
+                            AXES[a],
+                            num(bound)
+                        ),
+                    )
+                    .hint(format!(
+                        "keep every centre at least d/2 inside domain.min..domain.max (here {} <= {} <= {})",
+                        num(domain.min[a] + r),
+                        AXES[a],
+                        num(domain.max[a] - r)
+                    )));
             }
         }
-        for (w, key) in domain
-            .walls
-            .iter()
-            .zip(&domain.wall_keys)
-            .skip(domain.first_extra)
-        {
+        for (w, key) in domain.walls.iter().zip(&domain.wall_keys).skip(domain.first_extra) {
             let s = (p - w.point).dot(&w.normal);
             if s < r - tol {
                 let how = if s < 0.0 {
@@ -73,12 +80,7 @@ pub fn check_inside(
 
 /// Overlaps between all particles in `particles`: an error above 1 % of the smaller diameter,
 /// otherwise a summary warning. Inserts every particle into `grid`.
-pub fn check_overlaps(
-    ctx: &Ctx,
-    particles: &ParticleSet,
-    origins: &Origins,
-    grid: &mut Grid,
-) -> Res<Option<String>> {
+pub fn check_overlaps(ctx: &Ctx, particles: &ParticleSet, origins: &Origins, grid: &mut Grid) -> Res<Option<String>> {
     let mut slight = 0usize;
     let mut worst: Option<(usize, usize, f64)> = None;
     for i in 0..particles.len() {

@@ -2,8 +2,7 @@
 //! their memory estimate exceeds what the machine has.
 
 use super::budget::{
-    available_memory, bytes, memory_estimate, BYTES_PER_PAIR, PAIRS_PER_PARTICLE,
-    STATE_BYTES_PER_PARTICLE,
+    available_memory, bytes, memory_estimate, BYTES_PER_PAIR, PAIRS_PER_PARTICLE, STATE_BYTES_PER_PARTICLE,
 };
 use super::checks::Res;
 use super::csv_file;
@@ -30,10 +29,7 @@ pub fn check_budget(ctx: &Ctx, raw: &RawParticles, csv_paths: &[PathBuf]) -> Res
     }
     for (i, f) in raw.fill.iter().enumerate() {
         for (j, s) in f.species.iter().enumerate() {
-            parts.push((
-                format!("particles.fill[{i}].species[{j}].count"),
-                s.count as f64,
-            ));
+            parts.push((format!("particles.fill[{i}].species[{j}].count"), s.count as f64));
         }
     }
     let total: f64 = parts.iter().map(|p| p.1).sum();

@@ -277,7 +277,9 @@ impl<'de> Deserialize<'de> for DiameterSpec {
         impl<'de> Visitor<'de> for V {
             type Value = DiameterSpec;
             fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-                f.write_str("a diameter in m, or a table { distribution = \"uniform\" | \"normal\" | \"lognormal\", ... }")
+                f.write_str(
+                    "a diameter in m, or a table { distribution = \"uniform\" | \"normal\" | \"lognormal\", ... }",
+                )
             }
             fn visit_f64<E: de::Error>(self, v: f64) -> Result<Self::Value, E> {
                 Ok(DiameterSpec::Fixed(v))

@@ -18,9 +18,7 @@ pub fn build_time(ctx: &Ctx, raw: &RawTime, warnings: &mut Vec<String>) -> Res<T
         RawDt::Fixed(dt) => {
             positive(ctx, "time.dt", dt, "a time step in s, or dt = \"auto\"")?;
             if raw.dt_fraction.is_some() {
-                warnings.push(
-                    "time.dt_fraction is ignored because time.dt is a fixed number".to_string(),
-                );
+                warnings.push("time.dt_fraction is ignored because time.dt is a fixed number".to_string());
             }
             TimeStep::Fixed(dt)
         }
@@ -36,9 +34,7 @@ pub fn build_time(ctx: &Ctx, raw: &RawTime, warnings: &mut Vec<String>) -> Res<T
                 return Err(ctx
                     .err(
                         "time.dt_fraction",
-                        format!(
-                            "must be at most {DT_STABILITY_FRACTION}: larger steps are not stable"
-                        ),
+                        format!("must be at most {DT_STABILITY_FRACTION}: larger steps are not stable"),
                     )
                     .hint("use a fraction in (0, 0.5]; 0.2 is the usual choice"));
             }
@@ -82,9 +78,7 @@ pub fn check_dt(
         "smallest Rayleigh time T_R = {} s, particle {} ({}, d = {} m)",
         num(tr),
         rayleigh.particle,
-        materials
-            .get(rayleigh.material)
-            .map_or("?", |m| m.name.as_str()),
+        materials.get(rayleigh.material).map_or("?", |m| m.name.as_str()),
         num(rayleigh.diameter)
     );
     if let TimeStep::Fixed(_) = time.dt {
@@ -116,10 +110,7 @@ pub fn check_dt(
         return Err(ctx
             .err(
                 "time.end",
-                format!(
-                    "the end time is shorter than one time step (Δt = {} s)",
-                    num(dt)
-                ),
+                format!("the end time is shorter than one time step (Δt = {} s)", num(dt)),
             )
             .hint("time.end is the simulated time in s; make it at least Δt"));
     }

@@ -25,13 +25,7 @@ pub fn rigid_wall_moduli(e: f64, nu: f64) -> (f64, f64) {
     (e_star, g_star)
 }
 
-pub fn law(
-    e_star: f64,
-    g_star: f64,
-    restitution: f64,
-    friction: f64,
-    model: DampingModel,
-) -> ContactLaw {
+pub fn law(e_star: f64, g_star: f64, restitution: f64, friction: f64, model: DampingModel) -> ContactLaw {
     ContactLaw::from_moduli(
         e_star,
         g_star,
@@ -44,14 +38,7 @@ pub fn law(
     )
 }
 
-pub fn world(
-    particles: Particles,
-    walls: Vec<PlaneWall>,
-    law: ContactLaw,
-    dt: f64,
-    lo: Vec3,
-    hi: Vec3,
-) -> DemWorld {
+pub fn world(particles: Particles, walls: Vec<PlaneWall>, law: ContactLaw, dt: f64, lo: Vec3, hi: Vec3) -> DemWorld {
     let skin = 0.1 * 2.0 * particles.max_radius();
     let mut w = DemWorld::new(
         particles,
@@ -80,25 +67,14 @@ pub fn soft_glass(restitution: f64, friction: f64) -> ContactLaw {
 /// Spheres of diameter `d` on a simple-cubic lattice of spacing `a`, first site at a/2, with
 /// velocities uniform in ±`v_amp` per component from a fixed seed. Returns the particles and
 /// the box that holds the lattice (with `extra_layers` of empty space on top).
-pub fn lattice(
-    n: [usize; 3],
-    a: f64,
-    d: f64,
-    v_amp: f64,
-    seed: u64,
-    extra_layers: usize,
-) -> (Particles, Vec3) {
+pub fn lattice(n: [usize; 3], a: f64, d: f64, v_amp: f64, seed: u64, extra_layers: usize) -> (Particles, Vec3) {
     use rand::{Rng, SeedableRng};
     let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
     let mut p = Particles::default();
     for k in 0..n[2] {
         for j in 0..n[1] {
             for i in 0..n[0] {
-                let x = Vec3::new(
-                    (i as f64 + 0.5) * a,
-                    (j as f64 + 0.5) * a,
-                    (k as f64 + 0.5) * a,
-                );
+                let x = Vec3::new((i as f64 + 0.5) * a, (j as f64 + 0.5) * a, (k as f64 + 0.5) * a);
                 let v = Vec3::new(
                     rng.gen_range(-v_amp..v_amp),
                     rng.gen_range(-v_amp..v_amp),
@@ -110,11 +86,7 @@ pub fn lattice(
     }
     (
         p,
-        Vec3::new(
-            n[0] as f64 * a,
-            n[1] as f64 * a,
-            (n[2] + extra_layers) as f64 * a,
-        ),
+        Vec3::new(n[0] as f64 * a, n[1] as f64 * a, (n[2] + extra_layers) as f64 * a),
     )
 }
 
