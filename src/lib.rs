@@ -7,6 +7,7 @@
 
 pub mod bench;
 pub mod dem;
+pub mod mesh;
 pub mod output;
 pub mod run;
 pub mod scene;

@@ -135,3 +135,39 @@ fn one_and_two_threads_give_identical_bits() {
     };
     assert!(hist(&a) == hist(&b), "contact history differs");
 }
+
+#[test]
+fn contact_history_survives_neighbour_rebuilds() {
+    // The same frictional bed with a skin of 0.2 d (many list rebuilds) and 1.0 d (few): the
+    // contact history is carried across every rebuild, so the two runs agree to the bit.
+    let run = |skin: f64| {
+        let (p, hi) = lattice([10, 10, 10], 1.05e-3, 1.0e-3, 0.2, 5, 5);
+        let law = soft_glass(0.5, 0.5);
+        let mut w = DemWorld::new(
+            p,
+            box_walls(hi),
+            ContactTable::uniform(law),
+            Vec3::new(0.0, 0.0, -9.81),
+            1.0e-5,
+            Vec3::zeros(),
+            hi,
+            skin,
+        );
+        for _ in 0..5_000 {
+            w.step();
+        }
+        w
+    };
+    let a = run(2.0e-4);
+    let b = run(1.0e-3);
+    assert!(
+        a.neighbours.builds > 3 * b.neighbours.builds,
+        "builds {} vs {}",
+        a.neighbours.builds,
+        b.neighbours.builds
+    );
+    assert!(a.contact_count() > 1000);
+    let same = (0..a.particles.len())
+        .all(|i| a.particles.position[i] == b.particles.position[i] && a.particles.spin[i] == b.particles.spin[i]);
+    assert!(same, "history lost or changed at a rebuild");
+}
