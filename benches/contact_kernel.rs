@@ -2,7 +2,7 @@
 //! small dense bed. The peer comparison lives in `cfddem bench dem --liggghts` (BENCHMARKS.md).
 
 use cfddem::dem::hertz_mindlin::contact_force;
-use cfddem::dem::{ContactLaw, ContactTable, DemWorld, Particles, PlaneWall, Vec3};
+use cfddem::dem::{ContactLaw, ContactTable, DemWorld, Particles, Vec3};
 use cfddem::scene::{DampingModel, PairProps};
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
@@ -57,23 +57,7 @@ fn bed_step(c: &mut Criterion) {
         }
     }
     let hi = Vec3::new(nx as f64 * a, ny as f64 * a, (nz + 2) as f64 * a);
-    let mut walls = Vec::new();
-    for k in 0..3 {
-        let mut nrm = Vec3::zeros();
-        nrm[k] = 1.0;
-        walls.push(PlaneWall {
-            point: Vec3::zeros(),
-            normal: nrm,
-            material: 0,
-        });
-        let mut pt = Vec3::zeros();
-        pt[k] = hi[k];
-        walls.push(PlaneWall {
-            point: pt,
-            normal: -nrm,
-            material: 0,
-        });
-    }
+    let walls = cfddem::dem::walls::box_walls(Vec3::zeros(), hi, 0);
     let mut w = DemWorld::new(
         p,
         walls,

@@ -69,6 +69,26 @@ impl Grid {
     }
 }
 
+/// Stable counting sort of item indices by key into CSR form: the items with key k are
+/// `items[start[k]..start[k + 1]]`, in increasing index order. `fill` is scratch.
+fn counting_sort(keys: &[u32], buckets: usize, start: &mut Vec<u32>, items: &mut Vec<u32>, fill: &mut Vec<u32>) {
+    start.clear();
+    start.resize(buckets + 1, 0);
+    for &k in keys {
+        start[k as usize + 1] += 1;
+    }
+    for k in 0..buckets {
+        start[k + 1] += start[k];
+    }
+    fill.clear();
+    fill.extend_from_slice(&start[..buckets]);
+    items.resize(keys.len(), 0);
+    for (i, &k) in keys.iter().enumerate() {
+        items[fill[k as usize] as usize] = i as u32;
+        fill[k as usize] += 1;
+    }
+}
+
 impl NeighbourList {
     pub fn new(skin: f64) -> Self {
         NeighbourList {
@@ -125,22 +145,7 @@ impl NeighbourList {
             .par_iter_mut()
             .zip(position.par_iter())
             .for_each(|(c, x)| *c = grid.index(grid.coords(x)) as u32);
-        s.cell_start.clear();
-        s.cell_start.resize(n_cells + 1, 0);
-        for &c in &s.cell_of {
-            s.cell_start[c as usize + 1] += 1;
-        }
-        for c in 0..n_cells {
-            s.cell_start[c + 1] += s.cell_start[c];
-        }
-        s.cell_items.resize(n, 0);
-        {
-            let mut fill = s.cell_start.clone();
-            for (i, &c) in s.cell_of.iter().enumerate() {
-                s.cell_items[fill[c as usize] as usize] = i as u32;
-                fill[c as usize] += 1;
-            }
-        }
+        counting_sort(&s.cell_of, n_cells, &mut s.cell_start, &mut s.cell_items, &mut s.counts);
 
         let skin = self.skin;
         let visit = |i: usize, out: &mut dyn FnMut(u32)| {
@@ -253,21 +258,7 @@ impl NeighbourList {
             self.pair_i[a..b].iter_mut().for_each(|v| *v = i as u32);
         }
         // Transpose: for each j, its pairs in increasing pair index (a fixed summation order).
-        self.j_offsets.clear();
-        self.j_offsets.resize(n + 1, 0);
-        for &j in &self.pair_j {
-            self.j_offsets[j as usize + 1] += 1;
-        }
-        for i in 0..n {
-            self.j_offsets[i + 1] += self.j_offsets[i];
-        }
-        self.j_pairs.resize(total, 0);
-        s.counts.iter_mut().for_each(|c| *c = 0);
-        for (p, &j) in self.pair_j.iter().enumerate() {
-            let j = j as usize;
-            self.j_pairs[(self.j_offsets[j] + s.counts[j]) as usize] = p as u32;
-            s.counts[j] += 1;
-        }
+        counting_sort(&self.pair_j, n, &mut self.j_offsets, &mut self.j_pairs, &mut s.counts);
 
         self.reference.clear();
         self.reference.extend_from_slice(position);

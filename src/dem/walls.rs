@@ -18,3 +18,23 @@ impl PlaneWall {
         r - (x - self.point).dot(&self.normal)
     }
 }
+
+/// The six faces of the box [lo, hi] as walls of one material, normals pointing inside.
+pub fn box_walls(lo: Vec3, hi: Vec3, material: u16) -> Vec<PlaneWall> {
+    let mut walls = Vec::with_capacity(6);
+    for axis in 0..3 {
+        let mut n = Vec3::zeros();
+        n[axis] = 1.0;
+        walls.push(PlaneWall {
+            point: lo,
+            normal: n,
+            material,
+        });
+        walls.push(PlaneWall {
+            point: hi,
+            normal: -n,
+            material,
+        });
+    }
+    walls
+}

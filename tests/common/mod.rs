@@ -92,22 +92,5 @@ pub fn lattice(n: [usize; 3], a: f64, d: f64, v_amp: f64, seed: u64, extra_layer
 
 /// The six faces of the box [0, hi] as walls of material 0.
 pub fn box_walls(hi: Vec3) -> Vec<PlaneWall> {
-    let mut w = Vec::new();
-    for k in 0..3 {
-        let mut n = Vec3::zeros();
-        n[k] = 1.0;
-        w.push(PlaneWall {
-            point: Vec3::zeros(),
-            normal: n,
-            material: 0,
-        });
-        let mut p = Vec3::zeros();
-        p[k] = hi[k];
-        w.push(PlaneWall {
-            point: p,
-            normal: -n,
-            material: 0,
-        });
-    }
-    w
+    cfddem::dem::walls::box_walls(Vec3::zeros(), hi, 0)
 }
