@@ -381,3 +381,33 @@ fn no_mutated_case_panics() {
         }
     }
 }
+
+#[test]
+fn fluid_unknown_drag_law() {
+    toml(
+        "fluid_unknown_drag.toml",
+        Some(30),
+        "fluid.coupling.drag",
+        &["unknown drag law \"stokes\"", "\"di_felice\""],
+    );
+}
+
+#[test]
+fn fluid_wc_without_sound_speed() {
+    toml(
+        "fluid_missing_sound_speed.toml",
+        Some(24),
+        "fluid.sound_speed",
+        &["required with backend = \"wc\"", "Mach"],
+    );
+}
+
+#[test]
+fn fluid_backend_without_cells() {
+    toml(
+        "fluid_missing_cells.toml",
+        Some(24),
+        "fluid.cells",
+        &["required with backend", "cells = ["],
+    );
+}

@@ -6,11 +6,12 @@ use super::ctx::Ctx;
 use super::dem_settings::build_dem;
 use super::derived::{impact_speed, shortest_contact, smallest_rayleigh};
 use super::domain::build_domain;
+use super::fluid::build_fluid;
 use super::grid::Grid;
 use super::materials::{build_materials, build_pairs, PairTable};
-use super::model::{FluidBackend, FluidSettings, OutputSettings, ParticleSet, Scene};
+use super::model::{OutputSettings, ParticleSet, Scene};
 use super::origin::Origins;
-use super::raw::{RawBackend, RawCase};
+use super::raw::RawCase;
 use super::timing::{build_time, check_dt};
 use super::{csv_file, fill, lattice, list, placement, precount};
 use std::path::Path;
@@ -72,11 +73,9 @@ pub fn build(ctx: &Ctx, raw: RawCase) -> Res<Scene> {
     };
     let dt = check_dt(ctx, &time, &rayleigh, &materials, &mut warnings)?;
     let dem = build_dem(ctx, &raw.dem, largest, &materials, &pairs)?;
-    let backend = match raw.fluid.backend {
-        None | Some(RawBackend::None) => FluidBackend::None,
-        Some(RawBackend::Wc) => FluidBackend::Wc,
-        Some(RawBackend::Openfoam) => FluidBackend::OpenFoam,
-    };
+    let smallest = particles.diameter.iter().cloned().fold(f64::INFINITY, f64::min);
+    let size = domain.max - domain.min;
+    let fluid = build_fluid(ctx, &raw.fluid, smallest, [size.x, size.y, size.z], &mut warnings)?;
     let mut scene = Scene {
         name,
         case_file: ctx.file.to_path_buf(),
@@ -89,7 +88,7 @@ pub fn build(ctx: &Ctx, raw: RawCase) -> Res<Scene> {
         particles,
         time,
         dem,
-        fluid: FluidSettings { backend },
+        fluid,
         output: OutputSettings {
             vtk: raw.output.vtk.unwrap_or(true),
         },

@@ -19,6 +19,7 @@ mod diameter;
 mod domain;
 mod error;
 mod fill;
+pub mod fluid;
 mod grid;
 mod lattice;
 mod list;

@@ -126,9 +126,69 @@ impl FluidBackend {
     }
 }
 
+/// Velocity condition of the fluid at a box face.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum FluidWall {
+    NoSlip,
+    FreeSlip,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum VoidFractionSpec {
+    /// The whole particle volume to the cell holding its centre (the paper's rule).
+    Centre,
+    /// The volume split among the cells the sphere overlaps, by samples³ sub-sample points.
+    Divided { samples: usize },
+    /// A Gaussian smoothing kernel of this bandwidth, in particle diameters.
+    Kernel { bandwidth: f64 },
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Interpolation {
+    Trilinear,
+    Cell,
+}
+
+/// How the particles and the fluid exchange momentum (both back-ends).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CouplingSettings {
+    /// Drag law by name: di_felice, schiller_naumann, gidaspow, beetstra.
+    pub drag: String,
+    pub void_fraction: VoidFractionSpec,
+    /// Lower clamp on ε (documented in docs/case-file.md).
+    pub min_void_fraction: f64,
+    pub interpolation: Interpolation,
+    pub semi_implicit: bool,
+    /// DEM steps per fluid step (None: chosen automatically).
+    pub interval: Option<u32>,
+}
+
+/// `[fluid]`: the back-end and the liquid. The fluid mesh covers the domain box.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FluidSettings {
     pub backend: FluidBackend,
+    /// Cells along x, y, z (uniform).
+    pub cells: [usize; 3],
+    /// ρf0, kg/m³.
+    pub density: f64,
+    /// μs, Pa·s.
+    pub viscosity: f64,
+    /// μb, Pa·s.
+    pub bulk_viscosity: f64,
+    /// p0, the reference pressure at ρf0, Pa.
+    pub pressure: f64,
+    /// n of the Tait equation (7 for water).
+    pub tait_exponent: f64,
+    /// c0, m/s: B = ρ0 c0² / n.
+    pub sound_speed: f64,
+    /// Per axis, the low and the high face.
+    pub walls: [[FluidWall; 2]; 3],
+    pub cfl: f64,
+    /// Fixed fluid Δt (None: the stability limit × cfl).
+    pub dt: Option<f64>,
+    /// The run stops above this Mach number.
+    pub max_mach: f64,
+    pub coupling: CouplingSettings,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

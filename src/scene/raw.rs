@@ -252,6 +252,61 @@ pub enum RawDamping {
 #[serde(deny_unknown_fields)]
 pub struct RawFluid {
     pub backend: Option<RawBackend>,
+    pub cells: Option<[i64; 3]>,
+    pub density: Option<f64>,
+    pub viscosity: Option<f64>,
+    pub bulk_viscosity: Option<f64>,
+    pub pressure: Option<f64>,
+    pub tait_exponent: Option<f64>,
+    pub sound_speed: Option<f64>,
+    pub walls: Option<RawFluidWall>,
+    pub cfl: Option<f64>,
+    pub dt: Option<RawDt>,
+    pub max_mach: Option<f64>,
+    #[serde(default)]
+    pub coupling: RawCoupling,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RawFluidWall {
+    NoSlip,
+    FreeSlip,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawCoupling {
+    pub drag: Option<String>,
+    pub void_fraction: Option<RawVoidFraction>,
+    pub samples: Option<i64>,
+    pub bandwidth: Option<f64>,
+    pub min_void_fraction: Option<f64>,
+    pub interpolation: Option<RawInterpolation>,
+    pub exchange: Option<RawExchange>,
+    pub interval: Option<RawInterval>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RawVoidFraction {
+    Centre,
+    Divided,
+    Kernel,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RawInterpolation {
+    Trilinear,
+    Cell,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RawExchange {
+    Explicit,
+    SemiImplicit,
 }
 
 #[derive(Clone, Copy, Debug, Deserialize)]
@@ -348,6 +403,39 @@ impl<'de> Deserialize<'de> for RawDt {
             }
             fn visit_u64<E: de::Error>(self, v: u64) -> Result<Self::Value, E> {
                 Ok(RawDt::Fixed(v as f64))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// `[fluid.coupling] interval`: `"auto"` or a whole number of DEM steps per fluid step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum RawInterval {
+    Auto,
+    Steps(i64),
+}
+
+impl<'de> Deserialize<'de> for RawInterval {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = RawInterval;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("\"auto\" or a whole number of DEM steps per fluid step")
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<Self::Value, E> {
+                if v == "auto" {
+                    Ok(RawInterval::Auto)
+                } else {
+                    Err(E::invalid_value(de::Unexpected::Str(v), &self))
+                }
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<Self::Value, E> {
+                Ok(RawInterval::Steps(v))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<Self::Value, E> {
+                Ok(RawInterval::Steps(v.min(i64::MAX as u64) as i64))
             }
         }
         d.deserialize_any(V)
