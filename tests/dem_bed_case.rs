@@ -26,3 +26,18 @@ fn shipped_dem_bed_case_is_the_benchmark_case() {
     assert_eq!(scene.particles.len(), 10_000);
     assert_eq!(scene.time_step(), 1.0e-5);
 }
+
+#[test]
+fn every_shipped_case_loads() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/openfoam-case");
+    let mut n = 0;
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.join("case.toml").exists() {
+            let scene = cfddem::scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+            assert!(scene.warnings.is_empty(), "{}: {:?}", path.display(), scene.warnings);
+            n += 1;
+        }
+    }
+    assert!(n >= 8, "{n} cases");
+}
