@@ -4,9 +4,9 @@
 use crate::dem::diagnostics::diagnostics;
 use crate::dem::setup::world_from_scene;
 use crate::dem::{DemWorld, StepFault};
+use crate::output::figures::Figures;
 use crate::output::{FrameSeries, ParticleFrame, SeriesWriter, Summary};
 use crate::scene::{FluidBackend, Scene};
-use std::collections::BTreeMap;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -72,32 +72,58 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, RunError> {
     pool.install(|| run_dem(scene, opts, threads))
 }
 
+/// Everything written at each output time.
+struct Outputs {
+    dir: PathBuf,
+    series: SeriesWriter,
+    frames: FrameSeries,
+    figures: Figures,
+    vtk: bool,
+    z0: f64,
+}
+
+impl Outputs {
+    fn new(scene: &Scene, opts: &RunOptions, world: &DemWorld) -> Result<Self, RunError> {
+        let dir = opts.out_dir.clone();
+        std::fs::create_dir_all(&dir).map_err(io("the output folder", &dir))?;
+        let series_path = dir.join("series.csv");
+        let series = SeriesWriter::create(&series_path).map_err(io("the series", &series_path))?;
+        let frames = FrameSeries::new(&dir, "particles").map_err(io("VTK frames in", &dir))?;
+        let densities: Vec<f64> = scene.materials.iter().map(|m| m.density).collect();
+        let figures = Figures::for_particles(&world.particles, &densities);
+        Ok(Outputs {
+            dir,
+            series,
+            frames,
+            figures,
+            vtk: opts.vtk && scene.output.vtk,
+            z0: scene.domain_min.z,
+        })
+    }
+
+    fn write(&mut self, world: &DemWorld) -> Result<(), RunError> {
+        self.series
+            .row(&diagnostics(world))
+            .map_err(io("the series in", &self.dir))?;
+        self.figures.record(world.time, &world.particles, self.z0);
+        if self.vtk {
+            self.frames
+                .write(ParticleFrame::from_world(world))
+                .map_err(io("a VTK frame in", &self.dir))?;
+        }
+        Ok(())
+    }
+}
+
 fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize) -> Result<Summary, RunError> {
-    let out = &opts.out_dir;
-    std::fs::create_dir_all(out).map_err(io("the output folder", out))?;
     let dt = scene.time_step();
     let mut world = world_from_scene(scene, dt);
     let total_steps = (scene.time.end / dt).round().max(1.0) as u64;
     let steps_per_output = (scene.time.output_interval / dt).round().max(1.0) as u64;
-
-    let series_path = out.join("series.csv");
-    let mut series = SeriesWriter::create(&series_path).map_err(io("the series", &series_path))?;
-    let mut frames = FrameSeries::new(out, "particles").map_err(io("VTK frames in", out))?;
-    let vtk = opts.vtk && scene.output.vtk;
-    let output = |world: &DemWorld, series: &mut SeriesWriter, frames: &mut FrameSeries| -> Result<(), RunError> {
-        series
-            .row(&diagnostics(world))
-            .map_err(io("the series", &series_path))?;
-        if vtk {
-            frames
-                .write(ParticleFrame::from_world(world))
-                .map_err(io("a VTK frame in", out))?;
-        }
-        Ok(())
-    };
+    let mut outputs = Outputs::new(scene, opts, &world)?;
 
     world.compute_forces();
-    output(&world, &mut series, &mut frames)?;
+    outputs.write(&world)?;
     let mut progress = Progress::new(opts.progress, total_steps, scene.time.end);
     let started = Instant::now();
     while world.steps < total_steps {
@@ -105,19 +131,27 @@ fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize) -> Result<Summary, 
         if world.steps % FAULT_CHECK_INTERVAL == 0 || world.steps == total_steps {
             if let Err(fault) = world.check_faults() {
                 // Keep the state that failed for inspection.
-                let _ = frames.write(ParticleFrame::from_world(&world));
+                let _ = outputs.frames.write(ParticleFrame::from_world(&world));
                 progress.finish();
                 return Err(RunError::Fault(fault));
             }
             progress.update(world.steps, world.time);
         }
         if world.steps % steps_per_output == 0 || world.steps == total_steps {
-            output(&world, &mut series, &mut frames)?;
+            outputs.write(&world)?;
         }
     }
     progress.finish();
     let wall = started.elapsed().as_secs_f64();
     let d = diagnostics(&world);
+    let out = &opts.out_dir;
+    let mut figures = outputs
+        .figures
+        .finish(out, &world.particles)
+        .map_err(io("the figures in", out))?;
+    if let Some(u) = scene.output.experiment_terminal_velocity {
+        figures.insert("experiment_terminal_velocity".into(), serde_json::json!(u));
+    }
     let summary = Summary {
         case: scene.name.clone(),
         backend: FluidBackend::None.name().into(),
@@ -134,7 +168,7 @@ fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize) -> Result<Summary, 
         neighbour_list_builds: world.neighbours.builds,
         final_kinetic_energy: d.kinetic_translational + d.kinetic_rotational,
         max_overlap_over_d: d.max_overlap_over_d,
-        figures: BTreeMap::new(),
+        figures,
     };
     let path = out.join("summary.json");
     let json = serde_json::to_vec_pretty(&summary).expect("summary serialises");

@@ -91,6 +91,15 @@ pub fn build(ctx: &Ctx, raw: RawCase) -> Res<Scene> {
         fluid,
         output: OutputSettings {
             vtk: raw.output.vtk.unwrap_or(true),
+            experiment_terminal_velocity: match raw.output.experiment_terminal_velocity {
+                Some(v) => Some(super::checks::positive(
+                    ctx,
+                    "output.experiment_terminal_velocity",
+                    v,
+                    "a settling speed in m/s, e.g. 0.038",
+                )?),
+                None => None,
+            },
         },
         seed,
         warnings,

@@ -195,6 +195,8 @@ pub struct FluidSettings {
 pub struct OutputSettings {
     /// Write VTK particle frames and the .pvd series.
     pub vtk: bool,
+    /// A measured terminal velocity to report beside the computed one (m/s), e.g. Ten Cate's u∞.
+    pub experiment_terminal_velocity: Option<f64>,
 }
 
 /// The whole case, validated.

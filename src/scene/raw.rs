@@ -321,6 +321,7 @@ pub enum RawBackend {
 #[serde(deny_unknown_fields)]
 pub struct RawOutput {
     pub vtk: Option<bool>,
+    pub experiment_terminal_velocity: Option<f64>,
 }
 
 // Hand-written visitors for the "number or something else" keys: serde's untagged enums would
