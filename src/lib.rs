@@ -6,6 +6,7 @@
 //! together and `bench` measures them.
 
 pub mod bench;
+pub mod coupling;
 pub mod dem;
 pub mod mesh;
 pub mod output;

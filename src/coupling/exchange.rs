@@ -1,0 +1,376 @@
+//! The fluid-particle exchange (physics.md eq. 3 and its reaction in eq. 2).
+//!
+//! Per particle:  f_fp,i = −V_i ∇p + V_i ∇·τ + D_i,  D_i = β_i (u_i − v_i) from the drag law,
+//! written into `particles.external_force` (torque zero).
+//! Per cell, with the void-fraction weights w_ic (a particle's reaction goes where its volume went):
+//!   explicit:       force_density_c = −Σ_i w_ic f_fp,i / ΔV_c,   implicit_coefficient_c = 0
+//!   semi-implicit:  force_density_c = −Σ_i w_ic [f_fp,i − β_i (u_c − v_i)] / ΔV_c
+//!                   implicit_coefficient_c = K_c = Σ_i w_ic β_i / ΔV_c
+//! and in both modes particle_velocity_c = v̄_c = Σ_i w_ic β_i v_i / Σ_i w_ic β_i (0 where Σ = 0).
+//! The fluid solver adds  force_density_c + K_c (v̄_c − u_c)  to its momentum equation, with u_c
+//! taken at the new time level. Evaluated at the old u_c this is exactly −Σ_i w_ic f_fp,i / ΔV_c,
+//! so the momentum the particles receive (the full explicit f_fp,i, computed with the old u) and
+//! the momentum the fluid loses agree to round-off; the only difference is the O(u_c^new − u_c^old)
+//! of the implicit update, which is what buys the stability. The β_i (u_i − u_c) remainder — the
+//! interpolated u at the particle differs from the cell value, and a particle's weights span
+//! several cells — stays in the explicit part, so nothing is lost.
+
+use super::drag::{DragInput, DragLaw};
+use super::interpolate::{CellInterpolator, Stencil};
+use super::void_fraction::{
+    mesh_has_cells, nearest_cell, sphere_volume, VoidFraction, VoidFractionMethod, DEFAULT_EPS_MIN,
+};
+use super::{drag_law_by_name, CouplingError, Vec3};
+use crate::dem::Particles;
+use crate::mesh::RectilinearMesh;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// What the fluid solver receives; the lead will unify it with the fluid module's type.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ExchangeFields {
+    /// Explicit momentum source on the fluid, N/m³.
+    pub force_density: Vec<Vec3>,
+    /// K_c ≥ 0, kg/(m³ s): the implicit source is K_c (v̄_c − u_c). Zero in explicit mode.
+    pub implicit_coefficient: Vec<f64>,
+    /// v̄_c, the β-weighted mean particle velocity of the cell, m/s.
+    pub particle_velocity: Vec<Vec3>,
+}
+
+/// How the fluid fields are evaluated at a particle.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FieldSampling {
+    /// Trilinear between cell centres.
+    #[default]
+    Interpolated,
+    /// The value of the cell holding the particle centre (the paper's rule).
+    CellValue,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CouplerSettings {
+    pub void_fraction: VoidFractionMethod,
+    /// Lower clamp of ε (default 0.1).
+    pub eps_min: f64,
+    pub sampling: FieldSampling,
+    /// Carry the drag implicitly on the fluid side through K_c and v̄_c.
+    pub semi_implicit: bool,
+}
+
+impl Default for CouplerSettings {
+    fn default() -> Self {
+        CouplerSettings {
+            void_fraction: VoidFractionMethod::default(),
+            eps_min: DEFAULT_EPS_MIN,
+            sampling: FieldSampling::default(),
+            semi_implicit: false,
+        }
+    }
+}
+
+/// A fluid property, uniform or per cell.
+#[derive(Clone, Copy, Debug)]
+pub enum CellScalar<'a> {
+    Uniform(f64),
+    PerCell(&'a [f64]),
+}
+
+impl CellScalar<'_> {
+    fn at(&self, st: &Stencil, cell: usize, sampling: FieldSampling) -> f64 {
+        match (self, sampling) {
+            (CellScalar::Uniform(v), _) => *v,
+            (CellScalar::PerCell(f), FieldSampling::Interpolated) => st.scalar(f),
+            (CellScalar::PerCell(f), FieldSampling::CellValue) => f.get(cell).copied().unwrap_or(0.0),
+        }
+    }
+
+    fn len_ok(&self, n: usize) -> Option<usize> {
+        match self {
+            CellScalar::PerCell(f) if f.len() != n => Some(f.len()),
+            _ => None,
+        }
+    }
+}
+
+/// The fluid's cell-centred fields the exchange needs (any back-end).
+#[derive(Clone, Copy, Debug)]
+pub struct FluidFields<'a> {
+    pub velocity: &'a [Vec3],
+    pub grad_p: &'a [Vec3],
+    /// ∇·τ_f, N/m³.
+    pub div_tau: &'a [Vec3],
+    pub density: CellScalar<'a>,
+    pub viscosity: CellScalar<'a>,
+}
+
+/// Diagnostics of one exchange.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ExchangeReport {
+    pub clamped_cells: usize,
+    pub min_unclamped_eps: f64,
+    /// Σ_i f_fp,i.
+    pub total_force_on_particles: Vec3,
+    /// Σ_c (force_density_c + K_c (v̄_c − u_c)) ΔV_c at the current u: −total_force_on_particles
+    /// to round-off.
+    pub total_force_on_fluid: Vec3,
+}
+
+pub struct Coupler {
+    settings: CouplerSettings,
+    law: Box<dyn DragLaw>,
+    void_fraction: VoidFraction,
+    interpolator: CellInterpolator,
+    // Per particle, reused between steps.
+    stencil: Vec<Stencil>,
+    fluid_force: Vec<Vec3>,
+    drag_force: Vec<Vec3>,
+    drag_coefficient: Vec<f64>,
+    // Per cell accumulators, reused.
+    beta_sum: Vec<f64>,
+    beta_velocity_sum: Vec<Vec3>,
+    fields: ExchangeFields,
+}
+
+impl Coupler {
+    pub fn new(settings: CouplerSettings, law: Box<dyn DragLaw>) -> Self {
+        Coupler {
+            void_fraction: VoidFraction::new(settings.void_fraction, settings.eps_min),
+            settings,
+            law,
+            interpolator: CellInterpolator::default(),
+            stencil: Vec::new(),
+            fluid_force: Vec::new(),
+            drag_force: Vec::new(),
+            drag_coefficient: Vec::new(),
+            beta_sum: Vec::new(),
+            beta_velocity_sum: Vec::new(),
+            fields: ExchangeFields::default(),
+        }
+    }
+
+    /// A coupler with the drag law given by its case-file name.
+    pub fn with_law_name(settings: CouplerSettings, law: &str) -> Result<Self, CouplingError> {
+        Ok(Coupler::new(settings, drag_law_by_name(law)?))
+    }
+
+    pub fn settings(&self) -> &CouplerSettings {
+        &self.settings
+    }
+
+    pub fn law(&self) -> &dyn DragLaw {
+        &*self.law
+    }
+
+    pub fn fields(&self) -> &ExchangeFields {
+        &self.fields
+    }
+
+    pub fn void_fraction(&self) -> &VoidFraction {
+        &self.void_fraction
+    }
+
+    /// f_fp,i of the last exchange.
+    pub fn fluid_force(&self) -> &[Vec3] {
+        &self.fluid_force
+    }
+
+    /// D_i of the last exchange.
+    pub fn drag_force(&self) -> &[Vec3] {
+        &self.drag_force
+    }
+
+    /// β_i of the last exchange.
+    pub fn drag_coefficient(&self) -> &[f64] {
+        &self.drag_coefficient
+    }
+
+    /// Only the void fraction (e.g. for the fluid solver's first step, before any forces).
+    pub fn update_void_fraction(&mut self, mesh: &RectilinearMesh, particles: &Particles) -> Result<(), CouplingError> {
+        check_particles(particles)?;
+        if !mesh_has_cells(mesh) {
+            return Err(CouplingError::EmptyMesh);
+        }
+        self.void_fraction.compute(mesh, &particles.position, &particles.radius);
+        Ok(())
+    }
+
+    /// One coupling exchange: void fraction, forces on particles (into `external_force`, torque
+    /// zero) and the fluid's source fields. On error nothing of the particles is changed.
+    pub fn exchange(
+        &mut self,
+        mesh: &RectilinearMesh,
+        particles: &mut Particles,
+        fluid: &FluidFields,
+    ) -> Result<ExchangeReport, CouplingError> {
+        check_particles(particles)?;
+        if !mesh_has_cells(mesh) {
+            return Err(CouplingError::EmptyMesh);
+        }
+        let cells = mesh.n_cells();
+        check_fields(fluid, cells)?;
+        let n = particles.len();
+
+        self.void_fraction.compute(mesh, &particles.position, &particles.radius);
+        self.interpolator.rebuild(mesh);
+        self.stencil.resize(n, Stencil::single(0));
+        self.fluid_force.resize(n, Vec3::zeros());
+        self.drag_force.resize(n, Vec3::zeros());
+        self.drag_coefficient.resize(n, 0.0);
+
+        // Per particle, in parallel: each writes only its own slots, so the result does not depend
+        // on the thread count.
+        let sampling = self.settings.sampling;
+        let interp = &self.interpolator;
+        let eps_field = self.void_fraction.eps();
+        let law = &*self.law;
+        let pos = &particles.position;
+        let vel = &particles.velocity;
+        let rad = &particles.radius;
+        self.stencil
+            .par_iter_mut()
+            .zip(self.fluid_force.par_iter_mut())
+            .zip(self.drag_force.par_iter_mut())
+            .zip(self.drag_coefficient.par_iter_mut())
+            .enumerate()
+            .for_each(|(i, (((st, f), dr), beta))| {
+                let cell = nearest_cell(mesh, &pos[i]);
+                *st = match sampling {
+                    FieldSampling::Interpolated => interp.stencil(mesh, &pos[i]),
+                    FieldSampling::CellValue => Stencil::single(cell),
+                };
+                let (u, grad_p, div_tau, eps) = (
+                    st.vector(fluid.velocity),
+                    st.vector(fluid.grad_p),
+                    st.vector(fluid.div_tau),
+                    st.scalar(eps_field),
+                );
+                let r = if rad[i].is_finite() { rad[i].max(0.0) } else { 0.0 };
+                let out = law.drag(&DragInput {
+                    diameter: 2.0 * r,
+                    rho_f: fluid.density.at(st, cell, sampling),
+                    mu: fluid.viscosity.at(st, cell, sampling),
+                    eps,
+                    slip: u - vel[i],
+                });
+                let v = sphere_volume(rad[i]);
+                *dr = out.force;
+                *beta = out.coefficient;
+                *f = (div_tau - grad_p) * v + out.force;
+            });
+
+        particles
+            .external_force
+            .par_iter_mut()
+            .zip(self.fluid_force.par_iter())
+            .for_each(|(e, f)| *e = *f);
+        particles
+            .external_torque
+            .par_iter_mut()
+            .for_each(|t| *t = Vec3::zeros());
+
+        self.scatter(mesh, particles, fluid.velocity);
+
+        let mut report = ExchangeReport {
+            clamped_cells: self.void_fraction.clamped_cells(),
+            min_unclamped_eps: self.void_fraction.min_unclamped_eps(),
+            ..Default::default()
+        };
+        for f in &self.fluid_force {
+            report.total_force_on_particles += f;
+        }
+        for c in 0..cells {
+            let implicit = (self.fields.particle_velocity[c] - fluid.velocity[c]) * self.fields.implicit_coefficient[c];
+            report.total_force_on_fluid += (self.fields.force_density[c] + implicit) * mesh.volume(c);
+        }
+        Ok(report)
+    }
+
+    /// The per-cell sums, serially in particle order (deterministic on any thread count).
+    fn scatter(&mut self, mesh: &RectilinearMesh, particles: &Particles, u_cell: &[Vec3]) {
+        let cells = mesh.n_cells();
+        let semi = self.settings.semi_implicit;
+        let fd = &mut self.fields.force_density;
+        fd.clear();
+        fd.resize(cells, Vec3::zeros());
+        self.beta_sum.clear();
+        self.beta_sum.resize(cells, 0.0);
+        self.beta_velocity_sum.clear();
+        self.beta_velocity_sum.resize(cells, Vec3::zeros());
+        for i in 0..particles.len() {
+            let beta = self.drag_coefficient[i];
+            let v = particles.velocity[i];
+            for &(c, w) in self.void_fraction.weights(i) {
+                let explicit = if semi {
+                    self.fluid_force[i] - (u_cell[c] - v) * beta
+                } else {
+                    self.fluid_force[i]
+                };
+                fd[c] += explicit * w;
+                self.beta_sum[c] += w * beta;
+                self.beta_velocity_sum[c] += v * (w * beta);
+            }
+        }
+        let k = &mut self.fields.implicit_coefficient;
+        let vbar = &mut self.fields.particle_velocity;
+        k.clear();
+        k.resize(cells, 0.0);
+        vbar.clear();
+        vbar.resize(cells, Vec3::zeros());
+        for c in 0..cells {
+            let dv = mesh.volume(c);
+            let inv = if dv > 0.0 && dv.is_finite() { 1.0 / dv } else { 0.0 };
+            fd[c] *= -inv;
+            if self.beta_sum[c] > 0.0 {
+                vbar[c] = self.beta_velocity_sum[c] / self.beta_sum[c];
+                if semi {
+                    k[c] = self.beta_sum[c] * inv;
+                }
+            }
+        }
+    }
+}
+
+fn check_particles(p: &Particles) -> Result<(), CouplingError> {
+    let n = p.position.len();
+    let ok = [
+        p.velocity.len(),
+        p.radius.len(),
+        p.external_force.len(),
+        p.external_torque.len(),
+    ]
+    .iter()
+    .all(|&l| l == n);
+    if ok {
+        Ok(())
+    } else {
+        Err(CouplingError::ParticleArrays)
+    }
+}
+
+fn check_fields(f: &FluidFields, cells: usize) -> Result<(), CouplingError> {
+    let vectors = [
+        ("velocity", f.velocity.len()),
+        ("grad_p", f.grad_p.len()),
+        ("div_tau", f.div_tau.len()),
+    ];
+    for (name, got) in vectors {
+        if got != cells {
+            return Err(CouplingError::FieldLength {
+                name,
+                got,
+                expected: cells,
+            });
+        }
+    }
+    for (name, s) in [("density", &f.density), ("viscosity", &f.viscosity)] {
+        if let Some(got) = s.len_ok(cells) {
+            return Err(CouplingError::FieldLength {
+                name,
+                got,
+                expected: cells,
+            });
+        }
+    }
+    Ok(())
+}

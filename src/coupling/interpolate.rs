@@ -1,0 +1,108 @@
+//! Trilinear interpolation of cell-centred fields to a point, between the cell centres of a
+//! rectilinear (possibly graded) mesh. Outside the hull of the centres (the half cell next to a
+//! wall) the coordinate is clamped to the boundary cells' centres: constant extrapolation, which
+//! never overshoots and needs no boundary values from the fluid solver.
+
+use super::void_fraction::mesh_has_cells;
+use super::Vec3;
+use crate::mesh::RectilinearMesh;
+
+/// Eight cells and their weights (summing to 1); duplicate cells carry the split weight.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Stencil {
+    pub cells: [usize; 8],
+    pub weights: [f64; 8],
+}
+
+impl Stencil {
+    /// All weight on one cell.
+    pub fn single(cell: usize) -> Self {
+        Stencil {
+            cells: [cell; 8],
+            weights: [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        }
+    }
+
+    /// Σ w_k field[c_k] in a fixed order. Out-of-range cells (a field shorter than the mesh)
+    /// count as zero rather than panic.
+    pub fn vector(&self, field: &[Vec3]) -> Vec3 {
+        let mut s = Vec3::zeros();
+        for k in 0..8 {
+            if self.weights[k] != 0.0 {
+                s += field.get(self.cells[k]).copied().unwrap_or_else(Vec3::zeros) * self.weights[k];
+            }
+        }
+        s
+    }
+
+    pub fn scalar(&self, field: &[f64]) -> f64 {
+        let mut s = 0.0;
+        for k in 0..8 {
+            if self.weights[k] != 0.0 {
+                s += field.get(self.cells[k]).copied().unwrap_or(0.0) * self.weights[k];
+            }
+        }
+        s
+    }
+}
+
+/// Cell-centre coordinates per axis, rebuilt from the mesh faces into reused buffers.
+#[derive(Clone, Debug, Default)]
+pub struct CellInterpolator {
+    centres: [Vec<f64>; 3],
+}
+
+impl CellInterpolator {
+    pub fn new(mesh: &RectilinearMesh) -> Self {
+        let mut s = CellInterpolator::default();
+        s.rebuild(mesh);
+        s
+    }
+
+    /// Refresh the centres (cheap: O(nx + ny + nz), no allocation once sized).
+    pub fn rebuild(&mut self, mesh: &RectilinearMesh) {
+        for a in 0..3 {
+            let c = &mut self.centres[a];
+            c.clear();
+            c.extend(mesh.faces[a].windows(2).map(|f| 0.5 * (f[0] + f[1])));
+        }
+    }
+
+    /// Lower index and weight of the upper neighbour along one axis.
+    fn axis(&self, a: usize, x: f64) -> (usize, usize, f64) {
+        let c = &self.centres[a];
+        let n = c.len();
+        if n < 2 || x.is_nan() || x <= c[0] {
+            return (0, 0, 0.0);
+        }
+        if x >= c[n - 1] {
+            return (n - 1, n - 1, 0.0);
+        }
+        let i = c.partition_point(|&v| v <= x).saturating_sub(1).min(n - 2);
+        let t = ((x - c[i]) / (c[i + 1] - c[i])).clamp(0.0, 1.0);
+        (i, i + 1, t)
+    }
+
+    /// The trilinear stencil at `x`. A mesh without cells gives a stencil on cell 0 (which the
+    /// `Stencil` evaluators treat as absent).
+    pub fn stencil(&self, mesh: &RectilinearMesh, x: &Vec3) -> Stencil {
+        if !mesh_has_cells(mesh) || self.centres.iter().any(|c| c.is_empty()) {
+            return Stencil::single(0);
+        }
+        let (i0, i1, tx) = self.axis(0, x.x);
+        let (j0, j1, ty) = self.axis(1, x.y);
+        let (k0, k1, tz) = self.axis(2, x.z);
+        let mut st = Stencil::single(0);
+        let mut m = 0;
+        for (k, wz) in [(k0, 1.0 - tz), (k1, tz)] {
+            for (j, wy) in [(j0, 1.0 - ty), (j1, ty)] {
+                for (i, wx) in [(i0, 1.0 - tx), (i1, tx)] {
+                    st.cells[m] = mesh.index(i, j, k);
+                    st.weights[m] = wx * wy * wz;
+                    m += 1;
+                }
+            }
+        }
+        st
+    }
+}

@@ -1,0 +1,68 @@
+//! The unbounded (ε = 1) terminal settling velocity of a sphere from a drag law alone: the speed
+//! at which |D| balances the net weight (ρp − ρf) V g. Used to check drag laws against
+//! physics.md §4.1 and to pick time steps and Mach numbers before a run.
+
+use super::drag::{DragInput, DragLaw};
+use super::Vec3;
+use std::f64::consts::PI;
+
+/// Relative width of the final bisection bracket.
+const TOLERANCE: f64 = 1e-12;
+
+/// Terminal velocity along g (m/s): positive when the sphere sinks (ρp > ρf), negative when it
+/// rises, 0 when neutrally buoyant. `g` is the magnitude of gravity. Solved by bracketing
+/// (doubling) and bisection to a relative bracket of 1e-12, which needs only that |D| grows
+/// with the speed. Returns NaN for inputs with no meaningful answer (non-finite, d ≤ 0, μ ≤ 0, or a
+/// law whose drag never reaches the weight).
+pub fn terminal_velocity(law: &dyn DragLaw, d: f64, rho_p: f64, rho_f: f64, mu: f64, g: f64) -> f64 {
+    let inputs_ok = [d, rho_p, rho_f, mu, g].iter().all(|v| v.is_finite()) && d > 0.0 && mu > 0.0;
+    if !inputs_ok {
+        return f64::NAN;
+    }
+    let weight = (rho_p - rho_f) * PI * d * d * d / 6.0 * g;
+    if weight == 0.0 {
+        return 0.0;
+    }
+    let target = weight.abs();
+    // The drag magnitude at speed u through the fluid at rest (ε = 1, slip along one axis).
+    let drag = |u: f64| {
+        law.drag(&DragInput {
+            diameter: d,
+            rho_f,
+            mu,
+            eps: 1.0,
+            slip: Vec3::new(0.0, 0.0, u),
+        })
+        .force
+        .z
+    };
+    let mut lo = 0.0;
+    let mut hi: f64 = 1e-3;
+    let mut bracketed = false;
+    for _ in 0..2100 {
+        if !hi.is_finite() {
+            break;
+        }
+        if drag(hi) >= target {
+            bracketed = true;
+            break;
+        }
+        lo = hi;
+        hi *= 2.0;
+    }
+    if !bracketed {
+        return f64::NAN;
+    }
+    for _ in 0..400 {
+        let mid = 0.5 * (lo + hi);
+        if drag(mid) >= target {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+        if hi - lo <= TOLERANCE * hi {
+            break;
+        }
+    }
+    0.5 * (lo + hi) * weight.signum()
+}

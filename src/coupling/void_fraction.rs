@@ -1,0 +1,328 @@
+//! Void fraction ε_c = 1 − Σ_i w_ic V_i / ΔV_c (physics.md eq. 4) on a `RectilinearMesh`.
+//!
+//! Every method produces, per particle, a short list of (cell, weight) with weights summing to 1:
+//! the share of its volume each cell receives. The list is kept because the momentum source uses
+//! the same weights (a particle's reaction goes where its volume went). Volume that would fall
+//! outside the mesh goes to the nearest cell inside (particles touch the walls), so
+//! Σ_c (1 − ε_c) ΔV_c = Σ_i V_i before clamping.
+
+use super::Vec3;
+use crate::mesh::RectilinearMesh;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+/// Default lower clamp of ε: below this a cell is (nearly) all solid and the drag laws' ε^−n
+/// terms blow up; 0.1 is well below random close packing (ε ≈ 0.36).
+pub const DEFAULT_EPS_MIN: f64 = 0.1;
+/// Largest accepted `samples_per_axis` (32³ points per particle is already far past useful).
+pub const MAX_SAMPLES_PER_AXIS: usize = 32;
+
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "method", rename_all = "snake_case")]
+pub enum VoidFractionMethod {
+    /// The whole particle volume to the cell holding its centre (the paper's rule). Only for
+    /// particles much smaller than a cell.
+    Centre,
+    /// The volume split over the cells the sphere overlaps, by a stratified samples³ lattice over
+    /// the sphere's bounding cube, clipped to the sphere, each point of equal weight.
+    Divided { samples_per_axis: usize },
+    /// A Gaussian of standard deviation `bandwidth` particle diameters, evaluated at cell centres
+    /// (times the cell volume), truncated at 3 bandwidths and normalised over the cells it reaches.
+    /// For particles as large as or larger than a cell.
+    Kernel { bandwidth: f64 },
+}
+
+impl VoidFractionMethod {
+    pub fn divided() -> Self {
+        VoidFractionMethod::Divided { samples_per_axis: 5 }
+    }
+
+    pub fn kernel() -> Self {
+        VoidFractionMethod::Kernel { bandwidth: 2.0 }
+    }
+}
+
+impl Default for VoidFractionMethod {
+    /// Divided: safe for particles larger than a cell (the Ten Cate sphere), exact for small ones.
+    fn default() -> Self {
+        VoidFractionMethod::divided()
+    }
+}
+
+/// The particle volume, zero for a non-physical radius (so that bad input cannot poison ε).
+pub fn sphere_volume(radius: f64) -> f64 {
+    if radius.is_finite() && radius > 0.0 {
+        4.0 / 3.0 * PI * radius * radius * radius
+    } else {
+        0.0
+    }
+}
+
+/// True when every axis has at least one cell, i.e. `mesh.dims()` and the lookups cannot fail.
+pub fn mesh_has_cells(mesh: &RectilinearMesh) -> bool {
+    mesh.faces.iter().all(|f| f.len() >= 2)
+}
+
+/// The cell along `axis` nearest to `x`: the holding cell inside, the end cell outside, cell 0
+/// for NaN.
+pub fn nearest_axis(mesh: &RectilinearMesh, axis: usize, x: f64) -> usize {
+    let f = &mesh.faces[axis];
+    let n = f.len() - 1;
+    if x.is_nan() || x <= f[0] {
+        0
+    } else if x >= f[n] {
+        n - 1
+    } else {
+        mesh.locate_axis(axis, x).unwrap_or(0).min(n - 1)
+    }
+}
+
+pub fn nearest_cell(mesh: &RectilinearMesh, x: &Vec3) -> usize {
+    mesh.index(
+        nearest_axis(mesh, 0, x.x),
+        nearest_axis(mesh, 1, x.y),
+        nearest_axis(mesh, 2, x.z),
+    )
+}
+
+#[derive(Clone, Debug)]
+pub struct VoidFraction {
+    method: VoidFractionMethod,
+    eps_min: f64,
+    /// Per cell, clamped at ε_min.
+    eps: Vec<f64>,
+    /// Per cell Σ_i w_ic V_i, before clamping.
+    solid_volume: Vec<f64>,
+    clamped_cells: usize,
+    min_unclamped_eps: f64,
+    /// Per particle: (cell, share of the particle's volume), shares summing to 1. One buffer per
+    /// particle so that the lists can be filled in parallel and keep their capacity between steps.
+    weights: Vec<Vec<(usize, f64)>>,
+    /// Divided: the sample points in units of the radius, inside the unit sphere.
+    unit_samples: Vec<Vec3>,
+}
+
+impl VoidFraction {
+    /// `eps_min` is clamped into [0, 1]; NaN means the default.
+    pub fn new(method: VoidFractionMethod, eps_min: f64) -> Self {
+        let eps_min = if eps_min.is_nan() {
+            DEFAULT_EPS_MIN
+        } else {
+            eps_min.clamp(0.0, 1.0)
+        };
+        let unit_samples = match method {
+            VoidFractionMethod::Divided { samples_per_axis } => unit_sphere_lattice(samples_per_axis),
+            _ => Vec::new(),
+        };
+        VoidFraction {
+            method,
+            eps_min,
+            eps: Vec::new(),
+            solid_volume: Vec::new(),
+            clamped_cells: 0,
+            min_unclamped_eps: 1.0,
+            weights: Vec::new(),
+            unit_samples,
+        }
+    }
+
+    pub fn method(&self) -> VoidFractionMethod {
+        self.method
+    }
+
+    pub fn eps_min(&self) -> f64 {
+        self.eps_min
+    }
+
+    /// ε per cell, clamped at ε_min.
+    pub fn eps(&self) -> &[f64] {
+        &self.eps
+    }
+
+    /// Σ_i w_ic V_i per cell (m³), unclamped.
+    pub fn solid_volume(&self) -> &[f64] {
+        &self.solid_volume
+    }
+
+    /// How many cells the last `compute` clamped at ε_min.
+    pub fn clamped_cells(&self) -> usize {
+        self.clamped_cells
+    }
+
+    /// The smallest ε of the last `compute` before clamping (can be negative with `Centre`).
+    pub fn min_unclamped_eps(&self) -> f64 {
+        self.min_unclamped_eps
+    }
+
+    /// Particle i's (cell, share) list of the last `compute`.
+    pub fn weights(&self, i: usize) -> &[(usize, f64)] {
+        self.weights.get(i).map(|w| w.as_slice()).unwrap_or(&[])
+    }
+
+    /// Recompute weights and ε. A mesh without cells leaves everything empty. Allocates only when
+    /// the particle or cell count grows (or a particle reaches more cells than before).
+    pub fn compute(&mut self, mesh: &RectilinearMesh, position: &[Vec3], radius: &[f64]) {
+        let n = position.len().min(radius.len());
+        if !mesh_has_cells(mesh) {
+            self.eps.clear();
+            self.solid_volume.clear();
+            self.weights.iter_mut().for_each(|w| w.clear());
+            self.clamped_cells = 0;
+            self.min_unclamped_eps = 1.0;
+            return;
+        }
+        self.weights.resize_with(n, Vec::new);
+        let method = self.method;
+        let samples = &self.unit_samples;
+        self.weights.par_iter_mut().enumerate().for_each(|(i, w)| {
+            w.clear();
+            let r = if radius[i].is_finite() { radius[i].max(0.0) } else { 0.0 };
+            match method {
+                VoidFractionMethod::Centre => w.push((nearest_cell(mesh, &position[i]), 1.0)),
+                VoidFractionMethod::Divided { .. } => divided(mesh, &position[i], r, samples, w),
+                VoidFractionMethod::Kernel { bandwidth } => kernel(mesh, &position[i], r, bandwidth, w),
+            }
+        });
+        // Serial scatter in particle order: the per-cell sums are the same bits on any number of
+        // threads.
+        let cells = mesh.n_cells();
+        self.solid_volume.clear();
+        self.solid_volume.resize(cells, 0.0);
+        for (i, w) in self.weights.iter().enumerate() {
+            let v = sphere_volume(radius[i]);
+            for &(c, share) in w {
+                self.solid_volume[c] += share * v;
+            }
+        }
+        self.eps.clear();
+        self.eps.resize(cells, 1.0);
+        self.clamped_cells = 0;
+        self.min_unclamped_eps = f64::INFINITY;
+        for c in 0..cells {
+            let dv = mesh.volume(c);
+            let raw = if dv > 0.0 && dv.is_finite() {
+                1.0 - self.solid_volume[c] / dv
+            } else if self.solid_volume[c] > 0.0 {
+                f64::NEG_INFINITY
+            } else {
+                1.0
+            };
+            self.min_unclamped_eps = self.min_unclamped_eps.min(raw);
+            if raw < self.eps_min || raw.is_nan() {
+                self.eps[c] = self.eps_min;
+                self.clamped_cells += 1;
+            } else {
+                self.eps[c] = raw;
+            }
+        }
+    }
+}
+
+/// Stratified lattice of s³ points at the centres of the sub-cubes of [−1, 1]³, kept if inside
+/// the unit sphere. For s ≥ 2 at least the innermost 8 (or for odd s, the centre) are inside.
+fn unit_sphere_lattice(samples_per_axis: usize) -> Vec<Vec3> {
+    let s = samples_per_axis.clamp(1, MAX_SAMPLES_PER_AXIS);
+    let h = 2.0 / s as f64;
+    let mut out = Vec::with_capacity(s * s * s);
+    for k in 0..s {
+        for j in 0..s {
+            for i in 0..s {
+                let p = Vec3::new(
+                    -1.0 + (i as f64 + 0.5) * h,
+                    -1.0 + (j as f64 + 0.5) * h,
+                    -1.0 + (k as f64 + 0.5) * h,
+                );
+                if p.norm_squared() <= 1.0 {
+                    out.push(p);
+                }
+            }
+        }
+    }
+    if out.is_empty() {
+        out.push(Vec3::zeros());
+    }
+    out
+}
+
+fn add_share(w: &mut Vec<(usize, f64)>, cell: usize, share: f64) {
+    match w.iter_mut().find(|(c, _)| *c == cell) {
+        Some(entry) => entry.1 += share,
+        None => w.push((cell, share)),
+    }
+}
+
+fn divided(mesh: &RectilinearMesh, x: &Vec3, r: f64, samples: &[Vec3], w: &mut Vec<(usize, f64)>) {
+    // Fast path: the bounding box of the sphere lies in one cell (small particles).
+    let lo = nearest_cell(mesh, &(x - Vec3::repeat(r)));
+    let hi = nearest_cell(mesh, &(x + Vec3::repeat(r)));
+    if lo == hi || samples.is_empty() {
+        w.push((lo, 1.0));
+        return;
+    }
+    for s in samples {
+        let q = x + s * r;
+        // A point exactly on an interior face (a particle centred on a face, odd samples_per_axis)
+        // is split half and half, so that a symmetric placement gives a symmetric ε.
+        let split = |a: usize| {
+            let i = nearest_axis(mesh, a, q[a]);
+            if i > 0 && q[a] == mesh.faces[a][i] {
+                [(i - 1, 0.5), (i, 0.5)]
+            } else {
+                [(i, 1.0), (i, 0.0)]
+            }
+        };
+        let (sx, sy, sz) = (split(0), split(1), split(2));
+        for (k, wz) in sz {
+            for (j, wy) in sy {
+                for (i, wx) in sx {
+                    let share = wx * wy * wz;
+                    if share > 0.0 {
+                        add_share(w, mesh.index(i, j, k), share);
+                    }
+                }
+            }
+        }
+    }
+    // Equal weights: the count per cell over the number of points (so the shares sum to 1).
+    let inv = 1.0 / samples.len() as f64;
+    w.iter_mut().for_each(|e| e.1 *= inv);
+}
+
+fn kernel(mesh: &RectilinearMesh, x: &Vec3, r: f64, bandwidth: f64, w: &mut Vec<(usize, f64)>) {
+    let sigma = bandwidth * 2.0 * r;
+    let centre_cell = nearest_cell(mesh, x);
+    if !(sigma > 0.0 && sigma.is_finite() && x.iter().all(|v| v.is_finite())) {
+        w.push((centre_cell, 1.0));
+        return;
+    }
+    let reach = 3.0 * sigma;
+    let lo = [0, 1, 2].map(|a| nearest_axis(mesh, a, x[a] - reach));
+    let hi = [0, 1, 2].map(|a| nearest_axis(mesh, a, x[a] + reach));
+    let inv_two_var = 1.0 / (2.0 * sigma * sigma);
+    let mut total = 0.0;
+    for k in lo[2]..=hi[2] {
+        for j in lo[1]..=hi[1] {
+            for i in lo[0]..=hi[0] {
+                let c = mesh.index(i, j, k);
+                let d2 = (mesh.centre(c) - x).norm_squared();
+                if d2 <= reach * reach {
+                    // The kernel is a density: times the cell volume, so graded meshes are fair.
+                    let g = (-d2 * inv_two_var).exp() * mesh.volume(c);
+                    if g > 0.0 && g.is_finite() {
+                        w.push((c, g));
+                        total += g;
+                    }
+                }
+            }
+        }
+    }
+    if !(total > 0.0 && total.is_finite()) {
+        // No cell centre within reach (bandwidth far below the cell size): fall back to Centre.
+        w.clear();
+        w.push((centre_cell, 1.0));
+        return;
+    }
+    let inv = 1.0 / total;
+    w.iter_mut().for_each(|e| e.1 *= inv);
+}
