@@ -6,8 +6,10 @@
 //! together and `bench` measures them.
 
 pub mod bench;
+pub mod coupled;
 pub mod coupling;
 pub mod dem;
+pub mod fluid;
 pub mod mesh;
 pub mod output;
 pub mod run;

@@ -11,6 +11,10 @@ pub struct Summary {
     pub cells: usize,
     pub simulated_seconds: f64,
     pub wall_seconds: f64,
+    /// The split of wall_seconds: DEM, coupling (void fraction, forces, sources), fluid solver.
+    pub dem_seconds: f64,
+    pub coupling_seconds: f64,
+    pub fluid_seconds: f64,
     pub dem_steps: u64,
     pub fluid_steps: u64,
     /// Largest Mach number reached (wc back-end only; null otherwise).

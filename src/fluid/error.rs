@@ -1,0 +1,31 @@
+//! Fluid-solver failures. Each message names the quantity, and where it applies the cell (i, j, k)
+//! and the simulated time, so that a failed run says what to change.
+
+/// Everything a fluid back-end can refuse or fail with.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum FluidError {
+    #[error("invalid fluid configuration: {0}")]
+    InvalidConfig(String),
+    #[error("invalid fluid input: {0}")]
+    InvalidInput(String),
+    #[error("fluid dt = {dt:.6e} s exceeds the {limit_name} limit {formula} = {limit:.6e} s; set dt ≤ {limit:.6e} or dt = \"auto\"")]
+    DtAboveLimit {
+        dt: f64,
+        limit: f64,
+        limit_name: &'static str,
+        formula: &'static str,
+    },
+    #[error("non-finite or non-positive {quantity} in fluid cell ({}, {}, {}) at t = {time:.6e} s", cell[0], cell[1], cell[2])]
+    NonFinite {
+        quantity: &'static str,
+        cell: [usize; 3],
+        time: f64,
+    },
+    #[error("fluid Mach number {mach:.4} in cell ({}, {}, {}) at t = {time:.6e} s exceeds the limit {limit}; raise the sound speed c0 (or max_mach)", cell[0], cell[1], cell[2])]
+    MachLimit {
+        mach: f64,
+        limit: f64,
+        cell: [usize; 3],
+        time: f64,
+    },
+}

@@ -1,0 +1,57 @@
+//! Fluid back-ends as the coupling sees them: one solver-neutral trait, [`FluidSolver`], that the
+//! built-in weakly-compressible solver ([`wc::WcSolver`]) implements now and the OpenFOAM back-end
+//! will implement later. Everything crossing this boundary is cell-centred, on the
+//! [`RectilinearMesh`] the solver exposes, in SI units.
+
+pub mod error;
+pub mod wc;
+
+pub use error::FluidError;
+pub use wc::{WallBc, WcConfig, WcSolver};
+
+pub use crate::mesh::{RectilinearMesh, Vec3};
+
+/// What the coupling hands the fluid once per exchange, one entry per cell (the coupling's type:
+/// the data flows coupling → fluid).
+pub use crate::coupling::ExchangeFields;
+
+/// What one [`FluidSolver::advance`] did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepReport {
+    pub sub_steps: u64,
+    /// Largest |u|/c seen during this advance.
+    pub max_mach: f64,
+    /// Largest |ρ/ρ0 − 1| seen during this advance.
+    pub max_density_variation: f64,
+}
+
+pub trait FluidSolver: Send {
+    fn mesh(&self) -> &RectilinearMesh;
+    /// ε at the END of the next `advance()`; the solver blends ε linearly in time over its
+    /// sub-steps (that is how ∂ε/∂t enters eq. 1). Invalid input is reported by the next `advance`.
+    fn set_void_fraction(&mut self, eps: &[f64]);
+    /// Exchange terms held constant over the next `advance()`s until set again. Invalid input is
+    /// reported by the next `advance`.
+    fn set_exchange(&mut self, ex: &ExchangeFields);
+    /// From `time()` to `time() + dt`, sub-stepping at ≤ the stable Δt (or at the configured fixed Δt).
+    fn advance(&mut self, dt: f64) -> Result<StepReport, FluidError>;
+    fn time(&self) -> f64;
+    /// The largest stable sub-step for the current state (acoustic and viscous limits).
+    fn stable_dt(&self) -> f64;
+    /// Cell-centred fluid velocity u.
+    fn velocity(&self) -> &[Vec3];
+    fn pressure(&self) -> &[f64];
+    /// Cell-centred ∇p.
+    fn pressure_gradient(&self) -> &[Vec3];
+    /// Cell-centred ∇·τ.
+    fn viscous_stress_divergence(&self) -> &[Vec3];
+    /// Σ ε ρ ΔV.
+    fn total_mass(&self) -> f64;
+    /// Σ ε ρ u ΔV.
+    fn total_momentum(&self) -> Vec3;
+    fn fluid_steps(&self) -> u64;
+    /// Largest |u|/c reached so far.
+    fn max_mach(&self) -> f64;
+    /// Largest |ρ/ρ0 − 1| reached so far.
+    fn max_density_variation(&self) -> f64;
+}

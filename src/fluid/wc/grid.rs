@@ -1,0 +1,106 @@
+//! The padded index space the kernels work in.
+//!
+//! Every field (cell or face) is stored on the same (nx+2)(ny+2)(nz+2) array, x fastest: cell
+//! (i, j, k) of the mesh is padded index (i+1, j+1, k+1), the one-cell frame around it holds ghost
+//! values. A face array of axis a stores at padded index I (along a) the face on the LOW side of
+//! padded cell I, so faces 1..=n are the mesh faces 0..n−1 and face n+1 the last one; edge arrays
+//! likewise use the low face along both of their axes. One layout for all fields keeps every stencil
+//! a fixed offset (±1 along an axis = ±stride) and lets x-rows be split for rayon uniformly.
+
+use crate::fluid::FluidError;
+use crate::mesh::RectilinearMesh;
+
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct Grid {
+    /// Interior cells per axis.
+    pub n: [usize; 3],
+    /// Padded size per axis (n + 2).
+    pub p: [usize; 3],
+    /// Strides per axis in the padded array.
+    pub s: [usize; 3],
+    /// Cell widths per axis (uniform per axis).
+    pub h: [f64; 3],
+    pub ih: [f64; 3],
+    pub len: usize,
+}
+
+impl Grid {
+    /// The solver's discretisation assumes uniform spacing along each axis (the widths may differ
+    /// between axes); a graded mesh is refused rather than solved with the wrong metrics.
+    pub fn from_mesh(mesh: &RectilinearMesh) -> Result<Grid, FluidError> {
+        let n = mesh.dims();
+        let mut h = [0.0; 3];
+        for a in 0..3 {
+            if n[a] == 0 {
+                return Err(FluidError::InvalidConfig(format!("mesh axis {a} has no cells")));
+            }
+            let f = &mesh.faces[a];
+            let w = (f[n[a]] - f[0]) / n[a] as f64;
+            if !(w.is_finite() && w > 0.0) {
+                return Err(FluidError::InvalidConfig(format!("mesh axis {a} has width {w}")));
+            }
+            if let Some(i) = (0..n[a]).find(|&i| ((f[i + 1] - f[i]) - w).abs() > 1e-9 * w) {
+                return Err(FluidError::InvalidConfig(format!(
+                    "the weakly-compressible solver needs uniform spacing per axis; mesh axis {a} cell {i} is {} m wide, the mean is {w} m",
+                    f[i + 1] - f[i]
+                )));
+            }
+            h[a] = w;
+        }
+        let p = [n[0] + 2, n[1] + 2, n[2] + 2];
+        let s = [1, p[0], p[0] * p[1]];
+        Ok(Grid {
+            n,
+            p,
+            s,
+            h,
+            ih: h.map(|x| 1.0 / x),
+            len: p[0] * p[1] * p[2],
+        })
+    }
+
+    /// Padded index of padded coordinates (I, J, K).
+    #[inline(always)]
+    pub fn at(&self, i: usize, j: usize, k: usize) -> usize {
+        i + j * self.s[1] + k * self.s[2]
+    }
+
+    /// Padded index of mesh cell (i, j, k).
+    #[inline(always)]
+    pub fn cell(&self, i: usize, j: usize, k: usize) -> usize {
+        self.at(i + 1, j + 1, k + 1)
+    }
+
+    pub fn n_cells(&self) -> usize {
+        self.n[0] * self.n[1] * self.n[2]
+    }
+
+    pub fn cell_volume(&self) -> f64 {
+        self.h[0] * self.h[1] * self.h[2]
+    }
+
+    pub fn h_min(&self) -> f64 {
+        self.h[0].min(self.h[1]).min(self.h[2])
+    }
+
+    /// Mesh (i, j, k) of a padded index of an interior cell.
+    pub fn ijk_of(&self, idx: usize) -> [usize; 3] {
+        let k = idx / self.s[2];
+        let j = (idx % self.s[2]) / self.s[1];
+        let i = idx % self.s[1];
+        [i.saturating_sub(1), j.saturating_sub(1), k.saturating_sub(1)]
+    }
+
+    /// Visits every interior cell in mesh order (x fastest): (compact index, padded index).
+    pub fn for_cells(&self, mut f: impl FnMut(usize, usize)) {
+        let mut c = 0;
+        for k in 0..self.n[2] {
+            for j in 0..self.n[1] {
+                for i in 0..self.n[0] {
+                    f(c, self.cell(i, j, k));
+                    c += 1;
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,19 @@
+//! The built-in weakly-compressible solver: volume-averaged continuity (1) and momentum (2) closed by
+//! the Tait equation of state (9), finite volumes on a staggered (MAC) grid, explicit SSP-RK3 in
+//! time. See docs/fluid-wc.md for the method and its choices.
+
+mod boundary;
+mod config;
+mod derived;
+mod exchange;
+mod fluxes;
+mod grid;
+mod hydrostatic;
+mod outputs;
+mod solver;
+pub mod tait;
+mod viscous;
+
+pub use config::{WallBc, WcConfig};
+pub use solver::WcSolver;
+pub use tait::Tait;
