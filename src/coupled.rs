@@ -60,12 +60,12 @@ pub fn coupler(scene: &Scene) -> Result<Coupler, String> {
 /// the fluid's sources for its next advance.
 pub fn exchange(
     coupler: &mut Coupler,
+    mesh: &RectilinearMesh,
     fluid: &mut dyn FluidSolver,
     particles: &mut crate::dem::Particles,
     rho: f64,
     mu: f64,
 ) -> Result<ExchangeReport, String> {
-    let mesh = fluid.mesh().clone();
     let fields = FluidFields {
         velocity: fluid.velocity(),
         grad_p: fluid.pressure_gradient(),
@@ -73,7 +73,7 @@ pub fn exchange(
         density: CellScalar::Uniform(rho),
         viscosity: CellScalar::Uniform(mu),
     };
-    let report = coupler.exchange(&mesh, particles, &fields).map_err(|e| e.to_string())?;
+    let report = coupler.exchange(mesh, particles, &fields).map_err(|e| e.to_string())?;
     fluid.set_void_fraction(coupler.void_fraction().eps());
     fluid.set_exchange(coupler.fields());
     Ok(report)

@@ -7,6 +7,7 @@ use crate::dem::diagnostics::diagnostics;
 use crate::dem::setup::world_from_scene;
 use crate::dem::{DemWorld, StepFault};
 use crate::fluid::{FluidSolver, WcSolver};
+use crate::mesh::RectilinearMesh;
 use crate::output::figures::Figures;
 use crate::output::{FrameSeries, ParticleFrame, SeriesWriter, Summary};
 use crate::scene::{FluidBackend, Scene};
@@ -126,6 +127,8 @@ impl Outputs {
 /// DEM steps (DEM sub-cycling).
 struct Wet {
     fluid: WcSolver,
+    /// The fluid's mesh, kept here so that no exchange copies it.
+    mesh: RectilinearMesh,
     coupler: Coupler,
     interval: u64,
     rho: f64,
@@ -144,12 +147,14 @@ impl Wet {
             // One fluid step per exchange: the DEM sub-cycles at its own Δt inside it.
             None => ((fluid.stable_dt() / world.dt).floor() as u64).max(1),
         };
-        coupled::exchange(&mut coupler, &mut fluid, &mut world.particles, rho, mu).map_err(RunError::Case)?;
+        let mesh = fluid.mesh().clone();
+        coupled::exchange(&mut coupler, &mesh, &mut fluid, &mut world.particles, rho, mu).map_err(RunError::Case)?;
         fluid
             .set_initial_void_fraction(coupler.void_fraction().eps())
             .map_err(|e| RunError::Case(e.to_string()))?;
         Ok(Wet {
             fluid,
+            mesh,
             coupler,
             interval,
             rho,
@@ -164,9 +169,8 @@ impl Wet {
     /// exchange. Particles and fluid receive equal and opposite momentum over each interval.
     fn advance(&mut self, world: &mut DemWorld, steps: u64) -> Result<(), RunError> {
         let t0 = Instant::now();
-        let mesh = self.fluid.mesh().clone();
         self.coupler
-            .update_void_fraction(&mesh, &world.particles)
+            .update_void_fraction(&self.mesh, &world.particles)
             .map_err(|e| RunError::Case(e.to_string()))?;
         self.fluid.set_void_fraction(self.coupler.void_fraction().eps());
         let t1 = Instant::now();
@@ -176,6 +180,7 @@ impl Wet {
         let t2 = Instant::now();
         coupled::exchange(
             &mut self.coupler,
+            &self.mesh,
             &mut self.fluid,
             &mut world.particles,
             self.rho,
