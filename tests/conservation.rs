@@ -81,6 +81,20 @@ fn isolated_cloud_conserves_linear_momentum() {
     }
 }
 
+/// Spheres in the closed box [0, hi] under gravity, Δt = 1e-5 s.
+fn boxed_bed(p: cfddem::dem::Particles, hi: Vec3, law: cfddem::dem::ContactLaw, skin: f64) -> DemWorld {
+    DemWorld::new(
+        p,
+        box_walls(hi),
+        ContactTable::uniform(law),
+        Vec3::new(0.0, 0.0, -9.81),
+        1.0e-5,
+        Vec3::zeros(),
+        hi,
+        skin,
+    )
+}
+
 fn dense_bed(threads: usize, steps: usize) -> DemWorld {
     // 4,000 spheres (lattice spacing 1.05 d) collapsing under gravity with friction, damping and
     // rolling resistance in a closed box: a dense, sheared packing with many contacts.
@@ -89,16 +103,7 @@ fn dense_bed(threads: usize, steps: usize) -> DemWorld {
     law.rolling_friction = 0.05;
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     pool.install(|| {
-        let mut w = DemWorld::new(
-            p,
-            box_walls(hi),
-            ContactTable::uniform(law),
-            Vec3::new(0.0, 0.0, -9.81),
-            1.0e-5,
-            Vec3::zeros(),
-            hi,
-            2.0e-4,
-        );
+        let mut w = boxed_bed(p, hi, law, 2.0e-4);
         for _ in 0..steps {
             w.step();
         }
@@ -143,16 +148,7 @@ fn contact_history_survives_neighbour_rebuilds() {
     let run = |skin: f64| {
         let (p, hi) = lattice([10, 10, 10], 1.05e-3, 1.0e-3, 0.2, 5, 5);
         let law = soft_glass(0.5, 0.5);
-        let mut w = DemWorld::new(
-            p,
-            box_walls(hi),
-            ContactTable::uniform(law),
-            Vec3::new(0.0, 0.0, -9.81),
-            1.0e-5,
-            Vec3::zeros(),
-            hi,
-            skin,
-        );
+        let mut w = boxed_bed(p, hi, law, skin);
         for _ in 0..5_000 {
             w.step();
         }

@@ -138,6 +138,22 @@ fn run_impact<F: Fn(&cfddem::dem::DemWorld) -> (Vec3, f64, f64)>(
     }
 }
 
+/// Contact duration and largest overlap of an elastic impact equal Hertz's within 1 %.
+fn assert_hertz(imp: &Impact, m_eff: f64, r_eff: f64, e_star: f64, v: f64) {
+    let tc = hertz_duration(m_eff, r_eff, e_star, v);
+    let dmax = hertz_overlap(m_eff, r_eff, e_star, v);
+    assert!(
+        rel_err(imp.duration, tc) < 0.01,
+        "v={v}: duration {} vs Hertz {tc}",
+        imp.duration
+    );
+    assert!(
+        rel_err(imp.max_overlap, dmax) < 0.01,
+        "v={v}: overlap {} vs Hertz {dmax}",
+        imp.max_overlap
+    );
+}
+
 #[test]
 fn elastic_sphere_wall_duration_and_overlap_match_hertz() {
     // Tolerance 1 % (issue 2 §5). Resolution 400 steps per contact: the step error is ≪ 1 %.
@@ -146,20 +162,7 @@ fn elastic_sphere_wall_duration_and_overlap_match_hertz() {
         let law = law(es, gs, 1.0, 0.0, DampingModel::Exact);
         let imp = wall_impact(law, v, 0.0, 400.0);
         let m = Glass::RHO * 4.0 / 3.0 * std::f64::consts::PI * R.powi(3);
-        let tc = hertz_duration(m, R, es, v);
-        let dmax = hertz_overlap(m, R, es, v);
-        assert!(
-            rel_err(imp.duration, tc) < 0.01,
-            "v={v}: duration {} vs Hertz {}",
-            imp.duration,
-            tc
-        );
-        assert!(
-            rel_err(imp.max_overlap, dmax) < 0.01,
-            "v={v}: overlap {} vs Hertz {}",
-            imp.max_overlap,
-            dmax
-        );
+        assert_hertz(&imp, m, R, es, v);
         assert!(rel_err(imp.ratio, 1.0) < 1e-3, "elastic rebound ratio {}", imp.ratio);
     }
 }
@@ -170,20 +173,7 @@ fn elastic_sphere_sphere_duration_and_overlap_match_hertz() {
     for &v in &[0.01, 0.1, 1.0] {
         let imp = pair_impact(law(es, gs, 1.0, 0.0, DampingModel::Exact), v, 400.0);
         let m = Glass::RHO * 4.0 / 3.0 * std::f64::consts::PI * R.powi(3);
-        let tc = hertz_duration(0.5 * m, 0.5 * R, es, v);
-        let dmax = hertz_overlap(0.5 * m, 0.5 * R, es, v);
-        assert!(
-            rel_err(imp.duration, tc) < 0.01,
-            "v={v}: duration {} vs Hertz {}",
-            imp.duration,
-            tc
-        );
-        assert!(
-            rel_err(imp.max_overlap, dmax) < 0.01,
-            "v={v}: overlap {} vs Hertz {}",
-            imp.max_overlap,
-            dmax
-        );
+        assert_hertz(&imp, 0.5 * m, 0.5 * R, es, v);
     }
 }
 
