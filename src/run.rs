@@ -237,7 +237,7 @@ fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBacke
     let out = &opts.out_dir;
     let mut figures = outputs
         .figures
-        .finish(out, &world.particles)
+        .finish(out, &world.particles, scene.output.experiment_terminal_velocity)
         .map_err(io("the figures in", out))?;
     if let Some(u) = scene.output.experiment_terminal_velocity {
         figures.insert("experiment_terminal_velocity".into(), serde_json::json!(u));

@@ -1,7 +1,9 @@
 //! The case figures of summary.json (cases.md), tracked at every output time:
 //! one sphere → its settling velocity; two → the DKT figures; two species of different density →
-//! the segregation index. Each also writes its time series as a CSV beside summary.json.
+//! the segregation index. Each also writes its time series as a CSV beside summary.json and as a
+//! PNG plot.
 
+use super::plot::{write_png, Chart, Line};
 use crate::dem::Particles;
 use serde_json::{json, Value};
 use std::collections::BTreeMap;
@@ -20,6 +22,8 @@ pub enum Figures {
         trailing: usize,
         min_distance: f64,
         kiss_time: Option<f64>,
+        /// The box bottom, for heights above the floor.
+        z0: f64,
         rows: Vec<[f64; 7]>,
     },
     Segregation {
@@ -55,6 +59,7 @@ impl Figures {
                     trailing,
                     min_distance: f64::INFINITY,
                     kiss_time: None,
+                    z0: 0.0,
                     rows: Vec::new(),
                 }
             }
@@ -93,9 +98,11 @@ impl Figures {
                 d,
                 min_distance,
                 kiss_time,
+                z0: floor,
                 rows,
                 ..
             } => {
+                *floor = z0;
                 let dist = (p.position[0] - p.position[1]).norm();
                 *min_distance = min_distance.min(dist);
                 if kiss_time.is_none() && dist <= 1.1 * *d {
@@ -108,8 +115,14 @@ impl Figures {
         }
     }
 
-    /// The summary.json figures; writes the series CSV into `dir`.
-    pub fn finish(&self, dir: &Path, p: &Particles) -> std::io::Result<BTreeMap<String, Value>> {
+    /// The summary.json figures; writes the series CSV and its PNG into `dir`. `reference_velocity`
+    /// (the experiment's u∞, when the case gives it) is marked on the settling plot.
+    pub fn finish(
+        &self,
+        dir: &Path,
+        p: &Particles,
+        reference_velocity: Option<f64>,
+    ) -> std::io::Result<BTreeMap<String, Value>> {
         let mut out = BTreeMap::new();
         match self {
             Figures::None => {}
@@ -120,12 +133,36 @@ impl Figures {
                     rows.iter().map(|r| r.to_vec()),
                 )?;
                 out.insert("terminal_velocity".into(), json!(largest_speed));
+                let mut lines = vec![Line {
+                    label: "cfddem",
+                    points: rows.iter().map(|r| (r[0], r[2])).collect(),
+                    dashed: false,
+                }];
+                if let (Some(u), Some(last)) = (reference_velocity, rows.last()) {
+                    lines.push(Line {
+                        label: "experiment u∞",
+                        points: vec![(0.0, u), (last[0], u)],
+                        dashed: true,
+                    });
+                }
+                plot_if_any(
+                    &dir.join("settling.png"),
+                    rows.len(),
+                    Chart {
+                        title: "Settling velocity",
+                        x_label: "t (s)",
+                        y_label: "settling velocity (m/s)",
+                        lines,
+                        equal_aspect: false,
+                    },
+                )?;
             }
             Figures::Pair {
                 d,
                 trailing,
                 min_distance,
                 kiss_time,
+                z0,
                 rows,
             } => {
                 write_csv(
@@ -134,9 +171,52 @@ impl Figures {
                     rows.iter().map(|r| r.to_vec()),
                 )?;
                 let other = 1 - trailing;
+                // "Level" allows a tenth of a diameter: two spheres side by side on a floor or in
+                // a tumbling pair are never level to round-off.
+                let level = |zt: f64, zo: f64| zt <= zo + LEVEL_TOLERANCE * d;
+                let (zt, zo) = (3 + 3 * trailing, 3 + 3 * other);
+                // Height of the lower centre above where it would rest on the floor, in d: tells a
+                // kiss or a tumble in free liquid from one the floor caused.
+                let floor = z0 + p.radius[0].min(p.radius[1]);
+                let height = |r: &[f64; 7]| (r[zt].min(r[zo]) - floor) / d;
+                let kiss_row = kiss_time.and_then(|t| rows.iter().find(|r| r[0] >= t));
+                let tumble_row = rows.iter().find(|r| level(r[zt], r[zo]));
                 out.insert("min_distance_over_d".into(), json!(min_distance / d));
                 out.insert("kiss_time".into(), json!(kiss_time));
-                out.insert("tumbled".into(), json!(p.position[*trailing].z <= p.position[other].z));
+                out.insert("kiss_height_over_d".into(), json!(kiss_row.map(height)));
+                out.insert(
+                    "tumbled".into(),
+                    json!(level(p.position[*trailing].z, p.position[other].z)),
+                );
+                out.insert("tumble_time".into(), json!(tumble_row.map(|r| r[0])));
+                out.insert("tumble_height_over_d".into(), json!(tumble_row.map(height)));
+                let sphere = |k: usize| if k == *trailing { "trailing" } else { "leading" };
+                let chart = |title, x_label, x: usize, equal_aspect| Chart {
+                    title,
+                    x_label,
+                    y_label: "z (m)",
+                    lines: (0..2)
+                        .map(|k| Line {
+                            label: sphere(k),
+                            points: rows
+                                .iter()
+                                .map(|r| (if x == 0 { r[0] } else { r[x + 3 * k] }, r[3 + 3 * k]))
+                                .collect(),
+                            dashed: false,
+                        })
+                        .collect(),
+                    equal_aspect,
+                };
+                plot_if_any(
+                    &dir.join("trajectories.png"),
+                    rows.len(),
+                    chart("DKT: heights of the sphere centres", "t (s)", 0, false),
+                )?;
+                plot_if_any(
+                    &dir.join("trajectories_xz.png"),
+                    rows.len(),
+                    chart("DKT: paths in the x-z plane", "x (m)", 1, true),
+                )?;
             }
             Figures::Segregation { rows, .. } => {
                 write_csv(
@@ -145,10 +225,36 @@ impl Figures {
                     rows.iter().map(|r| r.to_vec()),
                 )?;
                 out.insert("segregation_index_final".into(), json!(rows.last().map(|r| r[1])));
+                plot_if_any(
+                    &dir.join("segregation_index.png"),
+                    rows.len(),
+                    Chart {
+                        title: "Segregation index",
+                        x_label: "t (s)",
+                        y_label: "S = 2 (z_light - z_heavy) / (z_light + z_heavy)",
+                        lines: vec![Line {
+                            label: "cfddem",
+                            points: rows.iter().map(|r| (r[0], r[1])).collect(),
+                            dashed: false,
+                        }],
+                        equal_aspect: false,
+                    },
+                )?;
             }
         }
         Ok(out)
     }
+}
+
+/// A pair is level when the trailing centre is at most this many diameters above the other.
+const LEVEL_TOLERANCE: f64 = 0.1;
+
+/// A plot needs two points in time; a run shorter than one output interval has none to show.
+fn plot_if_any(path: &Path, rows: usize, chart: Chart) -> std::io::Result<()> {
+    if rows < 2 {
+        return Ok(());
+    }
+    write_png(path, &chart, 800, 500)
 }
 
 fn write_csv(path: &Path, header: &str, rows: impl Iterator<Item = Vec<f64>>) -> std::io::Result<()> {

@@ -2,6 +2,7 @@
 //! series, and `summary.json` (keys listed in ../shared/cases.md; keep them stable).
 
 pub mod figures;
+pub mod plot;
 pub mod series;
 pub mod summary;
 pub mod vtk;
