@@ -78,3 +78,97 @@ pub fn exchange(
     fluid.set_exchange(coupler.fields());
     Ok(report)
 }
+
+/// The fluid side of a coupled run, whatever the back-end: the solver and the coupling,
+/// exchanging every `interval` DEM steps (DEM sub-cycling).
+pub struct Coupling {
+    pub fluid: Box<dyn FluidSolver>,
+    /// The fluid's mesh, kept here so that no exchange copies it.
+    pub mesh: RectilinearMesh,
+    pub coupler: Coupler,
+    /// DEM steps per exchange.
+    pub interval: u64,
+    rho: f64,
+    mu: f64,
+    /// Wall seconds spent in the coupling (void fraction, forces, sources) and in the fluid.
+    pub coupling_seconds: f64,
+    pub fluid_seconds: f64,
+    /// The last exchange's totals (Newton's third law check).
+    pub last_report: ExchangeReport,
+}
+
+/// What stopped a coupled step: bad set-up (exit 2) or a numerical fault (exit 3).
+#[derive(Debug)]
+pub enum CouplingFailure {
+    Setup(String),
+    Fault(String),
+}
+
+impl Coupling {
+    /// Couples `fluid` to the world's particles: the first exchange (ε and forces from the
+    /// fluid's initial state), with ε given to the fluid as its initial void fraction.
+    pub fn new(
+        scene: &Scene,
+        world: &mut crate::dem::DemWorld,
+        mut fluid: Box<dyn FluidSolver>,
+    ) -> Result<Self, CouplingFailure> {
+        let mut coupler = coupler(scene).map_err(CouplingFailure::Setup)?;
+        let (rho, mu) = (scene.fluid.density, scene.fluid.viscosity);
+        let interval = match scene.fluid.coupling.interval {
+            Some(k) => k as u64,
+            // One fluid step per exchange: the DEM sub-cycles at its own Δt inside it.
+            None => ((fluid.stable_dt() / world.dt).floor() as u64).max(1),
+        };
+        let mesh = fluid.mesh().clone();
+        let last_report = exchange(&mut coupler, &mesh, &mut *fluid, &mut world.particles, rho, mu)
+            .map_err(CouplingFailure::Setup)?;
+        fluid
+            .set_initial_void_fraction(coupler.void_fraction().eps())
+            .map_err(|e| CouplingFailure::Setup(e.to_string()))?;
+        Ok(Coupling {
+            fluid,
+            mesh,
+            coupler,
+            interval,
+            rho,
+            mu,
+            coupling_seconds: 0.0,
+            fluid_seconds: 0.0,
+            last_report,
+        })
+    }
+
+    /// The built-in weakly-compressible back-end for this scene.
+    pub fn wc(scene: &Scene, world: &mut crate::dem::DemWorld) -> Result<Self, CouplingFailure> {
+        let fluid = wc_solver(scene).map_err(CouplingFailure::Setup)?;
+        Coupling::new(scene, world, Box::new(fluid))
+    }
+
+    /// After `steps` DEM steps under the forces of the last exchange: ε at the new particle
+    /// positions, the fluid over the same interval with the same (opposite) source, then the next
+    /// exchange. Particles and fluid receive equal and opposite momentum over each interval.
+    pub fn advance(&mut self, world: &mut crate::dem::DemWorld, steps: u64) -> Result<(), CouplingFailure> {
+        let t0 = std::time::Instant::now();
+        self.coupler
+            .update_void_fraction(&self.mesh, &world.particles)
+            .map_err(|e| CouplingFailure::Setup(e.to_string()))?;
+        self.fluid.set_void_fraction(self.coupler.void_fraction().eps());
+        let t1 = std::time::Instant::now();
+        self.fluid
+            .advance(steps as f64 * world.dt)
+            .map_err(|e| CouplingFailure::Fault(format!("fluid: {e}")))?;
+        let t2 = std::time::Instant::now();
+        self.last_report = exchange(
+            &mut self.coupler,
+            &self.mesh,
+            &mut *self.fluid,
+            &mut world.particles,
+            self.rho,
+            self.mu,
+        )
+        .map_err(|e| CouplingFailure::Fault(format!("coupling: {e}")))?;
+        self.coupling_seconds += (t1 - t0).as_secs_f64() + t2.elapsed().as_secs_f64();
+        self.fluid_seconds += (t2 - t1).as_secs_f64();
+        Ok(())
+    }
+}

@@ -2,12 +2,9 @@
 //! checks and the summary.
 
 use crate::coupled;
-use crate::coupling::Coupler;
 use crate::dem::diagnostics::diagnostics;
 use crate::dem::setup::world_from_scene;
 use crate::dem::{DemWorld, StepFault};
-use crate::fluid::{FluidSolver, WcSolver};
-use crate::mesh::RectilinearMesh;
 use crate::output::figures::Figures;
 use crate::output::{FrameSeries, ParticleFrame, SeriesWriter, Summary};
 use crate::scene::{FluidBackend, Scene};
@@ -123,73 +120,12 @@ impl Outputs {
     }
 }
 
-/// The fluid side of a coupled run: the solver and the coupling, exchanging every `interval`
-/// DEM steps (DEM sub-cycling).
-struct Wet {
-    fluid: WcSolver,
-    /// The fluid's mesh, kept here so that no exchange copies it.
-    mesh: RectilinearMesh,
-    coupler: Coupler,
-    interval: u64,
-    rho: f64,
-    mu: f64,
-    coupling_seconds: f64,
-    fluid_seconds: f64,
-}
-
-impl Wet {
-    fn new(scene: &Scene, world: &mut DemWorld) -> Result<Self, RunError> {
-        let mut fluid = coupled::wc_solver(scene).map_err(RunError::Case)?;
-        let mut coupler = coupled::coupler(scene).map_err(RunError::Case)?;
-        let (rho, mu) = (scene.fluid.density, scene.fluid.viscosity);
-        let interval = match scene.fluid.coupling.interval {
-            Some(k) => k as u64,
-            // One fluid step per exchange: the DEM sub-cycles at its own Δt inside it.
-            None => ((fluid.stable_dt() / world.dt).floor() as u64).max(1),
-        };
-        let mesh = fluid.mesh().clone();
-        coupled::exchange(&mut coupler, &mesh, &mut fluid, &mut world.particles, rho, mu).map_err(RunError::Case)?;
-        fluid
-            .set_initial_void_fraction(coupler.void_fraction().eps())
-            .map_err(|e| RunError::Case(e.to_string()))?;
-        Ok(Wet {
-            fluid,
-            mesh,
-            coupler,
-            interval,
-            rho,
-            mu,
-            coupling_seconds: 0.0,
-            fluid_seconds: 0.0,
-        })
-    }
-
-    /// After `interval` DEM steps under the forces of the last exchange: ε at the new particle
-    /// positions, the fluid over the same interval with the same (opposite) source, then the next
-    /// exchange. Particles and fluid receive equal and opposite momentum over each interval.
-    fn advance(&mut self, world: &mut DemWorld, steps: u64) -> Result<(), RunError> {
-        let t0 = Instant::now();
-        self.coupler
-            .update_void_fraction(&self.mesh, &world.particles)
-            .map_err(|e| RunError::Case(e.to_string()))?;
-        self.fluid.set_void_fraction(self.coupler.void_fraction().eps());
-        let t1 = Instant::now();
-        self.fluid
-            .advance(steps as f64 * world.dt)
-            .map_err(|e| RunError::Fault(StepFault(format!("fluid: {e}"))))?;
-        let t2 = Instant::now();
-        coupled::exchange(
-            &mut self.coupler,
-            &self.mesh,
-            &mut self.fluid,
-            &mut world.particles,
-            self.rho,
-            self.mu,
-        )
-        .map_err(|e| RunError::Fault(StepFault(format!("coupling: {e}"))))?;
-        self.coupling_seconds += (t1 - t0).as_secs_f64() + t2.elapsed().as_secs_f64();
-        self.fluid_seconds += (t2 - t1).as_secs_f64();
-        Ok(())
+impl From<coupled::CouplingFailure> for RunError {
+    fn from(f: coupled::CouplingFailure) -> Self {
+        match f {
+            coupled::CouplingFailure::Setup(m) => RunError::Case(m),
+            coupled::CouplingFailure::Fault(m) => RunError::Fault(StepFault(m)),
+        }
     }
 }
 
@@ -199,8 +135,8 @@ fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBacke
     let total_steps = (scene.time.end / dt).round().max(1.0) as u64;
     let steps_per_output = (scene.time.output_interval / dt).round().max(1.0) as u64;
     let mut outputs = Outputs::new(scene, opts, &world)?;
-    let mut wet = match backend {
-        FluidBackend::Wc => Some(Wet::new(scene, &mut world)?),
+    let mut coupling = match backend {
+        FluidBackend::Wc => Some(coupled::Coupling::wc(scene, &mut world)?),
         _ => None,
     };
 
@@ -211,7 +147,7 @@ fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBacke
     let mut last_exchange = 0u64;
     while world.steps < total_steps {
         world.step();
-        if let Some(w) = wet.as_mut() {
+        if let Some(w) = coupling.as_mut() {
             if world.steps - last_exchange == w.interval || world.steps == total_steps {
                 let steps = world.steps - last_exchange;
                 w.advance(&mut world, steps)?;
@@ -242,10 +178,10 @@ fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBacke
     if let Some(u) = scene.output.experiment_terminal_velocity {
         figures.insert("experiment_terminal_velocity".into(), serde_json::json!(u));
     }
-    let (coupling_seconds, fluid_seconds) = wet
+    let (coupling_seconds, fluid_seconds) = coupling
         .as_ref()
         .map_or((0.0, 0.0), |w| (w.coupling_seconds, w.fluid_seconds));
-    if let Some(w) = &wet {
+    if let Some(w) = &coupling {
         figures.insert(
             "max_density_variation".into(),
             serde_json::json!(w.fluid.max_density_variation()),
@@ -256,15 +192,15 @@ fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBacke
         case: scene.name.clone(),
         backend: backend.name().into(),
         particles: world.particles.len(),
-        cells: wet.as_ref().map_or(0, |w| w.fluid.mesh().n_cells()),
+        cells: coupling.as_ref().map_or(0, |w| w.fluid.mesh().n_cells()),
         simulated_seconds: world.time,
         wall_seconds: wall,
         dem_seconds: (wall - coupling_seconds - fluid_seconds).max(0.0),
         coupling_seconds,
         fluid_seconds,
         dem_steps: world.steps,
-        fluid_steps: wet.as_ref().map_or(0, |w| w.fluid.fluid_steps()),
-        max_mach: wet.as_ref().map(|w| w.fluid.max_mach()),
+        fluid_steps: coupling.as_ref().map_or(0, |w| w.fluid.fluid_steps()),
+        max_mach: coupling.as_ref().map(|w| w.fluid.max_mach()),
         dem_dt: dt,
         threads,
         particle_steps_per_second: world.particles.len() as f64 * world.steps as f64 / wall.max(1e-9),

@@ -30,6 +30,9 @@ pub trait FluidSolver: Send {
     /// ε at the END of the next `advance()`; the solver blends ε linearly in time over its
     /// sub-steps (that is how ∂ε/∂t enters eq. 1). Invalid input is reported by the next `advance`.
     fn set_void_fraction(&mut self, eps: &[f64]);
+    /// ε before the first advance: the fluid starts with it (no ∂ε/∂t from ε = 1), its
+    /// density kept, so the particles displace fluid rather than compress it.
+    fn set_initial_void_fraction(&mut self, eps: &[f64]) -> Result<(), FluidError>;
     /// Exchange terms held constant over the next `advance()`s until set again. Invalid input is
     /// reported by the next `advance`.
     fn set_exchange(&mut self, ex: &ExchangeFields);

@@ -395,6 +395,11 @@ impl FluidSolver for WcSolver {
         &self.mesh
     }
 
+    fn set_initial_void_fraction(&mut self, eps: &[f64]) -> Result<(), FluidError> {
+        // The inherent method (path resolution prefers it over this trait method).
+        WcSolver::set_initial_void_fraction(self, eps)
+    }
+
     fn set_void_fraction(&mut self, eps: &[f64]) {
         match self.check_cells("void fraction", eps, |e| e > 0.0 && e <= 1.0) {
             Ok(()) => {
