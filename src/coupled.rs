@@ -8,7 +8,7 @@ use crate::coupling::{
     CellScalar, Coupler, CouplerSettings, ExchangeReport, FieldSampling, FluidFields, VoidFractionMethod,
 };
 use crate::fluid::{FluidSolver, WallBc, WcConfig, WcSolver};
-use crate::mesh::RectilinearMesh;
+use crate::mesh::{RectilinearMesh, Vec3};
 use crate::scene::{FluidWall, Interpolation, Scene, VoidFractionSpec};
 
 pub fn wc_solver(scene: &Scene) -> Result<WcSolver, String> {
@@ -95,6 +95,9 @@ pub struct Coupling {
     pub fluid_seconds: f64,
     /// The last exchange's totals (Newton's third law check).
     pub last_report: ExchangeReport,
+    /// The external force and torque before an exchange (reused buffers).
+    old_force: Vec<Vec3>,
+    old_torque: Vec<Vec3>,
 }
 
 /// What stopped a coupled step: bad set-up (exit 2) or a numerical fault (exit 3).
@@ -135,6 +138,8 @@ impl Coupling {
             coupling_seconds: 0.0,
             fluid_seconds: 0.0,
             last_report,
+            old_force: Vec::new(),
+            old_torque: Vec::new(),
         })
     }
 
@@ -158,6 +163,8 @@ impl Coupling {
             .advance(steps as f64 * world.dt)
             .map_err(|e| CouplingFailure::Fault(format!("fluid: {e}")))?;
         let t2 = std::time::Instant::now();
+        self.old_force.clone_from(&world.particles.external_force);
+        self.old_torque.clone_from(&world.particles.external_torque);
         self.last_report = exchange(
             &mut self.coupler,
             &self.mesh,
@@ -167,6 +174,7 @@ impl Coupling {
             self.mu,
         )
         .map_err(|e| CouplingFailure::Fault(format!("coupling: {e}")))?;
+        world.external_replaced(&self.old_force, &self.old_torque);
         self.coupling_seconds += (t1 - t0).as_secs_f64() + t2.elapsed().as_secs_f64();
         self.fluid_seconds += (t2 - t1).as_secs_f64();
         Ok(())

@@ -121,6 +121,27 @@ impl DemWorld {
         self.steps += 1;
     }
 
+    /// After the external force and torque were replaced between steps (a coupling exchange):
+    /// patches the totals already computed for the next half-kick, so that a particle's impulse
+    /// over the following steps is exactly the new external force times their duration. The
+    /// fluid receives the opposite for the same duration: Newton's third law holds per exchange,
+    /// not only on average.
+    pub fn external_replaced(&mut self, old_force: &[Vec3], old_torque: &[Vec3]) {
+        if !self.forces_ready {
+            return;
+        }
+        let p = &mut self.particles;
+        let (ef, et) = (&p.external_force, &p.external_torque);
+        p.force
+            .par_iter_mut()
+            .zip(p.torque.par_iter_mut())
+            .enumerate()
+            .for_each(|(i, (f, t))| {
+                *f += ef[i] - old_force[i];
+                *t += et[i] - old_torque[i];
+            });
+    }
+
     /// Forces and torques at the current positions and (half-step) velocities.
     pub fn compute_forces(&mut self) {
         let t0 = Instant::now();
