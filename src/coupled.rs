@@ -107,6 +107,30 @@ pub enum CouplingFailure {
     Fault(String),
 }
 
+/// DEM steps per exchange when the case says `auto`. The exchange must resolve the particles'
+/// response to the fluid, not the fluid's acoustics: at least one fluid step (the DEM sub-cycles
+/// inside it), and up to 2 % of the shortest Stokes response time τ = m/(3πμd) (the drag of a
+/// dense suspension shortens it several-fold), capped at 50 DEM steps as CFD-DEM practice
+/// does. The fluid sub-steps at its own stable Δt inside a longer interval. For the shipped
+/// segregation case this is 50 DEM steps instead of the 8 of one fluid step: the coupling work
+/// (void fraction, forces) then costs 6× less.
+pub fn auto_interval(world: &crate::dem::DemWorld, fluid_dt: f64, mu: f64) -> u64 {
+    const MAX_STEPS: u64 = 50;
+    const RESPONSE_FRACTION: f64 = 0.02;
+    let p = &world.particles;
+    let tau = (0..p.len())
+        .map(|i| p.mass[i] / (3.0 * std::f64::consts::PI * mu * 2.0 * p.radius[i]))
+        .filter(|t| t.is_finite() && *t > 0.0)
+        .fold(f64::INFINITY, f64::min);
+    let one_fluid_step = ((fluid_dt / world.dt).floor() as u64).max(1);
+    let by_response = if tau.is_finite() {
+        ((RESPONSE_FRACTION * tau / world.dt).floor() as u64).min(MAX_STEPS)
+    } else {
+        1
+    };
+    one_fluid_step.max(by_response).max(1)
+}
+
 impl Coupling {
     /// Couples `fluid` to the world's particles: the first exchange (ε and forces from the
     /// fluid's initial state), with ε given to the fluid as its initial void fraction.
@@ -119,8 +143,7 @@ impl Coupling {
         let (rho, mu) = (scene.fluid.density, scene.fluid.viscosity);
         let interval = match scene.fluid.coupling.interval {
             Some(k) => k as u64,
-            // One fluid step per exchange: the DEM sub-cycles at its own Δt inside it.
-            None => ((fluid.stable_dt() / world.dt).floor() as u64).max(1),
+            None => auto_interval(world, fluid.stable_dt(), mu),
         };
         let mesh = fluid.mesh().clone();
         let last_report = exchange(&mut coupler, &mesh, &mut *fluid, &mut world.particles, rho, mu)

@@ -92,6 +92,28 @@ enum BenchCommand {
         #[arg(long)]
         liggghts: bool,
     },
+    /// The built-in wc solver: cell-updates per second single phase at n³, and a coupled
+    /// segregation run split into DEM, coupling and fluid.
+    Wc {
+        /// Cells per axis of the single-phase box.
+        #[arg(long, default_value_t = 64)]
+        cells: usize,
+        /// Single-phase fluid steps.
+        #[arg(long, default_value_t = 100)]
+        steps: u64,
+        /// Worker threads; a list such as 1,2 runs each.
+        #[arg(long, value_delimiter = ',', default_value = "1")]
+        threads: Vec<usize>,
+        /// Runs per measurement (medians are reported).
+        #[arg(long, default_value_t = 3)]
+        repeat: usize,
+        /// The coupled case.
+        #[arg(long, default_value = "openfoam-case/segregation")]
+        case: PathBuf,
+        /// Simulated seconds of the coupled run.
+        #[arg(long, default_value_t = 0.05)]
+        end: f64,
+    },
 }
 
 fn main() -> ExitCode {
@@ -167,6 +189,17 @@ fn main() -> ExitCode {
                     Err(e) => fail(&e, 1),
                 }
             }
+            BenchCommand::Wc {
+                cells,
+                steps,
+                threads,
+                repeat,
+                case,
+                end,
+            } => match cfddem::bench::wc::run_bench(cells, steps, &threads, repeat, &case, end) {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(e) => fail(&e, 1),
+            },
         },
     }
 }
