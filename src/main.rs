@@ -48,6 +48,10 @@ enum Command {
         /// Fluid back-end, overriding the case file's [fluid] backend.
         #[arg(long, value_enum)]
         fluid: Option<Fluid>,
+        /// Drag law, overriding the case file's [fluid.coupling] drag (di_felice,
+        /// schiller_naumann, gidaspow, beetstra).
+        #[arg(long)]
+        drag: Option<String>,
         /// Do not write VTK frames.
         #[arg(long)]
         no_vtk: bool,
@@ -124,13 +128,21 @@ fn main() -> ExitCode {
             out,
             threads,
             fluid,
+            drag,
             no_vtk,
             quiet,
         } => {
-            let scene = match scene::load(&case) {
+            let mut scene = match scene::load(&case) {
                 Ok(s) => s,
                 Err(e) => return fail(&e.to_string(), 2),
             };
+            if let Some(d) = drag {
+                if !scene::fluid::DRAG_LAWS.contains(&d.as_str()) {
+                    let laws = scene::fluid::DRAG_LAWS.join(", ");
+                    return fail(&format!("--drag {d}: unknown drag law; one of {laws}"), 2);
+                }
+                scene.fluid.coupling.drag = d;
+            }
             for w in &scene.warnings {
                 eprintln!("warning: {w}");
             }

@@ -178,6 +178,25 @@ fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBacke
     if let Some(u) = scene.output.experiment_terminal_velocity {
         figures.insert("experiment_terminal_velocity".into(), serde_json::json!(u));
     }
+    if let (Some(c), 1) = (&coupling, world.particles.len()) {
+        // The drag law's own terminal velocity in unbounded fluid at ε = 1: what the coupled run
+        // would give without walls, confinement or self-induced flow.
+        let p = &world.particles;
+        let d = 2.0 * p.radius[0];
+        let rho_p = p.mass[0] / (std::f64::consts::PI * d * d * d / 6.0);
+        let u = crate::coupling::terminal_velocity(
+            c.coupler.law(),
+            d,
+            rho_p,
+            scene.fluid.density,
+            scene.fluid.viscosity,
+            scene.gravity.norm(),
+        );
+        figures.insert("drag_law_terminal_velocity".into(), serde_json::json!(u));
+    }
+    if coupling.is_some() {
+        figures.insert("drag".into(), serde_json::json!(scene.fluid.coupling.drag));
+    }
     let (coupling_seconds, fluid_seconds) = coupling
         .as_ref()
         .map_or((0.0, 0.0), |w| (w.coupling_seconds, w.fluid_seconds));
