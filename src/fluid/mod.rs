@@ -4,6 +4,7 @@
 //! [`RectilinearMesh`] the solver exposes, in SI units.
 
 pub mod error;
+pub mod openfoam;
 pub mod wc;
 
 pub use error::FluidError;

@@ -1,0 +1,678 @@
+//! The OpenFOAM case of a cfddem case: the dictionaries cfddemFoam (and, at ε = 1, Debian's own
+//! pimpleFoam) reads, written from the case file's `[domain]` and `[fluid]` — or checked against
+//! it, so that a case folder holding hand-edited dictionaries cannot drift from its case file.
+//!
+//! The mesh is one blockMesh block over the domain box, cells numbered x fastest (the order of
+//! [`crate::mesh::RectilinearMesh`]); one patch per box face (`xmin` … `zmax`), each a wall whose
+//! velocity condition follows `fluid.walls` (`noSlip` or `slip`). The pressure solved for is the
+//! kinematic p_rgh = p/ρ − g·h with `fixedFluxPressure` walls; cfddemFoam reports the full
+//! p = p0 + ρ (p_rgh + g·h) with g·h = 0 at the top of the box (`constant/hRef`), which is where the
+//! built-in solver puts p0 too.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use crate::mesh::Vec3;
+use crate::scene::{FluidWall, Scene};
+
+/// Patch names, per axis the low and the high face.
+pub const PATCHES: [[&str; 2]; 3] = [["xmin", "xmax"], ["ymin", "ymax"], ["zmin", "zmax"]];
+
+/// Courant number cfddemFoam sub-steps at (controlDict `maxCo`).
+pub const MAX_COURANT: f64 = 0.5;
+
+/// A written (or checked) case folder.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CaseDir {
+    pub dir: PathBuf,
+    pub cells: [usize; 3],
+    /// The files, relative to `dir`.
+    pub files: Vec<PathBuf>,
+}
+
+impl CaseDir {
+    pub fn n_cells(&self) -> usize {
+        self.cells.iter().product()
+    }
+}
+
+/// What the case file asks of the OpenFOAM case (all in SI units).
+#[derive(Clone, Debug, PartialEq)]
+struct Spec {
+    min: Vec3,
+    max: Vec3,
+    cells: [usize; 3],
+    gravity: Vec3,
+    density: f64,
+    viscosity: f64,
+    p0: f64,
+    walls: [[FluidWall; 2]; 3],
+    dt: f64,
+    end_time: f64,
+    write_interval: f64,
+}
+
+impl Spec {
+    fn new(scene: &Scene, coupling_dt: f64, end_time: f64) -> Result<Spec, String> {
+        let f = &scene.fluid;
+        if !(coupling_dt.is_finite() && coupling_dt > 0.0) {
+            return Err(format!(
+                "the coupling dt must be a positive number of seconds, got {coupling_dt}"
+            ));
+        }
+        if !(end_time.is_finite() && end_time > 0.0) {
+            return Err(format!(
+                "the end time must be a positive number of seconds, got {end_time}"
+            ));
+        }
+        if f.cells.iter().any(|&n| n == 0) {
+            return Err(format!("fluid.cells must be positive, got {:?}", f.cells));
+        }
+        for a in 0..3 {
+            if !(scene.domain_max[a] > scene.domain_min[a]) {
+                return Err(format!("the domain is empty along axis {a}"));
+            }
+        }
+        // A write at least every coupling step, and at the end.
+        let write_interval = scene.time.output_interval.max(coupling_dt).min(end_time);
+        Ok(Spec {
+            min: scene.domain_min,
+            max: scene.domain_max,
+            cells: f.cells,
+            gravity: scene.gravity,
+            density: f.density,
+            viscosity: f.viscosity,
+            p0: f.pressure,
+            walls: f.walls,
+            dt: coupling_dt,
+            end_time,
+            write_interval,
+        })
+    }
+
+    /// hRef of OpenFOAM's gh.H (ghRef = g · (|g_i|/|g|) hRef, gh = g·x − ghRef): the value that
+    /// makes g·h zero at the box corner gravity points away from (the top).
+    fn h_ref(&self) -> f64 {
+        let g = self.gravity;
+        let gn = g.norm();
+        if gn == 0.0 {
+            return 0.0;
+        }
+        let top = Vec3::from_fn(|a, _| if g[a] > 0.0 { self.min[a] } else { self.max[a] });
+        let d = g.abs() / gn;
+        g.dot(&top) / g.dot(&d)
+    }
+}
+
+/// A number as OpenFOAM reads it back exactly (Rust's shortest round-trip form).
+fn num(x: f64) -> String {
+    format!("{x:?}")
+}
+
+fn vec3(v: Vec3) -> String {
+    format!("({} {} {})", num(v[0]), num(v[1]), num(v[2]))
+}
+
+fn header(class: &str, location: &str, object: &str) -> String {
+    format!(
+        "/*--------------------------------*- C++ -*----------------------------------*\\\n\
+         \x20 Written by cfddem from the case file; `cfddem` checks it against the case file.\n\
+         \\*---------------------------------------------------------------------------*/\n\
+         FoamFile\n{{\n    version     2.0;\n    format      ascii;\n    class       {class};\n    \
+         location    \"{location}\";\n    object      {object};\n}}\n\n"
+    )
+}
+
+fn control_dict(s: &Spec) -> String {
+    header("dictionary", "system", "controlDict")
+        + &format!(
+            "// cfddemFoam advances by the dt of each exchange (sub-stepping at maxCo); with -standalone\n\
+             // it (like pimpleFoam) runs from startTime to endTime at deltaT.\n\
+             application     cfddemFoam;\n\
+             startFrom       startTime;\n\
+             startTime       0;\n\
+             stopAt          endTime;\n\
+             endTime         {end};\n\
+             deltaT          {dt};\n\
+             writeControl    runTime;\n\
+             writeInterval   {wi};\n\
+             purgeWrite      0;\n\
+             writeFormat     ascii;\n\
+             writePrecision  12;\n\
+             writeCompression off;\n\
+             timeFormat      general;\n\
+             timePrecision   10;\n\
+             runTimeModifiable false;\n\
+             adjustTimeStep  no;\n\
+             maxCo           {co};\n",
+            end = num(s.end_time),
+            dt = num(s.dt),
+            wi = num(s.write_interval),
+            co = num(MAX_COURANT),
+        )
+}
+
+fn fv_schemes() -> String {
+    header("dictionary", "system", "fvSchemes")
+        + "// Euler in time: cfddemFoam's d(eps)/dt and its blending of eps over sub-steps assume it.\n\
+           ddtSchemes\n{\n    default         Euler;\n}\n\n\
+           gradSchemes\n{\n    default         Gauss linear;\n}\n\n\
+           // The viscous transpose term under both names: cfddemFoam's nu and pimpleFoam's nuEff.\n\
+           divSchemes\n{\n    default         none;\n    div(phi,U)      Gauss limitedLinearV 1;\n    \
+           div((nu*dev2(T(grad(U))))) Gauss linear;\n    div((nuEff*dev2(T(grad(U))))) Gauss linear;\n}\n\n\
+           laplacianSchemes\n{\n    default         Gauss linear corrected;\n}\n\n\
+           interpolationSchemes\n{\n    default         linear;\n}\n\n\
+           snGradSchemes\n{\n    default         corrected;\n}\n"
+}
+
+fn fv_solution() -> String {
+    header("dictionary", "system", "fvSolution")
+        + "// p for pimpleFoam on the same case, p_rgh for cfddemFoam. The pressure is converged to an\n\
+           // absolute tolerance far below the exchange's scale (kinematic, m^2/s^2).\n\
+           solvers\n{\n    \"(p|p_rgh)\"\n    {\n        solver          PCG;\n        preconditioner  DIC;\n        \
+           tolerance       1e-10;\n        relTol          0.01;\n    }\n\n    \"(p|p_rgh)Final\"\n    {\n        \
+           $p_rgh;\n        relTol          0;\n    }\n\n    \"(U|UFinal)\"\n    {\n        solver          smoothSolver;\n        \
+           smoother        symGaussSeidel;\n        tolerance       1e-10;\n        relTol          0;\n    }\n}\n\n\
+           // A closed box: the pressure level is fixed in cell 0, under the field's name (setRefCell):\n\
+           // p_rgh for cfddemFoam, p for pimpleFoam.\n\
+           PIMPLE\n{\n    momentumPredictor yes;\n    nOuterCorrectors 1;\n    nCorrectors     2;\n    \
+           nNonOrthogonalCorrectors 0;\n    p_rghRefCell    0;\n    p_rghRefValue   0;\n    pRefCell        0;\n    pRefValue       0;\n}\n"
+}
+
+fn block_mesh_dict(s: &Spec) -> String {
+    let (lo, hi) = (s.min, s.max);
+    let corners = [
+        Vec3::new(lo[0], lo[1], lo[2]),
+        Vec3::new(hi[0], lo[1], lo[2]),
+        Vec3::new(hi[0], hi[1], lo[2]),
+        Vec3::new(lo[0], hi[1], lo[2]),
+        Vec3::new(lo[0], lo[1], hi[2]),
+        Vec3::new(hi[0], lo[1], hi[2]),
+        Vec3::new(hi[0], hi[1], hi[2]),
+        Vec3::new(lo[0], hi[1], hi[2]),
+    ];
+    // Outward-facing quads of the hex (0 1 2 3 4 5 6 7), per axis low and high.
+    let quads = [
+        ["(0 4 7 3)", "(2 6 5 1)"],
+        ["(1 5 4 0)", "(3 7 6 2)"],
+        ["(0 3 2 1)", "(4 5 6 7)"],
+    ];
+    let mut t = header("dictionary", "system", "blockMeshDict");
+    t += "// One block over the domain box, uniform cells: cells are numbered x fastest, then y, then z.\n";
+    t += "convertToMeters 1;\n\nvertices\n(\n";
+    for c in corners {
+        t += &format!("    {}\n", vec3(c));
+    }
+    let [nx, ny, nz] = s.cells;
+    t += &format!(
+        ");\n\nblocks\n(\n    hex (0 1 2 3 4 5 6 7) ({nx} {ny} {nz}) simpleGrading (1 1 1)\n);\n\nedges\n(\n);\n\n"
+    );
+    t += "boundary\n(\n";
+    for (a, names) in PATCHES.iter().enumerate() {
+        for (side, name) in names.iter().enumerate() {
+            t += &format!(
+                "    {name}\n    {{\n        type wall;\n        faces ({});\n    }}\n",
+                quads[a][side]
+            );
+        }
+    }
+    t += ");\n\nmergePatchPairs\n(\n);\n";
+    t
+}
+
+fn transport_properties(s: &Spec) -> String {
+    header("dictionary", "constant", "transportProperties")
+        + &format!(
+            "// nu = mu/rho of the case file; rho converts the kinematic solution to SI; p0 is the pressure\n\
+             // at the top of the liquid.\n\
+             transportModel  Newtonian;\n\
+             nu              [0 2 -1 0 0 0 0] {nu};\n\
+             rho             [1 -3 0 0 0 0 0] {rho};\n\
+             p0              {p0};\n",
+            nu = num(s.viscosity / s.density),
+            rho = num(s.density),
+            p0 = num(s.p0),
+        )
+}
+
+fn gravity(s: &Spec) -> String {
+    header("uniformDimensionedVectorField", "constant", "g")
+        + &format!(
+            "dimensions      [0 1 -2 0 0 0 0];\nvalue           {};\n",
+            vec3(s.gravity)
+        )
+}
+
+fn h_ref(s: &Spec) -> String {
+    header("uniformDimensionedScalarField", "constant", "hRef")
+        + &format!(
+            "// g.h = 0 at the top of the box (the face gravity points away from)\n\
+             dimensions      [0 1 0 0 0 0 0];\nvalue           {};\n",
+            num(s.h_ref())
+        )
+}
+
+fn turbulence_properties() -> String {
+    header("dictionary", "constant", "turbulenceProperties")
+        + "// Read by pimpleFoam only (cfddemFoam is laminar): the same equations at eps = 1.\nsimulationType  laminar;\n"
+}
+
+fn boundary_field(s: &Spec, per_wall: impl Fn(FluidWall) -> &'static str) -> String {
+    let mut t = String::from("boundaryField\n{\n");
+    for (a, names) in PATCHES.iter().enumerate() {
+        for (side, name) in names.iter().enumerate() {
+            t += &format!("    {name}\n    {{\n{}    }}\n", per_wall(s.walls[a][side]));
+        }
+    }
+    t + "}\n"
+}
+
+fn field_u(s: &Spec) -> String {
+    header("volVectorField", "0", "U")
+        + "dimensions      [0 1 -1 0 0 0 0];\n\ninternalField   uniform (0 0 0);\n\n"
+        + &boundary_field(s, |w| match w {
+            FluidWall::NoSlip => "        type            noSlip;\n",
+            FluidWall::FreeSlip => "        type            slip;\n",
+        })
+}
+
+fn field_p_rgh(s: &Spec) -> String {
+    header("volScalarField", "0", "p_rgh")
+        + "// Kinematic p_rgh = p/rho - g.h, m^2/s^2: uniform at rest.\n\
+           dimensions      [0 2 -2 0 0 0 0];\n\ninternalField   uniform 0;\n\n"
+        + &boundary_field(s, |_| {
+            "        type            fixedFluxPressure;\n        value           uniform 0;\n"
+        })
+}
+
+fn field_epsilon(s: &Spec) -> String {
+    header("volScalarField", "0", "epsilon")
+        + "// Fluid volume fraction: cfddem sends it at every exchange.\n\
+           dimensions      [0 0 0 0 0 0 0];\n\ninternalField   uniform 1;\n\n"
+        + &boundary_field(s, |_| "        type            zeroGradient;\n")
+}
+
+fn files(s: &Spec) -> Vec<(&'static str, String)> {
+    vec![
+        ("system/controlDict", control_dict(s)),
+        ("system/fvSchemes", fv_schemes()),
+        ("system/fvSolution", fv_solution()),
+        ("system/blockMeshDict", block_mesh_dict(s)),
+        ("constant/transportProperties", transport_properties(s)),
+        ("constant/turbulenceProperties", turbulence_properties()),
+        ("constant/g", gravity(s)),
+        ("constant/hRef", h_ref(s)),
+        ("0/U", field_u(s)),
+        ("0/p_rgh", field_p_rgh(s)),
+        ("0/epsilon", field_epsilon(s)),
+    ]
+}
+
+/// The text of every file of the case, by path relative to the case folder.
+pub fn case_files(scene: &Scene, coupling_dt: f64, end_time: f64) -> Result<Vec<(PathBuf, String)>, String> {
+    let s = Spec::new(scene, coupling_dt, end_time)?;
+    Ok(files(&s).into_iter().map(|(p, t)| (PathBuf::from(p), t)).collect())
+}
+
+/// Writes the OpenFOAM case of `scene` into `dir` (created if missing; other files are left alone).
+/// `coupling_dt` is the controlDict deltaT (the standalone time step), `end_time` its endTime.
+pub fn write_case(scene: &Scene, dir: &Path, coupling_dt: f64, end_time: f64) -> Result<CaseDir, String> {
+    let files = case_files(scene, coupling_dt, end_time)?;
+    for (rel, text) in &files {
+        let path = dir.join(rel);
+        if let Some(parent) = path.parent() {
+            fs::create_dir_all(parent).map_err(|e| format!("cannot create {}: {e}", parent.display()))?;
+        }
+        fs::write(&path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    }
+    Ok(CaseDir {
+        dir: dir.to_path_buf(),
+        cells: scene.fluid.cells,
+        files: files.into_iter().map(|(p, _)| p).collect(),
+    })
+}
+
+/// Checks that `dir` holds exactly the case `write_case` would write; the error names every file
+/// that is missing or differs (and the first differing line of each).
+pub fn check_case(scene: &Scene, dir: &Path, coupling_dt: f64, end_time: f64) -> Result<CaseDir, String> {
+    let files = case_files(scene, coupling_dt, end_time)?;
+    let mut problems = Vec::new();
+    for (rel, want) in &files {
+        let path = dir.join(rel);
+        match fs::read_to_string(&path) {
+            Err(e) => problems.push(format!("{}: {e}", rel.display())),
+            Ok(have) if have != *want => {
+                let line = have
+                    .lines()
+                    .zip(want.lines())
+                    .position(|(h, w)| h != w)
+                    .unwrap_or_else(|| have.lines().count().min(want.lines().count()));
+                let show = |t: &str| t.lines().nth(line).unwrap_or("<end of file>").trim().to_string();
+                problems.push(format!(
+                    "{} line {}: has `{}`, the case file gives `{}`",
+                    rel.display(),
+                    line + 1,
+                    show(&have),
+                    show(want)
+                ));
+            }
+            Ok(_) => {}
+        }
+    }
+    if problems.is_empty() {
+        Ok(CaseDir {
+            dir: dir.to_path_buf(),
+            cells: scene.fluid.cells,
+            files: files.into_iter().map(|(p, _)| p).collect(),
+        })
+    } else {
+        Err(format!(
+            "the OpenFOAM case in {} does not match the case file {}: {}",
+            dir.display(),
+            scene.case_file.display(),
+            problems.join("; ")
+        ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::load_str;
+
+    /// A minimal reader of OpenFOAM dictionaries (what the tests need): `key value;` entries,
+    /// nested `name { ... }` dictionaries, `( ... )` lists and `[ ... ]` dimensions, comments.
+    #[derive(Debug, Clone, PartialEq)]
+    enum Entry {
+        Value(Vec<String>),
+        Dict(Vec<(String, Entry)>),
+    }
+
+    fn tokens(text: &str) -> Vec<String> {
+        let mut out = Vec::new();
+        let mut chars = text.chars().peekable();
+        while let Some(&c) = chars.peek() {
+            if c.is_whitespace() {
+                chars.next();
+            } else if c == '/' {
+                chars.next();
+                match chars.peek() {
+                    Some('/') => while chars.next().is_some_and(|c| c != '\n') {},
+                    Some('*') => {
+                        chars.next();
+                        let mut prev = ' ';
+                        for c in chars.by_ref() {
+                            if prev == '*' && c == '/' {
+                                break;
+                            }
+                            prev = c;
+                        }
+                    }
+                    _ => out.push("/".into()),
+                }
+            } else if "{}();[]".contains(c) {
+                out.push(c.to_string());
+                chars.next();
+            } else if c == '"' {
+                chars.next();
+                let mut s = String::new();
+                for c in chars.by_ref() {
+                    if c == '"' {
+                        break;
+                    }
+                    s.push(c);
+                }
+                out.push(s);
+            } else {
+                let mut s = String::new();
+                while let Some(&c) = chars.peek() {
+                    if c.is_whitespace() || "{}();[]\"".contains(c) {
+                        break;
+                    }
+                    s.push(c);
+                    chars.next();
+                }
+                out.push(s);
+            }
+        }
+        out
+    }
+
+    fn parse_dict(t: &[String], i: &mut usize) -> Vec<(String, Entry)> {
+        let mut entries = Vec::new();
+        while *i < t.len() && t[*i] != "}" {
+            let key = t[*i].clone();
+            *i += 1;
+            if t[*i] == "{" {
+                *i += 1;
+                let d = parse_dict(t, i);
+                assert_eq!(t[*i], "}", "unclosed dictionary {key}");
+                *i += 1;
+                entries.push((key, Entry::Dict(d)));
+            } else {
+                let mut value = Vec::new();
+                let mut depth = 0;
+                while depth > 0 || t[*i] != ";" {
+                    match t[*i].as_str() {
+                        "(" | "[" => depth += 1,
+                        ")" | "]" => depth -= 1,
+                        _ => {}
+                    }
+                    assert!(depth >= 0, "unbalanced list in {key}");
+                    value.push(t[*i].clone());
+                    *i += 1;
+                }
+                *i += 1;
+                entries.push((key, Entry::Value(value)));
+            }
+        }
+        entries
+    }
+
+    fn parse(text: &str) -> Entry {
+        let t = tokens(text);
+        let mut i = 0;
+        let d = parse_dict(&t, &mut i);
+        assert_eq!(i, t.len(), "trailing tokens");
+        Entry::Dict(d)
+    }
+
+    impl Entry {
+        fn get(&self, path: &str) -> &Entry {
+            let mut e = self;
+            for key in path.split('/') {
+                let Entry::Dict(d) = e else {
+                    panic!("{key}: not a dictionary")
+                };
+                e = &d
+                    .iter()
+                    .find(|(k, _)| k == key)
+                    .unwrap_or_else(|| panic!("no {key} in {path}"))
+                    .1;
+            }
+            e
+        }
+        fn words(&self) -> &[String] {
+            match self {
+                Entry::Value(v) => v,
+                Entry::Dict(_) => panic!("a dictionary, not a value"),
+            }
+        }
+        fn word(&self) -> &str {
+            &self.words()[0]
+        }
+        /// The numbers of a value, brackets and dimensions skipped.
+        fn numbers(&self) -> Vec<f64> {
+            let w = self.words();
+            let start = w.iter().rposition(|s| s == "]").map_or(0, |p| p + 1);
+            w[start..].iter().filter_map(|s| s.parse().ok()).collect()
+        }
+        fn number(&self) -> f64 {
+            self.numbers()[0]
+        }
+        fn keys(&self) -> Vec<&str> {
+            match self {
+                Entry::Dict(d) => d.iter().map(|(k, _)| k.as_str()).collect(),
+                Entry::Value(_) => panic!("not a dictionary"),
+            }
+        }
+    }
+
+    const CASE: &str = r#"
+name = "of-case"
+[domain]
+min = [0.0, -0.01, 0.0]
+max = [0.02, 0.01, 0.06]
+gravity = [0.0, 0.0, -9.81]
+wall_material = "glass"
+[[materials]]
+name = "glass"
+density = 2500.0
+youngs_modulus = 5.0e6
+poisson_ratio = 0.3
+restitution = 0.9
+friction = 0.3
+[[particles.list]]
+material = "glass"
+diameter = 0.001
+position = [0.01, 0.0, 0.03]
+[time]
+end = 0.5
+dt = "auto"
+output_interval = 0.05
+[fluid]
+backend = "openfoam"
+cells = [8, 6, 24]
+density = 998.0
+viscosity = 1.002e-3
+pressure = 101325.0
+walls = "free_slip"
+"#;
+
+    fn scene() -> Scene {
+        load_str(CASE, Path::new("/tmp/of-case/case.toml")).expect("test case loads")
+    }
+
+    fn file(files: &[(PathBuf, String)], name: &str) -> Entry {
+        let text = &files.iter().find(|(p, _)| p == Path::new(name)).unwrap().1;
+        parse(text)
+    }
+
+    #[test]
+    fn every_file_parses_and_has_its_header() {
+        let files = case_files(&scene(), 1.0e-3, 0.5).unwrap();
+        assert_eq!(files.len(), 11);
+        for (path, text) in &files {
+            let d = parse(text);
+            let object = d.get("FoamFile/object").word().to_string();
+            assert_eq!(
+                object,
+                path.file_name().unwrap().to_str().unwrap(),
+                "{}",
+                path.display()
+            );
+        }
+    }
+
+    #[test]
+    fn mesh_numbers_follow_the_domain_and_cells() {
+        let files = case_files(&scene(), 1.0e-3, 0.5).unwrap();
+        let b = file(&files, "system/blockMeshDict");
+        let v = b.get("vertices").numbers();
+        assert_eq!(v.len(), 24);
+        assert_eq!(&v[0..3], &[0.0, -0.01, 0.0]);
+        assert_eq!(&v[18..21], &[0.02, 0.01, 0.06]);
+        assert_eq!(b.get("blocks").numbers()[8..11], [8.0, 6.0, 24.0]);
+        let boundary = b.get("boundary").words().join(" ");
+        for name in PATCHES.iter().flatten() {
+            assert!(boundary.contains(&format!("{name} {{ type wall ;")) || boundary.contains(name));
+        }
+        // The mesh's own view of the same box: cell 0 at the low corner, x fastest.
+        let mesh = crate::mesh::RectilinearMesh::uniform(scene().domain_min, scene().domain_max, [8, 6, 24]);
+        assert_eq!(mesh.index(1, 0, 0), 1);
+    }
+
+    #[test]
+    fn liquid_gravity_and_reference_height() {
+        let files = case_files(&scene(), 1.0e-3, 0.5).unwrap();
+        let t = file(&files, "constant/transportProperties");
+        assert!((t.get("nu").number() - 1.002e-3 / 998.0).abs() < 1e-20);
+        assert_eq!(t.get("rho").number(), 998.0);
+        assert_eq!(t.get("p0").number(), 101325.0);
+        assert_eq!(file(&files, "constant/g").get("value").numbers(), vec![0.0, 0.0, -9.81]);
+        // gh.H: ghRef = g·(|g|/|g|) hRef = -9.81 hRef; g·h = 0 at the top z = 0.06.
+        assert_eq!(file(&files, "constant/hRef").get("value").number(), 0.06);
+    }
+
+    #[test]
+    fn h_ref_puts_the_zero_on_the_face_gravity_points_away_from() {
+        let mut s = Spec::new(&scene(), 1e-3, 1.0).unwrap();
+        for (g, top) in [
+            (Vec3::new(0.0, 0.0, 9.81), 0.0),
+            (Vec3::new(-9.81, 0.0, 0.0), 0.02),
+            (Vec3::new(0.0, 9.81, 0.0), -0.01),
+            (Vec3::zeros(), 0.0),
+        ] {
+            s.gravity = g;
+            let h = s.h_ref();
+            assert!((h - top).abs() < 1e-15, "{g:?}: {h}");
+        }
+    }
+
+    #[test]
+    fn walls_become_velocity_conditions_per_face() {
+        let mut sc = scene();
+        sc.fluid.walls[2][1] = FluidWall::NoSlip;
+        let files = case_files(&sc, 1.0e-3, 0.5).unwrap();
+        let u = file(&files, "0/U");
+        assert_eq!(
+            u.get("boundaryField").keys(),
+            PATCHES.iter().flatten().copied().collect::<Vec<_>>()
+        );
+        for name in ["xmin", "xmax", "ymin", "ymax", "zmin"] {
+            assert_eq!(u.get(&format!("boundaryField/{name}/type")).word(), "slip", "{name}");
+        }
+        assert_eq!(u.get("boundaryField/zmax/type").word(), "noSlip");
+        let p = file(&files, "0/p_rgh");
+        assert_eq!(p.get("boundaryField/zmin/type").word(), "fixedFluxPressure");
+        assert_eq!(file(&files, "0/epsilon").get("internalField").number(), 1.0);
+    }
+
+    #[test]
+    fn control_dict_times_and_pressure_reference() {
+        let files = case_files(&scene(), 2.5e-4, 0.5).unwrap();
+        let c = file(&files, "system/controlDict");
+        assert_eq!(c.get("deltaT").number(), 2.5e-4);
+        assert_eq!(c.get("endTime").number(), 0.5);
+        assert_eq!(c.get("writeInterval").number(), 0.05);
+        assert_eq!(c.get("maxCo").number(), MAX_COURANT);
+        let s = file(&files, "system/fvSolution");
+        assert_eq!(s.get("PIMPLE/p_rghRefCell").number(), 0.0);
+        assert_eq!(s.get("PIMPLE/pRefCell").number(), 0.0);
+        assert_eq!(
+            file(&files, "system/fvSchemes").get("ddtSchemes/default").word(),
+            "Euler"
+        );
+        assert!(case_files(&scene(), 0.0, 0.5).is_err());
+        assert!(case_files(&scene(), 1e-3, f64::NAN).is_err());
+    }
+
+    #[test]
+    fn check_accepts_what_write_wrote_and_names_a_drift() {
+        let dir = tempfile::tempdir().unwrap();
+        let sc = scene();
+        let written = write_case(&sc, dir.path(), 1e-3, 0.5).unwrap();
+        assert_eq!(written.n_cells(), 8 * 6 * 24);
+        assert!(dir.path().join("system/blockMeshDict").is_file());
+        check_case(&sc, dir.path(), 1e-3, 0.5).unwrap();
+
+        let mut other = sc.clone();
+        other.fluid.cells = [8, 6, 25];
+        let e = check_case(&other, dir.path(), 1e-3, 0.5).unwrap_err();
+        assert!(e.contains("system/blockMeshDict line") && e.contains("(8 6 25)"), "{e}");
+
+        fs::remove_file(dir.path().join("0/U")).unwrap();
+        let e = check_case(&sc, dir.path(), 1e-3, 0.5).unwrap_err();
+        assert!(e.contains("0/U"), "{e}");
+    }
+}
