@@ -18,4 +18,10 @@ if ! command -v cargo >/dev/null 2>&1; then
 fi
 
 cargo build --release --locked 2>/dev/null || cargo build --release
+
+# Debian's OpenFOAM v1912 with its headers (install.sh) and cfddemFoam linked to the bridge library
+# (build.sh), for tests/openfoam_solver.rs. Both skip what is done. Measured on the 2-core machine:
+# from nothing about 32 s to install (apt-get install openfoam 16 s, source tarball 2 s, extract
+# src/ + wmake/ 7 s, lnInclude 7 s) and 30-36 s to compile and link the solver; rerun: under 1 s.
+adapters/openfoam/build.sh
 cargo test --release -- --test-threads=1

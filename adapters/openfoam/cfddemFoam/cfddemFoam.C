@@ -185,6 +185,8 @@ int main(int argc, char *argv[])
 
                 #include "solveFluid.H"
 
+                // The flow may have sped up within the sub-step: report the larger
+                stepMaxCo = max(stepMaxCo, courantNo(deltaT));
                 stepContErr += globalContErr;
 
                 runTime.write();

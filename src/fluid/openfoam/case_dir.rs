@@ -102,6 +102,14 @@ impl Spec {
         let d = g.abs() / gn;
         g.dot(&top) / g.dot(&d)
     }
+
+    /// The cell whose pressure fixes the level in the closed box: the one at the top corner, so
+    /// that p = p0 + ρ g (h − z) there as in the built-in solver, whose p0 is at the top.
+    fn ref_cell(&self) -> usize {
+        let [nx, ny, _] = self.cells;
+        let ijk: [usize; 3] = std::array::from_fn(|a| if self.gravity[a] < 0.0 { self.cells[a] - 1 } else { 0 });
+        (ijk[2] * ny + ijk[1]) * nx + ijk[0]
+    }
 }
 
 /// A number as OpenFOAM reads it back exactly (Rust's shortest round-trip form).
@@ -165,7 +173,8 @@ fn fv_schemes() -> String {
            snGradSchemes\n{\n    default         corrected;\n}\n"
 }
 
-fn fv_solution() -> String {
+fn fv_solution(s: &Spec) -> String {
+    let r = s.ref_cell();
     header("dictionary", "system", "fvSolution")
         + "// p for pimpleFoam on the same case, p_rgh for cfddemFoam. The pressure is converged to an\n\
            // absolute tolerance far below the exchange's scale (kinematic, m^2/s^2).\n\
@@ -173,10 +182,13 @@ fn fv_solution() -> String {
            tolerance       1e-10;\n        relTol          0.01;\n    }\n\n    \"(p|p_rgh)Final\"\n    {\n        \
            $p_rgh;\n        relTol          0;\n    }\n\n    \"(U|UFinal)\"\n    {\n        solver          smoothSolver;\n        \
            smoother        symGaussSeidel;\n        tolerance       1e-10;\n        relTol          0;\n    }\n}\n\n\
-           // A closed box: the pressure level is fixed in cell 0, under the field's name (setRefCell):\n\
-           // p_rgh for cfddemFoam, p for pimpleFoam.\n\
-           PIMPLE\n{\n    momentumPredictor yes;\n    nOuterCorrectors 1;\n    nCorrectors     2;\n    \
-           nNonOrthogonalCorrectors 0;\n    p_rghRefCell    0;\n    p_rghRefValue   0;\n    pRefCell        0;\n    pRefValue       0;\n}\n"
+           // A closed box: the pressure level is fixed in the top corner cell, under the field's name\n\
+           // (setRefCell): p_rgh for cfddemFoam, p for pimpleFoam.\n"
+        + &format!(
+            "PIMPLE\n{{\n    momentumPredictor yes;\n    nOuterCorrectors 1;\n    nCorrectors     2;\n    \
+             nNonOrthogonalCorrectors 0;\n    p_rghRefCell    {r};\n    p_rghRefValue   0;\n    pRefCell        {r};\n    \
+             pRefValue       0;\n}}\n"
+        )
 }
 
 fn block_mesh_dict(s: &Spec) -> String {
@@ -199,7 +211,7 @@ fn block_mesh_dict(s: &Spec) -> String {
     ];
     let mut t = header("dictionary", "system", "blockMeshDict");
     t += "// One block over the domain box, uniform cells: cells are numbered x fastest, then y, then z.\n";
-    t += "convertToMeters 1;\n\nvertices\n(\n";
+    t += "scale 1;\n\nvertices\n(\n";
     for c in corners {
         t += &format!("    {}\n", vec3(c));
     }
@@ -296,7 +308,7 @@ fn files(s: &Spec) -> Vec<(&'static str, String)> {
     vec![
         ("system/controlDict", control_dict(s)),
         ("system/fvSchemes", fv_schemes()),
-        ("system/fvSolution", fv_solution()),
+        ("system/fvSolution", fv_solution(s)),
         ("system/blockMeshDict", block_mesh_dict(s)),
         ("constant/transportProperties", transport_properties(s)),
         ("constant/turbulenceProperties", turbulence_properties()),
@@ -647,8 +659,9 @@ walls = "free_slip"
         assert_eq!(c.get("writeInterval").number(), 0.05);
         assert_eq!(c.get("maxCo").number(), MAX_COURANT);
         let s = file(&files, "system/fvSolution");
-        assert_eq!(s.get("PIMPLE/p_rghRefCell").number(), 0.0);
-        assert_eq!(s.get("PIMPLE/pRefCell").number(), 0.0);
+        // Top corner cell (0, 0, nz - 1) of 8 x 6 x 24 under gravity along -z.
+        assert_eq!(s.get("PIMPLE/p_rghRefCell").number(), (23 * 6 * 8) as f64);
+        assert_eq!(s.get("PIMPLE/pRefCell").number(), (23 * 6 * 8) as f64);
         assert_eq!(
             file(&files, "system/fvSchemes").get("ddtSchemes/default").word(),
             "Euler"
