@@ -143,7 +143,7 @@ int main(int argc, char *argv[])
             eps.correctBoundaryConditions();
             eps.oldTime().primitiveFieldRef() = epsEnd;
             eps.oldTime().correctBoundaryConditions();
-            phi = fvc::interpolate(eps)*fvc::flux(U);
+            phi = fvc::flux(eps*U);
             p = p0 + rho*(p_rgh + gh);
         }
         else

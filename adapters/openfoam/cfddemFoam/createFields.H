@@ -93,7 +93,7 @@ volScalarField eps
 // Keep the previous time level: d(eps)/dt enters the pressure equation
 eps.oldTime();
 
-// The superficial volumetric flux: phi = eps_f (U_f & Sf), so that d(eps)/dt + div(phi) = 0
+// The superficial volumetric flux: phi = (eps U)_f & Sf, so that d(eps)/dt + div(phi) = 0
 Info<< "Reading/calculating face flux field phi\n" << endl;
 surfaceScalarField phi
 (
@@ -105,7 +105,7 @@ surfaceScalarField phi
         IOobject::READ_IF_PRESENT,
         IOobject::AUTO_WRITE
     ),
-    fvc::interpolate(eps)*fvc::flux(U)
+    fvc::flux(eps*U)
 );
 
 label pRefCell = 0;

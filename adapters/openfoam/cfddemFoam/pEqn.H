@@ -1,6 +1,6 @@
 // Pressure corrector for the volume-averaged continuity  d(eps)/dt + div(phi) = 0,
-// phi = eps_f (U_f & Sf): with U = HbyA - rAU grad(p_rgh),
-//     laplacian(eps_f rAU_f, p_rgh) = div(eps_f (HbyA_f & Sf)) + d(eps)/dt.
+// phi = (eps U)_f & Sf: with U = HbyA - rAU grad(p_rgh),
+//     laplacian((eps rAU)_f, p_rgh) = div((eps HbyA)_f & Sf) + d(eps)/dt.
 // At eps = 1 every term reduces to pimpleFoam's.
 const clockTime pressureClock;
 
@@ -8,11 +8,15 @@ volScalarField rAU(1.0/UEqn.A());
 surfaceScalarField rAUepsf("rAUepsf", fvc::interpolate(eps*rAU));
 volVectorField HbyA(constrainHbyA(rAU*UEqn.H(), U, p_rgh));
 
-// eps plays the part rho plays in the compressible ddtCorr (Rhie-Chow time-derivative correction)
+// eps plays the part rho plays in the compressible ddtCorr (the Rhie-Chow time-derivative
+// correction), which compares phi.oldTime() with the interpolated eps.oldTime()*U.oldTime(); the
+// predicted flux interpolates eps*HbyA the same way, else the correction works against a
+// difference interpolate(eps U) - interpolate(eps) interpolate(U) that is not an error of phi and
+// the cell velocities drift from the face fluxes as dt shrinks (checked with a moving eps blob).
 surfaceScalarField phiHbyA
 (
     "phiHbyA",
-    fvc::interpolate(eps)*fvc::flux(HbyA)
+    fvc::flux(eps*HbyA)
   + rAUepsf*fvc::ddtCorr(eps, U, phi)
 );
 
