@@ -103,12 +103,19 @@ impl Spec {
         g.dot(&top) / g.dot(&d)
     }
 
-    /// The cell whose pressure fixes the level in the closed box: the one at the top corner, so
-    /// that p = p0 + ρ g (h − z) there as in the built-in solver, whose p0 is at the top.
-    fn ref_cell(&self) -> usize {
-        let [nx, ny, _] = self.cells;
-        let ijk: [usize; 3] = std::array::from_fn(|a| if self.gravity[a] < 0.0 { self.cells[a] - 1 } else { 0 });
-        (ijk[2] * ny + ijk[1]) * nx + ijk[0]
+    /// The point whose cell fixes the pressure level in the closed box: the centre of the cell at
+    /// the top corner, so that p = p0 + ρ g (h − z) there as in the built-in solver, whose p0 is at
+    /// the top. A point rather than a cell index: in a decomposed run the index would be the master
+    /// rank's local one.
+    fn ref_point(&self) -> Vec3 {
+        Vec3::from_fn(|a, _| {
+            let h = (self.max[a] - self.min[a]) / self.cells[a] as f64;
+            if self.gravity[a] < 0.0 {
+                self.max[a] - 0.5 * h
+            } else {
+                self.min[a] + 0.5 * h
+            }
+        })
     }
 }
 
@@ -174,7 +181,7 @@ fn fv_schemes() -> String {
 }
 
 fn fv_solution(s: &Spec) -> String {
-    let r = s.ref_cell();
+    let r = vec3(s.ref_point());
     header("dictionary", "system", "fvSolution")
         + "// p for pimpleFoam on the same case, p_rgh for cfddemFoam. The pressure is converged to an\n\
            // absolute tolerance far below the exchange's scale (kinematic, m^2/s^2).\n\
@@ -186,7 +193,7 @@ fn fv_solution(s: &Spec) -> String {
            // (setRefCell): p_rgh for cfddemFoam, p for pimpleFoam.\n"
         + &format!(
             "PIMPLE\n{{\n    momentumPredictor yes;\n    nOuterCorrectors 1;\n    nCorrectors     2;\n    \
-             nNonOrthogonalCorrectors 0;\n    p_rghRefCell    {r};\n    p_rghRefValue   0;\n    pRefCell        {r};\n    \
+             nNonOrthogonalCorrectors 0;\n    p_rghRefPoint   {r};\n    p_rghRefValue   0;\n    pRefPoint       {r};\n    \
              pRefValue       0;\n}}\n"
         )
 }
@@ -659,9 +666,13 @@ walls = "free_slip"
         assert_eq!(c.get("writeInterval").number(), 0.05);
         assert_eq!(c.get("maxCo").number(), MAX_COURANT);
         let s = file(&files, "system/fvSolution");
-        // Top corner cell (0, 0, nz - 1) of 8 x 6 x 24 under gravity along -z.
-        assert_eq!(s.get("PIMPLE/p_rghRefCell").number(), (23 * 6 * 8) as f64);
-        assert_eq!(s.get("PIMPLE/pRefCell").number(), (23 * 6 * 8) as f64);
+        // The centre of the top corner cell of 8 x 6 x 24 over [0, 0.02] x [-0.01, 0.01] x [0, 0.06]
+        // under gravity along -z.
+        for key in ["PIMPLE/p_rghRefPoint", "PIMPLE/pRefPoint"] {
+            let p = s.get(key).numbers();
+            let want = [0.00125, -0.01 + 0.02 / 12.0, 0.06 - 0.00125];
+            assert!(p.iter().zip(want).all(|(a, b)| (a - b).abs() < 1e-15), "{key}: {p:?}");
+        }
         assert_eq!(
             file(&files, "system/fvSchemes").get("ddtSchemes/default").word(),
             "Euler"
