@@ -74,7 +74,7 @@ SRC
   tmp="$of_dir.partial"
   rm -rf "$tmp" && mkdir -p "$tmp"
   tar -xjf "$cache/$tarball" -C "$tmp" --strip-components=1 "$top/src" "$top/wmake"
-  rm -rf "$of_dir/src" "$of_dir/wmake"
+  rm -rf "$of_dir/src" "$of_dir/wmake" "$of_dir/.lnInclude-done"
   mv "$tmp/src" "$tmp/wmake" "$of_dir/" && rmdir "$tmp"
   say "extracted ($(du -sh "$of_dir" | cut -f1), $(elapsed))"
 fi
@@ -84,7 +84,9 @@ fi
 libs=(OpenFOAM OSspecific/POSIX finiteVolume meshTools sampling TurbulenceModels/turbulenceModels
   TurbulenceModels/incompressible dynamicMesh dynamicFvMesh fvOptions transportModels/incompressible)
 stamp="$of_dir/.lnInclude-done"
-if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "${libs[*]}" ]; then
+have_all=yes
+for lib in "${libs[@]}"; do [ -d "$of_dir/src/$lib/lnInclude" ] || have_all=no; done
+if [ "$have_all" = yes ] && [ -f "$stamp" ] && [ "$(cat "$stamp")" = "${libs[*]}" ]; then
   say "lnInclude folders already built"
 else
   say "building lnInclude folders for ${#libs[@]} libraries"

@@ -2,6 +2,7 @@
 #include "Pstream.H"
 #include "OSspecific.H"
 
+#include <cmath>
 #include <cstdlib>
 #include <string>
 
@@ -180,6 +181,15 @@ void Foam::cfddemCoupling::copyVoidFraction(scalarField& eps) const
     const double* src = field(in_.void_fraction, "void_fraction");
     forAll(eps, celli)
     {
+        // d(eps U)/dt degenerates at eps = 0; cfddem bounds eps from below (min_void_fraction)
+        if (!(src[celli] > 0 && src[celli] <= 1 + 1e-9))
+        {
+            FatalErrorInFunction
+                << "cfddem bridge: step " << in_.step << " gives void fraction "
+                << src[celli] << " in cell " << celli << " at "
+                << mesh_.C()[celli] << "; it must be in (0, 1]"
+                << exit(FatalError);
+        }
         eps[celli] = src[celli];
     }
 }
@@ -218,6 +228,21 @@ void Foam::cfddemCoupling::copyExchange
     {
         KI = 0;
         UsI = Zero;
+    }
+
+    // A non-finite source would only surface as a failed linear solve: name it here
+    forAll(fI, celli)
+    {
+        if (!std::isfinite(mag(fI[celli])) || !std::isfinite(KI[celli]) || KI[celli] < 0
+         || !std::isfinite(mag(UsI[celli])))
+        {
+            FatalErrorInFunction
+                << "cfddem bridge: step " << in_.step << " gives a non-finite (or"
+                << " negative K) exchange in cell " << celli << " at "
+                << mesh_.C()[celli] << ": F/rho " << fI[celli] << ", K/rho "
+                << KI[celli] << ", particle velocity " << UsI[celli]
+                << exit(FatalError);
+        }
     }
 
     fExch.correctBoundaryConditions();
