@@ -65,11 +65,11 @@ impl Spec {
                 "the end time must be a positive number of seconds, got {end_time}"
             ));
         }
-        if f.cells.iter().any(|&n| n == 0) {
+        if f.cells.contains(&0) {
             return Err(format!("fluid.cells must be positive, got {:?}", f.cells));
         }
         for a in 0..3 {
-            if !(scene.domain_max[a] > scene.domain_min[a]) {
+            if scene.domain_max[a].partial_cmp(&scene.domain_min[a]) != Some(std::cmp::Ordering::Greater) {
                 return Err(format!("the domain is empty along axis {a}"));
             }
         }
