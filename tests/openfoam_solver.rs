@@ -7,6 +7,7 @@
 //! - a closed box of water at rest stays at rest with p = p0 + ρ g (h − z);
 //! - a lid-driven cavity gives the same U and p as Debian's own pimpleFoam on the same case (same
 //!   mesh, schemes and solvers), which checks the volume-averaged equations at ε = 1 term by term;
+//! - the same cavity decomposed on 2 ranks (mpirun) gives the serial result to solver tolerance;
 //! - without cfddem and without -standalone the solver stops with a message naming the cause.
 
 use std::fs;
@@ -14,7 +15,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
-use cfddem::fluid::openfoam::case_dir::write_case;
+use cfddem::fluid::openfoam::case_dir::{write_case, write_decompose_par_dict};
 use cfddem::scene::{load_str, Scene};
 
 fn repo() -> PathBuf {
@@ -295,4 +296,58 @@ fn without_cfddem_and_without_standalone_it_says_why() {
     run("blockMesh", &[], dir.path());
     let e = foam(bin, &[], dir.path()).expect_err("cfddemFoam without CFDDEM_RUN_ID must fail");
     assert!(e.contains("CFDDEM_RUN_ID is not set"), "{e}");
+}
+
+#[test]
+fn cavity_on_two_ranks_matches_the_serial_run() {
+    let bin = solver();
+    let (speed, cells) = (0.01, [8, 8, 10]);
+    let scene = water_box(cells, [0.01, 0.01, 0.01], 0.0);
+    let dir = tempfile::tempdir().unwrap();
+    let serial = dir.path().join("serial");
+    let parallel = dir.path().join("parallel");
+    for case in [&serial, &parallel] {
+        write_case(&scene, case, 0.01, 0.2).unwrap();
+        make_lid(case, speed);
+        run("blockMesh", &[], case);
+    }
+    run(bin.to_str().unwrap(), &["-standalone"], &serial);
+
+    write_decompose_par_dict(&scene, &parallel, 2).unwrap();
+    run("decomposePar", &[], &parallel);
+    // Open MPI refuses root without these; WM_PROJECT_DIR must reach the ranks.
+    let out = Command::new("mpirun")
+        .args(["-np", "2", "-x", "WM_PROJECT_DIR"])
+        .arg(bin)
+        .args(["-standalone", "-parallel", "-case"])
+        .arg(&parallel)
+        .env("WM_PROJECT_DIR", "/usr/share/openfoam")
+        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        .env("OMPI_MCA_rmaps_base_oversubscribe", "1")
+        .output()
+        .expect("cannot run mpirun");
+    assert!(
+        out.status.success(),
+        "mpirun -np 2 cfddemFoam -standalone -parallel failed:\n{}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    run("reconstructPar", &["-latestTime"], &parallel);
+
+    let n: usize = cells.iter().product();
+    let (ts, tp) = (last_time_dir(&serial), last_time_dir(&parallel));
+    assert_eq!(ts.file_name(), tp.file_name());
+    let (us, up) = (read_field(&ts.join("U"), n), read_field(&tp.join("U"), n));
+    let du = us
+        .iter()
+        .zip(&up)
+        .flat_map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y).abs()))
+        .fold(0.0, f64::max);
+    let (ps, pp) = (read_field(&ts.join("p"), n), read_field(&tp.join("p"), n));
+    let dp = ps.iter().zip(&pp).map(|(a, b)| (a[0] - b[0]).abs()).fold(0.0, f64::max);
+    eprintln!("cavity on 2 ranks vs serial: max |dU| = {du:e} m/s, max |dp| = {dp:e} Pa");
+    // The linear solvers converge to 1e-10 absolute; the decomposition changes only their path.
+    assert!(du < 1e-6 * speed, "U on 2 ranks differs from serial by {du:e} m/s");
+    assert!(dp < 1e-4, "p on 2 ranks differs from serial by {dp:e} Pa");
 }

@@ -351,6 +351,31 @@ pub fn write_case(scene: &Scene, dir: &Path, coupling_dt: f64, end_time: f64) ->
     })
 }
 
+/// `system/decomposeParDict` for a run on `n_ranks` ranks: the box cut into `n_ranks` slabs across
+/// its axis of most cells (the "simple" method needs no graph library; slabs keep the interfaces
+/// flat and few). Fails when that axis has fewer cells than ranks.
+pub fn write_decompose_par_dict(scene: &Scene, dir: &Path, n_ranks: usize) -> Result<PathBuf, String> {
+    let cells = scene.fluid.cells;
+    let axis = (0..3).max_by_key(|&a| (cells[a], 2 - a)).unwrap();
+    if n_ranks == 0 || cells[axis] < n_ranks {
+        return Err(format!(
+            "cannot cut {cells:?} cells into {n_ranks} slabs along axis {axis}: use at most {} ranks",
+            cells[axis]
+        ));
+    }
+    let mut n = [1; 3];
+    n[axis] = n_ranks;
+    let text = header("dictionary", "system", "decomposeParDict")
+        + &format!(
+            "numberOfSubdomains {n_ranks};\nmethod          simple;\n\ncoeffs\n{{\n    n               ({} {} {});\n}}\n",
+            n[0], n[1], n[2]
+        );
+    let path = dir.join("system/decomposeParDict");
+    fs::create_dir_all(dir.join("system")).map_err(|e| format!("cannot create {}/system: {e}", dir.display()))?;
+    fs::write(&path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    Ok(path)
+}
+
 /// Checks that `dir` holds exactly the case `write_case` would write; the error names every file
 /// that is missing or differs (and the first differing line of each).
 pub fn check_case(scene: &Scene, dir: &Path, coupling_dt: f64, end_time: f64) -> Result<CaseDir, String> {
@@ -679,6 +704,18 @@ walls = "free_slip"
         );
         assert!(case_files(&scene(), 0.0, 0.5).is_err());
         assert!(case_files(&scene(), 1e-3, f64::NAN).is_err());
+    }
+
+    #[test]
+    fn decomposition_cuts_the_longest_axis_into_slabs() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = write_decompose_par_dict(&scene(), dir.path(), 2).unwrap();
+        let d = parse(&fs::read_to_string(path).unwrap());
+        assert_eq!(d.get("numberOfSubdomains").number(), 2.0);
+        assert_eq!(d.get("method").word(), "simple");
+        assert_eq!(d.get("coeffs/n").numbers(), vec![1.0, 1.0, 2.0]);
+        assert!(write_decompose_par_dict(&scene(), dir.path(), 25).is_err());
+        assert!(write_decompose_par_dict(&scene(), dir.path(), 0).is_err());
     }
 
     #[test]
