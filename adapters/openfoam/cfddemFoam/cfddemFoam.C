@@ -157,30 +157,38 @@ int main(int argc, char *argv[])
 
             const scalar tStart = runTime.value();
             const scalar tEnd = tStart + in.dt;
-            const label nSub = max(label(1), label(std::ceil(courantNo(in.dt)/maxCo - 1e-9)));
 
-            for (label sub = 1; sub <= nSub; ++sub)
+            // Sub-steps: before each, the rest of the step is split into the fewest equal parts
+            // that keep the Courant number of the current flow below maxCo, so a flow that
+            // speeds up within the step gets smaller sub-steps; the last one ends on tEnd.
+            scalar wOld = 0;     // fraction of the step done
+            label sub = 0;
+            bool last = false;
+            while (!last)
             {
-                // The last sub-step lands on tEnd exactly
-                const scalar deltaT =
-                    (sub < nSub) ? in.dt/nSub : tEnd - runTime.value();
+                const scalar remaining = tEnd - runTime.value();
+                const label nLeft =
+                    max(label(1), label(std::ceil(courantNo(remaining)/maxCo - 1e-9)));
+                last = (nLeft == 1);
+                const scalar deltaT = last ? remaining : remaining/nLeft;
                 runTime.setDeltaT(deltaT, false);
 
                 ++runTime;
                 ++fluidSteps;
+                ++sub;
 
-                const scalar w = scalar(sub)/nSub;
+                const scalar w = last ? 1 : (runTime.value() - tStart)/in.dt;
                 eps.primitiveFieldRef() = (1 - w)*epsStart + w*epsEnd;
                 eps.correctBoundaryConditions();
-                eps.oldTime().primitiveFieldRef() =
-                    (1 - scalar(sub - 1)/nSub)*epsStart + (scalar(sub - 1)/nSub)*epsEnd;
+                eps.oldTime().primitiveFieldRef() = (1 - wOld)*epsStart + wOld*epsEnd;
                 eps.oldTime().correctBoundaryConditions();
+                wOld = w;
 
                 const scalar CoNum = courantNo(deltaT);
                 stepMaxCo = max(stepMaxCo, CoNum);
 
                 Info<< "Time = " << runTime.timeName() << " (step " << in.step
-                    << ", sub-step " << sub << " of " << nSub << ")" << nl
+                    << ", sub-step " << sub << ", " << nLeft - 1 << " more planned)" << nl
                     << "Courant Number max: " << CoNum << nl << endl;
 
                 #include "solveFluid.H"
@@ -192,7 +200,7 @@ int main(int argc, char *argv[])
                 runTime.write();
             }
 
-            // Exactly where cfddem expects the fluid
+            // Exactly where cfddem expects the fluid (the sum of the sub-steps is tEnd to round-off)
             runTime.setTime(tEnd, runTime.timeIndex());
         }
 
