@@ -53,7 +53,7 @@ int main(int argc, char *argv[])
 
     const bool standalone = args.found("standalone");
 
-    // Courant number of the interstitial velocity U = phi/eps_f over a time step deltaT
+    // Courant number of the interstitial velocity (phi over eps) for a time step deltaT
     auto courantNo = [&](const scalar deltaT)
     {
         const scalarField sumPhi
@@ -71,6 +71,14 @@ int main(int argc, char *argv[])
     if (standalone)
     {
         Info<< "\nStandalone: eps = 1, no exchange\n" << endl;
+        if (gMax(mag(eps.primitiveField() - 1.0)) > 0)
+        {
+            WarningInFunction
+                << "-standalone runs at eps = 1: the epsilon of "
+                << runTime.timeName() << " is ignored" << endl;
+            eps == dimensionedScalar("one", dimless, 1.0);
+            phi = fvc::flux(U);
+        }
         eps == dimensionedScalar("one", dimless, 1.0);
         eps.oldTime() == dimensionedScalar("one", dimless, 1.0);
 
