@@ -8,6 +8,15 @@
 
 // * * * * * * * * * * * * * * * Private Functions * * * * * * * * * * * * * //
 
+void Foam::cfddemCoupling::release() const
+{
+    // FatalError exits without running destructors: close the channels first, so cfddem sees
+    // the peer go at once and no shared memory is left behind
+    cfddem_bridge_close(bridge_);
+    bridge_ = nullptr;
+}
+
+
 void Foam::cfddemCoupling::check(const int32_t rc, const char* call)
 {
     if (rc == CFDDEM_OK)
@@ -17,8 +26,7 @@ void Foam::cfddemCoupling::check(const int32_t rc, const char* call)
 
     // Copy the message before closing: close may reset the thread's last error
     const std::string message(cfddem_bridge_last_error());
-    cfddem_bridge_close(bridge_);
-    bridge_ = nullptr;
+    release();
 
     FatalErrorInFunction
         << "cfddem bridge: " << call << " failed (code " << rc << "): "
@@ -37,6 +45,7 @@ const double* Foam::cfddemCoupling::field
 {
     if (!data)
     {
+        release();
         FatalErrorInFunction
             << "cfddem bridge: step " << in_.step << " (command "
             << in_.command << ") has no " << name << " field"
@@ -148,6 +157,7 @@ const CfddemStepIn& Foam::cfddemCoupling::receive()
 
     if (in_.n_cells != mesh_.nCells())
     {
+        release();
         FatalErrorInFunction
             << "cfddem bridge: step " << in_.step << " carries " << in_.n_cells
             << " cells, this rank has " << mesh_.nCells()
@@ -160,12 +170,14 @@ const CfddemStepIn& Foam::cfddemCoupling::receive()
      && in_.command != CFDDEM_CMD_STOP
     )
     {
+        release();
         FatalErrorInFunction
             << "cfddem bridge: step " << in_.step << " has unknown command "
             << in_.command << exit(FatalError);
     }
     if (in_.command == CFDDEM_CMD_ADVANCE && !(in_.dt > 0))
     {
+        release();
         FatalErrorInFunction
             << "cfddem bridge: step " << in_.step << " asks to advance by dt = "
             << in_.dt << " s" << exit(FatalError);
@@ -182,15 +194,17 @@ void Foam::cfddemCoupling::copyVoidFraction(scalarField& eps) const
     forAll(eps, celli)
     {
         // d(eps U)/dt degenerates at eps = 0; cfddem bounds eps from below (min_void_fraction)
-        if (!(src[celli] > 0 && src[celli] <= 1 + 1e-9))
+        const scalar e = src[celli];
+        if (!(e > 0 && e <= 1 + 1e-9))
         {
+            release();   // src is cfddem's memory: not read after this
             FatalErrorInFunction
                 << "cfddem bridge: step " << in_.step << " gives void fraction "
-                << src[celli] << " in cell " << celli << " at "
+                << e << " in cell " << celli << " at "
                 << mesh_.C()[celli] << "; it must be in (0, 1]"
                 << exit(FatalError);
         }
-        eps[celli] = src[celli];
+        eps[celli] = e;
     }
 }
 
@@ -236,6 +250,7 @@ void Foam::cfddemCoupling::copyExchange
         if (!std::isfinite(mag(fI[celli])) || !std::isfinite(KI[celli]) || KI[celli] < 0
          || !std::isfinite(mag(UsI[celli])))
         {
+            release();
             FatalErrorInFunction
                 << "cfddem bridge: step " << in_.step << " gives a non-finite (or"
                 << " negative K) exchange in cell " << celli << " at "
@@ -262,6 +277,7 @@ void Foam::cfddemCoupling::reply
 {
     if (!stepOpen_)
     {
+        release();
         FatalErrorInFunction
             << "cfddem bridge: reply without a step to answer" << exit(FatalError);
     }
@@ -271,6 +287,7 @@ void Foam::cfddemCoupling::reply
 
     if (out.n_cells != mesh_.nCells())
     {
+        release();
         FatalErrorInFunction
             << "cfddem bridge: the loaned reply holds " << out.n_cells
             << " cells, this rank has " << mesh_.nCells() << exit(FatalError);

@@ -30,7 +30,8 @@ class cfddemCoupling
 
         const fvMesh& mesh_;
 
-        CfddemBridge* bridge_;
+        //- Mutable: released (closed) before any FatalError, also from const members
+        mutable CfddemBridge* bridge_;
 
         CfddemRunInfo info_;
 
@@ -42,6 +43,9 @@ class cfddemCoupling
 
 
     // Private Member Functions
+
+        //- Close the channels (before a FatalError)
+        void release() const;
 
         //- FatalError naming the call and the bridge's last error unless rc is CFDDEM_OK
         void check(const int32_t rc, const char* call);
