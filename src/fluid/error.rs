@@ -28,4 +28,8 @@ pub enum FluidError {
         cell: [usize; 3],
         time: f64,
     },
+    /// An external solver (the OpenFOAM back-end) failed or could not be reached; the message
+    /// names the process, what it was doing and, if it exited, its status and last log lines.
+    #[error("{0}")]
+    External(String),
 }

@@ -1,9 +1,11 @@
 //! Fluid back-ends as the coupling sees them: one solver-neutral trait, [`FluidSolver`], that the
-//! built-in weakly-compressible solver ([`wc::WcSolver`]) implements now and the OpenFOAM back-end
-//! will implement later. Everything crossing this boundary is cell-centred, on the
+//! built-in weakly-compressible solver ([`wc::WcSolver`]) and the OpenFOAM back-end
+//! ([`openfoam::OpenFoamSolver`], a child process over shared memory) implement.
+//! Everything crossing this boundary is cell-centred, on the
 //! [`RectilinearMesh`] the solver exposes, in SI units.
 
 pub mod error;
+pub mod openfoam;
 pub mod wc;
 
 pub use error::FluidError;

@@ -419,3 +419,10 @@ impl DemEndpoint {
         first_err.map_or(Ok(()), Err)
     }
 }
+
+impl DemEndpoint {
+    /// Removes the shared-memory resources of peers that died (e.g. after killing the solver).
+    pub fn cleanup_dead_peers(&self) {
+        self.node.try_cleanup_dead_nodes();
+    }
+}

@@ -46,3 +46,38 @@ pub(crate) fn peer_states(node: &Node<Svc>, names: &[&str]) -> Vec<PeerState> {
     }
     states
 }
+
+/// What of run `run_id` still exists in iceoryx2: its nodes (any state) and the services of ranks
+/// 0..n_ranks. Empty after a clean end; for tests and diagnostics.
+pub fn leftovers(run_id: &str, n_ranks: usize) -> Vec<String> {
+    super::quiet_logs();
+    let config = Config::global_config();
+    let prefix = format!("cfddem/{run_id}/");
+    let mut found = Vec::new();
+    let _ = Node::<Svc>::list(config, |state| {
+        let (name, what) = match &state {
+            NodeState::Alive(v) => (v.details().as_ref().map(|d| d.name().as_str().to_string()), "alive"),
+            NodeState::Dead(v) => (v.details().as_ref().map(|d| d.name().as_str().to_string()), "dead"),
+            _ => (None, ""),
+        };
+        if let Some(n) = name.filter(|n| n.starts_with(&prefix)) {
+            found.push(format!("node {n} ({what})"));
+        }
+        CallbackProgression::Continue
+    });
+    for r in 0..n_ranks {
+        for (what, pattern) in [
+            ("to-solver", MessagingPattern::PublishSubscribe),
+            ("to-dem", MessagingPattern::PublishSubscribe),
+            ("ev-solver", MessagingPattern::Event),
+            ("ev-dem", MessagingPattern::Event),
+        ] {
+            let name = super::names::service(run_id, r, what);
+            let Ok(sn) = ServiceName::new(&name) else { continue };
+            if <Svc as Service>::does_exist(&sn, config, pattern).unwrap_or(false) {
+                found.push(format!("service {name}"));
+            }
+        }
+    }
+    found
+}

@@ -17,6 +17,7 @@ pub mod dem;
 pub mod error;
 mod heartbeat;
 mod liveness;
+pub use liveness::leftovers;
 pub mod message;
 pub mod names;
 mod ports;

@@ -5,6 +5,9 @@
 
 #![allow(clippy::missing_safety_doc)]
 
+#[doc(hidden)]
+pub mod testing;
+
 use cfddem::transport::{Command, SolverEndpoint, StepReport, TransportError, BRIDGE_DEFAULT_TIMEOUT};
 use std::cell::RefCell;
 use std::ffi::{c_char, CStr, CString};
