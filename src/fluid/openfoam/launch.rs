@@ -123,6 +123,11 @@ impl SolverProcess {
         &self.label
     }
 
+    /// Its pid, also its process group id.
+    pub fn pid(&self) -> u32 {
+        self.child.id()
+    }
+
     pub fn log_path(&self) -> &Path {
         &self.log
     }
