@@ -137,20 +137,35 @@ impl Coupling {
     pub fn new(
         scene: &Scene,
         world: &mut crate::dem::DemWorld,
+        fluid: Box<dyn FluidSolver>,
+    ) -> Result<Self, CouplingFailure> {
+        let interval = match scene.fluid.coupling.interval {
+            Some(k) => k as u64,
+            None => auto_interval(world, fluid.stable_dt(), scene.fluid.viscosity),
+        };
+        Coupling::with_interval(scene, world, fluid, interval)
+    }
+
+    /// As [`Coupling::new`] with a given number of DEM steps per exchange.
+    pub fn with_interval(
+        scene: &Scene,
+        world: &mut crate::dem::DemWorld,
         mut fluid: Box<dyn FluidSolver>,
+        interval: u64,
     ) -> Result<Self, CouplingFailure> {
         let mut coupler = coupler(scene).map_err(CouplingFailure::Setup)?;
         let (rho, mu) = (scene.fluid.density, scene.fluid.viscosity);
-        let interval = match scene.fluid.coupling.interval {
-            Some(k) => k as u64,
-            None => auto_interval(world, fluid.stable_dt(), mu),
-        };
         let mesh = fluid.mesh().clone();
-        let last_report = exchange(&mut coupler, &mesh, &mut *fluid, &mut world.particles, rho, mu)
-            .map_err(CouplingFailure::Setup)?;
+        // ε first, so that a solver whose fields only exist once it knows ε (OpenFOAM's INIT
+        // reply: the hydrostatic ∇p) gives the first exchange its real fields.
+        coupler
+            .update_void_fraction(&mesh, &world.particles)
+            .map_err(|e| CouplingFailure::Setup(e.to_string()))?;
         fluid
             .set_initial_void_fraction(coupler.void_fraction().eps())
             .map_err(|e| CouplingFailure::Setup(e.to_string()))?;
+        let last_report = exchange(&mut coupler, &mesh, &mut *fluid, &mut world.particles, rho, mu)
+            .map_err(CouplingFailure::Setup)?;
         Ok(Coupling {
             fluid,
             mesh,
@@ -164,6 +179,37 @@ impl Coupling {
             old_force: Vec::new(),
             old_torque: Vec::new(),
         })
+    }
+
+    /// The OpenFOAM back-end for this scene: writes the OpenFOAM case into `case_dir` from the
+    /// case file, meshes it (and decomposes it for `np` > 1 ranks), starts cfddemFoam and
+    /// couples to it. The exchange interval is the case's, or `auto_interval` without a fluid
+    /// step limit (cfddemFoam sub-steps at Courant 0.5 inside each exchange).
+    pub fn openfoam(
+        scene: &Scene,
+        world: &mut crate::dem::DemWorld,
+        case_dir: &std::path::Path,
+        np: usize,
+    ) -> Result<Self, CouplingFailure> {
+        use crate::fluid::openfoam::{case_dir as ofcase, foam_tools, Launch, OpenFoamConfig, OpenFoamSolver};
+        let interval = match scene.fluid.coupling.interval {
+            Some(k) => k as u64,
+            None => auto_interval(world, 0.0, scene.fluid.viscosity),
+        };
+        let coupling_dt = interval as f64 * world.dt;
+        let solver = foam_tools::solver_path().map_err(CouplingFailure::Setup)?;
+        ofcase::write_case(scene, case_dir, coupling_dt, scene.time.end).map_err(CouplingFailure::Setup)?;
+        foam_tools::run_tool(case_dir, "blockMesh", &[]).map_err(CouplingFailure::Setup)?;
+        if np > 1 {
+            ofcase::write_decompose_par_dict(scene, case_dir, np).map_err(CouplingFailure::Setup)?;
+            foam_tools::run_tool(case_dir, "decomposePar", &["-force"]).map_err(CouplingFailure::Setup)?;
+        }
+        let mut launch = Launch::new(vec![solver.display().to_string()], case_dir);
+        launch.np = np;
+        let mut config = OpenFoamConfig::new(launch, scene.fluid.density, scene.time.end, coupling_dt);
+        config.semi_implicit = scene.fluid.coupling.semi_implicit;
+        let fluid = OpenFoamSolver::start(&config).map_err(|e| CouplingFailure::Setup(e.to_string()))?;
+        Coupling::with_interval(scene, world, Box::new(fluid), interval)
     }
 
     /// The built-in weakly-compressible back-end for this scene.

@@ -48,6 +48,9 @@ enum Command {
         /// Fluid back-end, overriding the case file's [fluid] backend.
         #[arg(long, value_enum)]
         fluid: Option<Fluid>,
+        /// MPI ranks for the OpenFOAM back-end (decomposePar + mpirun -np N).
+        #[arg(long, default_value_t = 1)]
+        np: usize,
         /// Drag law, overriding the case file's [fluid.coupling] drag (di_felice,
         /// schiller_naumann, gidaspow, beetstra).
         #[arg(long)]
@@ -128,6 +131,7 @@ fn main() -> ExitCode {
             out,
             threads,
             fluid,
+            np,
             drag,
             no_vtk,
             quiet,
@@ -153,6 +157,7 @@ fn main() -> ExitCode {
                 fluid: fluid.map(Into::into),
                 progress: !quiet,
                 vtk: !no_vtk,
+                np,
             };
             match run(&scene, &opts) {
                 Ok(s) => {

@@ -23,6 +23,8 @@ pub struct RunOptions {
     pub progress: bool,
     /// Write VTK frames (the case's `[output] vtk` and this must both be on).
     pub vtk: bool,
+    /// MPI ranks of the OpenFOAM back-end (1: serial).
+    pub np: usize,
 }
 
 /// Every way a run can fail, each with the exit code the CLI returns.
@@ -57,15 +59,17 @@ const FAULT_CHECK_INTERVAL: u64 = 100;
 
 pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, RunError> {
     let backend = opts.fluid.unwrap_or(scene.fluid.backend);
-    if backend == FluidBackend::OpenFoam {
-        return Err(RunError::Case(
-            "fluid backend \"openfoam\" is not available in this build yet: run with --fluid wc (the built-in solver) or --fluid none (dry DEM)".into(),
-        ));
+    if backend != FluidBackend::None && scene.fluid.backend == FluidBackend::None {
+        return Err(RunError::Case(format!(
+            "--fluid {} needs the liquid: add a [fluid] section with cells, density, viscosity and sound_speed (docs/case-file.md)",
+            backend.name()
+        )));
     }
-    if backend == FluidBackend::Wc && scene.fluid.backend == FluidBackend::None {
-        return Err(RunError::Case(
-            "--fluid wc needs the liquid: add a [fluid] section with cells, density, viscosity and sound_speed (docs/case-file.md)".into(),
-        ));
+    if opts.np == 0 || (opts.np > 1 && backend != FluidBackend::OpenFoam) {
+        return Err(RunError::Case(format!(
+            "--np {} is for the OpenFOAM back-end (MPI ranks, at least 1); the DEM and the wc solver use --threads",
+            opts.np
+        )));
     }
     let threads = opts
         .threads
@@ -137,6 +141,12 @@ fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBacke
     let mut outputs = Outputs::new(scene, opts, &world)?;
     let mut coupling = match backend {
         FluidBackend::Wc => Some(coupled::Coupling::wc(scene, &mut world)?),
+        FluidBackend::OpenFoam => Some(coupled::Coupling::openfoam(
+            scene,
+            &mut world,
+            &opts.out_dir.join("openfoam"),
+            opts.np,
+        )?),
         _ => None,
     };
 
@@ -168,6 +178,11 @@ fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBacke
         }
     }
     progress.finish();
+    if let Some(c) = coupling.as_mut() {
+        c.fluid
+            .finish()
+            .map_err(|e| RunError::Fault(StepFault(format!("fluid: {e}"))))?;
+    }
     let wall = started.elapsed().as_secs_f64();
     let d = diagnostics(&world);
     let out = &opts.out_dir;
@@ -201,11 +216,18 @@ fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBacke
         .as_ref()
         .map_or((0.0, 0.0), |w| (w.coupling_seconds, w.fluid_seconds));
     if let Some(w) = &coupling {
-        figures.insert(
+        if backend == FluidBackend::Wc {
+            figures.insert(
             "max_density_variation".into(),
             serde_json::json!(w.fluid.max_density_variation()),
         );
+        }
         figures.insert("coupling_interval".into(), serde_json::json!(w.interval));
+        if let Some((solve, pressure)) = w.fluid.solver_seconds() {
+            // The external solver's own time inside fluid_seconds; the rest is the exchange.
+            figures.insert("fluid_solver_seconds".into(), serde_json::json!(solve));
+            figures.insert("fluid_pressure_seconds".into(), serde_json::json!(pressure));
+        }
     }
     let summary = Summary {
         case: scene.name.clone(),
@@ -219,7 +241,10 @@ fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBacke
         fluid_seconds,
         dem_steps: world.steps,
         fluid_steps: coupling.as_ref().map_or(0, |w| w.fluid.fluid_steps()),
-        max_mach: coupling.as_ref().map(|w| w.fluid.max_mach()),
+        max_mach: coupling
+            .as_ref()
+            .filter(|_| backend == FluidBackend::Wc)
+            .map(|w| w.fluid.max_mach()),
         dem_dt: dt,
         threads,
         particle_steps_per_second: world.particles.len() as f64 * world.steps as f64 / wall.max(1e-9),

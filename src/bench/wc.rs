@@ -76,6 +76,7 @@ pub fn run_bench(n: usize, steps: u64, threads: &[usize], repeats: usize, case: 
                 fluid: None,
                 progress: false,
                 vtk: false,
+                np: 1,
             };
             let s = run(&sc, &opts).map_err(|e| e.to_string())?;
             rows.push(s);

@@ -1,6 +1,7 @@
 //! Fluid back-ends as the coupling sees them: one solver-neutral trait, [`FluidSolver`], that the
-//! built-in weakly-compressible solver ([`wc::WcSolver`]) implements now and the OpenFOAM back-end
-//! will implement later. Everything crossing this boundary is cell-centred, on the
+//! built-in weakly-compressible solver ([`wc::WcSolver`]) and the OpenFOAM back-end
+//! ([`openfoam::OpenFoamSolver`], a child process over shared memory) implement.
+//! Everything crossing this boundary is cell-centred, on the
 //! [`RectilinearMesh`] the solver exposes, in SI units.
 
 pub mod error;
@@ -58,4 +59,13 @@ pub trait FluidSolver: Send {
     fn max_mach(&self) -> f64;
     /// Largest |ρ/ρ0 − 1| reached so far.
     fn max_density_variation(&self) -> f64;
+    /// Ends the run cleanly (an external solver writes its last state and exits).
+    fn finish(&mut self) -> Result<(), FluidError> {
+        Ok(())
+    }
+    /// Wall seconds the solver spent inside its steps and, of those, in the pressure equation,
+    /// when it reports them (an external solver; the built-in one has no pressure equation).
+    fn solver_seconds(&self) -> Option<(f64, f64)> {
+        None
+    }
 }
