@@ -218,9 +218,9 @@ fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBacke
     if let Some(w) = &coupling {
         if backend == FluidBackend::Wc {
             figures.insert(
-            "max_density_variation".into(),
-            serde_json::json!(w.fluid.max_density_variation()),
-        );
+                "max_density_variation".into(),
+                serde_json::json!(w.fluid.max_density_variation()),
+            );
         }
         figures.insert("coupling_interval".into(), serde_json::json!(w.interval));
         if let Some((solve, pressure)) = w.fluid.solver_seconds() {

@@ -26,7 +26,10 @@ fn segregation_small_separates_the_heavy_species_below() {
     assert!(out.join("segregation_index.png").exists());
     let first: f64 = csv.lines().nth(1).unwrap().split(',').nth(1).unwrap().parse().unwrap();
     let last = s["segregation_index_final"].as_f64().unwrap();
-    assert!(first.abs() < 0.1, "the initial mixture is not uniform: S(0) = {first:.3}");
+    assert!(
+        first.abs() < 0.1,
+        "the initial mixture is not uniform: S(0) = {first:.3}"
+    );
     assert!(last > 0.15, "no density segregation: S = {last:.3}");
     assert!(s["max_mach"].as_f64().unwrap() < 0.1);
     assert!(s["max_density_variation"].as_f64().unwrap() < 0.02);

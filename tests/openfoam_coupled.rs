@@ -1,0 +1,262 @@
+//! Coupled runs on the real OpenFOAM back-end (issue 4 §5): `cfddem run --fluid openfoam` writes
+//! the OpenFOAM case from the case file, runs Debian's blockMesh (and decomposePar), starts
+//! cfddemFoam (adapters/openfoam, built by adapters/openfoam/build.sh, which tests/run-all.sh runs
+//! first) and couples to it through iceoryx2 shared memory. Nothing is mocked.
+//! - Ten Cate E1–E4: terminal velocity within 10 % of u∞ and within 3 % of the wc back-end's
+//!   figure for the same case and settings (the cross-check);
+//! - DKT: catch-up, kiss in free liquid, tumble;
+//! - `--np 2` and serial agree within 1 %;
+//! - killing the solver mid-run: cfddem exits non-zero with a clear message within 5 s;
+//!   killing cfddem: the solver exits by itself; two coupled runs at once do not interfere;
+//!   no /dev/shm leftovers.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn case(name: &str) -> String {
+    format!("{}/openfoam-case/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+fn out_dir(tag: &str) -> PathBuf {
+    std::env::temp_dir().join(format!("cfddem-of-{tag}-{}", std::process::id()))
+}
+
+fn run(name: &str, fluid: &str, extra: &[&str], tag: &str) -> serde_json::Value {
+    let out = out_dir(tag);
+    let _ = std::fs::remove_dir_all(&out);
+    let o = Command::new(env!("CARGO_BIN_EXE_cfddem"))
+        .args(["run", &case(name), "--fluid", fluid, "--no-vtk", "--quiet", "--out"])
+        .arg(&out)
+        .args(extra)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "{name} on {fluid} failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let s = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let _ = std::fs::remove_dir_all(&out);
+    s
+}
+
+fn iox2_files() -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir("/dev/shm")
+        .map(|d| {
+            d.filter_map(|e| e.ok())
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .filter(|n| n.starts_with("iox2_"))
+                .collect()
+        })
+        .unwrap_or_default();
+    v.sort();
+    v
+}
+
+fn ten_cate(e: u32) {
+    let name = format!("sedimentation-E{e}");
+    let of = run(&name, "openfoam", &[], &format!("tc{e}-of"));
+    let wc = run(&name, "wc", &[], &format!("tc{e}-wc"));
+    assert_eq!(of["backend"], "openfoam");
+    let (u_of, u_wc) = (
+        of["terminal_velocity"].as_f64().unwrap(),
+        wc["terminal_velocity"].as_f64().unwrap(),
+    );
+    let u_inf = of["experiment_terminal_velocity"].as_f64().unwrap();
+    eprintln!("E{e}: openfoam {u_of:.5}, wc {u_wc:.5}, experiment {u_inf}");
+    assert!(
+        (u_of / u_inf - 1.0).abs() < 0.10,
+        "E{e}: openfoam {u_of:.4} vs u∞ {u_inf}"
+    );
+    assert!(
+        (u_of / u_wc - 1.0).abs() < 0.03,
+        "E{e}: openfoam {u_of:.4} vs wc {u_wc:.4}"
+    );
+    assert_eq!(
+        of["coupling_interval"], wc["coupling_interval"],
+        "not the same settings"
+    );
+    assert!(of["fluid_pressure_seconds"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn openfoam_ten_cate_e1() {
+    ten_cate(1);
+}
+
+#[test]
+fn openfoam_ten_cate_e2() {
+    ten_cate(2);
+}
+
+#[test]
+fn openfoam_ten_cate_e3() {
+    ten_cate(3);
+}
+
+#[test]
+fn openfoam_ten_cate_e4() {
+    ten_cate(4);
+}
+
+#[test]
+fn openfoam_dkt_kisses_and_tumbles() {
+    let s = run("dkt", "openfoam", &[], "dkt");
+    let d_min = s["min_distance_over_d"].as_f64().unwrap();
+    let height = s["kiss_height_over_d"].as_f64().expect("no kiss");
+    eprintln!(
+        "DKT on OpenFOAM: kiss at {} s, {height:.1} d above the floor, closest {d_min:.4} d",
+        s["kiss_time"]
+    );
+    assert!(d_min <= 1.1);
+    assert!(height > 2.0, "kiss only {height:.2} d above the floor");
+    assert_eq!(s["tumbled"], true);
+}
+
+#[test]
+fn openfoam_two_ranks_match_serial() {
+    let serial = run("sedimentation-E1", "openfoam", &[], "np1");
+    let two = run("sedimentation-E1", "openfoam", &["--np", "2"], "np2");
+    let (a, b) = (
+        serial["terminal_velocity"].as_f64().unwrap(),
+        two["terminal_velocity"].as_f64().unwrap(),
+    );
+    eprintln!("E1 serial {a:.6}, 2 ranks {b:.6}");
+    assert!((b / a - 1.0).abs() < 0.01, "serial {a:.5} vs --np 2 {b:.5}");
+}
+
+#[test]
+fn openfoam_two_runs_at_once_do_not_interfere() {
+    let before = iox2_files();
+    let spawn = |tag: &str| {
+        let out = out_dir(tag);
+        let _ = std::fs::remove_dir_all(&out);
+        let child = Command::new(env!("CARGO_BIN_EXE_cfddem"))
+            .args([
+                "run",
+                &case("sedimentation-E4"),
+                "--fluid",
+                "openfoam",
+                "--no-vtk",
+                "--quiet",
+                "--threads",
+                "1",
+                "--out",
+            ])
+            .arg(&out)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        (child, out)
+    };
+    let runs = [spawn("twin-a"), spawn("twin-b")];
+    let mut u = Vec::new();
+    for (child, out) in runs {
+        let o = child.wait_with_output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+        u.push(s["terminal_velocity"].as_f64().unwrap());
+        let _ = std::fs::remove_dir_all(&out);
+    }
+    // The same case twice: crossed data would make them differ; OpenFOAM and the DEM are
+    // deterministic, so they must agree to round-off.
+    assert!((u[0] - u[1]).abs() <= 1e-12 * u[0].abs(), "{u:?}");
+    assert_eq!(iox2_files(), before, "shared memory left behind");
+}
+
+/// The pid of the cfddemFoam whose working directory is `dir`.
+fn solver_pid(dir: &Path) -> Option<u32> {
+    let want = std::fs::canonicalize(dir).ok()?;
+    std::fs::read_dir("/proc").ok()?.filter_map(|e| e.ok()).find_map(|e| {
+        let pid: u32 = e.file_name().to_str()?.parse().ok()?;
+        let exe = std::fs::read_link(e.path().join("exe")).ok()?;
+        let cwd = std::fs::read_link(e.path().join("cwd")).ok()?;
+        (exe.file_name()? == "cfddemFoam" && cwd == want).then_some(pid)
+    })
+}
+
+fn alive(pid: u32) -> bool {
+    std::fs::read_to_string(format!("/proc/{pid}/stat"))
+        .map(|s| !s.split_whitespace().nth(2).is_some_and(|st| st == "Z"))
+        .unwrap_or(false)
+}
+
+/// Starts E1 on OpenFOAM and waits until its solver runs and has done some steps.
+fn start_coupled(tag: &str) -> (std::process::Child, PathBuf, u32) {
+    let out = out_dir(tag);
+    let _ = std::fs::remove_dir_all(&out);
+    let child = Command::new(env!("CARGO_BIN_EXE_cfddem"))
+        .args([
+            "run",
+            &case("sedimentation-E1"),
+            "--fluid",
+            "openfoam",
+            "--no-vtk",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    let pid = loop {
+        if let Some(p) = solver_pid(&out.join("openfoam")) {
+            break p;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(60), "the solver never started");
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    // Mid-run: a few coupling steps in (time directories appear as it writes).
+    std::thread::sleep(Duration::from_secs(2));
+    (child, out, pid)
+}
+
+#[test]
+fn openfoam_killing_the_solver_stops_cfddem_with_a_message_within_5_s() {
+    let before = iox2_files();
+    let (child, out, pid) = start_coupled("kill-solver");
+    let t0 = Instant::now();
+    unsafe { libc::kill(pid as i32, libc::SIGKILL) };
+    let o = child.wait_with_output().unwrap();
+    let took = t0.elapsed();
+    let err = String::from_utf8_lossy(&o.stderr);
+    eprintln!("cfddem after the solver was killed ({took:.2?}): {err}");
+    assert!(!o.status.success());
+    assert!(took < Duration::from_secs(5), "took {took:?}");
+    assert!(err.contains("error:") && !err.contains("panicked"), "{err}");
+    assert!(
+        err.contains("solver") || err.contains("cfddemFoam"),
+        "the message does not name the solver: {err}"
+    );
+    assert_eq!(iox2_files(), before, "shared memory left behind");
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn openfoam_killing_cfddem_makes_the_solver_exit() {
+    let before = iox2_files();
+    let (mut child, out, pid) = start_coupled("kill-cfddem");
+    child.kill().unwrap();
+    let _ = child.wait();
+    let t0 = Instant::now();
+    while alive(pid) {
+        assert!(
+            t0.elapsed() < Duration::from_secs(10),
+            "cfddemFoam still running 10 s after cfddem died"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    eprintln!("cfddemFoam exited {:.2?} after cfddem was killed", t0.elapsed());
+    assert!(t0.elapsed() < Duration::from_secs(6), "{:?}", t0.elapsed());
+    let log = std::fs::read_to_string(out.join("openfoam/log.cfddemFoam")).unwrap_or_default();
+    assert!(log.contains("cfddem"), "the solver's log does not say why it stopped");
+    // The killed cfddem could not clean up; the next run's start does (stale resources).
+    let _ = run("sedimentation-E1", "openfoam", &[], "after-kill");
+    assert_eq!(iox2_files(), before, "shared memory left behind after the rerun");
+    let _ = std::fs::remove_dir_all(&out);
+}
