@@ -99,6 +99,28 @@ enum BenchCommand {
         #[arg(long)]
         liggghts: bool,
     },
+    /// A coupled case's wall time per simulated second on the wc and OpenFOAM back-ends, and
+    /// OpenFOAM's DPMFoam on the equivalent set-up (benches/peers/dpmfoam-segregation.sh).
+    Coupled {
+        #[arg(long, default_value = "openfoam-case/segregation")]
+        case: PathBuf,
+        /// Simulated seconds (DPMFoam's case runs 0 … 0.01 s).
+        #[arg(long, default_value_t = 0.01)]
+        end: f64,
+        /// Back-ends to run, e.g. wc,openfoam.
+        #[arg(long, value_enum, value_delimiter = ',', default_value = "wc")]
+        fluid: Vec<Fluid>,
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+        /// MPI ranks of OpenFOAM (cfddemFoam and DPMFoam).
+        #[arg(long, default_value_t = 1)]
+        np: usize,
+        #[arg(long, default_value_t = 3)]
+        repeat: usize,
+        /// Also run DPMFoam and print the ratio.
+        #[arg(long)]
+        dpmfoam: bool,
+    },
     /// The built-in wc solver: cell-updates per second single phase at n³, and a coupled
     /// segregation run split into DEM, coupling and fluid.
     Wc {
@@ -202,6 +224,21 @@ fn main() -> ExitCode {
             } => {
                 let steps = steps.unwrap_or(if particles >= 100_000 { 1_000 } else { 5_000 });
                 match cfddem::bench::dem::run(particles, &threads, settle_steps, steps, repeat, liggghts) {
+                    Ok(()) => ExitCode::SUCCESS,
+                    Err(e) => fail(&e, 1),
+                }
+            }
+            BenchCommand::Coupled {
+                case,
+                end,
+                fluid,
+                threads,
+                np,
+                repeat,
+                dpmfoam,
+            } => {
+                let backends: Vec<FluidBackend> = fluid.into_iter().map(Into::into).collect();
+                match cfddem::bench::coupled::run_bench(&case, end, &backends, threads, np, repeat, dpmfoam) {
                     Ok(()) => ExitCode::SUCCESS,
                     Err(e) => fail(&e, 1),
                 }

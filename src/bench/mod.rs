@@ -2,3 +2,4 @@
 
 pub mod dem;
 pub mod wc;
+pub mod coupled;
