@@ -260,3 +260,48 @@ fn openfoam_killing_cfddem_makes_the_solver_exit() {
     assert_eq!(iox2_files(), before, "shared memory left behind after the rerun");
     let _ = std::fs::remove_dir_all(&out);
 }
+
+#[test]
+fn openfoam_solver_rejects_a_cfddem_of_another_protocol_version() {
+    use cfddem::fluid::openfoam::{case_dir, foam_tools, Launch, SolverProcess};
+    use cfddem::transport::{DemEndpoint, RunInfo};
+    // The real cfddemFoam, in a real case folder, facing a DEM side that claims version 2.
+    let dir = out_dir("version");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = cfddem::scene::load(Path::new(&case("sedimentation-E1"))).unwrap();
+    case_dir::write_case(&scene, &dir, 1e-3, 0.01).unwrap();
+    foam_tools::run_tool(&dir, "blockMesh", &[]).unwrap();
+    let timeout = Duration::from_secs(5);
+    let mut dem = DemEndpoint::create_with_version(1, timeout, 2).unwrap();
+    let launch = Launch::new(vec![foam_tools::solver_path().unwrap().display().to_string()], &dir);
+    let mut solver = SolverProcess::spawn(&launch, dem.run_id(), timeout).unwrap();
+    let info = RunInfo {
+        end_time: 0.01,
+        coupling_dt: 1e-3,
+        semi_implicit: false,
+    };
+    let err = dem
+        .handshake(&info, Duration::from_secs(30), &mut || solver.check())
+        .expect_err("a version-2 cfddem was accepted")
+        .to_string();
+    eprintln!("cfddem side: {err}");
+    assert!(
+        err.contains('1') && err.contains('2') && err.contains("version"),
+        "{err}"
+    );
+    let status = solver
+        .wait_exit(Duration::from_secs(10))
+        .expect("the solver did not exit");
+    assert!(!status.success());
+    let log = std::fs::read_to_string(dir.join("log.cfddemFoam")).unwrap();
+    eprintln!(
+        "solver log: {}",
+        log.lines().rev().take(6).collect::<Vec<_>>().join(" | ")
+    );
+    assert!(
+        log.contains("version"),
+        "the solver's log does not name the version mismatch"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

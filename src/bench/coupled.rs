@@ -69,7 +69,10 @@ pub fn run_bench(
             };
             let s = run(&sc, &opts).map_err(|e| e.to_string())?;
             let per = s.wall_seconds / s.simulated_seconds;
-            let extra = match (s.figures.get("fluid_solver_seconds"), s.figures.get("fluid_pressure_seconds")) {
+            let extra = match (
+                s.figures.get("fluid_solver_seconds"),
+                s.figures.get("fluid_pressure_seconds"),
+            ) {
                 (Some(a), Some(p)) => format!(
                     ", of the fluid: solver {:.2} s, pressure equation {:.2} s",
                     a.as_f64().unwrap_or(0.0),

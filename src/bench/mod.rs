@@ -1,5 +1,5 @@
 //! `cfddem bench …`: reproducible throughput measurements (BENCHMARKS.md quotes their output).
 
+pub mod coupled;
 pub mod dem;
 pub mod wc;
-pub mod coupled;
