@@ -92,6 +92,19 @@ enum BenchCommand {
         #[arg(long)]
         liggghts: bool,
     },
+    /// Round trip of one coupling exchange through the shared-memory transport, with the
+    /// transport test peer (measures the transport, not a fluid solver).
+    Exchange {
+        /// Cell counts.
+        #[arg(long, value_delimiter = ',', default_value = "1000,10000,100000,1000000")]
+        cells: Vec<usize>,
+        /// Timed round trips per size (the median is reported).
+        #[arg(long, default_value_t = 51)]
+        repeat: usize,
+        /// The peer program (default: cfddem-transport-test-peer next to cfddem).
+        #[arg(long)]
+        peer: Option<PathBuf>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -163,6 +176,12 @@ fn main() -> ExitCode {
             } => {
                 let steps = steps.unwrap_or(if particles >= 100_000 { 1_000 } else { 5_000 });
                 match cfddem::bench::dem::run(particles, &threads, settle_steps, steps, repeat, liggghts) {
+                    Ok(()) => ExitCode::SUCCESS,
+                    Err(e) => fail(&e, 1),
+                }
+            }
+            BenchCommand::Exchange { cells, repeat, peer } => {
+                match cfddem::bench::exchange::run(&cells, repeat.max(1), peer) {
                     Ok(()) => ExitCode::SUCCESS,
                     Err(e) => fail(&e, 1),
                 }
