@@ -2,7 +2,9 @@
 //! whose solver is killed, or one whose solver is stopped. The one file iceoryx2 keeps on purpose,
 //! its machine-wide node counter (`iox2_…_node.<version>.global_mgmt`, 16 bytes, shared by every
 //! iceoryx2 program), is not the run's and is ignored. One test in its own binary, so that no
-//! other test of ours creates files meanwhile.
+//! other test of ours creates files meanwhile. Other programs on the machine may use iceoryx2 at
+//! the same time (another coupled run): a new file that a live process has mapped is theirs, in
+//! use, not a leftover.
 
 mod transport_common;
 use cfddem::fluid::openfoam::OpenFoamSolver;
@@ -51,13 +53,29 @@ fn run(end: &str) {
     }
 }
 
+/// The /dev/shm files some live process has mapped.
+fn mapped_by_someone() -> BTreeSet<String> {
+    let mut m = BTreeSet::new();
+    for e in std::fs::read_dir("/proc").into_iter().flatten().flatten() {
+        if let Ok(maps) = std::fs::read_to_string(e.path().join("maps")) {
+            for l in maps.lines() {
+                if let Some(i) = l.find("/dev/shm/") {
+                    m.insert(l[i + 9..].trim_end_matches(" (deleted)").to_string());
+                }
+            }
+        }
+    }
+    m
+}
+
 #[test]
 fn transport_leaves_no_shared_memory_files() {
     let before = shm_files();
     for end in ["normal", "killed", "stopped", "dropped"] {
         run(end);
         let after = shm_files();
-        let left: Vec<_> = after.difference(&before).collect();
+        let in_use = mapped_by_someone();
+        let left: Vec<_> = after.difference(&before).filter(|f| !in_use.contains(*f)).collect();
         assert!(left.is_empty(), "after a {end} run: {left:?}");
     }
 }
