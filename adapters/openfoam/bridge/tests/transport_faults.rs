@@ -176,14 +176,14 @@ fn transport_helper_dem_process() {
         return;
     };
     let mut s = started(std::path::Path::new(&dir), &["--sleep-ms", "20"]);
-    println!("PEER_PID {}", s.process().pid());
+    println!("PEER_PID {} RUN {}", s.process().pid(), s.run_id());
     loop {
         s.advance(1e-3).unwrap();
     }
 }
 
-/// Starts the helper, returns it and its peer's pid and log.
-fn helper(dir: &std::path::Path) -> (std::process::Child, u32) {
+/// Starts the helper, returns it, its peer's pid and the run id.
+fn helper_run(dir: &std::path::Path) -> (std::process::Child, u32, String) {
     let mut child = Command::new(std::env::current_exe().unwrap())
         .args([
             "--exact",
@@ -197,16 +197,45 @@ fn helper(dir: &std::path::Path) -> (std::process::Child, u32) {
         .spawn()
         .unwrap();
     let mut lines = BufReader::new(child.stdout.take().unwrap()).lines();
-    let pid = loop {
+    let (pid, run) = loop {
         let l = lines.next().expect("helper ended").unwrap();
         // libtest prints "test … ... " on the same line.
         if let Some(i) = l.find("PEER_PID ") {
-            break l[i + 9..].trim().parse::<u32>().unwrap();
+            let mut w = l[i + 9..].split_whitespace();
+            let pid = w.next().unwrap().parse::<u32>().unwrap();
+            break (pid, w.nth(1).unwrap().to_string());
         }
     };
     // Let a few steps run.
     std::thread::sleep(Duration::from_millis(300));
-    (child, pid)
+    (child, pid, run)
+}
+
+fn helper(dir: &std::path::Path) -> (std::process::Child, u32) {
+    let (c, p, _) = helper_run(dir);
+    (c, p)
+}
+
+#[test]
+fn transport_stale_resources_of_a_crashed_run_are_cleaned_at_start() {
+    let dir = tempfile::tempdir().unwrap();
+    let (mut dem, peer, run) = helper_run(dir.path());
+    // Both sides die at once: nobody is left to clean up.
+    // SAFETY: signals to the test's own children.
+    unsafe {
+        libc::kill(-(peer as i32), libc::SIGKILL);
+        libc::kill(dem.id() as i32, libc::SIGKILL);
+    }
+    let _ = dem.wait();
+    while !gone(peer) {
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let stale = leftovers(&run, 1);
+    assert!(stale.iter().any(|s| s.contains("(dead)")), "{stale:?}");
+    // The next run cleans them when it starts.
+    let next = DemEndpoint::create(1, Duration::from_secs(4)).unwrap();
+    assert_eq!(leftovers(&run, 1), Vec::<String>::new());
+    drop(next);
 }
 
 fn peer_reports(dir: &std::path::Path, peer: u32, since: Instant) -> (Duration, String) {
