@@ -115,7 +115,7 @@ pub fn run(sizes: &[usize], repeats: usize, peer: Option<PathBuf>) -> Result<(),
         let dims = dims_for(n);
         let cells = dims[0] * dims[1] * dims[2];
         let r = if cells >= 1_000_000 {
-            repeats.min(11).max(3)
+            repeats.clamp(3, 11)
         } else {
             repeats
         };

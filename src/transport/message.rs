@@ -166,7 +166,7 @@ pub(crate) fn read_run_info(h: &[f64]) -> RunInfo {
 /// "version 2" from a header word that may hold anything.
 pub(crate) fn version_of(h: &[f64]) -> String {
     let v = h[W_VERSION];
-    if v.fract() == 0.0 && v >= 0.0 && v < 1e9 {
+    if v.fract() == 0.0 && (0.0..1e9).contains(&v) {
         format!("{}", v as u64)
     } else {
         format!("{v:?} (not a version number)")

@@ -68,7 +68,7 @@ impl SolverEndpoint {
         if n_ranks == 0 || rank >= n_ranks {
             return Err(TransportError::Invalid(format!("rank {rank} of {n_ranks}")));
         }
-        if !(timeout > Duration::ZERO) {
+        if timeout.is_zero() {
             return Err(TransportError::Invalid("the timeout must be positive".into()));
         }
         let node = ports::node(&names::solver_node(run_id, rank))?;
