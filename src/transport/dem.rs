@@ -148,24 +148,38 @@ impl DemEndpoint {
         watchdog: &mut dyn FnMut() -> Result<(), String>,
     ) -> Result<Vec<RankCells>, TransportError> {
         let n_ranks = self.ranks.len();
-        let hellos = {
-            let mut chans: Vec<Chan> = self
-                .ranks
+        // Rank 0 first, alone: if the solver runs another number of ranks, say so now rather
+        // than after waiting the start-up limit for a rank that will never come.
+        let mut hellos = Vec::with_capacity(n_ranks);
+        for range in [0..1, 1..n_ranks] {
+            let mut chans: Vec<Chan> = self.ranks[range]
                 .iter_mut()
                 .map(|r| Chan {
                     ports: &r.ports,
                     peer: &mut r.peer,
                 })
                 .collect();
-            wait::receive_all(
+            if chans.is_empty() {
+                continue;
+            }
+            hellos.extend(wait::receive_all(
                 &self.node,
                 &mut chans,
                 "waiting for the solver's handshake",
                 self.timeout,
                 Some(startup),
                 watchdog,
-            )?
-        };
+            )?);
+            let h = hellos[0].payload();
+            if h.len() > msg::W_ARG && Kind::of(h) == Some(Kind::Hello) && h[msg::W_VERSION] == self.version as f64 {
+                let theirs = h[msg::W_ARG] as usize;
+                if theirs != n_ranks {
+                    return Err(TransportError::Protocol(format!(
+                        "the solver runs {theirs} rank(s); cfddem expects {n_ranks} (is the solver started with -np {n_ranks}?)"
+                    )));
+                }
+            }
+        }
         let mut cells = Vec::with_capacity(n_ranks);
         for (r, hello) in hellos.iter().enumerate() {
             let h = hello.payload();

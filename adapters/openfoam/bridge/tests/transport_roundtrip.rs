@@ -108,3 +108,18 @@ fn transport_two_runs_at_once_do_not_cross() {
     a.join().unwrap();
     b.join().unwrap();
 }
+
+#[test]
+fn transport_rank_count_mismatch_is_reported_at_once() {
+    let dir = tempfile::tempdir().unwrap();
+    // cfddem expects 2 ranks, the peer runs 1.
+    let mut cfg = config(dir.path(), [3, 3, 4], false, 1, &[]);
+    cfg.launch.ranks_per_process = 2;
+    let t = std::time::Instant::now();
+    let e = match cfddem::fluid::openfoam::OpenFoamSolver::start(&cfg) {
+        Ok(_) => panic!("a rank-count mismatch was accepted"),
+        Err(e) => e.to_string(),
+    };
+    assert!(t.elapsed() < std::time::Duration::from_secs(5));
+    assert!(e.contains("the solver runs 1 rank(s); cfddem expects 2"), "{e}");
+}
