@@ -143,6 +143,19 @@ enum BenchCommand {
         #[arg(long, default_value_t = 0.05)]
         end: f64,
     },
+    /// Round trip of one coupling exchange through the shared-memory transport, with the
+    /// transport test peer (measures the transport, not a fluid solver).
+    Exchange {
+        /// Cell counts.
+        #[arg(long, value_delimiter = ',', default_value = "1000,10000,100000,1000000")]
+        cells: Vec<usize>,
+        /// Timed round trips per size (the median is reported).
+        #[arg(long, default_value_t = 51)]
+        repeat: usize,
+        /// The peer program (default: cfddem-transport-test-peer next to cfddem).
+        #[arg(long)]
+        peer: Option<PathBuf>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -239,6 +252,12 @@ fn main() -> ExitCode {
             } => {
                 let backends: Vec<FluidBackend> = fluid.into_iter().map(Into::into).collect();
                 match cfddem::bench::coupled::run_bench(&case, end, &backends, threads, np, repeat, dpmfoam) {
+                    Ok(()) => ExitCode::SUCCESS,
+                    Err(e) => fail(&e, 1),
+                }
+            }
+            BenchCommand::Exchange { cells, repeat, peer } => {
+                match cfddem::bench::exchange::run(&cells, repeat.max(1), peer) {
                     Ok(()) => ExitCode::SUCCESS,
                     Err(e) => fail(&e, 1),
                 }

@@ -2,4 +2,5 @@
 
 pub mod coupled;
 pub mod dem;
+pub mod exchange;
 pub mod wc;
