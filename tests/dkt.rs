@@ -8,7 +8,8 @@
 //!   from the initial 0.01 mm before the pair reaches the floor, and the pair ends side by side
 //!   (`tumbled`, cases.md).
 
-use std::process::Command;
+mod shipped;
+use shipped::run_case;
 
 fn column(csv: &str, name: &str) -> Vec<f64> {
     let mut lines = csv.lines();
@@ -19,21 +20,7 @@ fn column(csv: &str, name: &str) -> Vec<f64> {
 
 #[test]
 fn dkt_drafts_kisses_and_tumbles() {
-    let out = std::env::temp_dir().join(format!("cfddem-dkt-{}", std::process::id()));
-    let status = Command::new(env!("CARGO_BIN_EXE_cfddem"))
-        .args([
-            "run",
-            concat!(env!("CARGO_MANIFEST_DIR"), "/openfoam-case/dkt"),
-            "--no-vtk",
-            "--quiet",
-            "--out",
-        ])
-        .arg(&out)
-        .status()
-        .unwrap();
-    assert!(status.success(), "dkt run failed");
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let (s, out) = run_case("dkt", &[]);
     let csv = std::fs::read_to_string(out.join("trajectories.csv")).unwrap();
     assert!(out.join("trajectories.png").exists() && out.join("trajectories_xz.png").exists());
     let d = 0.0016667;

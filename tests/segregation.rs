@@ -3,25 +3,12 @@
 //! uniform mixture; the run gives 0.29), at weakly-compressible conditions (Mach < 0.1, density
 //! variation < 2 %), with its CSV and PNG written.
 
-use std::process::Command;
+mod shipped;
+use shipped::run_case;
 
 #[test]
 fn segregation_small_separates_the_heavy_species_below() {
-    let out = std::env::temp_dir().join(format!("cfddem-seg-{}", std::process::id()));
-    let status = Command::new(env!("CARGO_BIN_EXE_cfddem"))
-        .args([
-            "run",
-            concat!(env!("CARGO_MANIFEST_DIR"), "/openfoam-case/segregation-small"),
-            "--no-vtk",
-            "--quiet",
-            "--out",
-        ])
-        .arg(&out)
-        .status()
-        .unwrap();
-    assert!(status.success(), "segregation-small failed");
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let (s, out) = run_case("segregation-small", &[]);
     let csv = std::fs::read_to_string(out.join("segregation_index.csv")).unwrap();
     assert!(out.join("segregation_index.png").exists());
     let first: f64 = csv.lines().nth(1).unwrap().split(',').nth(1).unwrap().parse().unwrap();

@@ -2,29 +2,14 @@
 //! settings: the terminal settling velocity (largest settling speed) within 10 % of the
 //! experiment's u∞ (issue 3 §4). Each case is a real `cfddem run` of openfoam-case/sedimentation-E*.
 
-use std::process::Command;
+mod shipped;
+use shipped::run_case;
 
 fn run(case: &str) -> (f64, f64) {
-    let out = std::env::temp_dir().join(format!("cfddem-{case}-{}", std::process::id()));
-    let status = Command::new(env!("CARGO_BIN_EXE_cfddem"))
-        .args([
-            "run",
-            &format!("{}/openfoam-case/{case}", env!("CARGO_MANIFEST_DIR")),
-            "--no-vtk",
-            "--quiet",
-            "--threads",
-            "1",
-            "--out",
-        ])
-        .arg(&out)
-        .status()
-        .unwrap();
-    assert!(status.success(), "{case} failed");
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let (s, out) = run_case(case, &["--threads", "1"]);
     assert_eq!(s["backend"], "wc");
     assert!(s["max_mach"].as_f64().unwrap() < 0.1);
-    assert!(out.join("settling.csv").exists());
+    assert!(out.join("settling.csv").exists() && out.join("settling.png").exists());
     let got = s["terminal_velocity"].as_f64().unwrap();
     let experiment = s["experiment_terminal_velocity"].as_f64().unwrap();
     let _ = std::fs::remove_dir_all(&out);
