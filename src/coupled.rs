@@ -191,24 +191,12 @@ impl Coupling {
         case_dir: &std::path::Path,
         np: usize,
     ) -> Result<Self, CouplingFailure> {
-        use crate::fluid::openfoam::{case_dir as ofcase, foam_tools, Launch, OpenFoamConfig, OpenFoamSolver};
         let interval = match scene.fluid.coupling.interval {
             Some(k) => k as u64,
             None => auto_interval(world, 0.0, scene.fluid.viscosity),
         };
-        let coupling_dt = interval as f64 * world.dt;
-        let solver = foam_tools::solver_path().map_err(CouplingFailure::Setup)?;
-        ofcase::write_case(scene, case_dir, coupling_dt, scene.time.end).map_err(CouplingFailure::Setup)?;
-        foam_tools::run_tool(case_dir, "blockMesh", &[]).map_err(CouplingFailure::Setup)?;
-        if np > 1 {
-            ofcase::write_decompose_par_dict(scene, case_dir, np).map_err(CouplingFailure::Setup)?;
-            foam_tools::run_tool(case_dir, "decomposePar", &["-force"]).map_err(CouplingFailure::Setup)?;
-        }
-        let mut launch = Launch::new(vec![solver.display().to_string()], case_dir);
-        launch.np = np;
-        let mut config = OpenFoamConfig::new(launch, scene.fluid.density, scene.time.end, coupling_dt);
-        config.semi_implicit = scene.fluid.coupling.semi_implicit;
-        let fluid = OpenFoamSolver::start(&config).map_err(|e| CouplingFailure::Setup(e.to_string()))?;
+        let fluid = crate::fluid::openfoam::setup::start_for_scene(scene, case_dir, np, interval as f64 * world.dt)
+            .map_err(CouplingFailure::Setup)?;
         Coupling::with_interval(scene, world, Box::new(fluid), interval)
     }
 

@@ -1,0 +1,24 @@
+//! The OpenFOAM back-end for one cfddem case: the OpenFOAM case written from the case file,
+//! meshed (and decomposed for several ranks), and cfddemFoam started and handshaken — the
+//! counterpart of building the wc solver from the scene.
+
+use super::{case_dir, foam_tools, Launch, OpenFoamConfig, OpenFoamSolver};
+use crate::scene::Scene;
+use std::path::Path;
+
+/// Writes the case into `dir` for exchanges every `coupling_dt`, runs blockMesh (and
+/// decomposePar for `np` > 1) and starts cfddemFoam on `np` ranks.
+pub fn start_for_scene(scene: &Scene, dir: &Path, np: usize, coupling_dt: f64) -> Result<OpenFoamSolver, String> {
+    let solver = foam_tools::solver_path()?;
+    case_dir::write_case(scene, dir, coupling_dt, scene.time.end)?;
+    foam_tools::run_tool(dir, "blockMesh", &[])?;
+    if np > 1 {
+        case_dir::write_decompose_par_dict(scene, dir, np)?;
+        foam_tools::run_tool(dir, "decomposePar", &["-force"])?;
+    }
+    let mut launch = Launch::new(vec![solver.display().to_string()], dir);
+    launch.np = np;
+    let mut config = OpenFoamConfig::new(launch, scene.fluid.density, scene.time.end, coupling_dt);
+    config.semi_implicit = scene.fluid.coupling.semi_implicit;
+    OpenFoamSolver::start(&config).map_err(|e| e.to_string())
+}
