@@ -11,8 +11,11 @@
 //!   no /dev/shm leftovers.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+
 use std::time::{Duration, Instant};
+
+mod shipped;
+use shipped::{finished, run_case, spawn_case};
 
 fn case(name: &str) -> String {
     format!("{}/openfoam-case/{name}", env!("CARGO_MANIFEST_DIR"))
@@ -22,21 +25,10 @@ fn out_dir(tag: &str) -> PathBuf {
     std::env::temp_dir().join(format!("cfddem-of-{tag}-{}", std::process::id()))
 }
 
-fn run(name: &str, fluid: &str, extra: &[&str], tag: &str) -> serde_json::Value {
-    let out = out_dir(tag);
-    let _ = std::fs::remove_dir_all(&out);
-    let o = Command::new(env!("CARGO_BIN_EXE_cfddem"))
-        .args(["run", &case(name), "--fluid", fluid, "--no-vtk", "--quiet", "--out"])
-        .arg(&out)
-        .args(extra)
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "{name} on {fluid} failed: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    let s = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+/// The case on the back-end `fluid`, to the end; its summary (the output folder is removed).
+fn run(name: &str, fluid: &str, extra: &[&str]) -> serde_json::Value {
+    let args: Vec<&str> = ["--fluid", fluid].iter().chain(extra).copied().collect();
+    let (s, out) = run_case(name, &args);
     let _ = std::fs::remove_dir_all(&out);
     s
 }
@@ -56,8 +48,8 @@ fn iox2_files() -> Vec<String> {
 
 fn ten_cate(e: u32) {
     let name = format!("sedimentation-E{e}");
-    let of = run(&name, "openfoam", &[], &format!("tc{e}-of"));
-    let wc = run(&name, "wc", &[], &format!("tc{e}-wc"));
+    let of = run(&name, "openfoam", &[]);
+    let wc = run(&name, "wc", &[]);
     assert_eq!(of["backend"], "openfoam");
     let (u_of, u_wc) = (
         of["terminal_velocity"].as_f64().unwrap(),
@@ -102,7 +94,7 @@ fn openfoam_ten_cate_e4() {
 
 #[test]
 fn openfoam_dkt_kisses_and_tumbles() {
-    let s = run("dkt", "openfoam", &[], "dkt");
+    let s = run("dkt", "openfoam", &[]);
     let d_min = s["min_distance_over_d"].as_f64().unwrap();
     let height = s["kiss_height_over_d"].as_f64().expect("no kiss");
     eprintln!(
@@ -116,8 +108,8 @@ fn openfoam_dkt_kisses_and_tumbles() {
 
 #[test]
 fn openfoam_two_ranks_match_serial() {
-    let serial = run("sedimentation-E1", "openfoam", &[], "np1");
-    let two = run("sedimentation-E1", "openfoam", &["--np", "2"], "np2");
+    let serial = run("sedimentation-E1", "openfoam", &[]);
+    let two = run("sedimentation-E1", "openfoam", &["--np", "2"]);
     let (a, b) = (
         serial["terminal_velocity"].as_f64().unwrap(),
         two["terminal_velocity"].as_f64().unwrap(),
@@ -129,35 +121,11 @@ fn openfoam_two_ranks_match_serial() {
 #[test]
 fn openfoam_two_runs_at_once_do_not_interfere() {
     let before = iox2_files();
-    let spawn = |tag: &str| {
-        let out = out_dir(tag);
-        let _ = std::fs::remove_dir_all(&out);
-        let child = Command::new(env!("CARGO_BIN_EXE_cfddem"))
-            .args([
-                "run",
-                &case("sedimentation-E4"),
-                "--fluid",
-                "openfoam",
-                "--no-vtk",
-                "--quiet",
-                "--threads",
-                "1",
-                "--out",
-            ])
-            .arg(&out)
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
-        (child, out)
-    };
-    let runs = [spawn("twin-a"), spawn("twin-b")];
+    let spawn = || spawn_case("sedimentation-E4", &["--fluid", "openfoam", "--threads", "1"]);
+    let runs = [spawn(), spawn()];
     let mut u = Vec::new();
     for (child, out) in runs {
-        let o = child.wait_with_output().unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let s: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+        let s = finished(child, "sedimentation-E4", &out);
         u.push(s["terminal_velocity"].as_f64().unwrap());
         let _ = std::fs::remove_dir_all(&out);
     }
@@ -185,24 +153,8 @@ fn alive(pid: u32) -> bool {
 }
 
 /// Starts E1 on OpenFOAM and waits until its solver runs and has done some steps.
-fn start_coupled(tag: &str) -> (std::process::Child, PathBuf, u32) {
-    let out = out_dir(tag);
-    let _ = std::fs::remove_dir_all(&out);
-    let child = Command::new(env!("CARGO_BIN_EXE_cfddem"))
-        .args([
-            "run",
-            &case("sedimentation-E1"),
-            "--fluid",
-            "openfoam",
-            "--no-vtk",
-            "--quiet",
-            "--out",
-        ])
-        .arg(&out)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+fn start_coupled() -> (std::process::Child, PathBuf, u32) {
+    let (child, out) = spawn_case("sedimentation-E1", &["--fluid", "openfoam"]);
     let t0 = Instant::now();
     let pid = loop {
         if let Some(p) = solver_pid(&out.join("openfoam")) {
@@ -219,7 +171,7 @@ fn start_coupled(tag: &str) -> (std::process::Child, PathBuf, u32) {
 #[test]
 fn openfoam_killing_the_solver_stops_cfddem_with_a_message_within_5_s() {
     let before = iox2_files();
-    let (child, out, pid) = start_coupled("kill-solver");
+    let (child, out, pid) = start_coupled();
     let t0 = Instant::now();
     unsafe { libc::kill(pid as i32, libc::SIGKILL) };
     let o = child.wait_with_output().unwrap();
@@ -240,7 +192,7 @@ fn openfoam_killing_the_solver_stops_cfddem_with_a_message_within_5_s() {
 #[test]
 fn openfoam_killing_cfddem_makes_the_solver_exit() {
     let before = iox2_files();
-    let (mut child, out, pid) = start_coupled("kill-cfddem");
+    let (mut child, out, pid) = start_coupled();
     child.kill().unwrap();
     let _ = child.wait();
     let t0 = Instant::now();
@@ -256,7 +208,7 @@ fn openfoam_killing_cfddem_makes_the_solver_exit() {
     let log = std::fs::read_to_string(out.join("openfoam/log.cfddemFoam")).unwrap_or_default();
     assert!(log.contains("cfddem"), "the solver's log does not say why it stopped");
     // The killed cfddem could not clean up; the next run's start does (stale resources).
-    let _ = run("sedimentation-E1", "openfoam", &[], "after-kill");
+    let _ = run("sedimentation-E1", "openfoam", &[]);
     assert_eq!(iox2_files(), before, "shared memory left behind after the rerun");
     let _ = std::fs::remove_dir_all(&out);
 }

@@ -1,32 +1,50 @@
 //! Running a shipped case (openfoam-case/<name>) with the real `cfddem run`, for the tests that
 //! check a whole run: the summary and the output folder, which the caller removes when done.
+#![allow(dead_code)] // each test file uses a part
 
 use std::path::PathBuf;
-use std::process::Command;
+use std::process::{Child, Command, Stdio};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
-/// `cfddem run openfoam-case/<name> --no-vtk --quiet --out <tmp> <extra>`; panics with the
-/// run's error if it fails. Returns summary.json and the output folder.
-pub fn run_case(name: &str, extra: &[&str]) -> (serde_json::Value, PathBuf) {
-    let tag: String = extra
-        .iter()
-        .map(|a| a.trim_start_matches('-'))
-        .collect::<Vec<_>>()
-        .join("-");
-    let out = std::env::temp_dir().join(format!("cfddem-{name}-{tag}-{}", std::process::id()));
+/// A fresh output folder per run, also for runs of one case started at once.
+fn out_dir(name: &str) -> PathBuf {
+    static RUNS: AtomicUsize = AtomicUsize::new(0);
+    let k = RUNS.fetch_add(1, Ordering::Relaxed);
+    let out = std::env::temp_dir().join(format!("cfddem-{name}-{}-{k}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
-    let o = Command::new(env!("CARGO_BIN_EXE_cfddem"))
+    out
+}
+
+/// Starts `cfddem run openfoam-case/<name> --no-vtk --quiet --out <tmp> <extra>` with its stderr
+/// piped; returns the child and the output folder.
+pub fn spawn_case(name: &str, extra: &[&str]) -> (Child, PathBuf) {
+    let out = out_dir(name);
+    let child = Command::new(env!("CARGO_BIN_EXE_cfddem"))
         .arg("run")
         .arg(format!("{}/openfoam-case/{name}", env!("CARGO_MANIFEST_DIR")))
         .args(["--no-vtk", "--quiet", "--out"])
         .arg(&out)
         .args(extra)
-        .output()
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
         .unwrap();
+    (child, out)
+}
+
+/// summary.json of a finished run; panics with the run's error if it failed.
+pub fn finished(child: Child, name: &str, out: &std::path::Path) -> serde_json::Value {
+    let o = child.wait_with_output().unwrap();
     assert!(
         o.status.success(),
         "{name} failed: {}",
         String::from_utf8_lossy(&o.stderr)
     );
-    let summary = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-    (summary, out)
+    serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
+}
+
+/// Runs the case to the end: its summary.json and output folder.
+pub fn run_case(name: &str, extra: &[&str]) -> (serde_json::Value, PathBuf) {
+    let (child, out) = spawn_case(name, extra);
+    (finished(child, name, &out), out)
 }
