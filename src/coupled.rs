@@ -236,4 +236,17 @@ impl Coupling {
         self.fluid_seconds += (t2 - t1).as_secs_f64();
         Ok(())
     }
+
+    /// The fluid fields now, as the coupling sees them (ε is the coupler's, the rest the
+    /// back-end's), for a VTK frame.
+    pub fn fluid_frame(&self) -> crate::output::FluidFrame {
+        crate::output::FluidFrame {
+            time: self.fluid.time(),
+            mesh: self.mesh.clone(),
+            void_fraction: self.coupler.void_fraction().eps().to_vec(),
+            velocity: self.fluid.velocity().to_vec(),
+            pressure: self.fluid.pressure().to_vec(),
+            force_density: self.coupler.fields().force_density.clone(),
+        }
+    }
 }

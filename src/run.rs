@@ -86,31 +86,38 @@ struct Outputs {
     dir: PathBuf,
     series: SeriesWriter,
     frames: FrameSeries,
+    /// The fluid's frames, when there is a fluid.
+    fluid_frames: Option<FrameSeries>,
     figures: Figures,
     vtk: bool,
     z0: f64,
 }
 
 impl Outputs {
-    fn new(scene: &Scene, opts: &RunOptions, world: &DemWorld) -> Result<Self, RunError> {
+    fn new(scene: &Scene, opts: &RunOptions, world: &DemWorld, fluid: bool) -> Result<Self, RunError> {
         let dir = opts.out_dir.clone();
         std::fs::create_dir_all(&dir).map_err(io("the output folder", &dir))?;
         let series_path = dir.join("series.csv");
         let series = SeriesWriter::create(&series_path).map_err(io("the series", &series_path))?;
         let frames = FrameSeries::new(&dir, "particles").map_err(io("VTK frames in", &dir))?;
+        let fluid_frames = match fluid {
+            true => Some(FrameSeries::new(&dir, "fluid").map_err(io("VTK frames in", &dir))?),
+            false => None,
+        };
         let densities: Vec<f64> = scene.materials.iter().map(|m| m.density).collect();
         let figures = Figures::for_particles(&world.particles, &densities);
         Ok(Outputs {
             dir,
             series,
             frames,
+            fluid_frames,
             figures,
             vtk: opts.vtk && scene.output.vtk,
             z0: scene.domain_min.z,
         })
     }
 
-    fn write(&mut self, world: &DemWorld) -> Result<(), RunError> {
+    fn write(&mut self, world: &DemWorld, coupling: Option<&coupled::Coupling>) -> Result<(), RunError> {
         self.series
             .row(&diagnostics(world))
             .map_err(io("the series in", &self.dir))?;
@@ -119,6 +126,11 @@ impl Outputs {
             self.frames
                 .write(ParticleFrame::from_world(world))
                 .map_err(io("a VTK frame in", &self.dir))?;
+            if let (Some(frames), Some(c)) = (self.fluid_frames.as_mut(), coupling) {
+                frames
+                    .write(c.fluid_frame())
+                    .map_err(io("a fluid VTK frame in", &self.dir))?;
+            }
         }
         Ok(())
     }
@@ -138,7 +150,7 @@ fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBacke
     let mut world = world_from_scene(scene, dt);
     let total_steps = (scene.time.end / dt).round().max(1.0) as u64;
     let steps_per_output = (scene.time.output_interval / dt).round().max(1.0) as u64;
-    let mut outputs = Outputs::new(scene, opts, &world)?;
+    let mut outputs = Outputs::new(scene, opts, &world, backend != FluidBackend::None)?;
     let mut coupling = match backend {
         FluidBackend::Wc => Some(coupled::Coupling::wc(scene, &mut world)?),
         FluidBackend::OpenFoam => Some(coupled::Coupling::openfoam(
@@ -151,7 +163,7 @@ fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBacke
     };
 
     world.compute_forces();
-    outputs.write(&world)?;
+    outputs.write(&world, coupling.as_ref())?;
     let mut progress = Progress::new(opts.progress, total_steps, scene.time.end);
     let started = Instant::now();
     let mut last_exchange = 0u64;
@@ -168,13 +180,16 @@ fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBacke
             if let Err(fault) = world.check_faults() {
                 // Keep the state that failed for inspection.
                 let _ = outputs.frames.write(ParticleFrame::from_world(&world));
+                if let (Some(frames), Some(c)) = (outputs.fluid_frames.as_mut(), coupling.as_ref()) {
+                    let _ = frames.write(c.fluid_frame());
+                }
                 progress.finish();
                 return Err(RunError::Fault(fault));
             }
             progress.update(world.steps, world.time);
         }
         if world.steps % steps_per_output == 0 || world.steps == total_steps {
-            outputs.write(&world)?;
+            outputs.write(&world, coupling.as_ref())?;
         }
     }
     progress.finish();

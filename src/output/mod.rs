@@ -2,14 +2,16 @@
 //! series, and `summary.json` (keys listed in ../shared/cases.md; keep them stable).
 
 pub mod figures;
+pub mod fluid_vtk;
 pub mod plot;
 pub mod series;
 pub mod summary;
 pub mod vtk;
 
+pub use fluid_vtk::FluidFrame;
 pub use series::SeriesWriter;
 pub use summary::Summary;
-pub use vtk::{FrameSeries, ParticleFrame};
+pub use vtk::{FrameSeries, ParticleFrame, VtuFrame};
 
 /// Write `bytes` to `path` atomically: a temporary file beside it, then a rename, so a crash
 /// never leaves a half-written file under the final name.

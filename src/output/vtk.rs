@@ -37,8 +37,20 @@ impl ParticleFrame {
             id: (0..p.len() as i64).collect(),
         }
     }
+}
 
-    pub fn write_vtu(self, path: &Path) -> std::io::Result<()> {
+/// One frame of a `.pvd` series: anything that writes itself as a `.vtu` at a time.
+pub trait VtuFrame {
+    fn time(&self) -> f64;
+    fn write_vtu(self, path: &Path) -> std::io::Result<()>;
+}
+
+impl VtuFrame for ParticleFrame {
+    fn time(&self) -> f64 {
+        self.time
+    }
+
+    fn write_vtu(self, path: &Path) -> std::io::Result<()> {
         let n = self.diameter.len() as u64;
         let piece = UnstructuredGridPiece {
             points: self.position.into(),
@@ -68,12 +80,17 @@ impl ParticleFrame {
             data: DataSet::inline(piece),
             file_path: None,
         };
-        let tmp = path.with_extension("vtu.tmp");
-        let file = std::fs::File::create(&tmp)?;
-        vtk.write_xml(std::io::BufWriter::new(file))
-            .map_err(|e| std::io::Error::other(format!("{e:?}")))?;
-        std::fs::rename(&tmp, path)
+        write_vtk_atomic(vtk, path)
     }
+}
+
+/// Writes `vtk` as XML to a temporary file, then renames it: a reader never sees half a frame.
+pub(super) fn write_vtk_atomic(vtk: Vtk, path: &Path) -> std::io::Result<()> {
+    let tmp = path.with_extension("vtu.tmp");
+    let file = std::fs::File::create(&tmp)?;
+    vtk.write_xml(std::io::BufWriter::new(file))
+        .map_err(|e| std::io::Error::other(format!("{e:?}")))?;
+    std::fs::rename(&tmp, path)
 }
 
 /// The frames written so far, rewritten as a .pvd after each frame so that an interrupted run
@@ -94,9 +111,9 @@ impl FrameSeries {
         })
     }
 
-    pub fn write(&mut self, frame: ParticleFrame) -> std::io::Result<PathBuf> {
+    pub fn write(&mut self, frame: impl VtuFrame) -> std::io::Result<PathBuf> {
         let name = format!("vtk/{}_{:06}.vtu", self.stem, self.frames.len());
-        let time = frame.time;
+        let time = frame.time();
         let path = self.dir.join(&name);
         frame.write_vtu(&path)?;
         self.frames.push((time, name));
