@@ -112,9 +112,15 @@ pub enum CouplingFailure {
 /// inside it), and up to 2 % of the shortest Stokes response time τ = m/(3πμd) (the drag of a
 /// dense suspension shortens it several-fold), capped at 50 DEM steps as CFD-DEM practice
 /// does. The fluid sub-steps at its own stable Δt inside a longer interval. For the shipped
-/// segregation case this is 50 DEM steps instead of the 8 of one fluid step: the coupling work
-/// (void fraction, forces) then costs 6× less.
-pub fn auto_interval(world: &crate::dem::DemWorld, fluid_dt: f64, mu: f64) -> u64 {
+/// segregation case this is far more than the 8 DEM steps of one fluid step: the coupling work
+/// (void fraction, forces) then costs several times less.
+///
+/// A compressible fluid adds one limit: the interval stays within the time sound takes to cross
+/// a cell, Δx/c (`acoustic_crossing_time`). The explicit exchange holds the particles' force on
+/// the fluid for the whole interval; held longer than a cell's acoustic time, that delayed
+/// feedback pumps the acoustic modes. Measured on segregation-small at c0 = 12 m/s (Δx/c =
+/// 20 DEM steps): stable at 20 and 30 steps, growing at 40, blown up (Mach > 0.1) at 50.
+pub fn auto_interval(world: &crate::dem::DemWorld, fluid_dt: f64, acoustic_time: Option<f64>, mu: f64) -> u64 {
     const MAX_STEPS: u64 = 50;
     const RESPONSE_FRACTION: f64 = 0.02;
     let p = &world.particles;
@@ -123,11 +129,14 @@ pub fn auto_interval(world: &crate::dem::DemWorld, fluid_dt: f64, mu: f64) -> u6
         .filter(|t| t.is_finite() && *t > 0.0)
         .fold(f64::INFINITY, f64::min);
     let one_fluid_step = ((fluid_dt / world.dt).floor() as u64).max(1);
-    let by_response = if tau.is_finite() {
+    let mut by_response = if tau.is_finite() {
         ((RESPONSE_FRACTION * tau / world.dt).floor() as u64).min(MAX_STEPS)
     } else {
         1
     };
+    if let Some(t) = acoustic_time {
+        by_response = by_response.min((t / world.dt).floor() as u64);
+    }
     one_fluid_step.max(by_response).max(1)
 }
 
@@ -141,7 +150,12 @@ impl Coupling {
     ) -> Result<Self, CouplingFailure> {
         let interval = match scene.fluid.coupling.interval {
             Some(k) => k as u64,
-            None => auto_interval(world, fluid.stable_dt(), scene.fluid.viscosity),
+            None => auto_interval(
+                world,
+                fluid.stable_dt(),
+                fluid.acoustic_crossing_time(),
+                scene.fluid.viscosity,
+            ),
         };
         Coupling::with_interval(scene, world, fluid, interval)
     }
@@ -193,7 +207,7 @@ impl Coupling {
     ) -> Result<Self, CouplingFailure> {
         let interval = match scene.fluid.coupling.interval {
             Some(k) => k as u64,
-            None => auto_interval(world, 0.0, scene.fluid.viscosity),
+            None => auto_interval(world, 0.0, None, scene.fluid.viscosity),
         };
         let fluid = crate::fluid::openfoam::setup::start_for_scene(scene, case_dir, np, interval as f64 * world.dt)
             .map_err(CouplingFailure::Setup)?;

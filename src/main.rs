@@ -1,4 +1,4 @@
-//! The `cfddem` command line: run, check, bench.
+//! The `cfddem` command line: run, compare, check, bench.
 
 use cfddem::run::{run, RunOptions};
 use cfddem::scene::{self, FluidBackend};
@@ -58,6 +58,41 @@ enum Command {
         /// Do not write VTK frames.
         #[arg(long)]
         no_vtk: bool,
+        /// No progress output.
+        #[arg(long, short)]
+        quiet: bool,
+    },
+    /// Run a case on both fluid back-ends (wc and OpenFOAM) from the same initial particles and
+    /// write a report (report.md, report.json, PNG plots) of the differences and the cost.
+    Compare {
+        case: PathBuf,
+        /// Report folder (default: out/compare-<case name>); the runs go into its wc/ and openfoam/.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// MPI ranks of the OpenFOAM run.
+        #[arg(long, default_value_t = 1)]
+        np: usize,
+        /// Simulated seconds, overriding the case's end time.
+        #[arg(long)]
+        end: Option<f64>,
+        /// Times of the field profiles, e.g. 0.5,1,3 (default: 1/4, 1/2, 3/4 and the end).
+        #[arg(long, value_delimiter = ',')]
+        times: Option<Vec<f64>>,
+        /// Repeat the wc back-end at these sound speeds (m/s), e.g. 5,10,20,40.
+        #[arg(long, value_delimiter = ',')]
+        mach_sweep: Vec<f64>,
+        /// Relative tolerance of the sweep's verdict on the case's headline figure.
+        #[arg(long, default_value_t = 0.02)]
+        tolerance: f64,
+        /// Drag law, overriding the case file's (as for run).
+        #[arg(long)]
+        drag: Option<String>,
+        /// Keep runs already finished in the report folder (same case, end time and c0).
+        #[arg(long)]
+        reuse: bool,
         /// No progress output.
         #[arg(long, short)]
         quiet: bool,
@@ -175,12 +210,8 @@ fn main() -> ExitCode {
                 Ok(s) => s,
                 Err(e) => return fail(&e.to_string(), 2),
             };
-            if let Some(d) = drag {
-                if !scene::fluid::DRAG_LAWS.contains(&d.as_str()) {
-                    let laws = scene::fluid::DRAG_LAWS.join(", ");
-                    return fail(&format!("--drag {d}: unknown drag law; one of {laws}"), 2);
-                }
-                scene.fluid.coupling.drag = d;
+            if let Err(e) = set_drag(&mut scene, drag) {
+                return fail(&e, 2);
             }
             for w in &scene.warnings {
                 eprintln!("warning: {w}");
@@ -209,6 +240,71 @@ fn main() -> ExitCode {
                         "  output in {} (summary.json, series.csv, particles.pvd)",
                         out_dir.display()
                     );
+                    ExitCode::SUCCESS
+                }
+                Err(e) => fail(&e.to_string(), e.exit_code() as u8),
+            }
+        }
+        Command::Compare {
+            case,
+            out,
+            threads,
+            np,
+            end,
+            times,
+            mach_sweep,
+            tolerance,
+            drag,
+            reuse,
+            quiet,
+        } => {
+            let mut scene = match scene::load(&case) {
+                Ok(s) => s,
+                Err(e) => return fail(&e.to_string(), 2),
+            };
+            if let Err(e) = set_drag(&mut scene, drag) {
+                return fail(&e, 2);
+            }
+            for w in &scene.warnings {
+                eprintln!("warning: {w}");
+            }
+            let out_dir = out.unwrap_or_else(|| PathBuf::from("out").join(format!("compare-{}", scene.name)));
+            let opts = cfddem::compare::CompareOptions {
+                out_dir: out_dir.clone(),
+                threads,
+                np,
+                end,
+                times,
+                mach_sweep,
+                tolerance,
+                reuse,
+                progress: !quiet,
+            };
+            match cfddem::compare::compare(&scene, &opts) {
+                Ok(r) => {
+                    for f in &r.figures {
+                        println!(
+                            "{:<26} wc {:>12}  OpenFOAM {:>12}  {}",
+                            f.key,
+                            f.wc.map_or("-".into(), |v| format!("{v:.5e}")),
+                            f.openfoam.map_or("-".into(), |v| format!("{v:.5e}")),
+                            f.relative_difference
+                                .map_or(String::new(), |d| format!("{:+.2} %", 100.0 * d))
+                        );
+                    }
+                    println!(
+                        "cost OpenFOAM / wc: fluid {:.1}x, whole run {:.2}x",
+                        r.fluid_cost_ratio, r.wall_ratio
+                    );
+                    if !r.sweep.is_empty() {
+                        match r.cheapest_sound_speed_within_tolerance {
+                            Some(c0) => {
+                                println!("cheapest c0 within {:.1} % of OpenFOAM: {c0} m/s", 100.0 * r.tolerance)
+                            }
+                            None => println!("no swept c0 is within {:.1} % of OpenFOAM", 100.0 * r.tolerance),
+                        }
+                    }
+                    println!("report in {}", out_dir.join("report.md").display());
                     ExitCode::SUCCESS
                 }
                 Err(e) => fail(&e.to_string(), e.exit_code() as u8),
@@ -275,6 +371,18 @@ fn main() -> ExitCode {
             },
         },
     }
+}
+
+/// `--drag`: a known drag law replaces the case file's.
+fn set_drag(scene: &mut scene::Scene, drag: Option<String>) -> Result<(), String> {
+    if let Some(d) = drag {
+        if !scene::fluid::DRAG_LAWS.contains(&d.as_str()) {
+            let laws = scene::fluid::DRAG_LAWS.join(", ");
+            return Err(format!("--drag {d}: unknown drag law; one of {laws}"));
+        }
+        scene.fluid.coupling.drag = d;
+    }
+    Ok(())
 }
 
 fn fail(message: &str, code: u8) -> ExitCode {

@@ -232,6 +232,7 @@ fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBacke
         .map_or((0.0, 0.0), |w| (w.coupling_seconds, w.fluid_seconds));
     if let Some(w) = &coupling {
         if backend == FluidBackend::Wc {
+            figures.insert("sound_speed".into(), serde_json::json!(scene.fluid.sound_speed));
             figures.insert(
                 "max_density_variation".into(),
                 serde_json::json!(w.fluid.max_density_variation()),

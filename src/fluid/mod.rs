@@ -43,6 +43,11 @@ pub trait FluidSolver: Send {
     fn time(&self) -> f64;
     /// The largest stable sub-step for the current state (acoustic and viscous limits).
     fn stable_dt(&self) -> f64;
+    /// The time a sound wave takes to cross the smallest cell, Δx/c, for a compressible solver;
+    /// None for an incompressible one. The coupling keeps its exchange interval below it.
+    fn acoustic_crossing_time(&self) -> Option<f64> {
+        None
+    }
     /// Cell-centred fluid velocity u.
     fn velocity(&self) -> &[Vec3];
     fn pressure(&self) -> &[f64];

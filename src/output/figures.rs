@@ -137,12 +137,14 @@ impl Figures {
                     label: "cfddem",
                     points: rows.iter().map(|r| (r[0], r[2])).collect(),
                     dashed: false,
+                    markers: false,
                 }];
                 if let (Some(u), Some(last)) = (reference_velocity, rows.last()) {
                     lines.push(Line {
                         label: "experiment u∞",
                         points: vec![(0.0, u), (last[0], u)],
                         dashed: true,
+                        markers: false,
                     });
                 }
                 plot_if_any(
@@ -154,6 +156,7 @@ impl Figures {
                         y_label: "settling velocity (m/s)",
                         lines,
                         equal_aspect: false,
+                        paired_colours: false,
                     },
                 )?;
             }
@@ -203,9 +206,11 @@ impl Figures {
                                 .map(|r| (if x == 0 { r[0] } else { r[x + 3 * k] }, r[3 + 3 * k]))
                                 .collect(),
                             dashed: false,
+                            markers: false,
                         })
                         .collect(),
                     equal_aspect,
+                    paired_colours: false,
                 };
                 plot_if_any(
                     &dir.join("trajectories.png"),
@@ -236,8 +241,10 @@ impl Figures {
                             label: "cfddem",
                             points: rows.iter().map(|r| (r[0], r[1])).collect(),
                             dashed: false,
+                            markers: false,
                         }],
                         equal_aspect: false,
+                        paired_colours: false,
                     },
                 )?;
             }

@@ -12,6 +12,7 @@ pub struct ParticleFrame {
     pub time: f64,
     pub position: Vec<f64>,
     pub diameter: Vec<f64>,
+    pub mass: Vec<f64>,
     pub velocity: Vec<f64>,
     pub spin: Vec<f64>,
     pub force: Vec<f64>,
@@ -30,6 +31,7 @@ impl ParticleFrame {
             time: world.time,
             position: flat(&p.position),
             diameter: p.radius.iter().map(|r| 2.0 * r).collect(),
+            mass: p.mass.clone(),
             velocity: flat(&p.velocity),
             spin: flat(&p.spin),
             force: flat(&p.force),
@@ -64,6 +66,7 @@ impl VtuFrame for ParticleFrame {
             data: Attributes {
                 point: vec![
                     Attribute::scalars("diameter", 1).with_data(self.diameter),
+                    Attribute::scalars("mass", 1).with_data(self.mass),
                     Attribute::vectors("velocity").with_data(self.velocity),
                     Attribute::vectors("spin").with_data(self.spin),
                     Attribute::vectors("force").with_data(self.force),

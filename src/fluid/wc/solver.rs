@@ -474,6 +474,10 @@ impl FluidSolver for WcSolver {
         a.min(v)
     }
 
+    fn acoustic_crossing_time(&self) -> Option<f64> {
+        Some(self.grid.h_min() / (self.last.max_c + self.last.max_u))
+    }
+
     fn velocity(&self) -> &[Vec3] {
         &self.out.velocity
     }
