@@ -170,7 +170,9 @@ fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBacke
     while world.steps < total_steps {
         world.step();
         if let Some(w) = coupling.as_mut() {
-            if world.steps - last_exchange == w.interval || world.steps == total_steps {
+            // Also at output times, so that the fluid frames show the fluid at the particles' time.
+            let output_due = world.steps % steps_per_output == 0;
+            if world.steps - last_exchange == w.interval || world.steps == total_steps || output_due {
                 let steps = world.steps - last_exchange;
                 w.advance(&mut world, steps)?;
                 last_exchange = world.steps;
