@@ -53,6 +53,9 @@ pub struct SweepRow {
     pub headline: Option<f64>,
     pub relative_difference: Option<f64>,
     pub curve_difference: Option<f64>,
+    /// The largest RMS |u − u_OpenFOAM| / RMS |u_OpenFOAM| over the common output times: the
+    /// liquid's acoustic content, which shrinks as c0 grows.
+    pub velocity_difference: Option<f64>,
     pub fluid_per_simulated_second: f64,
     pub wall_per_simulated_second: f64,
 }
@@ -296,7 +299,9 @@ pub fn write(c: &Comparison) -> Result<Report, String> {
                     .reduce(f64::max),
                 _ => None,
             };
+            let velocity_difference = velocity_difference(&r.dir, &fo, tol).ok().flatten();
             SweepRow {
+                velocity_difference,
                 sound_speed: r.sound_speed.unwrap_or(f64::NAN),
                 max_mach: r.get("max_mach"),
                 max_density_variation: r.get("max_density_variation"),
@@ -366,6 +371,21 @@ pub fn write(c: &Comparison) -> Result<Report, String> {
     crate::output::write_atomic(&out.join("report.json"), &json).map_err(io)?;
     crate::output::write_atomic(&out.join("report.md"), markdown(c, &report).as_bytes()).map_err(io)?;
     Ok(report)
+}
+
+/// max over common times of RMS |Δu| / RMS |u_ref| between the run in `dir` and the reference
+/// frames `reference` (times with a still reference liquid are skipped).
+fn velocity_difference(dir: &Path, reference: &[(f64, std::path::PathBuf)], tol: f64) -> Result<Option<f64>, String> {
+    let frames = fields::read_pvd(&dir.join("fluid.pvd"))?;
+    let mut worst: Option<f64> = None;
+    for (t, a, b) in fields::common_frames(&frames, reference, tol) {
+        let d = fields::difference(t, &fields::read_fluid(&a)?, &fields::read_fluid(&b)?)?;
+        if d.u_rms_reference > 0.0 {
+            let rel = d.u_rms / d.u_rms_reference;
+            worst = Some(worst.map_or(rel, |w: f64| w.max(rel)));
+        }
+    }
+    Ok(worst)
 }
 
 fn rel_path(dir: &Path, base: &Path) -> String {
@@ -469,13 +489,13 @@ fn markdown(c: &Comparison, r: &Report) -> String {
         let h = r.headline.as_deref().unwrap_or("–");
         let _ = writeln!(
             s,
-            "\n## Mach sweep\n\nThe wc back-end at several sound speeds c0, judged on `{h}` against OpenFOAM (tolerance {:.1} %).\n\n| c0 (m/s) | max Mach | max density variation | `{h}` | vs OpenFOAM | curves vs OpenFOAM | fluid s / simulated s | wall s / simulated s |\n|---:|---:|---:|---:|---:|---:|---:|---:|",
+            "\n## Mach sweep\n\nThe wc back-end at several sound speeds c0, judged on `{h}` against OpenFOAM (tolerance {:.1} %).\n\n| c0 (m/s) | max Mach | max density variation | `{h}` | vs OpenFOAM | curves vs OpenFOAM | u vs OpenFOAM (RMS) | fluid s / simulated s | wall s / simulated s |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
             100.0 * r.tolerance
         );
         for w in &r.sweep {
             let _ = writeln!(
                 s,
-                "| {} | {} | {} | {} | {} | {} | {:.1} | {:.1} |",
+                "| {} | {} | {} | {} | {} | {} | {} | {:.1} | {:.1} |",
                 w.sound_speed,
                 w.max_mach.map_or("–".into(), |x| format!("{x:.3}")),
                 w.max_density_variation
@@ -483,6 +503,8 @@ fn markdown(c: &Comparison, r: &Report) -> String {
                 num(w.headline),
                 pct(w.relative_difference),
                 w.curve_difference.map_or("–".into(), |x| format!("{:.2} %", 100.0 * x)),
+                w.velocity_difference
+                    .map_or("–".into(), |x| format!("{:.0} %", 100.0 * x)),
                 w.fluid_per_simulated_second,
                 w.wall_per_simulated_second
             );
