@@ -56,6 +56,8 @@ pub fn run_bench(
     );
     let out = std::env::temp_dir().join(format!("cfddem-bench-coupled-{}", std::process::id()));
     let mut per_backend: Vec<Vec<f64>> = vec![Vec::new(); backends.len()];
+    // The fluid part alone, s per simulated s: what the choice of method changes.
+    let mut fluid_per: Vec<Vec<f64>> = vec![Vec::new(); backends.len()];
     let mut peer = Vec::new();
     for _ in 0..repeats.max(1) {
         for (k, b) in backends.iter().enumerate() {
@@ -89,12 +91,25 @@ pub fn run_bench(
                 s.fluid_seconds
             );
             per_backend[k].push(per);
+            fluid_per[k].push(s.fluid_seconds / s.simulated_seconds);
         }
         if with_dpmfoam {
             peer.push(dpmfoam(np)?);
         }
     }
     let _ = std::fs::remove_dir_all(&out);
+    let fluid_median = |b: FluidBackend| {
+        backends
+            .iter()
+            .position(|x| *x == b)
+            .map(|k| median(fluid_per[k].clone()))
+    };
+    if let (Some(wc), Some(of)) = (fluid_median(FluidBackend::Wc), fluid_median(FluidBackend::OpenFoam)) {
+        println!(
+            "median fluid part: wc {wc:.2}, OpenFOAM {of:.2} s per simulated s; OpenFOAM/wc = {:.1}x",
+            of / wc
+        );
+    }
     let theirs = with_dpmfoam.then(|| median(peer));
     for (k, b) in backends.iter().enumerate() {
         let ours = median(per_backend[k].clone());
