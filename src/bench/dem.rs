@@ -114,8 +114,21 @@ pub fn measure(
         .map_err(|e| e.to_string())?;
     pool.install(|| {
         let mut world = world_from_scene(&scene, scene.time_step());
-        for _ in 0..settle {
-            world.step();
+        // CFDDEM_DEM_SNAPSHOT=file: the settled state is read from the file if it exists (no
+        // settling), else settled and written there. For instruction counts under callgrind: the
+        // timed steps then start from the same bed whatever the code version (contact springs
+        // start at zero: the first steps rebuild them).
+        let snapshot = std::env::var_os("CFDDEM_DEM_SNAPSHOT").map(PathBuf::from);
+        match &snapshot {
+            Some(path) if path.exists() => read_snapshot(path, &mut world.particles)?,
+            _ => {
+                for _ in 0..settle {
+                    world.step();
+                }
+                if let Some(path) = &snapshot {
+                    write_snapshot(path, &world.particles)?;
+                }
+            }
         }
         world.check_faults().map_err(|e| e.to_string())?;
         let mut blocks = Vec::with_capacity(repeats);
@@ -148,8 +161,42 @@ pub fn measure(
             blocks.push(r);
             between()?;
         }
+        // CFDDEM_DEM_SNAPSHOT_OUT=file: the final state, to compare code versions bit for bit.
+        if let Some(path) = std::env::var_os("CFDDEM_DEM_SNAPSHOT_OUT") {
+            write_snapshot(Path::new(&path), &world.particles)?;
+        }
         Ok(blocks)
     })
+}
+
+/// Position, velocity, spin of every particle as raw f64 bits (little endian).
+fn write_snapshot(path: &Path, p: &crate::dem::Particles) -> Result<(), String> {
+    let mut bytes = Vec::with_capacity(p.len() * 72);
+    for i in 0..p.len() {
+        for v in [&p.position[i], &p.velocity[i], &p.spin[i]] {
+            v.iter()
+                .for_each(|c| bytes.extend_from_slice(&c.to_bits().to_le_bytes()));
+        }
+    }
+    std::fs::write(path, bytes).map_err(|e| format!("cannot write {}: {e}", path.display()))
+}
+
+fn read_snapshot(path: &Path, p: &mut crate::dem::Particles) -> Result<(), String> {
+    let bytes = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    if bytes.len() != p.len() * 72 {
+        return Err(format!("{} does not hold {} particles", path.display(), p.len()));
+    }
+    let mut words = bytes
+        .chunks_exact(8)
+        .map(|b| f64::from_bits(u64::from_le_bytes(b.try_into().unwrap_or_default())));
+    for i in 0..p.len() {
+        for v in [&mut p.position[i], &mut p.velocity[i], &mut p.spin[i]] {
+            v.iter_mut().for_each(|c| *c = words.next().unwrap_or_default());
+        }
+        p.velocity_predicted[i] = p.velocity[i];
+        p.spin_predicted[i] = p.spin[i];
+    }
+    Ok(())
 }
 
 fn peer_script() -> PathBuf {
