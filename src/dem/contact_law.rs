@@ -95,6 +95,21 @@ impl ContactTable {
         ContactTable { n: 1, laws: vec![law] }
     }
 
+    /// The law when there is a single material (every pair uses it).
+    #[inline(always)]
+    pub fn single(&self) -> Option<&ContactLaw> {
+        if self.n == 1 {
+            self.laws.first()
+        } else {
+            None
+        }
+    }
+
+    /// Whether some pair of materials has rolling resistance.
+    pub fn any_rolling_friction(&self) -> bool {
+        self.laws.iter().any(|l| l.rolling_friction > 0.0)
+    }
+
     #[inline(always)]
     pub fn get(&self, a: u16, b: u16) -> &ContactLaw {
         &self.laws[a as usize * self.n + b as usize]

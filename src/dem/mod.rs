@@ -7,6 +7,7 @@ pub mod diagnostics;
 pub mod hertz_mindlin;
 pub mod integrator;
 pub mod neighbour;
+mod pair_kernel;
 pub mod particles;
 pub mod restitution;
 pub mod setup;

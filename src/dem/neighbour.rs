@@ -97,6 +97,11 @@ impl NeighbourList {
         }
     }
 
+    /// Positions at the last build (empty before the first).
+    pub fn reference(&self) -> &[Vec3] {
+        &self.reference
+    }
+
     pub fn pair_count(&self) -> usize {
         self.pair_j.len()
     }

@@ -3,21 +3,34 @@
 //! walls, gravity and the coupling's external force → kick ½Δt.
 
 use super::hertz_mindlin::{contact_force, rolling_torque};
-use super::integrator::{drift, kick, kick_and_predict};
 use super::neighbour::{NeighbourList, SharedMut};
-use super::{ContactTable, Particles, PlaneWall, Vec3};
+use super::pair_kernel::{Batch, LawLane, CAP};
+use super::{ContactLaw, ContactTable, Particles, PlaneWall, Vec3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-/// The result of one pair contact, written by the pair kernel and read by the per-particle sums
-/// (meaningful only where `pair_overlap` > 0: the sums skip the rest reading 8 bytes a pair).
-#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize)]
-pub struct PairResult {
-    /// Force on i (j gets −force).
+/// What the pair kernel leaves for particle j of a pair (i, j): the force on j is −`force`.
+/// Stored in j's order (`NeighbourList::j_pairs`), so that j's sum reads it contiguously; zero
+/// for pairs not in contact.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct JSide {
     pub force: Vec3,
-    pub torque_i: Vec3,
-    pub torque_j: Vec3,
+    pub torque: Vec3,
+}
+
+/// The per-particle inputs of the pair kernel packed in one record (refreshed each step), so
+/// that a partner costs one or two cache lines instead of one per array.
+#[derive(Clone, Copy, Debug, Default)]
+#[repr(C, align(32))]
+struct Kin {
+    x: Vec3,
+    r: f64,
+    v: Vec3,
+    m: f64,
+    w: Vec3,
+    inv_inertia: f64,
 }
 
 /// Wall-clock seconds spent in each stage of the step (for benchmarks and cost reports).
@@ -52,7 +65,17 @@ pub struct DemWorld {
     pub neighbours: NeighbourList,
     /// Mindlin spring of each (particle, wall): `wall_history[i * max(1, walls.len()) + w]`.
     pub wall_history: Vec<Vec3>,
-    pub pair_results: Vec<PairResult>,
+    /// j's share of each pair result, in j's order (see [`JSide`]); rebuilt from the list.
+    #[serde(skip)]
+    j_side: Vec<JSide>,
+    /// Where pair k's j share goes in `j_side`: the inverse of `neighbours.j_pairs`.
+    #[serde(skip)]
+    j_slot: Vec<u32>,
+    #[serde(skip)]
+    kin: Vec<Kin>,
+    /// Whether `kin` holds the current state (set by the step's first pass).
+    #[serde(skip)]
+    kin_fresh: bool,
     /// Overlap δ of each pair in the neighbour list (≤ 0: not in contact).
     pub pair_overlap: Vec<f64>,
     /// Per particle, a bit per wall that may touch it before the next neighbour rebuild
@@ -92,7 +115,10 @@ impl DemWorld {
             steps: 0,
             neighbours: NeighbourList::new(skin),
             wall_history: vec![Vec3::zeros(); n * nw.max(1)],
-            pair_results: Vec::new(),
+            j_side: Vec::new(),
+            j_slot: Vec::new(),
+            kin: Vec::new(),
+            kin_fresh: false,
             pair_overlap: Vec::new(),
             wall_candidates: Vec::new(),
             bounds_lo,
@@ -110,13 +136,10 @@ impl DemWorld {
         }
         let half = 0.5 * self.dt;
         let t0 = Instant::now();
-        kick_and_predict(&mut self.particles, half);
-        drift(&mut self.particles, self.dt);
+        let moved = self.kick_drift_pack(half);
         self.phase_times.integrate += t0.elapsed().as_secs_f64();
-        self.compute_forces();
-        let t1 = Instant::now();
-        kick(&mut self.particles, half);
-        self.phase_times.integrate += t1.elapsed().as_secs_f64();
+        // The second half kick is done in the per-particle sums, once the force is complete.
+        self.forces(Some(moved), Some(half));
         self.time += self.dt;
         self.steps += 1;
     }
@@ -142,10 +165,89 @@ impl DemWorld {
             });
     }
 
+    /// First half kick with the prediction of the end-of-step velocity, drift, and the packing of
+    /// the pair kernel's inputs, in one pass; the same arithmetic as `kick_and_predict` then
+    /// `drift`. Returns whether some particle moved more than half the skin since the last build.
+    fn kick_drift_pack(&mut self, half_dt: f64) -> bool {
+        let dt = self.dt;
+        let p = &mut self.particles;
+        let n = p.len();
+        self.kin.resize(n, Kin::default());
+        let reference = self.neighbours.reference();
+        let have_ref = reference.len() == n;
+        let half = 0.5 * self.neighbours.skin;
+        let limit = half * half;
+        let moved = AtomicBool::new(!have_ref);
+        let (force, torque, inv_m, inv_i, r, m) =
+            (&p.force, &p.torque, &p.inv_mass, &p.inv_inertia, &p.radius, &p.mass);
+        p.velocity
+            .par_iter_mut()
+            .zip(p.spin.par_iter_mut())
+            .zip(p.velocity_predicted.par_iter_mut().zip(p.spin_predicted.par_iter_mut()))
+            .zip(p.position.par_iter_mut().zip(self.kin.par_iter_mut()))
+            .enumerate()
+            .with_min_len(1024)
+            .for_each(|(i, (((v, w), (vp, wp)), (x, kin)))| {
+                let dv = force[i] * (half_dt * inv_m[i]);
+                let dw = torque[i] * (half_dt * inv_i[i]);
+                *v += dv;
+                *w += dw;
+                *vp = *v + dv;
+                *wp = *w + dw;
+                *x += *v * dt;
+                *kin = Kin {
+                    x: *x,
+                    r: r[i],
+                    v: *vp,
+                    m: m[i],
+                    w: *wp,
+                    inv_inertia: inv_i[i],
+                };
+                if have_ref && (*x - reference[i]).norm_squared() > limit {
+                    moved.store(true, Ordering::Relaxed);
+                }
+            });
+        self.kin_fresh = true;
+        moved.into_inner()
+    }
+
+    fn pack(&mut self) {
+        let p = &self.particles;
+        self.kin.resize(p.len(), Kin::default());
+        self.kin
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(1024)
+            .for_each(|(i, k)| {
+                *k = Kin {
+                    x: p.position[i],
+                    r: p.radius[i],
+                    v: p.velocity_predicted[i],
+                    m: p.mass[i],
+                    w: p.spin_predicted[i],
+                    inv_inertia: p.inv_inertia[i],
+                }
+            });
+        self.kin_fresh = true;
+    }
+
     /// Forces and torques at the current positions and (half-step) velocities.
     pub fn compute_forces(&mut self) {
+        self.forces(None, None);
+    }
+
+    /// `moved`: the rebuild test if already done; `kick`: the half step of a final kick to apply
+    /// once the forces are summed.
+    fn forces(&mut self, moved: Option<bool>, kick: Option<f64>) {
         let t0 = Instant::now();
-        if self.neighbours.needs_rebuild(&self.particles.position) {
+        if !self.kin_fresh || self.kin.len() != self.particles.len() {
+            self.pack();
+        }
+        let rebuild = match moved {
+            Some(m) => m,
+            None => self.neighbours.needs_rebuild(&self.particles.position),
+        };
+        if rebuild {
             // Cells cover the box with a margin, so a particle pushed slightly through a wall is
             // still found; a particle far outside is reported by `check_faults`.
             let margin = Vec3::repeat(2.0 * self.particles.max_radius() + self.neighbours.skin);
@@ -155,18 +257,19 @@ impl DemWorld {
                 &(self.bounds_lo - margin),
                 &(self.bounds_hi + margin),
             );
-            // Results of pairs not in contact stay zero, so the per-particle sums need no branch.
-            self.pair_results.clear();
-            self.pair_results
-                .resize(self.neighbours.pair_count(), PairResult::default());
             self.pair_overlap.clear();
             self.pair_overlap.resize(self.neighbours.pair_count(), 0.0);
             self.update_wall_candidates();
+            self.refresh_j_side();
+        }
+        if self.j_side.len() != self.neighbours.pair_count() || self.pair_overlap.len() != self.j_side.len() {
+            self.refresh_j_side();
         }
         let t1 = Instant::now();
         self.pair_forces();
         let t2 = Instant::now();
-        self.sum_forces();
+        self.sum_forces(kick);
+        self.kin_fresh = false;
         let t3 = Instant::now();
         self.phase_times.neighbours += (t1 - t0).as_secs_f64();
         self.phase_times.pairs += (t2 - t1).as_secs_f64();
@@ -177,6 +280,27 @@ impl DemWorld {
     /// Contacts in the last force evaluation (particle-particle).
     pub fn contact_count(&self) -> usize {
         self.pair_overlap.iter().filter(|&&d| d > 0.0).count()
+    }
+
+    /// The j shares of a new list: all zero (the pair kernel fills the contacts), with the slot
+    /// of each pair. Also after a restart, where these are not stored.
+    fn refresh_j_side(&mut self) {
+        let nl = &self.neighbours;
+        let np = nl.pair_count();
+        self.j_side.clear();
+        self.j_side.resize(np, JSide::default());
+        self.j_slot.clear();
+        self.j_slot.resize(np, 0);
+        for (s, &k) in nl.j_pairs.iter().enumerate() {
+            self.j_slot[k as usize] = s as u32;
+        }
+        if self.pair_overlap.len() != np {
+            self.pair_overlap.clear();
+            self.pair_overlap.resize(np, 0.0);
+        }
+        if self.wall_candidates.len() != self.particles.len() {
+            self.update_wall_candidates();
+        }
     }
 
     fn update_wall_candidates(&mut self) {
@@ -201,140 +325,108 @@ impl DemWorld {
             });
     }
 
+    /// The pair kernel, over chunks of particles i and their own pairs (i, j > i): the contacts
+    /// found are evaluated in batches (`pair_kernel`), then i's share of each is summed in list
+    /// order onto gravity and the external force (left in `force`/`torque`) and j's share is
+    /// written to its slot in `j_side`. The same operations, in the same order, as a result per
+    /// pair summed afterwards: the same bits, whatever the chunks, batches or threads.
     fn pair_forces(&mut self) {
-        let p = &self.particles;
-        let (x, r, m, inv_i, mat) = (&p.position, &p.radius, &p.mass, &p.inv_inertia, &p.material);
-        let (v, w) = (&p.velocity_predicted, &p.spin_predicted);
+        let p = &mut self.particles;
         let nl = &mut self.neighbours;
-        let offsets = &nl.offsets;
-        let pj = &nl.pair_j;
-        let laws = &self.laws;
-        let dt = self.dt;
-        let n = p.len();
-        let results = SharedMut(self.pair_results.as_mut_ptr());
-        let overlaps = SharedMut(self.pair_overlap.as_mut_ptr());
-        let springs = SharedMut(nl.history.as_mut_ptr());
-        // One task per particle i over its own pairs (i, j > i): i's data is loaded once, and each
-        // task writes only its own range of the pair arrays.
-        (0..n).into_par_iter().with_min_len(128).for_each(|i| {
-            let (a, b) = (offsets[i] as usize, offsets[i + 1] as usize);
-            let (results, overlaps, springs) = (results, overlaps, springs);
-            // SAFETY: the CSR ranges a..b of different i are disjoint and inside the arrays, which
-            // the neighbour build sized to the pair count.
-            let (out_seg, ov_seg, sp_seg) = unsafe {
-                (
-                    std::slice::from_raw_parts_mut(results.0.add(a), b - a),
-                    std::slice::from_raw_parts_mut(overlaps.0.add(a), b - a),
-                    std::slice::from_raw_parts_mut(springs.0.add(a), b - a),
-                )
-            };
-            let (xi, ri, mi, vi, wi, mat_i, inv_ii) = (x[i], r[i], m[i], v[i], w[i], mat[i], inv_i[i]);
-            for (k, &j) in pj[a..b].iter().enumerate() {
-                let j = j as usize;
-                debug_assert!(j < n);
-                // SAFETY: the neighbour list only holds particle indices < n.
-                let (xj, rj) = unsafe { (*x.get_unchecked(j), *r.get_unchecked(j)) };
-                let d = xi - xj;
-                let dist2 = d.norm_squared();
-                let sum_r = ri + rj;
-                let overlap = &mut ov_seg[k];
-                if dist2 >= sum_r * sum_r {
-                    if *overlap > 0.0 {
-                        sp_seg[k] = Vec3::zeros();
-                        *overlap = 0.0;
-                        out_seg[k] = PairResult::default();
-                    }
-                    continue;
-                }
-                let (mj, vj, wj, mat_j) = unsafe {
-                    (
-                        *m.get_unchecked(j),
-                        *v.get_unchecked(j),
-                        *w.get_unchecked(j),
-                        *mat.get_unchecked(j),
-                    )
-                };
-                let dist = dist2.sqrt();
-                let n = d * (1.0 / dist);
-                let delta = sum_r - dist;
-                *overlap = delta;
-                let v_rel = (vi - vj) - (wi * ri + wj * rj).cross(&n);
-                let r_eff = ri * rj / sum_r;
-                let m_eff = mi * mj / (mi + mj);
-                let law = laws.get(mat_i, mat_j);
-                let cf = contact_force(law, r_eff, m_eff, delta, &n, &v_rel, &mut sp_seg[k], dt);
-                let n_x_ft = n.cross(&cf.tangential);
-                let mut t_i = n_x_ft * (-ri);
-                let mut t_j = n_x_ft * (-rj);
-                if law.rolling_friction > 0.0 {
-                    let inv_ij = unsafe { *inv_i.get_unchecked(j) };
-                    let t_r = rolling_torque(law, r_eff, cf.normal, &(wi - wj), inv_ii + inv_ij, dt);
-                    t_i += t_r;
-                    t_j -= t_r;
-                }
-                out_seg[k] = PairResult {
-                    force: n * cf.normal + cf.tangential,
-                    torque_i: t_i,
-                    torque_j: t_j,
-                };
-            }
-        });
+        let n = self.kin.len();
+        let np = nl.pair_j.len();
+        assert!(self.j_slot.len() == np && self.j_side.len() == np && self.pair_overlap.len() == np);
+        assert!(nl.history.len() == np && nl.pair_i.len() == np && nl.offsets.len() == n + 1);
+        assert!(nl.offsets[n] as usize == np && p.material.len() == n && p.force.len() == n);
+        let single = self.laws.single();
+        let ctx = PairCtx {
+            kin: &self.kin,
+            pair_i: &nl.pair_i,
+            pair_j: &nl.pair_j,
+            slot: &self.j_slot,
+            offsets: &nl.offsets,
+            mat: &p.material,
+            ext_f: &p.external_force,
+            ext_t: &p.external_torque,
+            laws: &self.laws,
+            single,
+            uniform: single.map(LawLane::new),
+            rolling: self.laws.any_rolling_friction(),
+            g: self.gravity,
+            dt: self.dt,
+            j_side: SharedMut(self.j_side.as_mut_ptr()),
+            overlaps: SharedMut(self.pair_overlap.as_mut_ptr()),
+            springs: SharedMut(nl.history.as_mut_ptr()),
+        };
+        p.force
+            .par_chunks_mut(PAIR_CHUNK)
+            .zip(p.torque.par_chunks_mut(PAIR_CHUNK))
+            .enumerate()
+            .for_each_init(Batch::new, |batch, (chunk, (f_out, t_out))| {
+                pair_chunk(&ctx, chunk * PAIR_CHUNK, f_out, t_out, batch)
+            });
     }
 
-    fn sum_forces(&mut self) {
+    /// Completes each particle's force with the j shares of its pairs (in pair order) and the
+    /// walls; with `kick`, also applies the final half kick (as `integrator::kick`).
+    fn sum_forces(&mut self, kick: Option<f64>) {
         let p = &mut self.particles;
         let (x, r, m, mat) = (&p.position, &p.radius, &p.mass, &p.material);
         let (vp, wp) = (&p.velocity_predicted, &p.spin_predicted);
-        let (ext_f, ext_t) = (&p.external_force, &p.external_torque);
+        let (inv_m, inv_i) = (&p.inv_mass, &p.inv_inertia);
         let nl = &self.neighbours;
-        let results = &self.pair_results;
+        let j_off = &nl.j_offsets;
+        let j_side = &self.j_side;
         let candidates = &self.wall_candidates;
         let walls = &self.walls;
         let laws = &self.laws;
-        let g = self.gravity;
         let dt = self.dt;
+        let n = p.force.len();
+        assert!(j_off.len() == n + 1 && j_off[n] as usize == j_side.len() && candidates.len() == n);
         // One chunk per particle even with no walls (the history then holds one unused slot).
         let nw = walls.len().max(1);
         let wall_hist = &mut self.wall_history;
         p.force
             .par_iter_mut()
             .zip(p.torque.par_iter_mut())
+            .zip(p.velocity.par_iter_mut().zip(p.spin.par_iter_mut()))
             .zip(wall_hist.par_chunks_mut(nw))
             .enumerate()
             .with_min_len(256)
-            .for_each(|(i, ((f_out, t_out), hist))| {
-                let (v_i, w_i) = (vp[i], wp[i]);
-                let mut f = g * m[i] + ext_f[i];
-                let mut t = ext_t[i];
-                for res in &results[nl.offsets[i] as usize..nl.offsets[i + 1] as usize] {
-                    f += res.force;
-                    t += res.torque_i;
-                }
-                for &k in &nl.j_pairs[nl.j_offsets[i] as usize..nl.j_offsets[i + 1] as usize] {
-                    let res = &results[k as usize];
+            .for_each(|(i, (((f_out, t_out), (v_out, w_out)), hist))| {
+                let mut f = *f_out;
+                let mut t = *t_out;
+                for res in &j_side[j_off[i] as usize..j_off[i + 1] as usize] {
                     f -= res.force;
-                    t += res.torque_j;
+                    t += res.torque;
                 }
                 let mut mask = candidates[i];
-                while mask != 0 {
-                    let w = mask.trailing_zeros() as usize;
-                    mask &= mask - 1;
-                    let Some(wall) = walls.get(w) else { break };
-                    let spring = &mut hist[w];
-                    let delta = wall.overlap(&x[i], r[i]);
-                    if delta <= 0.0 {
-                        *spring = Vec3::zeros();
-                        continue;
+                if mask != 0 {
+                    let (v_i, w_i) = (vp[i], wp[i]);
+                    while mask != 0 {
+                        let w = mask.trailing_zeros() as usize;
+                        mask &= mask - 1;
+                        let Some(wall) = walls.get(w) else { break };
+                        let spring = &mut hist[w];
+                        let delta = wall.overlap(&x[i], r[i]);
+                        if delta <= 0.0 {
+                            *spring = Vec3::zeros();
+                            continue;
+                        }
+                        let n = wall.normal;
+                        let v_rel = v_i - (w_i * r[i]).cross(&n);
+                        let law = laws.get(mat[i], wall.material);
+                        let cf = contact_force(law, r[i], m[i], delta, &n, &v_rel, spring, dt);
+                        f += n * cf.normal + cf.tangential;
+                        t -= n.cross(&cf.tangential) * r[i];
                     }
-                    let n = wall.normal;
-                    let v_rel = v_i - (w_i * r[i]).cross(&n);
-                    let law = laws.get(mat[i], wall.material);
-                    let cf = contact_force(law, r[i], m[i], delta, &n, &v_rel, spring, dt);
-                    f += n * cf.normal + cf.tangential;
-                    t -= n.cross(&cf.tangential) * r[i];
                 }
                 *f_out = f;
                 *t_out = t;
+                if let Some(half_dt) = kick {
+                    *v_out += f * (half_dt * inv_m[i]);
+                    *w_out += t * (half_dt * inv_i[i]);
+                }
             });
     }
 
@@ -377,4 +469,150 @@ impl DemWorld {
         }
         Ok(())
     }
+}
+
+/// Particles per task of the pair kernel.
+const PAIR_CHUNK: usize = 128;
+
+/// What the pair kernel reads, and the pair arrays it writes through raw pointers (each task
+/// only the pairs of its own particles, and their j slots).
+struct PairCtx<'a> {
+    kin: &'a [Kin],
+    pair_i: &'a [u32],
+    pair_j: &'a [u32],
+    slot: &'a [u32],
+    offsets: &'a [u32],
+    mat: &'a [u16],
+    ext_f: &'a [Vec3],
+    ext_t: &'a [Vec3],
+    laws: &'a ContactTable,
+    single: Option<&'a ContactLaw>,
+    uniform: Option<LawLane>,
+    rolling: bool,
+    g: Vec3,
+    dt: f64,
+    j_side: SharedMut<JSide>,
+    overlaps: SharedMut<f64>,
+    springs: SharedMut<Vec3>,
+}
+
+/// The pairs of particles i0..i0 + f_out.len(), in list order, as one flat loop: each pair is
+/// written into the batch's next slot and the slot kept only if the two touch (no branch on
+/// the contact test).
+#[inline(never)]
+fn pair_chunk(ctx: &PairCtx, i0: usize, f_out: &mut [Vec3], t_out: &mut [Vec3], batch: &mut Batch) {
+    let kin = ctx.kin;
+    let n = kin.len();
+    let i1 = i0 + f_out.len();
+    assert!(i1 <= n && t_out.len() == f_out.len() && ctx.ext_f.len() == n && ctx.ext_t.len() == n);
+    for (il, (f, t)) in f_out.iter_mut().zip(t_out.iter_mut()).enumerate() {
+        *f = ctx.g * kin[i0 + il].m + ctx.ext_f[i0 + il];
+        *t = ctx.ext_t[i0 + il];
+    }
+    let (a, b) = (ctx.offsets[i0] as usize, ctx.offsets[i1] as usize);
+    let (pi, pj) = (&ctx.pair_i[a..b], &ctx.pair_j[a..b]);
+    batch.len = 0;
+    for (k, (&i, &j)) in (a..b).zip(pi.iter().zip(pj)) {
+        let (i, j) = (i as usize, j as usize);
+        debug_assert!(i0 <= i && i < i1 && j < n);
+        // SAFETY: the list holds particle indices < n = kin.len(); pair k (a <= k < b) belongs to
+        // particle i of this chunk (pair_i), so its entries of the pair arrays (of length np >=
+        // b, checked by the caller) are this task's alone.
+        let (ki, kj, overlap, spring) = unsafe {
+            (
+                kin.get_unchecked(i),
+                kin.get_unchecked(j),
+                &mut *ctx.overlaps.0.add(k),
+                ctx.springs.0.add(k),
+            )
+        };
+        let d = ki.x - kj.x;
+        let dist2 = d.norm_squared();
+        let (ri, rj) = (ki.r, kj.r);
+        let sum_r = ri + rj;
+        let apart = dist2 >= sum_r * sum_r;
+        // batch.len < CAP here (flushed when it reaches CAP), so the mask changes nothing.
+        let c = batch.len & (CAP - 1);
+        let dv = ki.v - kj.v;
+        let ws = ki.w * ri + kj.w * rj;
+        // SAFETY: as above.
+        let s = unsafe { *spring };
+        batch.pair[c] = k as u32;
+        batch.i[c] = i as u32;
+        batch.j[c] = j as u32;
+        batch.dx[c] = d.x;
+        batch.dy[c] = d.y;
+        batch.dz[c] = d.z;
+        batch.dist2[c] = dist2;
+        batch.ri[c] = ri;
+        batch.rj[c] = rj;
+        batch.mi[c] = ki.m;
+        batch.mj[c] = kj.m;
+        batch.dvx[c] = dv.x;
+        batch.dvy[c] = dv.y;
+        batch.dvz[c] = dv.z;
+        batch.wsx[c] = ws.x;
+        batch.wsy[c] = ws.y;
+        batch.wsz[c] = ws.z;
+        batch.sx[c] = s.x;
+        batch.sy[c] = s.y;
+        batch.sz[c] = s.z;
+        if ctx.uniform.is_none() {
+            batch.law[c] = LawLane::new(ctx.laws.get(ctx.mat[i], ctx.mat[j]));
+        }
+        batch.len = c + (!apart) as usize;
+        if apart && *overlap > 0.0 {
+            // The contact ended: its spring and j share go back to zero.
+            *overlap = 0.0;
+            // SAFETY: as above; j_slot is a permutation of 0..np (the inverse of j_pairs), so
+            // slot[k] belongs to this pair alone.
+            unsafe {
+                *spring = Vec3::zeros();
+                *ctx.j_side.0.add(*ctx.slot.get_unchecked(k) as usize) = JSide::default();
+            }
+        }
+        if batch.len == CAP {
+            flush(ctx, i0, f_out, t_out, batch);
+        }
+    }
+    if batch.len > 0 {
+        flush(ctx, i0, f_out, t_out, batch);
+    }
+}
+
+/// Evaluates the batch and hands out the results, in contact order.
+#[inline(never)]
+fn flush(ctx: &PairCtx, i0: usize, f_out: &mut [Vec3], t_out: &mut [Vec3], batch: &mut Batch) {
+    batch.compute(ctx.dt, ctx.uniform.as_ref());
+    let len = batch.len.min(CAP);
+    for c in 0..len {
+        let (k, i, j) = (batch.pair[c] as usize, batch.i[c] as usize, batch.j[c] as usize);
+        let force = Vec3::new(batch.fx[c], batch.fy[c], batch.fz[c]);
+        let mut t_i = Vec3::new(batch.tix[c], batch.tiy[c], batch.tiz[c]);
+        let mut t_j = Vec3::new(batch.tjx[c], batch.tjy[c], batch.tjz[c]);
+        if ctx.rolling {
+            let law = match ctx.single {
+                Some(l) => l,
+                None => ctx.laws.get(ctx.mat[i], ctx.mat[j]),
+            };
+            if law.rolling_friction > 0.0 {
+                let (ki, kj) = (&ctx.kin[i], &ctx.kin[j]);
+                let w_rel = ki.w - kj.w;
+                let inv = ki.inv_inertia + kj.inv_inertia;
+                let t_r = rolling_torque(law, batch.r_eff[c], batch.f_n[c], &w_rel, inv, ctx.dt);
+                t_i += t_r;
+                t_j -= t_r;
+            }
+        }
+        f_out[i - i0] += force;
+        t_out[i - i0] += t_i;
+        debug_assert!(k < ctx.slot.len());
+        // SAFETY: pair k was added by `pair_chunk` for this chunk: see the argument there.
+        unsafe {
+            *ctx.springs.0.add(k) = Vec3::new(batch.sx[c], batch.sy[c], batch.sz[c]);
+            *ctx.overlaps.0.add(k) = batch.delta[c];
+            *ctx.j_side.0.add(*ctx.slot.get_unchecked(k) as usize) = JSide { force, torque: t_j };
+        }
+    }
+    batch.len = 0;
 }

@@ -1,0 +1,250 @@
+//! The Hertz-Mindlin law of `hertz_mindlin::contact_force` for a batch of particle-particle
+//! contacts at once, in struct-of-arrays form and without branches, so that the compiler can
+//! evaluate four contacts per instruction (AVX2, chosen at run time) or two (SSE2).
+//!
+//! Every lane performs exactly the operations of `contact_force`, in the same order (the
+//! branches become selects between values computed both ways), so the results are the same bits
+//! as the scalar law whatever the batch size, the lane a contact falls in or the instruction set.
+
+use super::ContactLaw;
+
+/// Contacts per batch (a multiple of the widest vector, 4 doubles).
+pub(crate) const CAP: usize = 32;
+
+/// The per-material-pair constants of one lane.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct LawLane {
+    /// 2 E*.
+    pub e2: f64,
+    /// 8 G*.
+    pub g8: f64,
+    pub damping: f64,
+    pub tangential_damping_ratio: f64,
+    pub friction: f64,
+    /// 1 when the normal force may pull, else 0.
+    pub tension: f64,
+}
+
+impl LawLane {
+    pub fn new(law: &ContactLaw) -> Self {
+        LawLane {
+            e2: 2.0 * law.e_star,
+            g8: 8.0 * law.g_star,
+            damping: law.damping,
+            tangential_damping_ratio: law.tangential_damping_ratio,
+            friction: law.friction,
+            tension: if law.allow_tension { 1.0 } else { 0.0 },
+        }
+    }
+}
+
+/// Inputs (filled per contact by the caller) and outputs of up to `CAP` contacts.
+#[derive(Clone)]
+pub(crate) struct Batch {
+    pub len: usize,
+    // bookkeeping for the caller
+    pub pair: [u32; CAP],
+    pub i: [u32; CAP],
+    pub j: [u32; CAP],
+    // inputs: d = x_i − x_j, |d|², radii and masses
+    pub dx: [f64; CAP],
+    pub dy: [f64; CAP],
+    pub dz: [f64; CAP],
+    pub dist2: [f64; CAP],
+    pub ri: [f64; CAP],
+    pub rj: [f64; CAP],
+    pub mi: [f64; CAP],
+    pub mj: [f64; CAP],
+    // v_i − v_j and ω_i r_i + ω_j r_j
+    pub dvx: [f64; CAP],
+    pub dvy: [f64; CAP],
+    pub dvz: [f64; CAP],
+    pub wsx: [f64; CAP],
+    pub wsy: [f64; CAP],
+    pub wsz: [f64; CAP],
+    // the tangential spring: in, and out
+    pub sx: [f64; CAP],
+    pub sy: [f64; CAP],
+    pub sz: [f64; CAP],
+    /// Per lane law constants (used when the batch is not uniform).
+    pub law: [LawLane; CAP],
+    // outputs
+    pub delta: [f64; CAP],
+    pub r_eff: [f64; CAP],
+    pub f_n: [f64; CAP],
+    pub fx: [f64; CAP],
+    pub fy: [f64; CAP],
+    pub fz: [f64; CAP],
+    pub tix: [f64; CAP],
+    pub tiy: [f64; CAP],
+    pub tiz: [f64; CAP],
+    pub tjx: [f64; CAP],
+    pub tjy: [f64; CAP],
+    pub tjz: [f64; CAP],
+}
+
+impl Batch {
+    pub fn new() -> Self {
+        let z = [0.0; CAP];
+        Batch {
+            len: 0,
+            pair: [0; CAP],
+            i: [0; CAP],
+            j: [0; CAP],
+            dx: z,
+            dy: z,
+            dz: z,
+            dist2: z,
+            ri: z,
+            rj: z,
+            mi: z,
+            mj: z,
+            dvx: z,
+            dvy: z,
+            dvz: z,
+            wsx: z,
+            wsy: z,
+            wsz: z,
+            sx: z,
+            sy: z,
+            sz: z,
+            law: [LawLane::default(); CAP],
+            delta: z,
+            r_eff: z,
+            f_n: z,
+            fx: z,
+            fy: z,
+            fz: z,
+            tix: z,
+            tiy: z,
+            tiz: z,
+            tjx: z,
+            tjy: z,
+            tjz: z,
+        }
+    }
+
+    /// Evaluates the contacts `0..len` (`uniform`: every lane uses that law, else `law[c]`).
+    /// Lanes past `len` up to the next multiple of 4 are computed on stale data and ignored.
+    pub fn compute(&mut self, dt: f64, uniform: Option<&LawLane>) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU supports AVX2 (checked just above).
+                unsafe {
+                    match uniform {
+                        Some(l) => compute_avx2::<true>(self, dt, l),
+                        None => compute_avx2::<false>(self, dt, &LawLane::default()),
+                    }
+                }
+                return;
+            }
+        }
+        match uniform {
+            Some(l) => compute_impl::<true>(self, dt, l),
+            None => compute_impl::<false>(self, dt, &LawLane::default()),
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn compute_avx2<const UNIFORM: bool>(b: &mut Batch, dt: f64, uniform: &LawLane) {
+    compute_impl::<UNIFORM>(b, dt, uniform)
+}
+
+#[inline(always)]
+fn sel(c: bool, a: f64, b: f64) -> f64 {
+    if c {
+        a
+    } else {
+        b
+    }
+}
+
+/// The body of `contact_force` (and of the pair loop around it) per lane; see the comments there.
+#[inline(always)]
+fn compute_impl<const UNIFORM: bool>(b: &mut Batch, dt: f64, uniform: &LawLane) {
+    let n = b.len.div_ceil(4) * 4;
+    assert!(n <= CAP);
+    for c in 0..n {
+        let law = if UNIFORM { *uniform } else { b.law[c] };
+        let (dx, dy, dz, dist2) = (b.dx[c], b.dy[c], b.dz[c], b.dist2[c]);
+        let (ri, rj) = (b.ri[c], b.rj[c]);
+        let sum_r = ri + rj;
+        let dist = dist2.sqrt();
+        let inv = 1.0 / dist;
+        let (nx, ny, nz) = (dx * inv, dy * inv, dz * inv);
+        let delta = sum_r - dist;
+        // v_rel = (v_i − v_j) − (ω_i r_i + ω_j r_j) × n
+        let (wx, wy, wz) = (b.wsx[c], b.wsy[c], b.wsz[c]);
+        let vrx = b.dvx[c] - (wy * nz - wz * ny);
+        let vry = b.dvy[c] - (wz * nx - wx * nz);
+        let vrz = b.dvz[c] - (wx * ny - wy * nx);
+        let r_eff = ri * rj / sum_r;
+        let m_eff = b.mi[c] * b.mj[c] / (b.mi[c] + b.mj[c]);
+
+        let sqrt_rd = (r_eff * delta).sqrt();
+        let s_n = law.e2 * sqrt_rd;
+        let v_n = vrx * nx + vry * ny + vrz * nz;
+        let damp_n = law.damping * (s_n * m_eff).sqrt();
+        let f_n0 = (2.0 / 3.0) * s_n * delta - damp_n * v_n;
+        let f_n = sel(law.tension == 0.0 && f_n0 < 0.0, 0.0, f_n0);
+
+        let (vtx, vty, vtz) = (vrx - v_n * nx, vry - v_n * ny, vrz - v_n * nz);
+        let (sx, sy, sz) = (b.sx[c], b.sy[c], b.sz[c]);
+        let old2 = sx * sx + sy * sy + sz * sz;
+        let sd = sx * nx + sy * ny + sz * nz;
+        let (px, py, pz) = (sx - sd * nx, sy - sd * ny, sz - sd * nz);
+        let new2 = px * px + py * py + pz * pz;
+        let scale = (old2 / new2).sqrt();
+        let rot = new2 > 0.0;
+        let (qx, qy, qz) = (
+            sel(rot, px * scale, px),
+            sel(rot, py * scale, py),
+            sel(rot, pz * scale, pz),
+        );
+        let had = old2 > 0.0;
+        let (ax, ay, az) = (sel(had, qx, sx), sel(had, qy, sy), sel(had, qz, sz));
+        let (xx, xy, xz) = (ax + vtx * dt, ay + vty * dt, az + vtz * dt);
+
+        let s_t = law.g8 * sqrt_rd;
+        let limit = law.friction * f_n.abs();
+        let lim2 = limit * limit;
+        let ms = -s_t;
+        let (fsx, fsy, fsz) = (xx * ms, xy * ms, xz * ms);
+        let spring2 = fsx * fsx + fsy * fsy + fsz * fsz;
+        let slide = spring2 > lim2;
+        // sliding: cut back to the Coulomb limit
+        let k1 = limit / spring2.sqrt();
+        let (gx, gy, gz) = (fsx * k1, fsy * k1, fsz * k1);
+        let (yx, yy, yz) = (-gx / s_t, -gy / s_t, -gz / s_t);
+        // sticking: spring plus damping, capped
+        let dd = damp_n * law.tangential_damping_ratio;
+        let (hx, hy, hz) = (fsx - vtx * dd, fsy - vty * dd, fsz - vtz * dd);
+        let f2 = hx * hx + hy * hy + hz * hz;
+        let cap = f2 > lim2;
+        let k2 = limit / f2.sqrt();
+        let (hx, hy, hz) = (sel(cap, hx * k2, hx), sel(cap, hy * k2, hy), sel(cap, hz * k2, hz));
+        let (ftx, fty, ftz) = (sel(slide, gx, hx), sel(slide, gy, hy), sel(slide, gz, hz));
+        b.sx[c] = sel(slide, yx, xx);
+        b.sy[c] = sel(slide, yy, xy);
+        b.sz[c] = sel(slide, yz, xz);
+
+        // torques −r n × F_t and the total force n F_n + F_t
+        let (cx, cy, cz) = (ny * ftz - nz * fty, nz * ftx - nx * ftz, nx * fty - ny * ftx);
+        let (mri, mrj) = (-ri, -rj);
+        b.tix[c] = cx * mri;
+        b.tiy[c] = cy * mri;
+        b.tiz[c] = cz * mri;
+        b.tjx[c] = cx * mrj;
+        b.tjy[c] = cy * mrj;
+        b.tjz[c] = cz * mrj;
+        b.fx[c] = nx * f_n + ftx;
+        b.fy[c] = ny * f_n + fty;
+        b.fz[c] = nz * f_n + ftz;
+        b.delta[c] = delta;
+        b.r_eff[c] = r_eff;
+        b.f_n[c] = f_n;
+    }
+}
