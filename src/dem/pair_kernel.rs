@@ -10,6 +10,7 @@ use super::ContactLaw;
 
 /// Contacts per batch (a multiple of the widest vector, 4 doubles).
 pub(crate) const CAP: usize = 32;
+const _: () = assert!(CAP.is_power_of_two() && CAP % 4 == 0);
 
 /// The per-material-pair constants of one lane.
 #[derive(Clone, Copy, Debug, Default)]
@@ -81,6 +82,17 @@ pub(crate) struct Batch {
     pub tjx: [f64; CAP],
     pub tjy: [f64; CAP],
     pub tjz: [f64; CAP],
+    // kept for `fix_rare`: the normal, S_t, the Coulomb limit, the tangential force and whether
+    // the lane slides or hits the limit (1) or not (0)
+    pub nx: [f64; CAP],
+    pub ny: [f64; CAP],
+    pub nz: [f64; CAP],
+    pub s_t: [f64; CAP],
+    pub limit: [f64; CAP],
+    pub ftx: [f64; CAP],
+    pub fty: [f64; CAP],
+    pub ftz: [f64; CAP],
+    pub rare: [f64; CAP],
 }
 
 impl Batch {
@@ -121,6 +133,15 @@ impl Batch {
             tjx: z,
             tjy: z,
             tjz: z,
+            nx: z,
+            ny: z,
+            nz: z,
+            s_t: z,
+            limit: z,
+            ftx: z,
+            fty: z,
+            ftz: z,
+            rare: z,
         }
     }
 
@@ -137,12 +158,60 @@ impl Batch {
                         None => compute_avx2::<false>(self, dt, &LawLane::default()),
                     }
                 }
+                self.fix_rare();
                 return;
             }
         }
         match uniform {
             Some(l) => compute_impl::<true>(self, dt, l),
             None => compute_impl::<false>(self, dt, &LawLane::default()),
+        }
+        self.fix_rare();
+    }
+
+    /// The lanes that slide or whose tangential force reaches the Coulomb limit (rare in a bed):
+    /// the vector pass left them the sticking force uncapped; this finishes them one by one
+    /// with the remaining operations of `contact_force`.
+    fn fix_rare(&mut self) {
+        let len = self.len.min(CAP);
+        for c in 0..len {
+            if self.rare[c] == 0.0 {
+                continue;
+            }
+            let (s_t, limit) = (self.s_t[c], self.limit[c]);
+            let lim2 = limit * limit;
+            let (xx, xy, xz) = (self.sx[c], self.sy[c], self.sz[c]);
+            let ms = -s_t;
+            let (fsx, fsy, fsz) = (xx * ms, xy * ms, xz * ms);
+            let spring2 = fsx * fsx + fsy * fsy + fsz * fsz;
+            let (ftx, fty, ftz) = if spring2 > lim2 {
+                // Gross sliding: the spring is cut back to the Coulomb limit.
+                let k1 = limit / spring2.sqrt();
+                let (gx, gy, gz) = (fsx * k1, fsy * k1, fsz * k1);
+                self.sx[c] = -gx / s_t;
+                self.sy[c] = -gy / s_t;
+                self.sz[c] = -gz / s_t;
+                (gx, gy, gz)
+            } else {
+                // Sticking, with the damped force capped at the limit.
+                let (hx, hy, hz) = (self.ftx[c], self.fty[c], self.ftz[c]);
+                let f2 = hx * hx + hy * hy + hz * hz;
+                let k2 = limit / f2.sqrt();
+                (hx * k2, hy * k2, hz * k2)
+            };
+            let (nx, ny, nz) = (self.nx[c], self.ny[c], self.nz[c]);
+            let f_n = self.f_n[c];
+            let (cx, cy, cz) = (ny * ftz - nz * fty, nz * ftx - nx * ftz, nx * fty - ny * ftx);
+            let (mri, mrj) = (-self.ri[c], -self.rj[c]);
+            self.tix[c] = cx * mri;
+            self.tiy[c] = cy * mri;
+            self.tiz[c] = cz * mri;
+            self.tjx[c] = cx * mrj;
+            self.tjy[c] = cy * mrj;
+            self.tjz[c] = cz * mrj;
+            self.fx[c] = nx * f_n + ftx;
+            self.fy[c] = ny * f_n + fty;
+            self.fz[c] = nz * f_n + ftz;
         }
     }
 }
@@ -215,21 +284,23 @@ fn compute_impl<const UNIFORM: bool>(b: &mut Batch, dt: f64, uniform: &LawLane) 
         let (fsx, fsy, fsz) = (xx * ms, xy * ms, xz * ms);
         let spring2 = fsx * fsx + fsy * fsy + fsz * fsz;
         let slide = spring2 > lim2;
-        // sliding: cut back to the Coulomb limit
-        let k1 = limit / spring2.sqrt();
-        let (gx, gy, gz) = (fsx * k1, fsy * k1, fsz * k1);
-        let (yx, yy, yz) = (-gx / s_t, -gy / s_t, -gz / s_t);
-        // sticking: spring plus damping, capped
+        // sticking: spring plus damping (sliding lanes and the cap: `fix_rare`)
         let dd = damp_n * law.tangential_damping_ratio;
-        let (hx, hy, hz) = (fsx - vtx * dd, fsy - vty * dd, fsz - vtz * dd);
-        let f2 = hx * hx + hy * hy + hz * hz;
+        let (ftx, fty, ftz) = (fsx - vtx * dd, fsy - vty * dd, fsz - vtz * dd);
+        let f2 = ftx * ftx + fty * fty + ftz * ftz;
         let cap = f2 > lim2;
-        let k2 = limit / f2.sqrt();
-        let (hx, hy, hz) = (sel(cap, hx * k2, hx), sel(cap, hy * k2, hy), sel(cap, hz * k2, hz));
-        let (ftx, fty, ftz) = (sel(slide, gx, hx), sel(slide, gy, hy), sel(slide, gz, hz));
-        b.sx[c] = sel(slide, yx, xx);
-        b.sy[c] = sel(slide, yy, xy);
-        b.sz[c] = sel(slide, yz, xz);
+        b.sx[c] = xx;
+        b.sy[c] = xy;
+        b.sz[c] = xz;
+        b.rare[c] = sel(slide | cap, 1.0, 0.0);
+        b.nx[c] = nx;
+        b.ny[c] = ny;
+        b.nz[c] = nz;
+        b.s_t[c] = s_t;
+        b.limit[c] = limit;
+        b.ftx[c] = ftx;
+        b.fty[c] = fty;
+        b.ftz[c] = ftz;
 
         // torques −r n × F_t and the total force n F_n + F_t
         let (cx, cy, cz) = (ny * ftz - nz * fty, nz * ftx - nx * ftz, nx * fty - ny * ftx);

@@ -8,7 +8,6 @@ use super::pair_kernel::{Batch, LawLane, CAP};
 use super::{ContactLaw, ContactTable, Particles, PlaneWall, Vec3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 /// What the pair kernel leaves for particle j of a pair (i, j): the force on j is −`force`.
@@ -177,38 +176,31 @@ impl DemWorld {
         let have_ref = reference.len() == n;
         let half = 0.5 * self.neighbours.skin;
         let limit = half * half;
-        let moved = AtomicBool::new(!have_ref);
-        let (force, torque, inv_m, inv_i, r, m) =
-            (&p.force, &p.torque, &p.inv_mass, &p.inv_inertia, &p.radius, &p.mass);
-        p.velocity
-            .par_iter_mut()
-            .zip(p.spin.par_iter_mut())
-            .zip(p.velocity_predicted.par_iter_mut().zip(p.spin_predicted.par_iter_mut()))
-            .zip(p.position.par_iter_mut().zip(self.kin.par_iter_mut()))
+        let ctx = KickCtx {
+            force: &p.force,
+            torque: &p.torque,
+            inv_m: &p.inv_mass,
+            inv_i: &p.inv_inertia,
+            r: &p.radius,
+            m: &p.mass,
+            reference: if have_ref { reference } else { &[] },
+            limit,
+            half_dt,
+            dt,
+        };
+        let moved = p
+            .velocity
+            .par_chunks_mut(KICK_CHUNK)
+            .zip(p.spin.par_chunks_mut(KICK_CHUNK))
+            .zip(p.velocity_predicted.par_chunks_mut(KICK_CHUNK))
+            .zip(p.spin_predicted.par_chunks_mut(KICK_CHUNK))
+            .zip(p.position.par_chunks_mut(KICK_CHUNK))
+            .zip(self.kin.par_chunks_mut(KICK_CHUNK))
             .enumerate()
-            .with_min_len(1024)
-            .for_each(|(i, (((v, w), (vp, wp)), (x, kin)))| {
-                let dv = force[i] * (half_dt * inv_m[i]);
-                let dw = torque[i] * (half_dt * inv_i[i]);
-                *v += dv;
-                *w += dw;
-                *vp = *v + dv;
-                *wp = *w + dw;
-                *x += *v * dt;
-                *kin = Kin {
-                    x: *x,
-                    r: r[i],
-                    v: *vp,
-                    m: m[i],
-                    w: *wp,
-                    inv_inertia: inv_i[i],
-                };
-                if have_ref && (*x - reference[i]).norm_squared() > limit {
-                    moved.store(true, Ordering::Relaxed);
-                }
-            });
+            .map(|(c, (((((v, w), vp), wp), x), kin))| kick_drift_chunk(&ctx, c * KICK_CHUNK, v, w, vp, wp, x, kin))
+            .reduce(|| false, |a, b| a || b);
         self.kin_fresh = true;
-        moved.into_inner()
+        moved || !have_ref
     }
 
     fn pack(&mut self) {
@@ -371,63 +363,38 @@ impl DemWorld {
     /// walls; with `kick`, also applies the final half kick (as `integrator::kick`).
     fn sum_forces(&mut self, kick: Option<f64>) {
         let p = &mut self.particles;
-        let (x, r, m, mat) = (&p.position, &p.radius, &p.mass, &p.material);
-        let (vp, wp) = (&p.velocity_predicted, &p.spin_predicted);
-        let (inv_m, inv_i) = (&p.inv_mass, &p.inv_inertia);
-        let nl = &self.neighbours;
-        let j_off = &nl.j_offsets;
-        let j_side = &self.j_side;
-        let candidates = &self.wall_candidates;
-        let walls = &self.walls;
-        let laws = &self.laws;
-        let dt = self.dt;
         let n = p.force.len();
-        assert!(j_off.len() == n + 1 && j_off[n] as usize == j_side.len() && candidates.len() == n);
-        // One chunk per particle even with no walls (the history then holds one unused slot).
-        let nw = walls.len().max(1);
-        let wall_hist = &mut self.wall_history;
+        let nl = &self.neighbours;
+        assert!(nl.j_offsets.len() == n + 1 && nl.j_offsets[n] as usize == self.j_side.len());
+        assert!(self.wall_candidates.len() == n);
+        // One slot per particle even with no walls (the history then holds one unused slot).
+        let nw = self.walls.len().max(1);
+        let ctx = SumCtx {
+            x: &p.position,
+            r: &p.radius,
+            m: &p.mass,
+            mat: &p.material,
+            vp: &p.velocity_predicted,
+            wp: &p.spin_predicted,
+            inv_m: &p.inv_mass,
+            inv_i: &p.inv_inertia,
+            j_off: &nl.j_offsets,
+            j_side: &self.j_side,
+            candidates: &self.wall_candidates,
+            walls: &self.walls,
+            laws: &self.laws,
+            dt: self.dt,
+            kick,
+            nw,
+        };
         p.force
-            .par_iter_mut()
-            .zip(p.torque.par_iter_mut())
-            .zip(p.velocity.par_iter_mut().zip(p.spin.par_iter_mut()))
-            .zip(wall_hist.par_chunks_mut(nw))
+            .par_chunks_mut(SUM_CHUNK)
+            .zip(p.torque.par_chunks_mut(SUM_CHUNK))
+            .zip(p.velocity.par_chunks_mut(SUM_CHUNK))
+            .zip(p.spin.par_chunks_mut(SUM_CHUNK))
+            .zip(self.wall_history.par_chunks_mut(SUM_CHUNK * nw))
             .enumerate()
-            .with_min_len(256)
-            .for_each(|(i, (((f_out, t_out), (v_out, w_out)), hist))| {
-                let mut f = *f_out;
-                let mut t = *t_out;
-                for res in &j_side[j_off[i] as usize..j_off[i + 1] as usize] {
-                    f -= res.force;
-                    t += res.torque;
-                }
-                let mut mask = candidates[i];
-                if mask != 0 {
-                    let (v_i, w_i) = (vp[i], wp[i]);
-                    while mask != 0 {
-                        let w = mask.trailing_zeros() as usize;
-                        mask &= mask - 1;
-                        let Some(wall) = walls.get(w) else { break };
-                        let spring = &mut hist[w];
-                        let delta = wall.overlap(&x[i], r[i]);
-                        if delta <= 0.0 {
-                            *spring = Vec3::zeros();
-                            continue;
-                        }
-                        let n = wall.normal;
-                        let v_rel = v_i - (w_i * r[i]).cross(&n);
-                        let law = laws.get(mat[i], wall.material);
-                        let cf = contact_force(law, r[i], m[i], delta, &n, &v_rel, spring, dt);
-                        f += n * cf.normal + cf.tangential;
-                        t -= n.cross(&cf.tangential) * r[i];
-                    }
-                }
-                *f_out = f;
-                *t_out = t;
-                if let Some(half_dt) = kick {
-                    *v_out += f * (half_dt * inv_m[i]);
-                    *w_out += t * (half_dt * inv_i[i]);
-                }
-            });
+            .for_each(|(c, ((((f, t), v), w), h))| sum_chunk(&ctx, c * SUM_CHUNK, f, t, v, w, h));
     }
 
     /// NaN/Inf, particles outside the box, overlaps beyond the limit: the first one found.
@@ -528,38 +495,13 @@ fn pair_chunk(ctx: &PairCtx, i0: usize, f_out: &mut [Vec3], t_out: &mut [Vec3], 
         };
         let d = ki.x - kj.x;
         let dist2 = d.norm_squared();
-        let (ri, rj) = (ki.r, kj.r);
-        let sum_r = ri + rj;
+        let sum_r = ki.r + kj.r;
         let apart = dist2 >= sum_r * sum_r;
         // batch.len < CAP here (flushed when it reaches CAP), so the mask changes nothing.
         let c = batch.len & (CAP - 1);
-        let dv = ki.v - kj.v;
-        let ws = ki.w * ri + kj.w * rj;
-        // SAFETY: as above.
-        let s = unsafe { *spring };
         batch.pair[c] = k as u32;
         batch.i[c] = i as u32;
         batch.j[c] = j as u32;
-        batch.dx[c] = d.x;
-        batch.dy[c] = d.y;
-        batch.dz[c] = d.z;
-        batch.dist2[c] = dist2;
-        batch.ri[c] = ri;
-        batch.rj[c] = rj;
-        batch.mi[c] = ki.m;
-        batch.mj[c] = kj.m;
-        batch.dvx[c] = dv.x;
-        batch.dvy[c] = dv.y;
-        batch.dvz[c] = dv.z;
-        batch.wsx[c] = ws.x;
-        batch.wsy[c] = ws.y;
-        batch.wsz[c] = ws.z;
-        batch.sx[c] = s.x;
-        batch.sy[c] = s.y;
-        batch.sz[c] = s.z;
-        if ctx.uniform.is_none() {
-            batch.law[c] = LawLane::new(ctx.laws.get(ctx.mat[i], ctx.mat[j]));
-        }
         batch.len = c + (!apart) as usize;
         if apart && *overlap > 0.0 {
             // The contact ended: its spring and j share go back to zero.
@@ -580,11 +522,46 @@ fn pair_chunk(ctx: &PairCtx, i0: usize, f_out: &mut [Vec3], t_out: &mut [Vec3], 
     }
 }
 
-/// Evaluates the batch and hands out the results, in contact order.
+/// Gathers the inputs of the batch's contacts, evaluates them and hands out the results, in
+/// contact order.
 #[inline(never)]
 fn flush(ctx: &PairCtx, i0: usize, f_out: &mut [Vec3], t_out: &mut [Vec3], batch: &mut Batch) {
-    batch.compute(ctx.dt, ctx.uniform.as_ref());
     let len = batch.len.min(CAP);
+    let kin = ctx.kin;
+    for c in 0..len {
+        let (k, i, j) = (batch.pair[c] as usize, batch.i[c] as usize, batch.j[c] as usize);
+        let (ki, kj) = (&kin[i], &kin[j]);
+        // The same operations as the contact test of `pair_chunk`: the same bits.
+        let d = ki.x - kj.x;
+        let dist2 = d.norm_squared();
+        let (ri, rj) = (ki.r, kj.r);
+        let dv = ki.v - kj.v;
+        let ws = ki.w * ri + kj.w * rj;
+        debug_assert!(k < ctx.slot.len());
+        // SAFETY: pair k was added by `pair_chunk` for this chunk: see the argument there.
+        let s = unsafe { *ctx.springs.0.add(k) };
+        batch.dx[c] = d.x;
+        batch.dy[c] = d.y;
+        batch.dz[c] = d.z;
+        batch.dist2[c] = dist2;
+        batch.ri[c] = ri;
+        batch.rj[c] = rj;
+        batch.mi[c] = ki.m;
+        batch.mj[c] = kj.m;
+        batch.dvx[c] = dv.x;
+        batch.dvy[c] = dv.y;
+        batch.dvz[c] = dv.z;
+        batch.wsx[c] = ws.x;
+        batch.wsy[c] = ws.y;
+        batch.wsz[c] = ws.z;
+        batch.sx[c] = s.x;
+        batch.sy[c] = s.y;
+        batch.sz[c] = s.z;
+        if ctx.uniform.is_none() {
+            batch.law[c] = LawLane::new(ctx.laws.get(ctx.mat[i], ctx.mat[j]));
+        }
+    }
+    batch.compute(ctx.dt, ctx.uniform.as_ref());
     for c in 0..len {
         let (k, i, j) = (batch.pair[c] as usize, batch.i[c] as usize, batch.j[c] as usize);
         let force = Vec3::new(batch.fx[c], batch.fy[c], batch.fz[c]);
@@ -615,4 +592,147 @@ fn flush(ctx: &PairCtx, i0: usize, f_out: &mut [Vec3], t_out: &mut [Vec3], batch
         }
     }
     batch.len = 0;
+}
+
+/// Particles per task of the first pass and of the per-particle sums.
+const KICK_CHUNK: usize = 1024;
+const SUM_CHUNK: usize = 256;
+
+struct KickCtx<'a> {
+    force: &'a [Vec3],
+    torque: &'a [Vec3],
+    inv_m: &'a [f64],
+    inv_i: &'a [f64],
+    r: &'a [f64],
+    m: &'a [f64],
+    /// Positions at the last build, or empty (then a rebuild is due anyway).
+    reference: &'a [Vec3],
+    limit: f64,
+    half_dt: f64,
+    dt: f64,
+}
+
+/// `DemWorld::kick_drift_pack` for particles i0..i0 + v.len(); whether one moved too far.
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn kick_drift_chunk(
+    ctx: &KickCtx,
+    i0: usize,
+    v: &mut [Vec3],
+    w: &mut [Vec3],
+    vp: &mut [Vec3],
+    wp: &mut [Vec3],
+    x: &mut [Vec3],
+    kin: &mut [Kin],
+) -> bool {
+    let len = v.len();
+    let i1 = i0 + len;
+    let (force, torque) = (&ctx.force[i0..i1], &ctx.torque[i0..i1]);
+    let (inv_m, inv_i, r, m) = (&ctx.inv_m[i0..i1], &ctx.inv_i[i0..i1], &ctx.r[i0..i1], &ctx.m[i0..i1]);
+    assert!(w.len() == len && vp.len() == len && wp.len() == len && x.len() == len && kin.len() == len);
+    let (half_dt, dt) = (ctx.half_dt, ctx.dt);
+    for k in 0..len {
+        let dv = force[k] * (half_dt * inv_m[k]);
+        let dw = torque[k] * (half_dt * inv_i[k]);
+        v[k] += dv;
+        w[k] += dw;
+        vp[k] = v[k] + dv;
+        wp[k] = w[k] + dw;
+        x[k] += v[k] * dt;
+        kin[k] = Kin {
+            x: x[k],
+            r: r[k],
+            v: vp[k],
+            m: m[k],
+            w: wp[k],
+            inv_inertia: inv_i[k],
+        };
+    }
+    if ctx.reference.is_empty() {
+        return true;
+    }
+    let reference = &ctx.reference[i0..i1];
+    let limit = ctx.limit;
+    x.iter()
+        .zip(reference)
+        .fold(false, |moved, (x, r)| moved | ((x - r).norm_squared() > limit))
+}
+
+struct SumCtx<'a> {
+    x: &'a [Vec3],
+    r: &'a [f64],
+    m: &'a [f64],
+    mat: &'a [u16],
+    vp: &'a [Vec3],
+    wp: &'a [Vec3],
+    inv_m: &'a [f64],
+    inv_i: &'a [f64],
+    j_off: &'a [u32],
+    j_side: &'a [JSide],
+    candidates: &'a [u64],
+    walls: &'a [PlaneWall],
+    laws: &'a ContactTable,
+    dt: f64,
+    kick: Option<f64>,
+    nw: usize,
+}
+
+/// `DemWorld::sum_forces` for particles i0..i0 + f.len().
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn sum_chunk(
+    ctx: &SumCtx,
+    i0: usize,
+    f_out: &mut [Vec3],
+    t_out: &mut [Vec3],
+    v_out: &mut [Vec3],
+    w_out: &mut [Vec3],
+    hist: &mut [Vec3],
+) {
+    let len = f_out.len();
+    let i1 = i0 + len;
+    let nw = ctx.nw;
+    assert!(t_out.len() == len && v_out.len() == len && w_out.len() == len && hist.len() == len * nw);
+    let j_off = &ctx.j_off[i0..i1 + 1];
+    let (inv_m, inv_i, cand) = (&ctx.inv_m[i0..i1], &ctx.inv_i[i0..i1], &ctx.candidates[i0..i1]);
+    let j_side = ctx.j_side;
+    for k in 0..len {
+        let mut f = f_out[k];
+        let mut t = t_out[k];
+        for res in &j_side[j_off[k] as usize..j_off[k + 1] as usize] {
+            f -= res.force;
+            t += res.torque;
+        }
+        let mut mask = cand[k];
+        if mask != 0 {
+            let i = i0 + k;
+            let (x, r, m) = (ctx.x[i], ctx.r[i], ctx.m[i]);
+            let (v_i, w_i) = (ctx.vp[i], ctx.wp[i]);
+            let hist = &mut hist[k * nw..(k + 1) * nw];
+            while mask != 0 {
+                let w = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                let (Some(wall), Some(spring)) = (ctx.walls.get(w), hist.get_mut(w)) else {
+                    break;
+                };
+                let delta = wall.overlap(&x, r);
+                if delta <= 0.0 {
+                    *spring = Vec3::zeros();
+                    continue;
+                }
+                let n = wall.normal;
+                let v_rel = v_i - (w_i * r).cross(&n);
+                let law = ctx.laws.get(ctx.mat[i], wall.material);
+                let cf = contact_force(law, r, m, delta, &n, &v_rel, spring, ctx.dt);
+                f += n * cf.normal + cf.tangential;
+                t -= n.cross(&cf.tangential) * r;
+            }
+        }
+        f_out[k] = f;
+        t_out[k] = t;
+        if let Some(half_dt) = ctx.kick {
+            v_out[k] += f * (half_dt * inv_m[k]);
+            w_out[k] += t * (half_dt * inv_i[k]);
+        }
+    }
 }
