@@ -1,5 +1,7 @@
 //! Velocity Verlet for translation and rotation (spheres: isotropic inertia, no gyroscopic term).
 //! kick(½Δt) → drift(Δt) → forces → kick(½Δt): second order, symplectic for conservative forces.
+//! `DemWorld::step` performs the same arithmetic fused with other passes (the first kick with the
+//! drift and the packing of the pair kernel's inputs, the second kick with the force sums).
 
 use super::{Particles, Vec3};
 use rayon::prelude::*;
