@@ -90,7 +90,7 @@ impl DemEndpoint {
         }
         let run_id = names::new_run_id();
         let node = ports::node(&names::dem_node(&run_id))?;
-        node.try_cleanup_dead_nodes();
+        super::liveness::cleanup_dead_nodes(&node);
         let mut ranks = Vec::with_capacity(n_ranks);
         let mut beats = Vec::with_capacity(n_ranks);
         for r in 0..n_ranks {
@@ -437,6 +437,6 @@ impl DemEndpoint {
 impl DemEndpoint {
     /// Removes the shared-memory resources of peers that died (e.g. after killing the solver).
     pub fn cleanup_dead_peers(&self) {
-        self.node.try_cleanup_dead_nodes();
+        super::liveness::cleanup_dead_nodes(&self.node);
     }
 }

@@ -17,9 +17,22 @@ pub(crate) enum PeerState {
 /// up right away (their shared memory and their ports in our services), so a crash leaves nothing
 /// behind in /dev/shm.
 pub(crate) fn peer_states(node: &Node<Svc>, names: &[&str]) -> Vec<PeerState> {
+    let states = listed_states(node.config(), names);
+    if states.contains(&PeerState::Dead) {
+        cleanup_dead_nodes(node);
+    }
+    states
+}
+
+/// The state of the node `name`, for a side that has no node of its own yet (nothing is cleaned).
+pub(crate) fn state_before_open(name: &str) -> PeerState {
+    super::quiet_logs();
+    listed_states(Config::global_config(), &[name])[0]
+}
+
+fn listed_states(config: &Config, names: &[&str]) -> Vec<PeerState> {
     let mut states = vec![PeerState::Absent; names.len()];
-    let mut any_dead = false;
-    let _ = Node::<Svc>::list(node.config(), |state| {
+    let _ = Node::<Svc>::list(config, |state| {
         let (name, s) = match &state {
             NodeState::Alive(v) => (
                 v.details().as_ref().map(|d| d.name().as_str().to_string()),
@@ -35,16 +48,57 @@ pub(crate) fn peer_states(node: &Node<Svc>, names: &[&str]) -> Vec<PeerState> {
             for (i, n) in names.iter().enumerate() {
                 if *n == name {
                     states[i] = s;
-                    any_dead |= s == PeerState::Dead;
                 }
             }
         }
         CallbackProgression::Continue
     });
-    if any_dead {
+    states
+}
+
+/// Removes the resources of every dead node (process gone), including those iceoryx2 0.10 cannot
+/// remove by itself.
+///
+/// iceoryx2 writes a node's details and its port and service tags (files in
+/// /tmp/iceoryx2/nodes/<node id>/) with mode 0600 and makes them read-only when complete; its
+/// listing skips files still in mode 0600, as being created. A process killed inside that window
+/// (the file is fsynced, so it can take milliseconds: tests/openfoam_faults.rs hit it killing
+/// cfddem as it created its publisher at the handshake) leaves a file no cleanup ever sees: the
+/// node's folder never empties, the node stays dead forever and its folder and monitor files are
+/// left behind. Such a file names nothing: a port's tag is created before anything else of the
+/// port, a service's tag before the node joins or creates the service, the details before any
+/// port or service. So for nodes iceoryx2 reports dead, unfinished files are removed and the
+/// cleanup is run again.
+pub(crate) fn cleanup_dead_nodes(node: &Node<Svc>) {
+    use std::os::unix::fs::PermissionsExt;
+    if node.try_cleanup_dead_nodes().failed_cleanups == 0 {
+        return;
+    }
+    let mut dead = Vec::new();
+    let _ = Node::<Svc>::list(node.config(), |state| {
+        if let NodeState::Dead(v) = &state {
+            dead.push(v.id().value());
+        }
+        CallbackProgression::Continue
+    });
+    let nodes_dir = std::path::PathBuf::from(node.config().global.node_dir().to_string());
+    let mut removed = false;
+    for id in dead {
+        let Ok(entries) = std::fs::read_dir(nodes_dir.join(id.to_string())) else {
+            continue;
+        };
+        for e in entries.filter_map(|e| e.ok()) {
+            let unfinished = e
+                .metadata()
+                .is_ok_and(|m| m.is_file() && m.permissions().mode() & 0o777 == 0o600);
+            if unfinished {
+                removed |= std::fs::remove_file(e.path()).is_ok();
+            }
+        }
+    }
+    if removed {
         node.try_cleanup_dead_nodes();
     }
-    states
 }
 
 /// What of run `run_id` still exists in iceoryx2: its nodes (any state) and the services of ranks

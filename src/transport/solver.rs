@@ -4,6 +4,7 @@
 
 use super::error::TransportError;
 use super::heartbeat::Heartbeat;
+use super::liveness::PeerState;
 use super::message::{self as msg, Command, Kind, RunInfo, StepHeader, StepReport, HEADER_WORDS};
 use super::ports::{self, InSample, OutSample, Ports, Side, Svc};
 use super::wait::{self, Chan, Peer};
@@ -71,8 +72,19 @@ impl SolverEndpoint {
         if timeout.is_zero() {
             return Err(TransportError::Invalid("the timeout must be positive".into()));
         }
+        // cfddem creates its node before it starts the solver. If it has died since (killed while
+        // the solver started), say so now: creating our node cleans dead nodes, and a wait for a
+        // cfddem that is not there would only end at the timeout, blaming a hang.
+        let dem_node = names::dem_node(run_id);
+        let dem_died = super::liveness::state_before_open(&dem_node) == PeerState::Dead;
         let node = ports::node(&names::solver_node(run_id, rank))?;
-        node.try_cleanup_dead_nodes();
+        super::liveness::cleanup_dead_nodes(&node);
+        if dem_died {
+            return Err(TransportError::PeerDead {
+                peer: "cfddem".into(),
+                doing: "the solver started (before the handshake)".into(),
+            });
+        }
         let ports = Ports::open(&node, run_id, rank, Side::Solver)?;
         let heartbeat = Heartbeat::start(vec![ports.heartbeat_notifier()?], HEARTBEAT_PERIOD)
             .map_err(|e| TransportError::Ipc(format!("cannot start the heartbeat thread: {e}")))?;
@@ -84,7 +96,7 @@ impl SolverEndpoint {
             node,
             peer: Peer {
                 label: "cfddem".into(),
-                node: names::dem_node(run_id),
+                node: dem_node,
                 seen: false,
             },
             rank,

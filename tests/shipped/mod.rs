@@ -2,7 +2,7 @@
 //! check a whole run: the summary and the output folder, which the caller removes when done.
 #![allow(dead_code)] // each test file uses a part
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -18,11 +18,26 @@ fn out_dir(name: &str) -> PathBuf {
 /// Starts `cfddem run openfoam-case/<name> --no-vtk --quiet --out <tmp> <extra>` with its stderr
 /// piped; returns the child and the output folder.
 pub fn spawn_case(name: &str, extra: &[&str]) -> (Child, PathBuf) {
-    let out = out_dir(name);
+    let case = PathBuf::from(format!("{}/openfoam-case/{name}", env!("CARGO_MANIFEST_DIR")));
+    spawn_case_at(&case, false, extra)
+}
+
+/// As [`spawn_case`] for a case anywhere (a folder holding case.toml, e.g. one written by
+/// [`case_with_time`]); `vtk` leaves the VTK frames on.
+pub fn spawn_case_at(case: &Path, vtk: bool, extra: &[&str]) -> (Child, PathBuf) {
+    let name = case
+        .file_name()
+        .map_or("case".into(), |n| n.to_string_lossy().into_owned());
+    let out = out_dir(&name);
     let child = Command::new(env!("CARGO_BIN_EXE_cfddem"))
         .arg("run")
-        .arg(format!("{}/openfoam-case/{name}", env!("CARGO_MANIFEST_DIR")))
-        .args(["--no-vtk", "--quiet", "--out"])
+        .arg(case)
+        .args(if vtk {
+            &["--quiet"][..]
+        } else {
+            &["--no-vtk", "--quiet"][..]
+        })
+        .arg("--out")
         .arg(&out)
         .args(extra)
         .stdout(Stdio::null())
@@ -30,6 +45,19 @@ pub fn spawn_case(name: &str, extra: &[&str]) -> (Child, PathBuf) {
         .spawn()
         .unwrap();
     (child, out)
+}
+
+/// A copy of the shipped case `name` with its `[time] end` and `output_interval` replaced (a
+/// short run, frequent writes), in a fresh folder named after the case; returns the folder.
+pub fn case_with_time(name: &str, end: f64, output_interval: f64) -> PathBuf {
+    let src = format!("{}/openfoam-case/{name}/case.toml", env!("CARGO_MANIFEST_DIR"));
+    let mut doc: toml_edit::DocumentMut = std::fs::read_to_string(&src).unwrap().parse().unwrap();
+    doc["time"]["end"] = toml_edit::value(end);
+    doc["time"]["output_interval"] = toml_edit::value(output_interval);
+    let dir = out_dir(&format!("case-{name}")).join(name);
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("case.toml"), doc.to_string()).unwrap();
+    dir
 }
 
 /// summary.json of a finished run; panics with the run's error if it failed.
