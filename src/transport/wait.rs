@@ -8,6 +8,7 @@
 use super::error::TransportError;
 use super::liveness::{peer_states, PeerState};
 use super::ports::{InSample, Ports, Svc};
+use iceoryx2::port::listener::ListenerWaitError;
 use iceoryx2::prelude::*;
 use std::time::{Duration, Instant};
 
@@ -68,11 +69,17 @@ pub(crate) fn receive_all(
             return Ok(got.into_iter().map(|g| g.expect("all received")).collect());
         };
         let mut woke = false;
-        chans[first]
-            .ports
-            .listener
-            .timed_wait(|_| woke = true, SLICE)
-            .map_err(|e| TransportError::ipc("waiting on the listener", e))?;
+        match chans[first].ports.listener.timed_wait(|_| woke = true, SLICE) {
+            Ok(_) => {}
+            // A signal cut the slice short: on Linux a timed wait fails with EINTR after the
+            // process was stopped and continued (SIGSTOP/SIGCONT, Ctrl-Z and fg) even with no
+            // handler, and the host program may have handlers of its own. Not a failure of the
+            // transport: the liveness checks below tell whether the peer is still there
+            // (tests/openfoam_faults.rs: a resumed cfddem reported "InterruptSignal" instead of
+            // its solver's exit).
+            Err(ListenerWaitError::InterruptSignal) => {}
+            Err(e) => return Err(TransportError::ipc("waiting on the listener", e)),
+        }
         let now = Instant::now();
         if woke {
             heard[first] = now;
