@@ -203,13 +203,27 @@ fn held_files() -> BTreeSet<String> {
     held
 }
 
+/// The node id of a file of iceoryx2's node folder: `nodes/<id>/…` or `nodes/iox2_<id>.node_monitor…`.
+fn node_of(path: &str) -> Option<&str> {
+    let rest = path.strip_prefix("/tmp/iceoryx2/nodes/")?;
+    let first = rest.split('/').next()?;
+    let id = first.strip_prefix("iox2_").unwrap_or(first);
+    Some(id.split('.').next()?).filter(|id| !id.is_empty() && id.bytes().all(|b| b.is_ascii_digit()))
+}
+
 /// What appeared since `before` and is left over: the run's nodes and services as iceoryx2 lists
 /// them (by run id), and new iceoryx2 files no live process holds (directories: new and empty).
+/// A node's service tags are not held open: they count as held while their node is (its details
+/// and monitor files are), so that other runs on the machine are not taken for leftovers.
 fn leftovers(run_id: Option<&str>, before: &BTreeSet<String>) -> Vec<String> {
     let mut found = run_id.map_or(Vec::new(), |r| cfddem::transport::leftovers(r, 1));
     let now = iox2_entries();
     let held = held_files();
+    let live_nodes: BTreeSet<&str> = held.iter().filter_map(|p| node_of(p)).collect();
     for e in now.difference(before) {
+        if node_of(e).is_some_and(|id| live_nodes.contains(id)) {
+            continue;
+        }
         let orphan = if let Some(dir) = e.strip_suffix('/') {
             std::fs::read_dir(dir).is_ok_and(|mut d| d.next().is_none())
         } else {

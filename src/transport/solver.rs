@@ -72,18 +72,31 @@ impl SolverEndpoint {
         if timeout.is_zero() {
             return Err(TransportError::Invalid("the timeout must be positive".into()));
         }
-        // cfddem creates its node before it starts the solver. If it has died since (killed while
-        // the solver started), say so now: creating our node cleans dead nodes, and a wait for a
-        // cfddem that is not there would only end at the timeout, blaming a hang.
+        // cfddem creates its node (and the services) before it starts the solver, so its node is
+        // there now unless cfddem was killed or ended while the solver started: then say so at
+        // once, as a wait for it would only end at the timeout and blame a hang
+        // (tests/openfoam_faults.rs). Looked up before this side's node exists: creating a node
+        // cleans dead nodes, and so may any other iceoryx2 program on the machine at any time.
         let dem_node = names::dem_node(run_id);
-        let dem_died = super::liveness::state_before_open(&dem_node) == PeerState::Dead;
+        let dem_state = super::liveness::state_before_open(&dem_node);
         let node = ports::node(&names::solver_node(run_id, rank))?;
         super::liveness::cleanup_dead_nodes(&node);
-        if dem_died {
-            return Err(TransportError::PeerDead {
-                peer: "cfddem".into(),
-                doing: "the solver started (before the handshake)".into(),
-            });
+        match dem_state {
+            PeerState::Alive => {}
+            PeerState::Dead => {
+                return Err(TransportError::PeerDead {
+                    peer: "cfddem".into(),
+                    doing: "the solver started (before the handshake)".into(),
+                })
+            }
+            PeerState::Absent => {
+                return Err(TransportError::PeerGone {
+                    peer: "cfddem".into(),
+                    doing: format!(
+                        "the solver started (its node {dem_node} is not there: cfddem ended or was killed before the handshake)"
+                    ),
+                })
+            }
         }
         let ports = Ports::open(&node, run_id, rank, Side::Solver)?;
         let heartbeat = Heartbeat::start(vec![ports.heartbeat_notifier()?], HEARTBEAT_PERIOD)
@@ -97,7 +110,8 @@ impl SolverEndpoint {
             peer: Peer {
                 label: "cfddem".into(),
                 node: dem_node,
-                seen: false,
+                // Alive at open (above).
+                seen: true,
             },
             rank,
             n_ranks,

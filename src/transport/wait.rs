@@ -179,14 +179,6 @@ pub(crate) fn until(
             PeerState::Absent => {}
         }
         if start.elapsed() > limit {
-            // A peer never seen did not hang: it never came (or was gone before this side looked).
-            if !peer.seen {
-                return Err(TransportError::NotStarted {
-                    peer: peer.label.clone(),
-                    doing: doing.into(),
-                    seconds: limit.as_secs_f64(),
-                });
-            }
             return Err(TransportError::Timeout {
                 peer: peer.label.clone(),
                 doing: doing.into(),
