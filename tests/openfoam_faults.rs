@@ -24,7 +24,7 @@ use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 
 mod shipped;
-use shipped::{case_with_time, finished, spawn_case_at};
+use shipped::{case_edited, case_with_time, finished, spawn_case_at};
 
 /// The schedule's default seed.
 const SEED: u64 = 0x0006_03cf_dde1;
@@ -51,6 +51,19 @@ impl Case {
     /// E1 for 0.3 s of simulated time: about 3 s of wall time on 2 cores, 30 OpenFOAM writes.
     fn short_e1() -> Self {
         Case::new("sedimentation-E1", 0.3, 0.01)
+    }
+
+    /// E1 on a mesh 8 times finer (20 × 20 × 32 cells) for 0.05 s, written every 0.005 s: each
+    /// time directory (2 MB) takes OpenFOAM some 30 ms to write, long enough to be hit.
+    fn fine_e1() -> Self {
+        let end = 0.05;
+        let dir = case_edited("sedimentation-E1", |doc| {
+            doc["time"]["end"] = toml_edit::value(end);
+            doc["time"]["output_interval"] = toml_edit::value(0.005);
+            let cells: toml_edit::Array = [20i64, 20, 32].into_iter().collect();
+            doc["fluid"]["cells"] = toml_edit::value(cells);
+        });
+        Case { dir, end }
     }
 
     /// segregation-small (1,000 particles) for 0.15 s: about 3 s, 15 VTK frames of 180 kB each,
@@ -113,6 +126,17 @@ fn solver_child(parent: u32) -> Option<u32> {
         let pid: u32 = e.file_name().to_str()?.parse().ok()?;
         let f = stat_fields(pid)?;
         (f[1] == parent.to_string() && is_solver(pid)).then_some(pid)
+    })
+}
+
+/// The process holds a port tag of an iceoryx2 node of its own (they are held open while the
+/// port lives): it has opened the transport's ports.
+fn holds_ports(pid: u32) -> bool {
+    std::fs::read_dir(format!("/proc/{pid}/fd")).is_ok_and(|fds| {
+        fds.filter_map(|e| e.ok()).any(|fd| {
+            std::fs::read_link(fd.path())
+                .is_ok_and(|t| t.starts_with("/tmp/iceoryx2/nodes/") && t.to_string_lossy().ends_with(".port_tag"))
+        })
     })
 }
 
@@ -462,8 +486,11 @@ enum Side {
 
 #[derive(Clone, Copy, Debug)]
 enum Moment {
-    /// ms after the solver process appeared.
+    /// ms after the solver process appeared (it reads the case, then opens the transport).
     Handshake(u64),
+    /// ms after the solver opened its iceoryx2 ports: inside the handshake proper (HELLO,
+    /// publishers sized from the mesh, WELCOME).
+    InHandshake(u64),
     /// ms after the solver's exchange loop started.
     MidExchange(u64),
     /// At the creation of OpenFOAM's k-th time directory.
@@ -476,8 +503,9 @@ impl Moment {
     fn draw(phase: usize, rng: &mut Pcg64) -> Self {
         match phase {
             0 => Moment::Handshake(rng.gen_range(0..=300)),
-            1 => Moment::MidExchange(rng.gen_range(100..=1500)),
-            2 => Moment::SolverWrites(rng.gen_range(2..=12)),
+            1 => Moment::InHandshake(rng.gen_range(0..=15)),
+            2 => Moment::MidExchange(rng.gen_range(100..=1500)),
+            3 => Moment::SolverWrites(rng.gen_range(2..=8)),
             _ => Moment::CfddemWrites(rng.gen_range(2..=12)),
         }
     }
@@ -496,18 +524,30 @@ fn kill_at(case: &Case, victim: Side, moment: Moment, seed: u64) -> String {
     // Reach the moment, then SIGKILL at once.
     let mut evidence = String::new();
     let t_kill = match moment {
-        Moment::Handshake(ms) => {
-            let at = run.solver_seen + Duration::from_millis(ms);
-            std::thread::sleep(at.saturating_duration_since(Instant::now()));
+        Moment::Handshake(ms) | Moment::InHandshake(ms) => {
+            let from = if let Moment::InHandshake(_) = moment {
+                let t0 = Instant::now();
+                while !holds_ports(run.solver) {
+                    assert!(alive(run.solver), "the solver ended before it opened the transport");
+                    assert!(t0.elapsed() < GIVE_UP, "the solver never opened the transport");
+                    std::thread::sleep(Duration::from_micros(500));
+                }
+                Instant::now()
+            } else {
+                run.solver_seen
+            };
+            std::thread::sleep((from + Duration::from_millis(ms)).saturating_duration_since(Instant::now()));
             assert!(alive(victim_pid), "{victim:?} ended before the kill");
-            signal(victim_pid, libc::SIGKILL);
-            let t = Instant::now();
+            // Where the solver was, just before the kill.
             evidence = if run.log().contains("cfddem: connected") {
                 "the handshake had completed".into()
+            } else if holds_ports(run.solver) {
+                "during the handshake".into()
             } else {
-                "before the end of the handshake".into()
+                "before the solver opened the transport".into()
             };
-            t
+            signal(victim_pid, libc::SIGKILL);
+            Instant::now()
         }
         Moment::MidExchange(ms) => {
             run.wait_for_exchange();
@@ -639,16 +679,16 @@ fn kill_at(case: &Case, victim: Side, moment: Moment, seed: u64) -> String {
 fn kills(victim: Side) {
     become_subreaper();
     let (seed, mut rng) = schedule();
-    let (e1, segregation) = (Case::short_e1(), Case::short_segregation());
+    let (e1, fine, segregation) = (Case::short_e1(), Case::fine_e1(), Case::short_segregation());
     let t0 = Instant::now();
     let mut lines = Vec::new();
     for _ in 0..trials() {
-        for phase in 0..4 {
+        for phase in 0..5 {
             let moment = Moment::draw(phase, &mut rng);
-            let case = if matches!(moment, Moment::CfddemWrites(_)) {
-                &segregation
-            } else {
-                &e1
+            let case = match moment {
+                Moment::SolverWrites(_) => &fine,
+                Moment::CfddemWrites(_) => &segregation,
+                _ => &e1,
             };
             lines.push(kill_at(case, victim, moment, seed));
         }

@@ -50,10 +50,18 @@ pub fn spawn_case_at(case: &Path, vtk: bool, extra: &[&str]) -> (Child, PathBuf)
 /// A copy of the shipped case `name` with its `[time] end` and `output_interval` replaced (a
 /// short run, frequent writes), in a fresh folder named after the case; returns the folder.
 pub fn case_with_time(name: &str, end: f64, output_interval: f64) -> PathBuf {
+    case_edited(name, |doc| {
+        doc["time"]["end"] = toml_edit::value(end);
+        doc["time"]["output_interval"] = toml_edit::value(output_interval);
+    })
+}
+
+/// A copy of the shipped case `name` changed by `edit`, in a fresh folder named after the case;
+/// returns the folder.
+pub fn case_edited(name: &str, edit: impl FnOnce(&mut toml_edit::DocumentMut)) -> PathBuf {
     let src = format!("{}/openfoam-case/{name}/case.toml", env!("CARGO_MANIFEST_DIR"));
     let mut doc: toml_edit::DocumentMut = std::fs::read_to_string(&src).unwrap().parse().unwrap();
-    doc["time"]["end"] = toml_edit::value(end);
-    doc["time"]["output_interval"] = toml_edit::value(output_interval);
+    edit(&mut doc);
     let dir = out_dir(&format!("case-{name}")).join(name);
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join("case.toml"), doc.to_string()).unwrap();

@@ -101,6 +101,18 @@ impl SolverProcess {
         // Its own process group: one signal reaches mpirun and all ranks, and a Ctrl-C at the
         // terminal goes to cfddem, which then stops the solver itself.
         std::os::unix::process::CommandExt::process_group(&mut cmd, 0);
+        // Nothing but stdin, stdout and stderr crosses to the solver: iceoryx2 opens its files
+        // (cfddem's node, monitor lock, port tags, shared memory) without O_CLOEXEC, and
+        // cfddemFoam, mpirun and every rank held them for their whole life
+        // (tests/openfoam_faults.rs saw cfddem's node in the solver's /proc/<pid>/fd).
+        // SAFETY: pre_exec runs in the forked child before exec; close_range is a plain,
+        // async-signal-safe syscall. Where it is missing (Linux < 5.11) it fails and changes nothing.
+        unsafe {
+            std::os::unix::process::CommandExt::pre_exec(&mut cmd, || {
+                libc::syscall(libc::SYS_close_range, 3u32, u32::MAX, libc::CLOSE_RANGE_CLOEXEC);
+                Ok(())
+            });
+        }
         let child = cmd.spawn().map_err(|e| {
             format!(
                 "cannot start the solver `{}` in {}: {e}",
