@@ -1,18 +1,24 @@
 //! Coupling faults on the real OpenFOAM back-end (issue 6 §3): the real `cfddem run --fluid
 //! openfoam` and the real cfddemFoam, nothing mocked.
-//! - Kills (SIGKILL) of either side at seeded pseudo-random moments of three phases: during the
-//!   handshake (0–300 ms after the solver process appears), mid-exchange, and while writing (the
-//!   instant OpenFOAM creates a time directory, or cfddem a VTK frame, seen through inotify). A
-//!   killed solver: cfddem exits non-zero within 5 s with a message naming the solver. A killed
-//!   cfddem: the solver exits non-zero within 5 s, its log saying why. Each time: nothing of the
-//!   run is left in iceoryx2 (/dev/shm, /tmp/iceoryx2), and a rerun of the case succeeds.
+//! - Kills (SIGKILL) of either side at seeded pseudo-random moments of five kinds: 0–300 ms after
+//!   the solver process appears (it reads the case, then opens the transport), 0–15 ms after it
+//!   opened its iceoryx2 ports (inside the handshake proper), mid-exchange, and while writing: the
+//!   instant OpenFOAM creates a time directory (a finer E1 whose 2 MB directories take some 30 ms
+//!   to write) or cfddem a VTK frame (segregation-small: 180 kB frames), seen through inotify;
+//!   whether the kill landed inside the write is checked and printed (an incomplete directory, a
+//!   frame's .tmp left behind). A killed solver: cfddem exits non-zero within 5 s with a message
+//!   naming the solver. A killed cfddem: the solver exits non-zero within 5 s, its log saying why
+//!   (this test is the solver's subreaper, so it reads its exit status). Each time: nothing of
+//!   the run is left in iceoryx2 (/dev/shm, /tmp/iceoryx2), and a rerun of the case succeeds.
 //! - SIGSTOP (a hang) of either side mid-exchange: the other side reports within 5 s and exits
-//!   non-zero; a stopped solver is killed and reaped by cfddem (it owns its child).
-//! - Two and four coupled runs at once: each run's results equal the same run done alone, bit for
-//!   bit; no leftovers.
+//!   non-zero; a stopped solver is killed and reaped by cfddem (it owns its child); a stopped
+//!   cfddem, resumed, reports its solver's exit.
+//! - Two and four coupled runs at once (E1–E4, four different liquids): each run's results (time
+//!   series, summary, OpenFOAM's last velocity field) equal the same run done alone, bit for bit;
+//!   no leftovers.
 //!
 //! The schedule's seed is fixed so that CI is reproducible; CFDDEM_FAULT_SEED=<n> picks another
-//! one and CFDDEM_FAULT_TRIALS=<n> repeats each kill that many times (for hunting bugs locally).
+//! one and CFDDEM_FAULT_TRIALS=<n> repeats each kind of kill that many times (for hunting bugs).
 
 use std::collections::{BTreeSet, VecDeque};
 use std::io::Read;
