@@ -663,8 +663,8 @@ fn kill_at(case: &Case, victim: Side, moment: Moment, seed: u64) -> String {
                 "the solver exited 0 after cfddem died"
             );
             assert!(
-                log.contains("cfddem"),
-                "the solver's log does not say why it stopped:\n{log}"
+                why.contains("cfddem died") || why.contains("cfddem closed its channels"),
+                "the solver's log does not say that cfddem died:\n{log}"
             );
             format!(
                 "kill cfddem  at {moment:?}: the solver exited in {took:.2?} ({}) [{evidence}]",
