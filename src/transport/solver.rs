@@ -4,6 +4,7 @@
 
 use super::error::TransportError;
 use super::heartbeat::Heartbeat;
+use super::liveness::PeerState;
 use super::message::{self as msg, Command, Kind, RunInfo, StepHeader, StepReport, HEADER_WORDS};
 use super::ports::{self, InSample, OutSample, Ports, Side, Svc};
 use super::wait::{self, Chan, Peer};
@@ -71,8 +72,32 @@ impl SolverEndpoint {
         if timeout.is_zero() {
             return Err(TransportError::Invalid("the timeout must be positive".into()));
         }
+        // cfddem creates its node (and the services) before it starts the solver, so its node is
+        // there now unless cfddem was killed or ended while the solver started: then say so at
+        // once, as a wait for it would only end at the timeout and blame a hang
+        // (tests/openfoam_faults.rs). Looked up before this side's node exists: creating a node
+        // cleans dead nodes, and so may any other iceoryx2 program on the machine at any time.
+        let dem_node = names::dem_node(run_id);
+        let dem_state = super::liveness::state_before_open(&dem_node);
         let node = ports::node(&names::solver_node(run_id, rank))?;
-        node.try_cleanup_dead_nodes();
+        super::liveness::cleanup_dead_nodes(&node);
+        match dem_state {
+            PeerState::Alive => {}
+            PeerState::Dead => {
+                return Err(TransportError::PeerDead {
+                    peer: "cfddem".into(),
+                    doing: "the solver started (before the handshake)".into(),
+                })
+            }
+            PeerState::Absent => {
+                return Err(TransportError::PeerGone {
+                    peer: "cfddem".into(),
+                    doing: format!(
+                        "the solver started (its node {dem_node} is not there: cfddem ended or was killed before the handshake)"
+                    ),
+                })
+            }
+        }
         let ports = Ports::open(&node, run_id, rank, Side::Solver)?;
         let heartbeat = Heartbeat::start(vec![ports.heartbeat_notifier()?], HEARTBEAT_PERIOD)
             .map_err(|e| TransportError::Ipc(format!("cannot start the heartbeat thread: {e}")))?;
@@ -84,8 +109,9 @@ impl SolverEndpoint {
             node,
             peer: Peer {
                 label: "cfddem".into(),
-                node: names::dem_node(run_id),
-                seen: false,
+                node: dem_node,
+                // Alive at open (above).
+                seen: true,
             },
             rank,
             n_ranks,
