@@ -5,7 +5,7 @@
 //! sum of the particle forces (Newton's third law).
 
 use crate::coupling::{
-    CellScalar, Coupler, CouplerSettings, ExchangeReport, FieldSampling, FluidFields, VoidFractionMethod,
+    faults, CellScalar, Coupler, CouplerSettings, ExchangeReport, FieldSampling, FluidFields, VoidFractionMethod,
 };
 use crate::fluid::{FluidSolver, WallBc, WcConfig, WcSolver};
 use crate::mesh::{RectilinearMesh, Vec3};
@@ -161,6 +161,9 @@ impl Coupling {
         coupler
             .update_void_fraction(&mesh, &world.particles)
             .map_err(|e| CouplingFailure::Setup(e.to_string()))?;
+        // Over-packed at the start is the case's doing: a set-up error, not a numerical fault.
+        faults::check_void_fraction(&mesh, coupler.void_fraction(), world.time)
+            .map_err(|m| CouplingFailure::Setup(format!("the initial particles: {m}")))?;
         fluid
             .set_initial_void_fraction(coupler.void_fraction().eps())
             .map_err(|e| CouplingFailure::Setup(e.to_string()))?;
@@ -179,6 +182,36 @@ impl Coupling {
             old_force: Vec::new(),
             old_torque: Vec::new(),
         })
+    }
+
+    /// A coupling that continues from a checkpoint: `fluid` holds the restored state and the
+    /// particles their external forces of the last exchange, so no exchange happens here (it
+    /// would change the state the uninterrupted run had).
+    pub fn restored(scene: &Scene, fluid: Box<dyn FluidSolver>, interval: u64) -> Result<Self, CouplingFailure> {
+        let coupler = coupler(scene).map_err(CouplingFailure::Setup)?;
+        let mesh = fluid.mesh().clone();
+        Ok(Coupling {
+            fluid,
+            mesh,
+            coupler,
+            interval,
+            rho: scene.fluid.density,
+            mu: scene.fluid.viscosity,
+            coupling_seconds: 0.0,
+            fluid_seconds: 0.0,
+            last_report: ExchangeReport::default(),
+            old_force: Vec::new(),
+            old_torque: Vec::new(),
+        })
+    }
+
+    /// The built-in back-end continuing from the state `bytes` of a checkpoint.
+    pub fn wc_restored(scene: &Scene, bytes: &[u8], interval: u64) -> Result<Self, CouplingFailure> {
+        let mut fluid = wc_solver(scene).map_err(CouplingFailure::Setup)?;
+        fluid
+            .restore_state(bytes)
+            .map_err(|e| CouplingFailure::Setup(e.to_string()))?;
+        Coupling::restored(scene, Box::new(fluid), interval)
     }
 
     /// The OpenFOAM back-end for this scene: writes the OpenFOAM case into `case_dir` from the
@@ -200,6 +233,24 @@ impl Coupling {
         Coupling::with_interval(scene, world, Box::new(fluid), interval)
     }
 
+    /// The OpenFOAM back-end continuing from a checkpoint at `time`: cfddemFoam restarted from
+    /// the time directory the checkpoint's `state` names.
+    #[allow(clippy::too_many_arguments)]
+    pub fn openfoam_restored(
+        scene: &Scene,
+        case_dir: &std::path::Path,
+        np: usize,
+        state: &[u8],
+        time: f64,
+        interval: u64,
+        dem_dt: f64,
+    ) -> Result<Self, CouplingFailure> {
+        let _ = (scene, case_dir, np, state, time, interval, dem_dt);
+        Err(CouplingFailure::Setup(
+            "restart with the OpenFOAM back-end is not implemented yet".into(),
+        ))
+    }
+
     /// The built-in weakly-compressible back-end for this scene.
     pub fn wc(scene: &Scene, world: &mut crate::dem::DemWorld) -> Result<Self, CouplingFailure> {
         let fluid = wc_solver(scene).map_err(CouplingFailure::Setup)?;
@@ -214,12 +265,23 @@ impl Coupling {
         self.coupler
             .update_void_fraction(&self.mesh, &world.particles)
             .map_err(|e| CouplingFailure::Setup(e.to_string()))?;
+        faults::check_void_fraction(&self.mesh, self.coupler.void_fraction(), world.time)
+            .map_err(CouplingFailure::Fault)?;
         self.fluid.set_void_fraction(self.coupler.void_fraction().eps());
         let t1 = std::time::Instant::now();
         self.fluid
             .advance(steps as f64 * world.dt)
             .map_err(|e| CouplingFailure::Fault(format!("fluid: {e}")))?;
         let t2 = std::time::Instant::now();
+        // Before the exchange spreads a bad value to every particle near it.
+        faults::check_fluid_fields(
+            &self.mesh,
+            self.fluid.velocity(),
+            self.fluid.pressure(),
+            self.fluid.pressure_gradient(),
+            self.fluid.time(),
+        )
+        .map_err(CouplingFailure::Fault)?;
         self.old_force.clone_from(&world.particles.external_force);
         self.old_torque.clone_from(&world.particles.external_torque);
         self.last_report = exchange(

@@ -6,6 +6,7 @@
 //! together and `bench` measures them.
 
 pub mod bench;
+pub mod checkpoint;
 pub mod coupled;
 pub mod coupling;
 pub mod dem;

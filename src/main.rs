@@ -1,6 +1,6 @@
 //! The `cfddem` command line: run, check, bench.
 
-use cfddem::run::{run, RunOptions};
+use cfddem::run::{run, CheckpointOptions, RunError, RunOptions};
 use cfddem::scene::{self, FluidBackend};
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
@@ -61,6 +61,14 @@ enum Command {
         /// No progress output.
         #[arg(long, short)]
         quiet: bool,
+        /// Continue from a checkpoint: a checkpoint file, the checkpoint folder of a run
+        /// (its newest file), or the run's output folder. The run goes on writing there.
+        #[arg(long, value_name = "DIR")]
+        restart: Option<PathBuf>,
+        /// Stop with a checkpoint at the first step at or after this simulated time, as SIGTERM
+        /// would, but exiting 0 (for testing restarts).
+        #[arg(long, hide = true, value_name = "T")]
+        stop_at: Option<f64>,
     },
     /// Validate a case and print the derived numbers (particles, mass, Rayleigh time, Δt, ...).
     Check {
@@ -170,6 +178,8 @@ fn main() -> ExitCode {
             drag,
             no_vtk,
             quiet,
+            restart,
+            stop_at,
         } => {
             let mut scene = match scene::load(&case) {
                 Ok(s) => s,
@@ -185,7 +195,18 @@ fn main() -> ExitCode {
             for w in &scene.warnings {
                 eprintln!("warning: {w}");
             }
-            let out_dir = out.unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
+            // A restart continues in the folder its checkpoint belongs to.
+            let restart_dir = match restart.as_deref().map(cfddem::checkpoint::store::resolve) {
+                Some(Err(e)) => return fail(&e.to_string(), 2),
+                Some(Ok((_, run_dir))) => Some(run_dir),
+                None => None,
+            };
+            let out_dir = out
+                .or(restart_dir)
+                .unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
+            if let Err(e) = cfddem::checkpoint::signal::install() {
+                eprintln!("warning: cannot catch SIGINT/SIGTERM ({e}): an interrupted run leaves no checkpoint");
+            }
             let opts = RunOptions {
                 out_dir: out_dir.clone(),
                 threads,
@@ -193,6 +214,11 @@ fn main() -> ExitCode {
                 progress: !quiet,
                 vtk: !no_vtk,
                 np,
+                checkpoint: CheckpointOptions {
+                    restart,
+                    stop_at,
+                    signals: true,
+                },
             };
             match run(&scene, &opts) {
                 Ok(s) => {
@@ -210,6 +236,10 @@ fn main() -> ExitCode {
                         out_dir.display()
                     );
                     ExitCode::SUCCESS
+                }
+                Err(e @ RunError::Interrupted { .. }) => {
+                    eprintln!("{e}");
+                    ExitCode::from(e.exit_code() as u8)
                 }
                 Err(e) => fail(&e.to_string(), e.exit_code() as u8),
             }

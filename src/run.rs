@@ -1,6 +1,9 @@
 //! `cfddem run`: the pipeline scene → dem → (coupling → fluid) → output, with progress, fault
 //! checks and the summary.
 
+use crate::checkpoint::{
+    self, Checkpoint, CheckpointError, Fingerprint, Meta, OutputStateRef, Plan, RunCounters, Stop,
+};
 use crate::coupled;
 use crate::dem::diagnostics::diagnostics;
 use crate::dem::setup::world_from_scene;
@@ -25,6 +28,20 @@ pub struct RunOptions {
     pub vtk: bool,
     /// MPI ranks of the OpenFOAM back-end (1: serial).
     pub np: usize,
+    pub checkpoint: CheckpointOptions,
+}
+
+/// Restart, stop and signal handling (issue 6 §1); the default is a fresh run that ignores signals
+/// (a library caller keeps its own handlers).
+#[derive(Clone, Debug, Default)]
+pub struct CheckpointOptions {
+    /// Continue from this checkpoint (a file, a checkpoint folder, or a run's output folder).
+    pub restart: Option<PathBuf>,
+    /// Stop with a checkpoint at the first step boundary at or after this time, exactly as a
+    /// signal would (tests the restart deterministically).
+    pub stop_at: Option<f64>,
+    /// Checkpoint and stop on SIGINT/SIGTERM.
+    pub signals: bool,
 }
 
 /// Every way a run can fail, each with the exit code the CLI returns.
@@ -36,6 +53,10 @@ pub enum RunError {
     Fault(StepFault),
     #[error("{0}")]
     Io(String),
+    /// Stopped on a signal or `--stop-at`, with a checkpoint to continue from; `code` is
+    /// 128 + the signal (130 SIGINT, 143 SIGTERM), 0 for `--stop-at`.
+    #[error("{message}")]
+    Interrupted { message: String, code: i32 },
 }
 
 impl RunError {
@@ -44,6 +65,17 @@ impl RunError {
             RunError::Case(_) => 2,
             RunError::Fault(_) => 3,
             RunError::Io(_) => 1,
+            RunError::Interrupted { code, .. } => *code,
+        }
+    }
+}
+
+impl From<CheckpointError> for RunError {
+    fn from(e: CheckpointError) -> Self {
+        match e {
+            CheckpointError::Write { .. } => RunError::Io(e.to_string()),
+            // A checkpoint that cannot be used is the same kind of mistake as a bad case file.
+            _ => RunError::Case(e.to_string()),
         }
     }
 }
@@ -110,6 +142,31 @@ impl Outputs {
         })
     }
 
+    /// The outputs of a restarted run, continued from the checkpoint's recorders.
+    fn resume(scene: &Scene, opts: &RunOptions, state: checkpoint::OutputState) -> Result<Self, RunError> {
+        let dir = opts.out_dir.clone();
+        let series_path = dir.join("series.csv");
+        let series = SeriesWriter::resume(&series_path, state.series_bytes)
+            .map_err(|e| RunError::Case(format!("cannot continue the series {}: {e}", series_path.display())))?;
+        let frames = FrameSeries::resume(&dir, "particles", state.frames).map_err(io("VTK frames in", &dir))?;
+        Ok(Outputs {
+            dir,
+            series,
+            frames,
+            figures: state.figures,
+            vtk: opts.vtk && scene.output.vtk,
+            z0: scene.domain_min.z,
+        })
+    }
+
+    fn state(&self) -> Result<OutputStateRef<'_>, RunError> {
+        Ok(OutputStateRef {
+            series_bytes: self.series.len().map_err(io("the series in", &self.dir))?,
+            frames: self.frames.frames(),
+            figures: &self.figures,
+        })
+    }
+
     fn write(&mut self, world: &DemWorld) -> Result<(), RunError> {
         self.series
             .row(&diagnostics(world))
@@ -133,13 +190,20 @@ impl From<coupled::CouplingFailure> for RunError {
     }
 }
 
-fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBackend) -> Result<Summary, RunError> {
-    let dt = scene.time_step();
+/// What the loop starts from: the scene (a fresh run) or a checkpoint (a restart).
+struct Start {
+    world: DemWorld,
+    coupling: Option<coupled::Coupling>,
+    outputs: Outputs,
+    counters: RunCounters,
+    /// The checkpoint restarted from.
+    checkpoint: Option<PathBuf>,
+}
+
+fn fresh(scene: &Scene, opts: &RunOptions, backend: FluidBackend, dt: f64) -> Result<Start, RunError> {
     let mut world = world_from_scene(scene, dt);
-    let total_steps = (scene.time.end / dt).round().max(1.0) as u64;
-    let steps_per_output = (scene.time.output_interval / dt).round().max(1.0) as u64;
     let mut outputs = Outputs::new(scene, opts, &world)?;
-    let mut coupling = match backend {
+    let coupling = match backend {
         FluidBackend::Wc => Some(coupled::Coupling::wc(scene, &mut world)?),
         FluidBackend::OpenFoam => Some(coupled::Coupling::openfoam(
             scene,
@@ -149,43 +213,313 @@ fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBacke
         )?),
         _ => None,
     };
-
     world.compute_forces();
     outputs.write(&world)?;
-    let mut progress = Progress::new(opts.progress, total_steps, scene.time.end);
-    let started = Instant::now();
-    let mut last_exchange = 0u64;
-    while world.steps < total_steps {
-        world.step();
-        if let Some(w) = coupling.as_mut() {
-            if world.steps - last_exchange == w.interval || world.steps == total_steps {
-                let steps = world.steps - last_exchange;
-                w.advance(&mut world, steps)?;
-                last_exchange = world.steps;
-            }
-        }
-        if world.steps % FAULT_CHECK_INTERVAL == 0 || world.steps == total_steps {
-            if let Err(fault) = world.check_faults() {
-                // Keep the state that failed for inspection.
-                let _ = outputs.frames.write(ParticleFrame::from_world(&world));
-                progress.finish();
-                return Err(RunError::Fault(fault));
-            }
-            progress.update(world.steps, world.time);
-        }
-        if world.steps % steps_per_output == 0 || world.steps == total_steps {
-            outputs.write(&world)?;
+    let counters = RunCounters {
+        interval: coupling.as_ref().map_or(0, |c| c.interval),
+        ..Default::default()
+    };
+    Ok(Start {
+        world,
+        coupling,
+        outputs,
+        counters,
+        checkpoint: None,
+    })
+}
+
+fn restart(
+    scene: &Scene,
+    opts: &RunOptions,
+    backend: FluidBackend,
+    fingerprint: &Fingerprint,
+    arg: &std::path::Path,
+) -> Result<Start, RunError> {
+    let (file, run_dir) = checkpoint::store::resolve(arg)?;
+    let same = |a: &std::path::Path, b: &std::path::Path| match (a.canonicalize(), b.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    };
+    if !same(&run_dir, &opts.out_dir) {
+        return Err(RunError::Case(format!(
+            "--restart {}: a restarted run continues in the output folder of its checkpoint ({}), not in {}; leave out --out",
+            arg.display(),
+            run_dir.display(),
+            opts.out_dir.display()
+        )));
+    }
+    let ck = Checkpoint::read(&file)?;
+    ck.check_matches(&file, fingerprint, backend, opts.np)?;
+    let end = scene.time.end;
+    if ck.world.time >= end * (1.0 - 1e-12) {
+        return Err(RunError::Case(format!(
+            "the checkpoint {} is at t = {:.6e} s, which is already the end time [time] end = {end} s: nothing left to run; raise end to continue the run",
+            file.display(),
+            ck.world.time
+        )));
+    }
+    let fluid_state = || {
+        ck.fluid.as_deref().ok_or_else(|| {
+            RunError::Case(format!(
+                "the checkpoint {} holds no fluid state; run from the start",
+                file.display()
+            ))
+        })
+    };
+    let coupling = match backend {
+        FluidBackend::Wc => Some(coupled::Coupling::wc_restored(
+            scene,
+            fluid_state()?,
+            ck.counters.interval,
+        )?),
+        FluidBackend::OpenFoam => Some(coupled::Coupling::openfoam_restored(
+            scene,
+            &opts.out_dir.join("openfoam"),
+            opts.np,
+            fluid_state()?,
+            ck.world.time,
+            ck.counters.interval,
+            ck.world.dt,
+        )?),
+        FluidBackend::None => None,
+    };
+    let outputs = Outputs::resume(scene, opts, ck.outputs)?;
+    if opts.progress {
+        eprintln!(
+            "restarting from {} at t = {:.6e} s (DEM step {})",
+            file.display(),
+            ck.world.time,
+            ck.world.steps
+        );
+    }
+    Ok(Start {
+        world: ck.world,
+        coupling,
+        outputs,
+        counters: ck.counters,
+        checkpoint: Some(file),
+    })
+}
+
+/// DEM steps between periodic checkpoints. With OpenFOAM a whole number of its write intervals,
+/// so that every checkpoint has the time directory it continues from.
+fn checkpoint_steps(scene: &Scene, dt: f64, counters: &RunCounters, backend: FluidBackend) -> Option<u64> {
+    let steps = (scene.time.checkpoint_interval? / dt).round().max(1.0) as u64;
+    if backend == FluidBackend::OpenFoam {
+        let unit = crate::fluid::openfoam::setup::write_interval_steps(scene, dt, counters.interval);
+        Some(steps.div_ceil(unit) * unit)
+    } else {
+        Some(steps)
+    }
+}
+
+/// Writes a checkpoint of the current state: into the run's checkpoint folder, or to `to`.
+fn save(
+    plan: &mut Plan,
+    world: &DemWorld,
+    coupling: &Option<coupled::Coupling>,
+    outputs: &Outputs,
+    counters: &RunCounters,
+    to: Option<&std::path::Path>,
+) -> Result<PathBuf, RunError> {
+    let fluid = coupling
+        .as_ref()
+        .map(|c| c.fluid.save_state())
+        .transpose()
+        .map_err(|e| RunError::Io(format!("cannot checkpoint the fluid at t = {:.6e} s: {e}", world.time)))?;
+    let state = outputs.state()?;
+    match to {
+        None => Ok(plan.write(world, &fluid, counters, state)?),
+        Some(p) => {
+            plan.write_to(p, world, &fluid, counters, state)?;
+            Ok(p.to_path_buf())
         }
     }
+}
+
+fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBackend) -> Result<Summary, RunError> {
+    let dt = scene.time_step();
+    let total_steps = (scene.time.end / dt).round().max(1.0) as u64;
+    let steps_per_output = (scene.time.output_interval / dt).round().max(1.0) as u64;
+    let fingerprint = Fingerprint::of(scene, backend);
+    let Start {
+        mut world,
+        mut coupling,
+        mut outputs,
+        counters: before,
+        checkpoint: restarted_from,
+    } = match &opts.checkpoint.restart {
+        None => fresh(scene, opts, backend, dt)?,
+        Some(arg) => restart(scene, opts, backend, &fingerprint, arg)?,
+    };
+    let meta = Meta {
+        case_name: scene.name.clone(),
+        fingerprint,
+        cfddem_version: env!("CARGO_PKG_VERSION").to_string(),
+        backend,
+        np: opts.np,
+        seed: scene.seed,
+        time: 0.0,
+        steps: 0,
+    };
+    let every = checkpoint_steps(scene, dt, &before, backend);
+    let mut plan = Plan::new(
+        &opts.out_dir,
+        meta,
+        every,
+        opts.checkpoint.stop_at,
+        opts.checkpoint.signals,
+    );
+    plan.last = restarted_from;
+
+    let mut progress = Progress::new(opts.progress, total_steps, scene.time.end);
+    progress.resume_at(world.steps);
+    let started = Instant::now();
+    let mut last_exchange = before.last_exchange;
+    // The counters as a checkpoint taken now would record them (wall times of all segments).
+    let counters = |coupling: &Option<coupled::Coupling>, last_exchange: u64| RunCounters {
+        last_exchange,
+        interval: before.interval,
+        wall_seconds: before.wall_seconds + started.elapsed().as_secs_f64(),
+        coupling_seconds: before.coupling_seconds + coupling.as_ref().map_or(0.0, |c| c.coupling_seconds),
+        fluid_seconds: before.fluid_seconds + coupling.as_ref().map_or(0.0, |c| c.fluid_seconds),
+    };
+    let stepped = (|| -> Result<Option<Stop>, RunError> {
+        while world.steps < total_steps {
+            world.step();
+            if let Some(w) = coupling.as_mut() {
+                if world.steps - last_exchange == w.interval || world.steps == total_steps {
+                    let steps = world.steps - last_exchange;
+                    w.advance(&mut world, steps)?;
+                    last_exchange = world.steps;
+                }
+            }
+            if world.steps % FAULT_CHECK_INTERVAL == 0 || world.steps == total_steps {
+                world.check_faults().map_err(RunError::Fault)?;
+                progress.update(world.steps, world.time);
+            }
+            if world.steps % steps_per_output == 0 || world.steps == total_steps {
+                outputs.write(&world)?;
+            }
+            // OpenFOAM's state is the time directory it writes at an exchange: stop and
+            // checkpoint only there. The last step is checkpointed after the loop.
+            let consistent = backend != FluidBackend::OpenFoam || world.steps == last_exchange;
+            if world.steps < total_steps && consistent {
+                if let Some(stop) = plan.stop_requested(world.time) {
+                    return Ok(Some(stop));
+                }
+                if plan.due(world.steps) {
+                    let c = counters(&coupling, last_exchange);
+                    if let Err(e) = save(&mut plan, &world, &coupling, &outputs, &c, None) {
+                        progress.finish();
+                        eprintln!("warning: no checkpoint at t = {:.6e} s: {e}", world.time);
+                    }
+                }
+            }
+        }
+        Ok(None)
+    })();
     progress.finish();
+    let out = &opts.out_dir;
+    match stepped {
+        Ok(None) => {}
+        Ok(Some(stop)) => {
+            // The fluid first: OpenFOAM writes the time directory the checkpoint names on its way out.
+            if let Some(c) = coupling.as_mut() {
+                c.fluid
+                    .finish()
+                    .map_err(|e| RunError::Fault(StepFault(format!("fluid: {e}"))))?;
+            }
+            let c = counters(&coupling, last_exchange);
+            let path = save(&mut plan, &world, &coupling, &outputs, &c, None)?;
+            let (code, how) = match stop {
+                Stop::Signal(sig) => (128 + sig, format!("interrupted by {}", checkpoint::signal::name(sig))),
+                Stop::At(_) => (0, "stopped (--stop-at)".to_string()),
+            };
+            let mut summary = summarize(scene, backend, &world, &coupling, &outputs, &c, threads, dt, out)?;
+            summary.interrupted = Some(format!("{how} at t = {:.6e} s", world.time));
+            summary.checkpoint = Some(path.display().to_string());
+            write_summary(&summary, out)?;
+            return Err(RunError::Interrupted {
+                message: format!(
+                    "{how} at t = {:.6e} s: checkpoint in {}; continue with `cfddem run {} --restart {}`",
+                    world.time,
+                    plan.dir().display(),
+                    scene.case_file.display(),
+                    plan.dir().display()
+                ),
+                code,
+            });
+        }
+        Err(RunError::Fault(fault)) => {
+            // Keep the state that failed for inspection: the particles as a VTK frame, everything
+            // (fluid fields too) as a checkpoint file, and summary.json naming the fault.
+            let _ = outputs.frames.write(ParticleFrame::from_world(&world));
+            let c = counters(&coupling, last_exchange);
+            let state = save(
+                &mut plan,
+                &world,
+                &coupling,
+                &outputs,
+                &c,
+                Some(&out.join("fault.ckpt")),
+            );
+            if let Some(c) = coupling.as_mut() {
+                // An external solver writes its fields too, if it still can.
+                let _ = c.fluid.finish();
+            }
+            if let Ok(mut summary) = summarize(scene, backend, &world, &coupling, &outputs, &c, threads, dt, out) {
+                summary.fault = Some(fault.to_string());
+                summary.checkpoint = plan.last.as_ref().map(|p| p.display().to_string());
+                let _ = write_summary(&summary, out);
+            }
+            let kept = match state {
+                Ok(p) => format!("{}, the last VTK frame and summary.json", p.display()),
+                Err(_) => format!("the last VTK frame and summary.json in {}", out.display()),
+            };
+            return Err(RunError::Fault(StepFault(format!(
+                "{fault} [state at the fault: {kept}]"
+            ))));
+        }
+        Err(e) => return Err(e),
+    }
     if let Some(c) = coupling.as_mut() {
         c.fluid
             .finish()
             .map_err(|e| RunError::Fault(StepFault(format!("fluid: {e}"))))?;
     }
-    let wall = started.elapsed().as_secs_f64();
-    let d = diagnostics(&world);
-    let out = &opts.out_dir;
+    let c = counters(&coupling, last_exchange);
+    // The last state too, so that a run can be continued past its end time.
+    if let Err(e) = save(&mut plan, &world, &coupling, &outputs, &c, None) {
+        eprintln!("warning: no final checkpoint: {e}");
+    }
+    let mut summary = summarize(scene, backend, &world, &coupling, &outputs, &c, threads, dt, out)?;
+    summary.checkpoint = plan.last.as_ref().map(|p| p.display().to_string());
+    write_summary(&summary, out)?;
+    Ok(summary)
+}
+
+fn write_summary(summary: &Summary, out: &std::path::Path) -> Result<(), RunError> {
+    let path = out.join("summary.json");
+    let json = serde_json::to_vec_pretty(summary).expect("summary serialises");
+    crate::output::write_atomic(&path, &json).map_err(io("the summary", &path))
+}
+
+/// summary.json of the run so far (all segments of a restarted run); writes the figures' CSV and PNG.
+#[allow(clippy::too_many_arguments)]
+fn summarize(
+    scene: &Scene,
+    backend: FluidBackend,
+    world: &DemWorld,
+    coupling: &Option<coupled::Coupling>,
+    outputs: &Outputs,
+    counters: &RunCounters,
+    threads: usize,
+    dt: f64,
+    out: &std::path::Path,
+) -> Result<Summary, RunError> {
+    let wall = counters.wall_seconds;
+    let d = diagnostics(world);
     let mut figures = outputs
         .figures
         .finish(out, &world.particles, scene.output.experiment_terminal_velocity)
@@ -193,7 +527,7 @@ fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBacke
     if let Some(u) = scene.output.experiment_terminal_velocity {
         figures.insert("experiment_terminal_velocity".into(), serde_json::json!(u));
     }
-    if let (Some(c), 1) = (&coupling, world.particles.len()) {
+    if let (Some(c), 1) = (coupling, world.particles.len()) {
         // The drag law's own terminal velocity in unbounded fluid at ε = 1: what the coupled run
         // would give without walls, confinement or self-induced flow.
         let p = &world.particles;
@@ -212,10 +546,8 @@ fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBacke
     if coupling.is_some() {
         figures.insert("drag".into(), serde_json::json!(scene.fluid.coupling.drag));
     }
-    let (coupling_seconds, fluid_seconds) = coupling
-        .as_ref()
-        .map_or((0.0, 0.0), |w| (w.coupling_seconds, w.fluid_seconds));
-    if let Some(w) = &coupling {
+    let (coupling_seconds, fluid_seconds) = (counters.coupling_seconds, counters.fluid_seconds);
+    if let Some(w) = coupling {
         if backend == FluidBackend::Wc {
             figures.insert(
                 "max_density_variation".into(),
@@ -229,7 +561,7 @@ fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBacke
             figures.insert("fluid_pressure_seconds".into(), serde_json::json!(pressure));
         }
     }
-    let summary = Summary {
+    Ok(Summary {
         case: scene.name.clone(),
         backend: backend.name().into(),
         particles: world.particles.len(),
@@ -251,12 +583,11 @@ fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBacke
         neighbour_list_builds: world.neighbours.builds,
         final_kinetic_energy: d.kinetic_translational + d.kinetic_rotational,
         max_overlap_over_d: d.max_overlap_over_d,
+        fault: None,
+        interrupted: None,
+        checkpoint: None,
         figures,
-    };
-    let path = out.join("summary.json");
-    let json = serde_json::to_vec_pretty(&summary).expect("summary serialises");
-    crate::output::write_atomic(&path, &json).map_err(io("the summary", &path))?;
-    Ok(summary)
+    })
 }
 
 /// A progress bar with ETA on a terminal; plain lines every 10 % otherwise (logs, CI).
@@ -267,6 +598,7 @@ struct Progress {
     end_time: f64,
     started: Instant,
     next_plain: u64,
+    first: u64,
 }
 
 impl Progress {
@@ -287,11 +619,23 @@ impl Progress {
             end_time,
             started: Instant::now(),
             next_plain: total / 10,
+            first: 0,
+        }
+    }
+
+    /// A restarted run: the bar starts at its step, the rate counts this segment's steps only.
+    fn resume_at(&mut self, step: u64) {
+        self.first = step;
+        if let Some(b) = &self.bar {
+            b.set_position(step);
+        }
+        while self.next_plain <= step && self.total > 0 {
+            self.next_plain += (self.total / 10).max(1);
         }
     }
 
     fn update(&mut self, step: u64, time: f64) {
-        let rate = step as f64 / self.started.elapsed().as_secs_f64().max(1e-9);
+        let rate = (step - self.first.min(step)) as f64 / self.started.elapsed().as_secs_f64().max(1e-9);
         if let Some(b) = &self.bar {
             b.set_position(step);
             b.set_message(format!("t = {time:.4} / {:.4} s, {rate:.0} steps/s", self.end_time));

@@ -66,6 +66,7 @@ pub fn run_bench(
                 progress: false,
                 vtk: false,
                 np: if *b == FluidBackend::OpenFoam { np } else { 1 },
+                checkpoint: Default::default(),
             };
             let s = run(&sc, &opts).map_err(|e| e.to_string())?;
             let per = s.wall_seconds / s.simulated_seconds;

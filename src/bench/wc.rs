@@ -77,6 +77,7 @@ pub fn run_bench(n: usize, steps: u64, threads: &[usize], repeats: usize, case: 
                 progress: false,
                 vtk: false,
                 np: 1,
+                checkpoint: Default::default(),
             };
             let s = run(&sc, &opts).map_err(|e| e.to_string())?;
             rows.push(s);

@@ -6,6 +6,7 @@
 pub mod drag;
 pub mod error;
 pub mod exchange;
+pub mod faults;
 pub mod interpolate;
 pub mod terminal_velocity;
 pub mod void_fraction;

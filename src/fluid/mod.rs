@@ -63,6 +63,16 @@ pub trait FluidSolver: Send {
     fn finish(&mut self) -> Result<(), FluidError> {
         Ok(())
     }
+    /// The solver's state for a checkpoint, as bytes that `restore_state` of a solver built from
+    /// the same case takes back. A back-end that keeps its state on disk itself (OpenFOAM's time
+    /// directories) returns what names it.
+    fn save_state(&self) -> Result<Vec<u8>, FluidError> {
+        Err(FluidError::State("this fluid back-end cannot be checkpointed".into()))
+    }
+    /// Continues from `save_state`'s bytes: the next `advance` is then the one the saved run made.
+    fn restore_state(&mut self, _bytes: &[u8]) -> Result<(), FluidError> {
+        Err(FluidError::State("this fluid back-end cannot be restored".into()))
+    }
     /// Wall seconds the solver spent inside its steps and, of those, in the pressure equation,
     /// when it reports them (an external solver; the built-in one has no pressure equation).
     fn solver_seconds(&self) -> Option<(f64, f64)> {

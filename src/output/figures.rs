@@ -10,7 +10,9 @@ use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::Path;
 
-/// What the case's particles make worth tracking.
+/// What the case's particles make worth tracking. Serialisable: a checkpoint keeps the recorder,
+/// so that the figures of a restarted run cover all of it.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub enum Figures {
     None,
     Settling {

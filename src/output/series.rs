@@ -17,6 +17,28 @@ impl SeriesWriter {
         Ok(SeriesWriter { out })
     }
 
+    /// Continues the series of a restarted run: the file cut to `len` bytes (its length at the
+    /// checkpoint, so that rows written after it are not repeated), then appended to.
+    pub fn resume(path: &Path, len: u64) -> std::io::Result<Self> {
+        let file = std::fs::OpenOptions::new().read(true).write(true).open(path)?;
+        if file.metadata()?.len() < len {
+            return Err(std::io::Error::other(format!(
+                "it is shorter than at the checkpoint ({len} bytes)"
+            )));
+        }
+        file.set_len(len)?;
+        let mut file = file;
+        std::io::Seek::seek(&mut file, std::io::SeekFrom::End(0))?;
+        Ok(SeriesWriter {
+            out: std::io::BufWriter::new(file),
+        })
+    }
+
+    /// Bytes written so far (every row is flushed).
+    pub fn len(&self) -> std::io::Result<u64> {
+        Ok(self.out.get_ref().metadata()?.len())
+    }
+
     pub fn row(&mut self, d: &Diagnostics) -> std::io::Result<()> {
         writeln!(
             self.out,

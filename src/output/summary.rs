@@ -25,6 +25,15 @@ pub struct Summary {
     pub neighbour_list_builds: u64,
     pub final_kinetic_energy: f64,
     pub max_overlap_over_d: f64,
+    /// Why the run stopped early: the numerical fault (exit 3), or the interruption; absent
+    /// when it ran to its end.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fault: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub interrupted: Option<String>,
+    /// The last checkpoint written (for `cfddem run CASE --restart`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub checkpoint: Option<String>,
     /// The case's own figures (cases.md), e.g. terminal_velocity for sedimentation.
     #[serde(flatten)]
     pub figures: BTreeMap<String, serde_json::Value>,

@@ -94,6 +94,19 @@ impl FrameSeries {
         })
     }
 
+    /// Continues the series of a restarted run with the frames written up to its checkpoint.
+    pub fn resume(dir: &Path, stem: &str, frames: Vec<(f64, String)>) -> std::io::Result<Self> {
+        let mut s = FrameSeries::new(dir, stem)?;
+        s.frames = frames;
+        s.write_pvd()?;
+        Ok(s)
+    }
+
+    /// (time, file relative to the output folder) of each frame written.
+    pub fn frames(&self) -> &[(f64, String)] {
+        &self.frames
+    }
+
     pub fn write(&mut self, frame: ParticleFrame) -> std::io::Result<PathBuf> {
         let name = format!("vtk/{}_{:06}.vtu", self.stem, self.frames.len());
         let time = frame.time;

@@ -22,3 +22,12 @@ pub fn start_for_scene(scene: &Scene, dir: &Path, np: usize, coupling_dt: f64) -
     config.semi_implicit = scene.fluid.coupling.semi_implicit;
     OpenFoamSolver::start(&config).map_err(|e| e.to_string())
 }
+
+/// DEM steps between two OpenFOAM writes: a whole number of exchanges (of `interval` DEM steps of
+/// `dt`) nearest to the case's output interval, so that every write falls on an exchange, where a
+/// checkpoint can name it.
+pub fn write_interval_steps(scene: &Scene, dt: f64, interval: u64) -> u64 {
+    let interval = interval.max(1);
+    let exchanges = (scene.time.output_interval / (interval as f64 * dt)).round().max(1.0) as u64;
+    exchanges * interval
+}

@@ -52,7 +52,7 @@ impl Derived {
 
 /// Per-stage diagnostics, merged with order-independent operations only (max/min), so the result
 /// does not depend on how rayon split the rows.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub(crate) struct Stats {
     pub max_drho: f64,
     /// Smallest ε ρ (sets the viscous limit: the momentum diffusivity is μ/(ε ρ)).

@@ -10,6 +10,7 @@ mod fluxes;
 mod grid;
 mod hydrostatic;
 mod outputs;
+mod snapshot;
 mod solver;
 pub mod tait;
 mod viscous;

@@ -25,25 +25,25 @@ pub struct WcSolver {
     mesh: RectilinearMesh,
     cfg: WcConfig,
     tait: Tait,
-    grid: Grid,
+    pub(super) grid: Grid,
     bnd: Boundary,
     visc: Viscosity,
     periodic: [bool; 3],
     first_face: [usize; 3],
     /// Runge-Kutta buffers; bufs[0] is the current state between sub-steps.
-    bufs: [Cons; 3],
-    der: Derived,
-    ex: FaceExchange,
+    pub(super) bufs: [Cons; 3],
+    pub(super) der: Derived,
+    pub(super) ex: FaceExchange,
     /// ε (padded) at the start and at the end of the next advance.
-    eps: [Vec<f64>; 2],
-    out: CellOutputs,
-    time: f64,
-    steps: u64,
-    seen_mach: f64,
-    seen_drho: f64,
-    last: Stats,
+    pub(super) eps: [Vec<f64>; 2],
+    pub(super) out: CellOutputs,
+    pub(super) time: f64,
+    pub(super) steps: u64,
+    pub(super) seen_mach: f64,
+    pub(super) seen_drho: f64,
+    pub(super) last: Stats,
     /// Bad input from a setter without a Result, reported by the next advance.
-    pending: Option<FluidError>,
+    pub(super) pending: Option<FluidError>,
 }
 
 impl WcSolver {
@@ -284,10 +284,16 @@ impl WcSolver {
 
     fn check(&self, st: &Stats, time: f64) -> Result<(), FluidError> {
         let cell = |i: usize| self.grid.ijk_of(i);
+        let min = self.mesh.min();
+        let centre = |i: usize| {
+            let ijk = cell(i);
+            [0, 1, 2].map(|a| min[a] + (ijk[a] as f64 + 0.5) * self.grid.h[a])
+        };
         if st.bad_rho != usize::MAX {
             return Err(FluidError::NonFinite {
                 quantity: "density ρ = ερ/ε",
                 cell: cell(st.bad_rho),
+                position: centre(st.bad_rho),
                 time,
             });
         }
@@ -295,6 +301,7 @@ impl WcSolver {
             return Err(FluidError::NonFinite {
                 quantity: "velocity",
                 cell: cell(st.bad_u),
+                position: centre(st.bad_u),
                 time,
             });
         }
@@ -303,6 +310,7 @@ impl WcSolver {
                 mach: st.max_mach,
                 limit: self.cfg.max_mach,
                 cell: cell(st.mach_cell),
+                position: centre(st.mach_cell),
                 time,
             });
         }
@@ -515,5 +523,13 @@ impl FluidSolver for WcSolver {
 
     fn max_density_variation(&self) -> f64 {
         self.seen_drho
+    }
+
+    fn save_state(&self) -> Result<Vec<u8>, FluidError> {
+        WcSolver::save_state(self)
+    }
+
+    fn restore_state(&mut self, bytes: &[u8]) -> Result<(), FluidError> {
+        WcSolver::restore_state(self, bytes)
     }
 }

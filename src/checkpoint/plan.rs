@@ -1,0 +1,113 @@
+//! When a run writes checkpoints and when it stops on request, and the writing itself.
+//!
+//! Periodic checkpoints every `[time] checkpoint_interval` (rounded to whole DEM steps; with the
+//! OpenFOAM back-end to whole OpenFOAM write intervals, so that each has its time directory), one
+//! at the end of the run, and one when a signal or `--stop-at` stops it.
+
+use super::{CheckpointError, CheckpointRef, Meta, OutputStateRef, RunCounters, Store};
+use crate::dem::DemWorld;
+use std::path::{Path, PathBuf};
+
+/// Why a run stops before its end time with a checkpoint.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Stop {
+    /// SIGINT (2) or SIGTERM (15): exit 128 + signal.
+    Signal(i32),
+    /// `--stop-at T` (testing the restart): exit 0.
+    At(f64),
+}
+
+pub struct Plan {
+    store: Store,
+    meta: Meta,
+    /// DEM steps between periodic checkpoints.
+    every: Option<u64>,
+    stop_at: Option<f64>,
+    signals: bool,
+    /// The newest checkpoint written by this run (or the one it restarted from).
+    pub last: Option<PathBuf>,
+}
+
+impl Plan {
+    pub fn new(run_dir: &Path, meta: Meta, every: Option<u64>, stop_at: Option<f64>, signals: bool) -> Self {
+        Plan {
+            store: Store::new(run_dir),
+            meta,
+            every: every.map(|k| k.max(1)),
+            stop_at,
+            signals,
+            last: None,
+        }
+    }
+
+    pub fn dir(&self) -> &Path {
+        self.store.dir()
+    }
+
+    pub fn due(&self, step: u64) -> bool {
+        self.every.is_some_and(|k| step % k == 0)
+    }
+
+    pub fn stop_requested(&self, time: f64) -> Option<Stop> {
+        if self.signals {
+            if let Some(sig) = super::signal::pending() {
+                return Some(Stop::Signal(sig));
+            }
+        }
+        self.stop_at.filter(|&t| time >= t).map(Stop::At)
+    }
+
+    fn bytes(
+        &self,
+        world: &DemWorld,
+        fluid: &Option<Vec<u8>>,
+        counters: &RunCounters,
+        outputs: OutputStateRef<'_>,
+    ) -> Vec<u8> {
+        let meta = Meta {
+            time: world.time,
+            steps: world.steps,
+            ..self.meta.clone()
+        };
+        CheckpointRef {
+            meta: &meta,
+            counters,
+            world,
+            fluid,
+            outputs,
+        }
+        .to_bytes()
+    }
+
+    /// A checkpoint in the run's checkpoint folder (the older ones beyond two are removed).
+    pub fn write(
+        &mut self,
+        world: &DemWorld,
+        fluid: &Option<Vec<u8>>,
+        counters: &RunCounters,
+        outputs: OutputStateRef<'_>,
+    ) -> Result<PathBuf, CheckpointError> {
+        let path = self
+            .store
+            .write(world.steps, &self.bytes(world, fluid, counters, outputs))?;
+        self.last = Some(path.clone());
+        Ok(path)
+    }
+
+    /// The same content at `path`, outside the checkpoint folder (the state a fault stopped at).
+    pub fn write_to(
+        &self,
+        path: &Path,
+        world: &DemWorld,
+        fluid: &Option<Vec<u8>>,
+        counters: &RunCounters,
+        outputs: OutputStateRef<'_>,
+    ) -> Result<(), CheckpointError> {
+        super::file::write_durable(path, &self.bytes(world, fluid, counters, outputs)).map_err(|source| {
+            CheckpointError::Write {
+                path: path.to_path_buf(),
+                source,
+            }
+        })
+    }
+}
