@@ -23,7 +23,7 @@ pub enum FluidError {
         position: [f64; 3],
         time: f64,
     },
-    #[error("fluid Mach number {mach:.4} in cell ({}, {}, {}) at x = ({:.4e}, {:.4e}, {:.4e}) m at t = {time:.6e} s exceeds the limit max_mach = {limit}: the weakly-compressible fluid is no longer nearly incompressible there; raise [fluid] sound_speed (or max_mach)", cell[0], cell[1], cell[2], position[0], position[1], position[2])]
+    #[error("Mach number {mach:.4e} in cell ({}, {}, {}) at x = ({:.4e}, {:.4e}, {:.4e}) m at t = {time:.6e} s exceeds the limit max_mach = {limit}: the weakly-compressible fluid is no longer nearly incompressible there; raise [fluid] sound_speed (or max_mach)", cell[0], cell[1], cell[2], position[0], position[1], position[2])]
     MachLimit {
         mach: f64,
         limit: f64,
