@@ -245,10 +245,16 @@ impl Coupling {
         interval: u64,
         dem_dt: f64,
     ) -> Result<Self, CouplingFailure> {
-        let _ = (scene, case_dir, np, state, time, interval, dem_dt);
-        Err(CouplingFailure::Setup(
-            "restart with the OpenFOAM back-end is not implemented yet".into(),
-        ))
+        let coupling_dt = interval as f64 * dem_dt;
+        let fluid = crate::fluid::openfoam::setup::restart_for_scene(scene, case_dir, np, coupling_dt, state)
+            .map_err(CouplingFailure::Setup)?;
+        if (fluid.time() - time).abs() > 1e-6 * coupling_dt {
+            return Err(CouplingFailure::Setup(format!(
+                "the OpenFOAM state is at t = {:.10e} s, the checkpoint at {time:.10e} s",
+                fluid.time()
+            )));
+        }
+        Coupling::restored(scene, Box::new(fluid), interval)
     }
 
     /// The built-in weakly-compressible back-end for this scene.

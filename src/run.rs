@@ -376,6 +376,7 @@ fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBacke
     progress.resume_at(world.steps);
     let started = Instant::now();
     let mut last_exchange = before.last_exchange;
+    let first_step = world.steps;
     // The counters as a checkpoint taken now would record them (wall times of all segments).
     let counters = |coupling: &Option<coupled::Coupling>, last_exchange: u64| RunCounters {
         last_exchange,
@@ -408,7 +409,7 @@ fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBacke
                 if let Some(stop) = plan.stop_requested(world.time) {
                     return Ok(Some(stop));
                 }
-                if plan.due(world.steps) {
+                if plan.due(world.steps, first_step) {
                     let c = counters(&coupling, last_exchange);
                     if let Err(e) = save(&mut plan, &world, &coupling, &outputs, &c, None) {
                         progress.finish();

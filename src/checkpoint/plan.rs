@@ -44,8 +44,10 @@ impl Plan {
         self.store.dir()
     }
 
-    pub fn due(&self, step: u64) -> bool {
-        self.every.is_some_and(|k| step % k == 0)
+    /// Counted from `first`, the step the run (or its restart) began at: OpenFOAM counts its write
+    /// intervals from its start time too, so a restarted run's checkpoints still meet its writes.
+    pub fn due(&self, step: u64, first: u64) -> bool {
+        self.every.is_some_and(|k| step > first && (step - first) % k == 0)
     }
 
     pub fn stop_requested(&self, time: f64) -> Option<Stop> {

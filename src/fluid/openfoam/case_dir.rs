@@ -50,6 +50,8 @@ struct Spec {
     dt: f64,
     end_time: f64,
     write_interval: f64,
+    /// The time directory to start from (a restart), or None for 0.
+    start: Option<String>,
 }
 
 impl Spec {
@@ -73,8 +75,16 @@ impl Spec {
                 return Err(format!("the domain is empty along axis {a}"));
             }
         }
-        // A write at least every coupling step, and at the end.
-        let write_interval = scene.time.output_interval.max(coupling_dt).min(end_time);
+        // A write every whole number of coupling steps nearest the output interval (at least
+        // one), so that each write falls on an exchange, where a checkpoint can name it.
+        let oi = scene.time.output_interval;
+        let n = (oi / coupling_dt).round().max(1.0);
+        let aligned = if (n * coupling_dt - oi).abs() <= 1e-9 * oi {
+            oi
+        } else {
+            n * coupling_dt
+        };
+        let write_interval = aligned.min(end_time);
         Ok(Spec {
             min: scene.domain_min,
             max: scene.domain_max,
@@ -87,6 +97,7 @@ impl Spec {
             dt: coupling_dt,
             end_time,
             write_interval,
+            start: None,
         })
     }
 
@@ -145,7 +156,7 @@ fn control_dict(s: &Spec) -> String {
              // it (like pimpleFoam) runs from startTime to endTime at deltaT.\n\
              application     cfddemFoam;\n\
              startFrom       startTime;\n\
-             startTime       0;\n\
+             startTime       {start};\n\
              stopAt          endTime;\n\
              endTime         {end};\n\
              deltaT          {dt};\n\
@@ -153,7 +164,7 @@ fn control_dict(s: &Spec) -> String {
              writeInterval   {wi};\n\
              purgeWrite      0;\n\
              writeFormat     ascii;\n\
-             writePrecision  12;\n\
+             writePrecision  17;\n\
              writeCompression off;\n\
              timeFormat      general;\n\
              timePrecision   10;\n\
@@ -164,6 +175,7 @@ fn control_dict(s: &Spec) -> String {
             dt = num(s.dt),
             wi = num(s.write_interval),
             co = num(MAX_COURANT),
+            start = s.start.as_deref().unwrap_or("0"),
         )
 }
 
@@ -336,7 +348,20 @@ pub fn case_files(scene: &Scene, coupling_dt: f64, end_time: f64) -> Result<Vec<
 /// Writes the OpenFOAM case of `scene` into `dir` (created if missing; other files are left alone).
 /// `coupling_dt` is the controlDict deltaT (the standalone time step), `end_time` its endTime.
 pub fn write_case(scene: &Scene, dir: &Path, coupling_dt: f64, end_time: f64) -> Result<CaseDir, String> {
-    let files = case_files(scene, coupling_dt, end_time)?;
+    write_case_from(scene, dir, coupling_dt, end_time, None)
+}
+
+/// As [`write_case`], starting from the time directory `start` (a restart) instead of 0.
+pub fn write_case_from(
+    scene: &Scene,
+    dir: &Path,
+    coupling_dt: f64,
+    end_time: f64,
+    start: Option<&str>,
+) -> Result<CaseDir, String> {
+    let mut spec = Spec::new(scene, coupling_dt, end_time)?;
+    spec.start = start.map(str::to_string);
+    let files: Vec<(PathBuf, String)> = files(&spec).into_iter().map(|(p, t)| (PathBuf::from(p), t)).collect();
     for (rel, text) in &files {
         let path = dir.join(rel);
         if let Some(parent) = path.parent() {

@@ -7,6 +7,7 @@ pub mod case_dir;
 pub mod foam_tools;
 pub mod launch;
 pub mod mesh_map;
+pub mod restart;
 pub mod setup;
 pub mod solver;
 

@@ -49,25 +49,30 @@ pub struct OpenFoamSolver {
     // Drop order matters: see Drop.
     endpoint: DemEndpoint,
     process: SolverProcess,
-    map: MeshMap,
+    pub(super) map: MeshMap,
     density: f64,
-    coupling_dt: f64,
+    pub(super) coupling_dt: f64,
     eps: Vec<f64>,
-    exchange: ExchangeFields,
-    velocity: Vec<Vec3>,
-    pressure: Vec<f64>,
-    grad_p: Vec<Vec3>,
-    div_tau: Vec<Vec3>,
-    time: f64,
-    fluid_steps: u64,
-    solve_seconds: f64,
-    pressure_seconds: f64,
+    pub(super) exchange: ExchangeFields,
+    pub(super) velocity: Vec<Vec3>,
+    pub(super) pressure: Vec<f64>,
+    pub(super) grad_p: Vec<Vec3>,
+    pub(super) div_tau: Vec<Vec3>,
+    pub(super) time: f64,
+    pub(super) fluid_steps: u64,
+    pub(super) solve_seconds: f64,
+    pub(super) pressure_seconds: f64,
     max_courant: f64,
     continuity_error: f64,
     /// The first failure: the channels are not usable after it.
     failed: Option<String>,
     finished: bool,
     stop_timeout: Duration,
+    /// The OpenFOAM case (its time directories are the solver's state) and the rank count.
+    pub(super) case_dir: std::path::PathBuf,
+    pub(super) ranks: usize,
+    /// Fluid steps of the run before a restart (the restarted solver counts from zero).
+    pub(super) steps_before: u64,
 }
 
 impl OpenFoamSolver {
@@ -110,6 +115,9 @@ impl OpenFoamSolver {
             failed: None,
             finished: false,
             stop_timeout: config.stop_timeout,
+            case_dir: config.launch.working_dir.clone(),
+            ranks,
+            steps_before: 0,
         })
     }
 
@@ -245,7 +253,7 @@ impl OpenFoamSolver {
             }
             if rank == 0 {
                 self.time = r.report.time;
-                self.fluid_steps = r.report.fluid_steps.max(0) as u64;
+                self.fluid_steps = self.steps_before + r.report.fluid_steps.max(0) as u64;
                 self.continuity_error = r.report.continuity_error;
             }
             // The ranks run in parallel: the step costs what its slowest rank took.
@@ -306,6 +314,14 @@ impl FluidSolver for OpenFoamSolver {
 
     fn solver_seconds(&self) -> Option<(f64, f64)> {
         Some((self.solve_seconds, self.pressure_seconds))
+    }
+
+    fn save_state(&self) -> Result<Vec<u8>, FluidError> {
+        super::restart::save(self)
+    }
+
+    fn restore_state(&mut self, bytes: &[u8]) -> Result<(), FluidError> {
+        super::restart::restore(self, bytes)
     }
 
     fn advance(&mut self, dt: f64) -> Result<StepReport, FluidError> {
