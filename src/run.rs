@@ -203,6 +203,14 @@ struct Start {
 fn fresh(scene: &Scene, opts: &RunOptions, backend: FluidBackend, dt: f64) -> Result<Start, RunError> {
     let mut world = world_from_scene(scene, dt);
     let mut outputs = Outputs::new(scene, opts, &world)?;
+    let store = checkpoint::Store::new(&opts.out_dir);
+    store.discard_after(None).map_err(|e| {
+        RunError::Io(format!(
+            "cannot remove the old checkpoints in {}: {e}",
+            store.dir().display()
+        ))
+    })?;
+    let _ = std::fs::remove_file(opts.out_dir.join("fault.ckpt"));
     let coupling = match backend {
         FluidBackend::Wc => Some(coupled::Coupling::wc(scene, &mut world)?),
         FluidBackend::OpenFoam => Some(coupled::Coupling::openfoam(
@@ -284,6 +292,13 @@ fn restart(
         FluidBackend::None => None,
     };
     let outputs = Outputs::resume(scene, opts, ck.outputs)?;
+    let store = checkpoint::Store::new(&opts.out_dir);
+    store.discard_after(Some(ck.world.steps)).map_err(|e| {
+        RunError::Io(format!(
+            "cannot remove the newer checkpoints in {}: {e}",
+            store.dir().display()
+        ))
+    })?;
     if opts.progress {
         eprintln!(
             "restarting from {} at t = {:.6e} s (DEM step {})",
@@ -326,7 +341,9 @@ fn save(
         .as_ref()
         .map(|c| c.fluid.save_state())
         .transpose()
-        .map_err(|e| RunError::Io(format!("cannot checkpoint the fluid at t = {:.6e} s: {e}", world.time)))?;
+        .map_err(|e| RunError::Io(format!("cannot checkpoint the fluid at t = {:.6e} s: {e}", world.time)));
+    // The state at a fault is for inspection: without the fluid's part rather than none.
+    let fluid = if to.is_some() { fluid.unwrap_or(None) } else { fluid? };
     let state = outputs.state()?;
     match to {
         None => Ok(plan.write(world, &fluid, counters, state)?),
@@ -441,9 +458,17 @@ fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBacke
             summary.interrupted = Some(format!("{how} at t = {:.6e} s", world.time));
             summary.checkpoint = Some(path.display().to_string());
             write_summary(&summary, out)?;
+            // The options the restart must repeat (the fingerprint refuses it without them).
+            let mut again = String::new();
+            if let Some(f) = opts.fluid {
+                again += &format!(" --fluid {}", f.name());
+            }
+            if opts.np > 1 {
+                again += &format!(" --np {}", opts.np);
+            }
             return Err(RunError::Interrupted {
                 message: format!(
-                    "{how} at t = {:.6e} s: checkpoint in {}; continue with `cfddem run {} --restart {}`",
+                    "{how} at t = {:.6e} s: checkpoint in {}; continue with `cfddem run {}{again} --restart {}`",
                     world.time,
                     plan.dir().display(),
                     scene.case_file.display(),

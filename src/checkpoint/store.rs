@@ -48,6 +48,17 @@ impl Store {
         &self.dir
     }
 
+    /// Removes the checkpoints after DEM step `step` (all with `None`): a fresh run, or a restart
+    /// from an older checkpoint, must not leave a stale newer one to be restarted from by mistake.
+    pub fn discard_after(&self, step: Option<u64>) -> std::io::Result<()> {
+        for (s, p) in checkpoints(&self.dir) {
+            if step.is_none_or(|k| s > k) {
+                std::fs::remove_file(p)?;
+            }
+        }
+        Ok(())
+    }
+
     /// Writes the checkpoint of DEM step `step` and removes all but the newest [`KEEP`].
     pub fn write(&self, step: u64, bytes: &[u8]) -> Result<PathBuf, CheckpointError> {
         let path = self.dir.join(format!("{PREFIX}{step:012}.{EXT}"));
