@@ -161,7 +161,7 @@ impl Outputs {
 
     fn state(&self) -> Result<OutputStateRef<'_>, RunError> {
         Ok(OutputStateRef {
-            series_bytes: self.series.len().map_err(io("the series in", &self.dir))?,
+            series_bytes: self.series.bytes_written().map_err(io("the series in", &self.dir))?,
             frames: self.frames.frames(),
             figures: &self.figures,
         })

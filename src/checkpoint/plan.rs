@@ -47,7 +47,8 @@ impl Plan {
     /// Counted from `first`, the step the run (or its restart) began at: OpenFOAM counts its write
     /// intervals from its start time too, so a restarted run's checkpoints still meet its writes.
     pub fn due(&self, step: u64, first: u64) -> bool {
-        self.every.is_some_and(|k| step > first && (step - first) % k == 0)
+        self.every
+            .is_some_and(|k| step > first && (step - first).is_multiple_of(k))
     }
 
     pub fn stop_requested(&self, time: f64) -> Option<Stop> {

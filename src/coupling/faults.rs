@@ -27,18 +27,17 @@ pub fn check_fluid_fields(
     time: f64,
 ) -> Result<(), String> {
     let finite3 = |v: &Vec3| v.iter().all(|x| x.is_finite());
-    let fields: [(&str, Box<dyn Fn(usize) -> bool + Sync>); 3] = [
-        ("velocity", Box::new(|c| velocity.get(c).is_none_or(finite3))),
-        ("pressure", Box::new(|c| pressure.get(c).is_none_or(|p| p.is_finite()))),
-        ("pressure gradient", Box::new(|c| grad_p.get(c).is_none_or(finite3))),
+    let bad = |ok: &(dyn Fn(usize) -> bool + Sync)| (0..mesh.n_cells()).into_par_iter().find_first(|&c| !ok(c));
+    let found = [
+        ("velocity", bad(&|c| velocity.get(c).is_none_or(finite3))),
+        ("pressure", bad(&|c| pressure.get(c).is_none_or(|p| p.is_finite()))),
+        ("pressure gradient", bad(&|c| grad_p.get(c).is_none_or(finite3))),
     ];
-    for (name, ok) in &fields {
-        if let Some(c) = (0..mesh.n_cells()).into_par_iter().find_first(|&c| !ok(c)) {
-            return Err(format!(
-                "non-finite fluid {name} in {} at t = {time:.6e} s: the fluid solution diverged; lower [fluid] cfl or dt, raise the sound speed (wc), use exchange = \"semi_implicit\" for strong drag, or shorten the coupling interval",
-                cell_at(mesh, c)
-            ));
-        }
+    if let Some((name, Some(c))) = found.into_iter().find(|(_, c)| c.is_some()) {
+        return Err(format!(
+            "non-finite fluid {name} in {} at t = {time:.6e} s: the fluid solution diverged; lower [fluid] cfl or dt, raise the sound speed (wc), use exchange = \"semi_implicit\" for strong drag, or shorten the coupling interval",
+            cell_at(mesh, c)
+        ));
     }
     Ok(())
 }

@@ -35,7 +35,7 @@ impl SeriesWriter {
     }
 
     /// Bytes written so far (every row is flushed).
-    pub fn len(&self) -> std::io::Result<u64> {
+    pub fn bytes_written(&self) -> std::io::Result<u64> {
         Ok(self.out.get_ref().metadata()?.len())
     }
 
