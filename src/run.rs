@@ -211,6 +211,7 @@ fn fresh(scene: &Scene, opts: &RunOptions, backend: FluidBackend, dt: f64) -> Re
         ))
     })?;
     let _ = std::fs::remove_file(opts.out_dir.join("fault.ckpt"));
+    let _ = std::fs::remove_file(opts.out_dir.join("fault_fluid.vtk"));
     let coupling = match backend {
         FluidBackend::Wc => Some(coupled::Coupling::wc(scene, &mut world)?),
         FluidBackend::OpenFoam => Some(coupled::Coupling::openfoam(
@@ -490,6 +491,9 @@ fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBacke
                 &c,
                 Some(&out.join("fault.ckpt")),
             );
+            let cells = coupling
+                .as_ref()
+                .and_then(|w| write_fault_cells(w, out, world.time).ok());
             if let Some(c) = coupling.as_mut() {
                 // An external solver writes its fields too, if it still can.
                 let _ = c.fluid.finish();
@@ -499,10 +503,13 @@ fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBacke
                 summary.checkpoint = plan.last.as_ref().map(|p| p.display().to_string());
                 let _ = write_summary(&summary, out);
             }
-            let kept = match state {
+            let mut kept = match state {
                 Ok(p) => format!("{}, the last VTK frame and summary.json", p.display()),
                 Err(_) => format!("the last VTK frame and summary.json in {}", out.display()),
             };
+            if let Some(p) = cells {
+                kept += &format!(", the fluid cells in {}", p.display());
+            }
             return Err(RunError::Fault(StepFault(format!(
                 "{fault} [state at the fault: {kept}]"
             ))));
@@ -523,6 +530,26 @@ fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBacke
     summary.checkpoint = plan.last.as_ref().map(|p| p.display().to_string());
     write_summary(&summary, out)?;
     Ok(summary)
+}
+
+/// The fluid cells at a fault, with ε before and after the clamp, for a look in ParaView.
+fn write_fault_cells(w: &coupled::Coupling, out: &std::path::Path, time: f64) -> std::io::Result<PathBuf> {
+    let vf = w.coupler.void_fraction();
+    let unclamped: Vec<f64> = vf
+        .solid_volume()
+        .iter()
+        .enumerate()
+        .map(|(c, s)| 1.0 - s / w.mesh.volume(c))
+        .collect();
+    let path = out.join("fault_fluid.vtk");
+    let fields = crate::output::fault_cells::CellFields {
+        velocity: w.fluid.velocity(),
+        pressure: w.fluid.pressure(),
+        void_fraction: vf.eps(),
+        void_fraction_unclamped: &unclamped,
+    };
+    crate::output::fault_cells::write(&path, &w.mesh, time, &fields)?;
+    Ok(path)
 }
 
 fn write_summary(summary: &Summary, out: &std::path::Path) -> Result<(), RunError> {

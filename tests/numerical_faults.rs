@@ -55,6 +55,14 @@ fn assert_fault_state(out: &Path, words: &str, fluid: bool) {
     let fault = summary["fault"].as_str().unwrap();
     assert!(fault.contains(words), "{fault}");
     assert_eq!(summary["simulated_seconds"].as_f64().unwrap(), ck.world.time);
+    let cells = std::fs::read_to_string(out.join("fault_fluid.vtk"));
+    assert_eq!(cells.is_ok(), fluid);
+    if let Ok(c) = cells {
+        assert!(
+            c.contains("DATASET RECTILINEAR_GRID") && c.contains("SCALARS void_fraction_unclamped"),
+            "{c}"
+        );
+    }
     let pvd = std::fs::read_to_string(out.join("particles.pvd")).unwrap();
     assert!(pvd.contains(&format!("timestep=\"{:.9e}\"", ck.world.time)), "{pvd}");
 }
