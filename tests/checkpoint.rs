@@ -242,6 +242,11 @@ fn a_damaged_checkpoint_is_refused_in_one_line() {
     assert_ok(&run(WC, &out, &["--stop-at", "0.02", "--no-vtk"]), "the stopped run");
     let file = newest(&out);
     let good = std::fs::read(&file).unwrap();
+    // What a crash in the middle of writing a newer checkpoint leaves: its temporary file, which
+    // is never taken for a checkpoint.
+    let torn = out.join("checkpoint/.step-999999999999.ckpt.tmp");
+    std::fs::write(&torn, &good[..100]).unwrap();
+    assert_eq!(newest(&out), file);
     let cases: [(&str, Vec<u8>); 3] = [
         ("truncated", good[..good.len() / 2].to_vec()),
         ("checksum mismatch", {
@@ -262,6 +267,10 @@ fn a_damaged_checkpoint_is_refused_in_one_line() {
         assert!(lines[0].contains("damaged") && lines[0].contains(why), "{}", lines[0]);
         assert!(lines[0].contains(file.to_str().unwrap()), "{}", lines[0]);
     }
+    // The good file again: the restart runs, the torn temporary file notwithstanding.
+    std::fs::write(&file, &good).unwrap();
+    let o = cfddem(&["run", WC, "--quiet", "--no-vtk", "--restart", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
     let o = cfddem(&["run", WC, "--quiet", "--restart", "/no/such/checkpoint"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(

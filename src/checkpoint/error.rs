@@ -15,7 +15,7 @@ pub enum CheckpointError {
     Damaged { path: PathBuf, why: String },
     #[error("the checkpoint {} has format version {found}, this cfddem reads version {expected}; restart it with the cfddem that wrote it, or run from the start", path.display())]
     Version { path: PathBuf, found: u32, expected: u32 },
-    #[error("the checkpoint {} was written for a different case: {what} changed since; restart with the case file as it was (only [time] end and checkpoint_interval may change), or run from the start", path.display())]
+    #[error("the checkpoint {} was written for a different case: {what} changed since; restart with the case file as it was (only [time] end, checkpoint_interval and [output] may change), or run from the start", path.display())]
     CaseChanged { path: PathBuf, what: String },
     #[error("the checkpoint {} cannot be used here: {why}", path.display())]
     Mismatch { path: PathBuf, why: String },

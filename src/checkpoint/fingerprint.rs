@@ -3,8 +3,9 @@
 //!
 //! Hashed after the command-line overrides (`--fluid`, `--drag`), which change the physics just as
 //! the case file does. Left out on purpose: `[time] end` and `checkpoint_interval` (extending a
-//! run, or checkpointing it more often, is what a restart is for), the case name and path (a
-//! case folder may be moved), and the warnings.
+//! run, or checkpointing it more often, is what a restart is for), `[output]` (VTK frames on or
+//! off, a reference figure: nothing the state depends on), the case name and path (a case
+//! folder may be moved), and the warnings.
 
 use super::file::fnv1a64;
 use crate::scene::{FluidBackend, Scene};
@@ -36,7 +37,6 @@ impl Fingerprint {
             ("[time] dt / output_interval", hash(&(&t.dt, t.output_interval))),
             ("[dem]", hash(&scene.dem)),
             ("[fluid] (or --fluid / --drag)", hash(&(&scene.fluid, backend))),
-            ("[output]", hash(&scene.output)),
         ];
         Fingerprint {
             sections: sections.into_iter().map(|(n, h)| (n.to_string(), h)).collect(),
