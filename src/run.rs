@@ -336,7 +336,7 @@ fn save(
     coupling: &Option<coupled::Coupling>,
     outputs: &Outputs,
     counters: &RunCounters,
-    to: Option<&std::path::Path>,
+    to: Option<(&std::path::Path, &str)>,
 ) -> Result<PathBuf, RunError> {
     let fluid = coupling
         .as_ref()
@@ -348,8 +348,8 @@ fn save(
     let state = outputs.state()?;
     match to {
         None => Ok(plan.write(world, &fluid, counters, state)?),
-        Some(p) => {
-            plan.write_to(p, world, &fluid, counters, state)?;
+        Some((p, fault)) => {
+            plan.write_fault(p, fault, world, &fluid, counters, state)?;
             Ok(p.to_path_buf())
         }
     }
@@ -379,6 +379,7 @@ fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBacke
         seed: scene.seed,
         time: 0.0,
         steps: 0,
+        fault: None,
     };
     let every = checkpoint_steps(scene, dt, &before, backend);
     let mut plan = Plan::new(
@@ -489,7 +490,7 @@ fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBacke
                 &coupling,
                 &outputs,
                 &c,
-                Some(&out.join("fault.ckpt")),
+                Some((&out.join("fault.ckpt"), &fault.to_string())),
             );
             let cells = coupling
                 .as_ref()

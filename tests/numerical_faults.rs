@@ -86,6 +86,25 @@ fn mach_above_the_limit_stops_the_run_naming_the_cell() {
     }
     assert!(line.contains("fault.ckpt"), "{line}");
     assert_fault_state(&out, "Mach number", true);
+    // The fault state is for inspection only.
+    let fault = out.join("fault.ckpt");
+    let line = error_line(
+        &Command::new(env!("CARGO_BIN_EXE_cfddem"))
+            .args([
+                "run",
+                case.to_str().unwrap(),
+                "--quiet",
+                "--restart",
+                fault.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap(),
+        2,
+    );
+    assert!(
+        line.contains("numerical fault stopped at") && line.contains("Mach number"),
+        "{line}"
+    );
     let _ = std::fs::remove_dir_all(&out);
     let _ = std::fs::remove_dir_all(case.parent().unwrap());
 }

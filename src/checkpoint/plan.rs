@@ -62,6 +62,7 @@ impl Plan {
 
     fn bytes(
         &self,
+        fault: Option<&str>,
         world: &DemWorld,
         fluid: &Option<Vec<u8>>,
         counters: &RunCounters,
@@ -70,6 +71,7 @@ impl Plan {
         let meta = Meta {
             time: world.time,
             steps: world.steps,
+            fault: fault.map(str::to_string),
             ..self.meta.clone()
         };
         CheckpointRef {
@@ -92,21 +94,22 @@ impl Plan {
     ) -> Result<PathBuf, CheckpointError> {
         let path = self
             .store
-            .write(world.steps, &self.bytes(world, fluid, counters, outputs))?;
+            .write(world.steps, &self.bytes(None, world, fluid, counters, outputs))?;
         self.last = Some(path.clone());
         Ok(path)
     }
 
-    /// The same content at `path`, outside the checkpoint folder (the state a fault stopped at).
-    pub fn write_to(
+    /// The same content at `path`, outside the checkpoint folder: the state `fault` stopped at.
+    pub fn write_fault(
         &self,
         path: &Path,
+        fault: &str,
         world: &DemWorld,
         fluid: &Option<Vec<u8>>,
         counters: &RunCounters,
         outputs: OutputStateRef<'_>,
     ) -> Result<(), CheckpointError> {
-        super::file::write_durable(path, &self.bytes(world, fluid, counters, outputs)).map_err(|source| {
+        super::file::write_durable(path, &self.bytes(Some(fault), world, fluid, counters, outputs)).map_err(|source| {
             CheckpointError::Write {
                 path: path.to_path_buf(),
                 source,

@@ -33,6 +33,8 @@ pub struct Meta {
     pub seed: u64,
     pub time: f64,
     pub steps: u64,
+    /// The fault this state stopped at (`fault.ckpt`): for inspection, never restarted from.
+    pub fault: Option<String>,
 }
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -116,6 +118,14 @@ impl Checkpoint {
         np: usize,
     ) -> Result<(), CheckpointError> {
         let m = &self.meta;
+        if let Some(f) = &m.fault {
+            return Err(CheckpointError::Mismatch {
+                path: path.to_path_buf(),
+                why: format!(
+                    "it is the state a numerical fault stopped at ({f}), kept for inspection; restart from the run's checkpoint folder instead"
+                ),
+            });
+        }
         if m.backend != backend {
             return Err(CheckpointError::Mismatch {
                 path: path.to_path_buf(),
