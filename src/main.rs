@@ -1,6 +1,6 @@
 //! The `cfddem` command line: run, compare, check, bench.
 
-use cfddem::run::{run, RunOptions};
+use cfddem::run::{run, CheckpointOptions, RunError, RunOptions};
 use cfddem::scene::{self, FluidBackend};
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
@@ -61,6 +61,14 @@ enum Command {
         /// No progress output.
         #[arg(long, short)]
         quiet: bool,
+        /// Continue from a checkpoint: a checkpoint file, the checkpoint folder of a run
+        /// (its newest file), or the run's output folder. The run goes on writing there.
+        #[arg(long, value_name = "DIR")]
+        restart: Option<PathBuf>,
+        /// Stop with a checkpoint at the first step at or after this simulated time, as SIGTERM
+        /// would, but exiting 0 (for testing restarts).
+        #[arg(long, hide = true, value_name = "T")]
+        stop_at: Option<f64>,
     },
     /// Run a case on both fluid back-ends (wc and OpenFOAM) from the same initial particles and
     /// write a report (report.md, report.json, PNG plots) of the differences and the cost.
@@ -205,6 +213,8 @@ fn main() -> ExitCode {
             drag,
             no_vtk,
             quiet,
+            restart,
+            stop_at,
         } => {
             let mut scene = match scene::load(&case) {
                 Ok(s) => s,
@@ -216,7 +226,18 @@ fn main() -> ExitCode {
             for w in &scene.warnings {
                 eprintln!("warning: {w}");
             }
-            let out_dir = out.unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
+            // A restart continues in the folder its checkpoint belongs to.
+            let restart_dir = match restart.as_deref().map(cfddem::checkpoint::store::resolve) {
+                Some(Err(e)) => return fail(&e.to_string(), 2),
+                Some(Ok((_, run_dir))) => Some(run_dir),
+                None => None,
+            };
+            let out_dir = out
+                .or(restart_dir)
+                .unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
+            if let Err(e) = cfddem::checkpoint::signal::install() {
+                eprintln!("warning: cannot catch SIGINT/SIGTERM ({e}): an interrupted run leaves no checkpoint");
+            }
             let opts = RunOptions {
                 out_dir: out_dir.clone(),
                 threads,
@@ -224,6 +245,11 @@ fn main() -> ExitCode {
                 progress: !quiet,
                 vtk: !no_vtk,
                 np,
+                checkpoint: CheckpointOptions {
+                    restart,
+                    stop_at,
+                    signals: true,
+                },
             };
             match run(&scene, &opts) {
                 Ok(s) => {
@@ -241,6 +267,10 @@ fn main() -> ExitCode {
                         out_dir.display()
                     );
                     ExitCode::SUCCESS
+                }
+                Err(e @ RunError::Interrupted { .. }) => {
+                    eprintln!("{e}");
+                    ExitCode::from(e.exit_code() as u8)
                 }
                 Err(e) => fail(&e.to_string(), e.exit_code() as u8),
             }

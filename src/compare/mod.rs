@@ -98,6 +98,7 @@ fn run_backend(
             progress: opts.progress,
             vtk: true,
             np: if backend == FluidBackend::OpenFoam { opts.np } else { 1 },
+            checkpoint: Default::default(),
         },
     )?;
     let summary = read_summary(dir).ok_or_else(|| RunError::Io(format!("no summary.json in {}", dir.display())))?;
