@@ -244,14 +244,7 @@ pub fn run(
     with_liggghts: bool,
 ) -> Result<(), String> {
     let n = lattice_for(particles);
-    let cpu = std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("model name"))
-                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
-        })
-        .unwrap_or_else(|| "unknown CPU".into());
+    let cpu = super::cpu_model();
     println!(
         "cfddem bench dem: {} x {} x {} = {} particles, settle {settle} steps, time {steps} steps; {cpu}",
         n[0],

@@ -4,7 +4,7 @@
 //! lets `compare --reuse` compare runs made earlier, and checks that what ParaView gets is right.
 
 use std::path::{Path, PathBuf};
-use vtkio::model::{Attribute, DataSet, Piece};
+use vtkio::model::{Attribute, DataSet, Piece, UnstructuredGridPiece};
 use vtkio::Vtk;
 
 /// The frames of a `.pvd` series: (time, file), in time order.
@@ -49,14 +49,20 @@ fn cell_array(attrs: &[Attribute], name: &str, path: &Path) -> Result<Vec<f64>, 
         .ok_or_else(|| format!("{}: no cell array `{name}`", path.display()))
 }
 
-pub fn read_fluid(path: &Path) -> Result<FluidSnapshot, String> {
+/// The one inline piece of a `.vtu` as cfddem writes it.
+fn read_piece(path: &Path) -> Result<UnstructuredGridPiece, String> {
     let vtk = Vtk::import(path).map_err(|e| format!("cannot read {}: {e:?}", path.display()))?;
     let DataSet::UnstructuredGrid { pieces, .. } = vtk.data else {
         return Err(format!("{} is not an unstructured grid", path.display()));
     };
-    let Some(Piece::Inline(piece)) = pieces.into_iter().next() else {
-        return Err(format!("{} has no inline piece", path.display()));
-    };
+    match pieces.into_iter().next() {
+        Some(Piece::Inline(piece)) => Ok(*piece),
+        _ => Err(format!("{} has no inline piece", path.display())),
+    }
+}
+
+pub fn read_fluid(path: &Path) -> Result<FluidSnapshot, String> {
+    let piece = read_piece(path)?;
     let eps = cell_array(&piece.data.cell, "void_fraction", path)?;
     let u = cell_array(&piece.data.cell, "velocity", path)?;
     if u.len() != 3 * eps.len() {
@@ -70,14 +76,7 @@ pub fn read_fluid(path: &Path) -> Result<FluidSnapshot, String> {
 
 /// The point coordinates of a particle frame (to check that two runs started alike).
 pub fn read_points(path: &Path) -> Result<Vec<f64>, String> {
-    let vtk = Vtk::import(path).map_err(|e| format!("cannot read {}: {e:?}", path.display()))?;
-    let DataSet::UnstructuredGrid { pieces, .. } = vtk.data else {
-        return Err(format!("{} is not an unstructured grid", path.display()));
-    };
-    let Some(Piece::Inline(piece)) = pieces.into_iter().next() else {
-        return Err(format!("{} has no inline piece", path.display()));
-    };
-    piece
+    read_piece(path)?
         .points
         .cast_into::<f64>()
         .ok_or_else(|| format!("{}: points are not numbers", path.display()))
