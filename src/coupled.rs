@@ -230,17 +230,23 @@ impl Coupling {
 
     /// The OpenFOAM back-end for this scene: writes the OpenFOAM case into `case_dir` from the
     /// case file, meshes it (and decomposes it for `np` > 1 ranks), starts cfddemFoam and
-    /// couples to it. The exchange interval is the case's, or `auto_interval` without a fluid
-    /// step limit (cfddemFoam sub-steps at Courant 0.5 inside each exchange).
+    /// couples to it. The exchange interval is the case's, or `auto_interval` as for the wc
+    /// back-end but without its fluid step limit (cfddemFoam sub-steps at Courant 0.5 inside each exchange).
     pub fn openfoam(
         scene: &Scene,
         world: &mut crate::dem::DemWorld,
         case_dir: &std::path::Path,
         np: usize,
     ) -> Result<Self, CouplingFailure> {
+        // The interval the wc back-end would choose for this case (its acoustic cap included),
+        // although OpenFOAM's liquid is incompressible: a comparison of the two back-ends then
+        // differs in the fluid method only, not in how often the phases exchange.
         let interval = match scene.fluid.coupling.interval {
             Some(k) => k as u64,
-            None => auto_interval(world, 0.0, None, scene.fluid.viscosity),
+            None => match wc_solver(scene) {
+                Ok(wc) => auto_interval(world, 0.0, wc.acoustic_crossing_time(), scene.fluid.viscosity),
+                Err(_) => auto_interval(world, 0.0, None, scene.fluid.viscosity),
+            },
         };
         let fluid = crate::fluid::openfoam::setup::start_for_scene(scene, case_dir, np, interval as f64 * world.dt)
             .map_err(CouplingFailure::Setup)?;
