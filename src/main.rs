@@ -216,16 +216,10 @@ fn main() -> ExitCode {
             restart,
             stop_at,
         } => {
-            let mut scene = match scene::load(&case) {
+            let scene = match load_case(&case, drag) {
                 Ok(s) => s,
-                Err(e) => return fail(&e.to_string(), 2),
+                Err(e) => return fail(&e, 2),
             };
-            if let Err(e) = set_drag(&mut scene, drag) {
-                return fail(&e, 2);
-            }
-            for w in &scene.warnings {
-                eprintln!("warning: {w}");
-            }
             // A restart continues in the folder its checkpoint belongs to.
             let restart_dir = match restart.as_deref().map(cfddem::checkpoint::store::resolve) {
                 Some(Err(e)) => return fail(&e.to_string(), 2),
@@ -288,16 +282,10 @@ fn main() -> ExitCode {
             reuse,
             quiet,
         } => {
-            let mut scene = match scene::load(&case) {
+            let scene = match load_case(&case, drag) {
                 Ok(s) => s,
-                Err(e) => return fail(&e.to_string(), 2),
+                Err(e) => return fail(&e, 2),
             };
-            if let Err(e) = set_drag(&mut scene, drag) {
-                return fail(&e, 2);
-            }
-            for w in &scene.warnings {
-                eprintln!("warning: {w}");
-            }
             let out_dir = out.unwrap_or_else(|| PathBuf::from("out").join(format!("compare-{}", scene.name)));
             let opts = cfddem::compare::CompareOptions {
                 out_dir: out_dir.clone(),
@@ -401,6 +389,16 @@ fn main() -> ExitCode {
             },
         },
     }
+}
+
+/// The case as `run` and `compare` use it: loaded, `--drag` applied, warnings printed.
+fn load_case(case: &std::path::Path, drag: Option<String>) -> Result<scene::Scene, String> {
+    let mut scene = scene::load(case).map_err(|e| e.to_string())?;
+    set_drag(&mut scene, drag)?;
+    for w in &scene.warnings {
+        eprintln!("warning: {w}");
+    }
+    Ok(scene)
 }
 
 /// `--drag`: a known drag law replaces the case file's.
