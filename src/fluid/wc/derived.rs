@@ -31,6 +31,9 @@ pub(crate) struct Derived {
     pub rho: Vec<f64>,
     pub p: Vec<f64>,
     pub u: [Vec<f64>; 3],
+    /// Net mass outflow per volume Σ_a ∂m_a/∂x_a of each cell: the update reads it at a cell and
+    /// at both cells of every face, so it is computed once here instead of seven times there.
+    pub div_m: Vec<f64>,
     /// Normal viscous stresses τ_aa at cells.
     pub tau_d: [Vec<f64>; 3],
     /// Shear stresses on edges, indexed by the axis the edge runs along: [τ_yz, τ_xz, τ_xy].
@@ -44,6 +47,7 @@ impl Derived {
             rho: z(),
             p: z(),
             u: [z(), z(), z()],
+            div_m: z(),
             tau_d: [z(), z(), z()],
             tau_o: [z(), z(), z()],
         }
@@ -110,8 +114,9 @@ pub(crate) fn derive(g: &Grid, tait: &Tait, c: &Cons, eps: [&[f64]; 2], theta: f
     let [nx, ny, nz] = g.n;
     let (s1, s2, p1) = (g.s[1], g.s[2], g.p[1]);
     let (q, [mx, my, mz]) = (&c.q[..], [&c.m[0][..], &c.m[1][..], &c.m[2][..]]);
-    let Derived { rho, p, u, .. } = d;
+    let Derived { rho, p, u, div_m, .. } = d;
     let [ux, uy, uz] = u;
+    let [i0, i1, i2] = g.ih;
     let inv_rho0 = 1.0 / tait.rho0;
     // One x-row (j, k) per task: parallel for 2-D (nz = 1) meshes too, and every value is computed
     // by the same code whatever the split, so the results do not depend on the thread count.
@@ -120,8 +125,9 @@ pub(crate) fn derive(g: &Grid, tait: &Tait, c: &Cons, eps: [&[f64]; 2], theta: f
         .zip(ux.par_chunks_mut(row_len))
         .zip(uy.par_chunks_mut(row_len))
         .zip(uz.par_chunks_mut(row_len))
+        .zip(div_m.par_chunks_mut(row_len))
         .enumerate()
-        .map(|(r, ((((rho, p), ux), uy), uz))| {
+        .map(|(r, (((((rho, p), ux), uy), uz), dm))| {
             let mut st = Stats::default();
             let (j, k) = (r % p1, r / p1);
             if k == 0 || k > nz || j == 0 || j > ny + 1 {
@@ -145,6 +151,10 @@ pub(crate) fn derive(g: &Grid, tait: &Tait, c: &Cons, eps: [&[f64]; 2], theta: f
                 for i in 1..=nx + 1 {
                     let f = base + i;
                     ux[i] = mx[f] / (0.5 * (q[f - 1] + q[f]));
+                }
+                for i in 1..=nx {
+                    let c = base + i;
+                    dm[i] = (mx[c + 1] - mx[c]) * i0 + (my[c + s1] - my[c]) * i1 + (mz[c + s2] - mz[c]) * i2;
                 }
                 for i in 1..=nx {
                     let f = base + i;

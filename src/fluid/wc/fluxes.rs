@@ -13,6 +13,7 @@ use rayon::prelude::*;
 use super::derived::{Cons, Derived};
 use super::exchange::FaceExchange;
 use super::grid::Grid;
+use super::padded::Padded;
 
 /// Everything the update kernel reads.
 pub(crate) struct Kernel<'a> {
@@ -30,95 +31,144 @@ pub(crate) struct Kernel<'a> {
     pub b: f64,
 }
 
-impl Kernel<'_> {
-    /// Net mass outflow per volume of cell c.
-    #[inline(always)]
-    fn div_m(&self, c: usize) -> f64 {
-        let (m, s, ih) = (&self.inp.m, self.g.s, self.g.ih);
-        (m[0][c + s[0]] - m[0][c]) * ih[0] + (m[1][c + s[1]] - m[1][c]) * ih[1] + (m[2][c + s[2]] - m[2][c]) * ih[2]
+/// The stored viscous stresses as the divergence reads them.
+#[derive(Clone, Copy)]
+pub(crate) struct Stresses<'a> {
+    pub tau_d: [Padded<'a>; 3],
+    pub tau_o: [Padded<'a>; 3],
+}
+
+impl<'a> Stresses<'a> {
+    pub fn new(g: &Grid, d: &'a Derived) -> Self {
+        Stresses {
+            tau_d: Padded::three(&d.tau_d, g),
+            tau_o: Padded::three(&d.tau_o, g),
+        }
     }
 
     /// ∇·τ along A at face f (also used for the cell-centred output).
     #[inline(always)]
-    pub fn div_tau<const A: usize>(g: &Grid, d: &Derived, f: usize) -> f64 {
+    pub fn div_tau<const A: usize>(&self, g: &Grid, f: usize) -> f64 {
         let (s, ih) = (g.s, g.ih);
-        let mut v = (d.tau_d[A][f] - d.tau_d[A][f - s[A]]) * ih[A];
+        let mut v = (self.tau_d[A].at(f) - self.tau_d[A].at(f - s[A])) * ih[A];
         for b in 0..3 {
             if b != A {
-                let t = &d.tau_o[3 - A - b];
-                v += (t[f + s[b]] - t[f]) * ih[b];
+                let t = self.tau_o[3 - A - b];
+                v += (t.at(f + s[b]) - t.at(f)) * ih[b];
             }
         }
         v
     }
+}
 
+/// The kernel's inputs as unchecked padded views (see padded.rs for why and why it is sound).
+struct View<'a> {
+    k: &'a Kernel<'a>,
+    start_q: Padded<'a>,
+    start_m: [Padded<'a>; 3],
+    q: Padded<'a>,
+    m: [Padded<'a>; 3],
+    u: [Padded<'a>; 3],
+    p: Padded<'a>,
+    div_m: Padded<'a>,
+    tau: Stresses<'a>,
+    force: [Padded<'a>; 3],
+    drag_k: [Padded<'a>; 3],
+    drag_s: [Padded<'a>; 3],
+}
+
+impl View<'_> {
     /// The explicit right-hand side of momentum along A at face f.
     #[inline(always)]
     fn rhs<const A: usize>(&self, f: usize) -> f64 {
-        let (s, ih) = (self.g.s, self.g.ih);
+        let g = self.k.g;
+        let (s, ih) = (g.s, g.ih);
         let sa = s[A];
-        let (u, m, q) = (&self.d.u, &self.inp.m, &self.inp.q);
-        let (ua, ma) = (&u[A], &m[A]);
-        let normal = |c: usize| 0.25 * (ma[c] + ma[c + sa]) * (ua[c] + ua[c + sa]);
+        let (ua, ma, q) = (self.u[A], self.m[A], self.q);
+        let normal = |c: usize| 0.25 * (ma.at(c) + ma.at(c + sa)) * (ua.at(c) + ua.at(c + sa));
         let mut adv = (normal(f) - normal(f - sa)) * ih[A];
         for b in 0..3 {
             if b != A {
-                let (sb, mb) = (s[b], &m[b]);
-                let edge = |e: usize| 0.25 * (mb[e - sa] + mb[e]) * (ua[e - sb] + ua[e]);
+                let (sb, mb) = (s[b], self.m[b]);
+                let edge = |e: usize| 0.25 * (mb.at(e - sa) + mb.at(e)) * (ua.at(e - sb) + ua.at(e));
                 adv += (edge(f + sb) - edge(f)) * ih[b];
             }
         }
-        let grad_p = (self.d.p[f] - self.d.p[f - sa]) * ih[A];
-        let qf = 0.5 * (q[f - sa] + q[f]);
-        -adv - grad_p + Self::div_tau::<A>(self.g, self.d, f) + qf * self.gravity[A] + self.ex.force[A][f]
+        let grad_p = (self.p.at(f) - self.p.at(f - sa)) * ih[A];
+        let qf = 0.5 * (q.at(f - sa) + q.at(f));
+        -adv - grad_p + self.tau.div_tau::<A>(g, f) + qf * self.k.gravity[A] + self.force[A].at(f)
     }
 
     /// New momentum along A at face f.
     #[inline(always)]
-    fn face<const A: usize>(&self, f: usize) -> f64 {
-        let dt = self.dt;
-        let mut mv = self.inp.m[A][f] + dt * self.rhs::<A>(f);
-        if self.ex.has_drag {
+    fn face<const A: usize, const DRAG: bool>(&self, f: usize) -> f64 {
+        let dt = self.k.dt;
+        let mut mv = self.m[A].at(f) + dt * self.rhs::<A>(f);
+        if DRAG {
             // Backward Euler on −K_f u + S_f with u = m/(ε ρ)_f of V itself: stable for any K.
-            let sa = self.g.s[A];
-            let (q, l) = (&self.inp.q, f - sa);
-            let qf = 0.5 * ((q[l] - dt * self.div_m(l)) + (q[f] - dt * self.div_m(f)));
-            mv = (mv + dt * self.ex.s[A][f]) / (1.0 + dt * self.ex.k[A][f] / qf);
+            let sa = self.k.g.s[A];
+            let (q, l) = (self.q, f - sa);
+            let qf = 0.5 * ((q.at(l) - dt * self.div_m.at(l)) + (q.at(f) - dt * self.div_m.at(f)));
+            // (mv + Δt S)/(1 + Δt K/qf) with one division instead of two.
+            mv = qf * (mv + dt * self.drag_s[A].at(f)) / (qf + dt * self.drag_k[A].at(f));
         }
-        self.a * self.start.m[A][f] + self.b * mv
+        self.k.a * self.start_m[A].at(f) + self.k.b * mv
     }
 
     /// One x-row (j, k) of every output: the cells, the x-faces, and the y- and z-faces whose
-    /// low-side cell is in this row.
-    fn row(&self, j: usize, k: usize, q: &mut [f64], m: [&mut [f64]; 3]) {
-        let g = self.g;
+    /// low-side cell is in this row. DRAG is a type parameter: the branch leaves the face loops.
+    fn row<const DRAG: bool>(&self, j: usize, k: usize, q: &mut [f64], m: [&mut [f64]; 3]) {
+        let kn = self.k;
+        let g = kn.g;
         let [nx, ny, nz] = g.n;
         let base = (k * g.p[1] + j) * g.s[1];
+        let (a, b, dt) = (kn.a, kn.b, kn.dt);
+        // Lengths pinned to the row, so the loops below carry no bounds checks.
+        let q = &mut q[..nx + 2];
         let [mx, my, mz] = m;
+        let (mx, my, mz) = (&mut mx[..nx + 2], &mut my[..nx + 2], &mut mz[..nx + 2]);
         for i in 1..=nx {
             let c = base + i;
-            q[i] = self.a * self.start.q[c] + self.b * (self.inp.q[c] - self.dt * self.div_m(c));
+            q[i] = a * self.start_q.at(c) + b * (self.q.at(c) - dt * self.div_m.at(c));
         }
-        for i in self.first_face[0]..=nx {
-            mx[i] = self.face::<0>(base + i);
+        for i in kn.first_face[0]..=nx {
+            mx[i] = self.face::<0, DRAG>(base + i);
         }
-        if j >= self.first_face[1] && j <= ny {
+        if j >= kn.first_face[1] && j <= ny {
             for i in 1..=nx {
-                my[i] = self.face::<1>(base + i);
+                my[i] = self.face::<1, DRAG>(base + i);
             }
         }
-        if k >= self.first_face[2] && k <= nz {
+        if k >= kn.first_face[2] && k <= nz {
             for i in 1..=nx {
-                mz[i] = self.face::<2>(base + i);
+                mz[i] = self.face::<2, DRAG>(base + i);
             }
         }
     }
+}
 
+impl Kernel<'_> {
     /// Runs the kernel over all x-rows in parallel; each row writes only its own chunk.
     pub fn run(&self, out: &mut Cons) {
-        let (row_len, p1) = (self.g.s[1], self.g.p[1]);
-        let [_, ny, nz] = self.g.n;
+        let g = self.g;
+        let view = View {
+            k: self,
+            start_q: Padded::new(&self.start.q, g),
+            start_m: Padded::three(&self.start.m, g),
+            q: Padded::new(&self.inp.q, g),
+            m: Padded::three(&self.inp.m, g),
+            u: Padded::three(&self.d.u, g),
+            p: Padded::new(&self.d.p, g),
+            div_m: Padded::new(&self.d.div_m, g),
+            tau: Stresses::new(g, self.d),
+            force: Padded::three(&self.ex.force, g),
+            drag_k: Padded::three(&self.ex.k, g),
+            drag_s: Padded::three(&self.ex.s, g),
+        };
+        let (row_len, p1) = (g.s[1], g.p[1]);
+        let [_, ny, nz] = g.n;
         let [mx, my, mz] = &mut out.m;
+        let drag = self.ex.has_drag;
         out.q
             .par_chunks_mut(row_len)
             .zip(mx.par_chunks_mut(row_len))
@@ -128,7 +178,11 @@ impl Kernel<'_> {
             .for_each(|(r, (((q, mx), my), mz))| {
                 let (j, k) = (r % p1, r / p1);
                 if (1..=ny).contains(&j) && (1..=nz).contains(&k) {
-                    self.row(j, k, q, [mx, my, mz]);
+                    if drag {
+                        view.row::<true>(j, k, q, [mx, my, mz]);
+                    } else {
+                        view.row::<false>(j, k, q, [mx, my, mz]);
+                    }
                 }
             });
     }

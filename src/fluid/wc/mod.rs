@@ -10,6 +10,7 @@ mod fluxes;
 mod grid;
 mod hydrostatic;
 mod outputs;
+mod padded;
 mod snapshot;
 mod solver;
 pub mod tait;

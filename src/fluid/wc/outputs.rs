@@ -6,7 +6,7 @@
 use rayon::prelude::*;
 
 use super::derived::Derived;
-use super::fluxes::Kernel;
+use super::fluxes::Stresses;
 use super::grid::Grid;
 use crate::mesh::Vec3;
 
@@ -39,10 +39,11 @@ impl CellOutputs {
             (None, None) => 0.0,
         };
         let grad = |a: usize, f: usize| (d.p[f] - d.p[f - g.s[a]]) * g.ih[a];
+        let tau = Stresses::new(g, d);
         let divt = |a: usize, f: usize| match a {
-            0 => Kernel::div_tau::<0>(g, d, f),
-            1 => Kernel::div_tau::<1>(g, d, f),
-            _ => Kernel::div_tau::<2>(g, d, f),
+            0 => tau.div_tau::<0>(g, f),
+            1 => tau.div_tau::<1>(g, f),
+            _ => tau.div_tau::<2>(g, f),
         };
         self.velocity
             .par_chunks_mut(nx)

@@ -270,10 +270,14 @@ impl WcSolver {
             return s1;
         }
         bnd.fill_cells(grid, &mut der.p);
+        bnd.fill_periodic(grid, &mut der.div_m);
         for (a, u) in der.u.iter_mut().enumerate() {
             bnd.fill_velocity(grid, a, u);
         }
-        let s2 = stresses(grid, tait, *visc, &c.q, der);
+        // Mach number and wave speeds only where they are used: the state at the start of a
+        // sub-step sets its Δt and is what the Mach limit judges; the stages in between are not
+        // states of the flow (finiteness is still checked at every stage).
+        let s2 = stresses(grid, tait, *visc, &c.q, der, buf == 0);
         for t in &mut der.tau_d {
             bnd.fill_periodic(grid, t);
         }

@@ -25,8 +25,9 @@ impl Viscosity {
     }
 }
 
-/// Velocity ghosts must be filled. Writes `tau_d`, `tau_o` and returns the cell statistics.
-pub(crate) fn stresses(g: &Grid, tait: &Tait, visc: Viscosity, q: &[f64], d: &mut Derived) -> Stats {
+/// Velocity ghosts must be filled. Writes `tau_d`, `tau_o` and returns the cell statistics: with
+/// `diagnostics` the Mach number and wave speeds, otherwise only the first non-finite velocity.
+pub(crate) fn stresses(g: &Grid, tait: &Tait, visc: Viscosity, q: &[f64], d: &mut Derived, diagnostics: bool) -> Stats {
     let row_len = g.s[1];
     let [nx, ny, nz] = g.n;
     let [s0, s1, s2] = g.s;
@@ -67,6 +68,20 @@ pub(crate) fn stresses(g: &Grid, tait: &Tait, visc: Viscosity, q: &[f64], d: &mu
                     let (az, bz) = (uz[c], uz[c + s2]);
                     // Squares throughout: one division per cell, the square roots only on the maxima.
                     let u2 = 0.25 * ((ax + bx) * (ax + bx) + (ay + by) * (ay + by) + (az + bz) * (az + bz));
+                    if !u2.is_finite() {
+                        st.bad_u = st.bad_u.min(c);
+                        continue;
+                    }
+                    if active {
+                        let (dx, dy, dz) = ((bx - ax) * i0, (by - ay) * i1, (bz - az) * i2);
+                        let div = lam * (dx + dy + dz);
+                        txx[i] = div + 2.0 * mu * dx;
+                        tyy[i] = div + 2.0 * mu * dy;
+                        tzz[i] = div + 2.0 * mu * dz;
+                    }
+                    if !diagnostics {
+                        continue;
+                    }
                     let r = rho[c];
                     let c2 = tait.sound_speed_sq_at(r, p[c]);
                     let mach2 = u2 / c2;
@@ -81,13 +96,6 @@ pub(crate) fn stresses(g: &Grid, tait: &Tait, visc: Viscosity, q: &[f64], d: &mu
                     st.max_u = st.max_u.max(u2);
                     // c²/ε: with ε < 1 and the full −∇p on the fluid the acoustic speed of (1)-(2) rises.
                     st.max_c = st.max_c.max(c2 * r / q[c]);
-                    if active {
-                        let (dx, dy, dz) = ((bx - ax) * i0, (by - ay) * i1, (bz - az) * i2);
-                        let div = lam * (dx + dy + dz);
-                        txx[i] = div + 2.0 * mu * dx;
-                        tyy[i] = div + 2.0 * mu * dy;
-                        tzz[i] = div + 2.0 * mu * dz;
-                    }
                 }
             }
             st.max_mach = st.max_mach.sqrt();
