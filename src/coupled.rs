@@ -13,6 +13,13 @@ use crate::scene::{FluidWall, Interpolation, Scene, VoidFractionSpec};
 
 pub fn wc_solver(scene: &Scene) -> Result<WcSolver, String> {
     let f = &scene.fluid;
+    if f.grading != [1.0; 3] {
+        // A case for OpenFOAM run with --fluid wc: the case file's own check cannot see this.
+        return Err(format!(
+            "[fluid] grading = {:?} makes a graded mesh, which only the OpenFOAM back-end solves; the weakly-compressible solver needs uniform cells: run with --fluid openfoam, or remove grading",
+            f.grading
+        ));
+    }
     let mesh = RectilinearMesh::uniform(scene.domain_min, scene.domain_max, f.cells);
     let wall = |w: FluidWall| match w {
         FluidWall::NoSlip => WallBc::STILL,

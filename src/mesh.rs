@@ -25,6 +25,43 @@ impl RectilinearMesh {
         }
     }
 
+    /// blockMesh's `simpleGrading (gx gy gz)`: along each axis the cells grow geometrically and
+    /// the last is `grading[a]` times as wide as the first. Face positions are computed as
+    /// OpenFOAM's lineDivide does, λ_i = (1 − r^i)/(1 − r^n) with r = g^(1/(n−1)), so that cfddem's
+    /// mesh and blockMesh's agree to round-off.
+    pub fn graded(min: Vec3, max: Vec3, cells: [usize; 3], grading: [f64; 3]) -> Self {
+        let axis = |a: usize| {
+            let (n, g) = (cells[a], grading[a]);
+            let lambda = |i: usize| {
+                if n > 1 && (g - 1.0).abs() > 1e-15 {
+                    let r = g.powf(1.0 / (n - 1) as f64);
+                    (1.0 - r.powi(i as i32)) / (1.0 - r.powi(n as i32))
+                } else {
+                    i as f64 / n as f64
+                }
+            };
+            (0..=n)
+                .map(|i| match i {
+                    0 => min[a],
+                    _ if i == n => max[a],
+                    _ => min[a] + (max[a] - min[a]) * lambda(i),
+                })
+                .collect()
+        };
+        RectilinearMesh {
+            faces: [axis(0), axis(1), axis(2)],
+        }
+    }
+
+    /// Whether every axis has cells of one width (to a relative 1e-9).
+    pub fn is_uniform(&self) -> bool {
+        (0..3).all(|a| {
+            let n = self.faces[a].len() - 1;
+            let w = (self.faces[a][n] - self.faces[a][0]) / n as f64;
+            (0..n).all(|i| (self.width(a, i) - w).abs() <= 1e-9 * w)
+        })
+    }
+
     pub fn dims(&self) -> [usize; 3] {
         [
             self.faces[0].len() - 1,
@@ -119,6 +156,26 @@ mod tests {
         assert_eq!(m.centre(c), Vec3::new(0.75, 0.25, 2.75));
         assert_eq!(m.locate(&Vec3::new(1.0, 2.0, 3.0)), Some(47));
         assert_eq!(m.locate(&Vec3::new(1.0001, 0.0, 0.0)), None);
+    }
+
+    #[test]
+    fn simple_grading_as_blockmesh_makes_it() {
+        let m = RectilinearMesh::graded(Vec3::zeros(), Vec3::new(1.0, 2.0, 3.0), [4, 1, 5], [1.0, 3.0, 0.25]);
+        assert_eq!(
+            m.faces[0],
+            RectilinearMesh::uniform(Vec3::zeros(), Vec3::new(1.0, 2.0, 3.0), [4, 1, 5]).faces[0]
+        );
+        assert_eq!(m.faces[1], vec![0.0, 2.0]);
+        let f = &m.faces[2];
+        assert_eq!((f[0], f[5]), (0.0, 3.0));
+        // Last over first = the grading, and a constant ratio between neighbours.
+        assert!((m.width(2, 4) / m.width(2, 0) - 0.25).abs() < 1e-12);
+        let r = m.width(2, 1) / m.width(2, 0);
+        for i in 1..5 {
+            assert!((m.width(2, i) / m.width(2, i - 1) - r).abs() < 1e-12);
+        }
+        assert!(!m.is_uniform());
+        assert!(RectilinearMesh::graded(Vec3::zeros(), Vec3::repeat(1.0), [3, 3, 3], [1.0; 3]).is_uniform());
     }
 
     #[test]

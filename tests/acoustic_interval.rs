@@ -8,50 +8,41 @@
 //! automatic interval would then be the DEM's 50) or if the instability it guards against is no
 //! longer there to guard against (then the cap is costing exchanges for nothing).
 
+mod shipped;
+
 use serde_json::Value;
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use shipped::{case_edited, spawn_case_at};
 
-/// segregation-small at c0 = 12 m/s to 0.25 s, with `extra` appended to [fluid.coupling].
-fn case(dir: &Path, name: &str, extra: &str) -> PathBuf {
-    let src = format!("{}/openfoam-case/segregation-small/case.toml", env!("CARGO_MANIFEST_DIR"));
-    let text = std::fs::read_to_string(src).unwrap();
-    assert!(text.contains("end = 3.0") && text.contains("sound_speed = 6.0") && text.contains("bandwidth = 1.0"));
-    let text = text
-        .replace("end = 3.0", "end = 0.25")
-        .replace("sound_speed = 6.0", "sound_speed = 12.0")
-        .replace("bandwidth = 1.0", &format!("bandwidth = 1.0\n{extra}"));
-    let path = dir.join(format!("{name}.toml"));
-    std::fs::write(&path, text).unwrap();
-    path
-}
-
-fn run(case: &Path, out: &Path) -> Value {
-    let o = Command::new(env!("CARGO_BIN_EXE_cfddem"))
-        .args(["run", "--quiet", "--threads", "2"])
-        .arg(case)
-        .arg("--out")
-        .arg(out)
-        .output()
-        .unwrap();
+/// segregation-small at c0 = 12 m/s to 0.25 s, with the exchange interval `interval` (None: auto).
+fn run(interval: Option<i64>) -> Value {
+    let case = case_edited("segregation-small", |doc| {
+        doc["time"]["end"] = toml_edit::value(0.25);
+        doc["fluid"]["sound_speed"] = toml_edit::value(12.0);
+        if let Some(k) = interval {
+            doc["fluid"]["coupling"]["interval"] = toml_edit::value(k);
+        }
+    });
+    let (child, out) = spawn_case_at(&case, false, &["--threads", "2"]);
+    let o = child.wait_with_output().unwrap();
     let summary = std::fs::read_to_string(out.join("summary.json"))
         .unwrap_or_else(|e| panic!("no summary.json ({e}); stderr: {}", String::from_utf8_lossy(&o.stderr)));
+    let _ = std::fs::remove_dir_all(&out);
+    let _ = std::fs::remove_dir_all(case.parent().unwrap());
     serde_json::from_str(&summary).unwrap()
 }
 
 #[test]
 fn the_capped_interval_is_stable_where_a_longer_one_blows_up() {
-    let dir = std::env::temp_dir().join(format!("cfddem-acoustic-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-
     // Automatic interval: within one acoustic cell-crossing time Δx/(c + |u|).
-    let auto = run(&case(&dir, "auto", ""), &dir.join("auto"));
+    let auto = run(None);
     let k = auto["coupling_interval"].as_u64().unwrap();
     let dem_dt = auto["dem_dt"].as_f64().unwrap();
     let c0 = auto["sound_speed"].as_f64().unwrap();
     let dx = 0.00928 / 4.0;
-    println!("auto: interval {k} DEM steps of {dem_dt:.3e} s; Δx/c0 = {:.3e} s; summary {auto}", dx / c0);
+    println!(
+        "auto: interval {k} DEM steps of {dem_dt:.3e} s; Δx/c0 = {:.3e} s; summary {auto}",
+        dx / c0
+    );
     assert!(auto["fault"].is_null(), "the capped run faulted: {}", auto["fault"]);
     // c/√ε > c0 inside the suspension, so the cap is below Δx/c0.
     assert!(
@@ -65,11 +56,15 @@ fn the_capped_interval_is_stable_where_a_longer_one_blows_up() {
     let mach = auto["max_mach"].as_f64().unwrap();
     let drho = auto["max_density_variation"].as_f64().unwrap();
     assert!(mach < 0.02, "max Mach {mach:.4} ≥ 0.02 with the capped interval");
-    assert!(drho < 0.01, "density variation {:.2} % ≥ 1 % with the capped interval", 100.0 * drho);
+    assert!(
+        drho < 0.01,
+        "density variation {:.2} % ≥ 1 % with the capped interval",
+        100.0 * drho
+    );
 
     // 50 DEM steps, 2.5 crossing times: the acoustic modes grow until the Mach limit (0.3)
     // stops the run, or at the least the liquid is far from incompressible.
-    let long = run(&case(&dir, "long", "interval = 50"), &dir.join("long"));
+    let long = run(Some(50));
     println!("interval 50: {long}");
     let fault = long["fault"].as_str().unwrap_or("");
     let long_drho = long["max_density_variation"].as_f64().unwrap();
@@ -79,5 +74,4 @@ fn the_capped_interval_is_stable_where_a_longer_one_blows_up() {
          guards against is gone, so the cap (and this test) should be revisited",
         100.0 * long_drho
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -411,3 +411,13 @@ fn fluid_backend_without_cells() {
         &["required with backend", "cells = ["],
     );
 }
+
+#[test]
+fn fluid_zero_grading() {
+    toml(
+        "fluid_zero_grading.toml",
+        Some(27),
+        "fluid.grading[1]",
+        &["= 0", "outside the plausible range", "simpleGrading"],
+    );
+}

@@ -6,6 +6,7 @@ use super::model::{CouplingSettings, FluidBackend, FluidSettings, FluidWall, Int
 use super::raw::{
     RawBackend, RawDt, RawExchange, RawFluid, RawFluidWall, RawInterpolation, RawInterval, RawVoidFraction,
 };
+use crate::mesh::{RectilinearMesh, Vec3};
 
 /// Drag laws the coupling knows by name (src/coupling/drag).
 pub const DRAG_LAWS: [&str; 4] = ["di_felice", "schiller_naumann", "gidaspow", "beetstra"];
@@ -58,6 +59,29 @@ pub fn build_fluid(
                 )),
             None => [1, 1, 1],
         };
+    let grading = match raw.grading {
+        Some(g) => {
+            for (k, &v) in g.iter().enumerate() {
+                range(
+                    ctx,
+                    &format!("fluid.grading[{k}]"),
+                    v,
+                    1.0e-3,
+                    1.0e3,
+                    "blockMesh simpleGrading: the last cell's width over the first's along the axis, e.g. grading = [1, 1, 4] for cells growing 4× upward; 1 is uniform",
+                )?;
+            }
+            // A warning, not an error: `--fluid openfoam` runs such a case; the wc back-end
+            // refuses it when it is built (coupled.rs `wc_solver`).
+            if backend == FluidBackend::Wc && g.iter().any(|&v| v != 1.0) {
+                warnings.push(format!(
+                    "fluid.grading = {g:?} makes a graded mesh, which only the OpenFOAM back-end solves: run this case with --fluid openfoam (or set backend = \"openfoam\")"
+                ));
+            }
+            g
+        }
+        None => [1.0; 3],
+    };
     let density = range(
         ctx,
         "fluid.density",
@@ -183,8 +207,11 @@ pub fn build_fluid(
         }
     };
     if wet {
+        let size = Vec3::new(domain_size[0], domain_size[1], domain_size[2]);
+        let mesh = RectilinearMesh::graded(Vec3::zeros(), size, cells, grading);
         let cell = (0..3)
-            .map(|k| domain_size[k] / cells[k] as f64)
+            .flat_map(|a| (0..cells[a]).map(move |i| (a, i)))
+            .map(|(a, i)| mesh.width(a, i))
             .fold(f64::INFINITY, f64::min);
         if void_fraction == VoidFractionSpec::Centre && cell < 2.0 * smallest_diameter {
             warnings.push(format!(
@@ -196,6 +223,7 @@ pub fn build_fluid(
     Ok(FluidSettings {
         backend,
         cells,
+        grading,
         density,
         viscosity,
         bulk_viscosity,

@@ -167,8 +167,11 @@ pub struct CouplingSettings {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FluidSettings {
     pub backend: FluidBackend,
-    /// Cells along x, y, z (uniform).
+    /// Cells along x, y, z.
     pub cells: [usize; 3],
+    /// Per axis the last cell's width over the first's (blockMesh simpleGrading); 1 = uniform.
+    /// Only the OpenFOAM back-end solves graded meshes.
+    pub grading: [f64; 3],
     /// ρf0, kg/m³.
     pub density: f64,
     /// μs, Pa·s.

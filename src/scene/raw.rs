@@ -253,6 +253,7 @@ pub enum RawDamping {
 pub struct RawFluid {
     pub backend: Option<RawBackend>,
     pub cells: Option<[i64; 3]>,
+    pub grading: Option<[f64; 3]>,
     pub density: Option<f64>,
     pub viscosity: Option<f64>,
     pub bulk_viscosity: Option<f64>,

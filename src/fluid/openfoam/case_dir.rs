@@ -42,6 +42,7 @@ struct Spec {
     min: Vec3,
     max: Vec3,
     cells: [usize; 3],
+    grading: [f64; 3],
     gravity: Vec3,
     density: f64,
     viscosity: f64,
@@ -89,6 +90,7 @@ impl Spec {
             min: scene.domain_min,
             max: scene.domain_max,
             cells: f.cells,
+            grading: f.grading,
             gravity: scene.gravity,
             density: f.density,
             viscosity: f.viscosity,
@@ -229,14 +231,15 @@ fn block_mesh_dict(s: &Spec) -> String {
         ["(0 3 2 1)", "(4 5 6 7)"],
     ];
     let mut t = header("dictionary", "system", "blockMeshDict");
-    t += "// One block over the domain box, uniform cells: cells are numbered x fastest, then y, then z.\n";
+    t += "// One block over the domain box (graded as the case file says): cells are numbered x fastest, then y, then z.\n";
     t += "scale 1;\n\nvertices\n(\n";
     for c in corners {
         t += &format!("    {}\n", vec3(c));
     }
     let [nx, ny, nz] = s.cells;
+    let [gx, gy, gz] = s.grading;
     t += &format!(
-        ");\n\nblocks\n(\n    hex (0 1 2 3 4 5 6 7) ({nx} {ny} {nz}) simpleGrading (1 1 1)\n);\n\nedges\n(\n);\n\n"
+        ");\n\nblocks\n(\n    hex (0 1 2 3 4 5 6 7) ({nx} {ny} {nz}) simpleGrading ({gx:e} {gy:e} {gz:e})\n);\n\nedges\n(\n);\n\n"
     );
     t += "boundary\n(\n";
     for (a, names) in PATCHES.iter().enumerate() {
