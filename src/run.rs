@@ -639,6 +639,10 @@ fn summarize(
             figures.insert("fluid_solver_seconds".into(), serde_json::json!(solve));
             figures.insert("fluid_pressure_seconds".into(), serde_json::json!(pressure));
         }
+        if let Some(copy) = w.fluid.exchange_copy_seconds() {
+            // cfddem's scatter into and gather out of the shared-memory messages.
+            figures.insert("fluid_exchange_copy_seconds".into(), serde_json::json!(copy));
+        }
     }
     Ok(Summary {
         case: scene.name.clone(),

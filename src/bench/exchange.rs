@@ -74,7 +74,8 @@ fn transport_only(peer: &Path, dims: [usize; 3], repeats: usize, dir: &Path) -> 
     Ok(median(times))
 }
 
-fn with_fields(peer: &Path, dims: [usize; 3], repeats: usize, dir: &Path) -> Result<f64, String> {
+/// (median round trip, median of cfddem's scatter + gather inside it), seconds.
+fn with_fields(peer: &Path, dims: [usize; 3], repeats: usize, dir: &Path) -> Result<(f64, f64), String> {
     let cfg = OpenFoamConfig::new(peer_launch(peer, dims, "echo", dir), 1000.0, 1.0, 1e-3);
     let mut s = OpenFoamSolver::start(&cfg).map_err(|e| e.to_string())?;
     let n = s.mesh().n_cells();
@@ -85,15 +86,17 @@ fn with_fields(peer: &Path, dims: [usize; 3], repeats: usize, dir: &Path) -> Res
         particle_velocity: vec![Vec3::new(0.1, 0.2, 0.3); n],
     });
     let mut times = Vec::with_capacity(repeats);
+    let mut copies = Vec::with_capacity(repeats);
     for i in 0..repeats + 2 {
-        let t = Instant::now();
+        let (t, c0) = (Instant::now(), s.copy_seconds());
         s.advance(1e-3).map_err(|e| e.to_string())?;
         if i >= 2 {
             times.push(t.elapsed().as_secs_f64());
+            copies.push(s.copy_seconds() - c0);
         }
     }
     s.finish(Duration::from_secs(10)).map_err(|e| e.to_string())?;
-    Ok(median(times))
+    Ok((median(times), median(copies)))
 }
 
 pub fn run(sizes: &[usize], repeats: usize, peer: Option<PathBuf>) -> Result<(), String> {
@@ -105,11 +108,12 @@ pub fn run(sizes: &[usize], repeats: usize, peer: Option<PathBuf>) -> Result<(),
     println!(
         "cfddem bench exchange: one coupling round trip through shared memory (iceoryx2) with the transport test peer"
     );
-    println!("(transport only, not a fluid solver); median of {repeats} repeats after 2 warm-ups; step message 8n doubles, reply 10n");
+    println!("(transport only, not a fluid solver); median of {repeats} repeats after 2 warm-ups; step message 8n doubles, reply 10n;");
+    println!("\"of it cfddem\": cfddem's scatter into the step message and gather out of the reply (the rest is the peer's pass over the fields and the transport)");
     println!();
     println!(
-        "{:>10}  {:>12}  {:>14}  {:>16}",
-        "cells", "MB each way", "transport µs", "with fields µs"
+        "{:>10}  {:>12}  {:>14}  {:>16}  {:>18}",
+        "cells", "MB each way", "transport µs", "with fields µs", "of it cfddem µs"
     );
     for &n in sizes {
         let dims = dims_for(n);
@@ -120,13 +124,14 @@ pub fn run(sizes: &[usize], repeats: usize, peer: Option<PathBuf>) -> Result<(),
             repeats
         };
         let a = transport_only(&peer, dims, r, &dir)?;
-        let b = with_fields(&peer, dims, r, &dir)?;
+        let (b, copies) = with_fields(&peer, dims, r, &dir)?;
         println!(
-            "{cells:>10}  {:>5.1} / {:<5.1}  {:>14.1}  {:>16.1}",
+            "{cells:>10}  {:>5.1} / {:<5.1}  {:>14.1}  {:>16.1}  {:>18.1}",
             (8 * cells * 8) as f64 / 1e6,
             (10 * cells * 8) as f64 / 1e6,
             a * 1e6,
-            b * 1e6
+            b * 1e6,
+            copies * 1e6
         );
     }
     let _ = std::fs::remove_dir_all(&dir);

@@ -83,4 +83,8 @@ pub trait FluidSolver: Send {
     fn solver_seconds(&self) -> Option<(f64, f64)> {
         None
     }
+    /// Wall seconds cfddem spent moving fields into and out of an external solver's messages.
+    fn exchange_copy_seconds(&self) -> Option<f64> {
+        None
+    }
 }

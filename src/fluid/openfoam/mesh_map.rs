@@ -13,6 +13,8 @@ pub struct MeshMap {
     pub mesh: RectilinearMesh,
     /// Per rank, per local cell: the global (x-fastest) cell index.
     pub global: Vec<Vec<usize>>,
+    /// One rank holding the global cells in order (the map is the identity).
+    pub identity: bool,
 }
 
 const REFUSE: &str =
@@ -112,7 +114,8 @@ pub fn assemble_mesh(ranks: &[RankCells]) -> Result<MeshMap, String> {
         }
         global.push(map);
     }
-    Ok(MeshMap { mesh, global })
+    let identity = global.len() == 1 && global[0].iter().enumerate().all(|(c, &g)| c == g);
+    Ok(MeshMap { mesh, global, identity })
 }
 
 fn axis_name(a: usize) -> &'static str {

@@ -4,6 +4,7 @@
 //! the ranks' cells, and implements [`crate::fluid::FluidSolver`] on top.
 
 pub mod case_dir;
+mod field_copy;
 pub mod foam_tools;
 pub mod launch;
 pub mod mesh_map;

@@ -4,6 +4,7 @@
 //! the replies in place. The process is killed and reaped when the solver is dropped unfinished,
 //! and an early exit is reported with its exit status and the last lines of its log.
 
+use super::field_copy::{gather, scatter, Incoming, Outgoing};
 use super::launch::{Launch, SolverProcess};
 use super::mesh_map::{assemble_mesh, MeshMap};
 use crate::coupling::ExchangeFields;
@@ -61,6 +62,8 @@ pub struct OpenFoamSolver {
     pub(super) time: f64,
     pub(super) fluid_steps: u64,
     pub(super) solve_seconds: f64,
+    /// cfddem's own share of the exchanges: scattering into and gathering out of the messages.
+    copy_seconds: f64,
     pub(super) pressure_seconds: f64,
     max_courant: f64,
     continuity_error: f64,
@@ -109,6 +112,7 @@ impl OpenFoamSolver {
             time: 0.0,
             fluid_steps: 0,
             solve_seconds: 0.0,
+            copy_seconds: 0.0,
             pressure_seconds: 0.0,
             max_courant: 0.0,
             continuity_error: 0.0,
@@ -168,6 +172,11 @@ impl OpenFoamSolver {
         self.solve_seconds
     }
 
+    /// Seconds cfddem spent scattering fields into the step messages and gathering the replies.
+    pub fn copy_seconds(&self) -> f64 {
+        self.copy_seconds
+    }
+
     pub fn pressure_seconds(&self) -> f64 {
         self.pressure_seconds
     }
@@ -216,22 +225,20 @@ impl OpenFoamSolver {
 
     fn exchange_fields(&mut self, command: Command, dt: f64) -> Result<StepReport, FluidError> {
         let fail = |e: TransportError, p: &mut SolverProcess| FluidError::External(describe_failure(&e, p));
-        let ex = &self.exchange;
-        let zero = Vec3::zeros();
+        let copy_start = std::time::Instant::now();
+        let src = Outgoing {
+            eps: &self.eps,
+            force_density: &self.exchange.force_density,
+            implicit_coefficient: &self.exchange.implicit_coefficient,
+            particle_velocity: &self.exchange.particle_velocity,
+        };
         for (rank, cells) in self.map.global.iter().enumerate() {
-            let f = match self.endpoint.step_fields(rank) {
-                Ok(f) => f,
+            match self.endpoint.step_fields(rank) {
+                Ok(f) => scatter(cells, &src, f),
                 Err(e) => return Err(fail(e, &mut self.process)),
-            };
-            for (c, &g) in cells.iter().enumerate() {
-                f.void_fraction[c] = self.eps[g];
-                let fd = ex.force_density.get(g).unwrap_or(&zero);
-                let vp = ex.particle_velocity.get(g).unwrap_or(&zero);
-                f.force_density[3 * c..3 * c + 3].copy_from_slice(fd.as_slice());
-                f.implicit_coefficient[c] = ex.implicit_coefficient.get(g).copied().unwrap_or(0.0);
-                f.particle_velocity[3 * c..3 * c + 3].copy_from_slice(vp.as_slice());
             }
         }
+        let mut copy = copy_start.elapsed().as_secs_f64();
         if let Err(e) = self.endpoint.send_step(command, self.time, dt) {
             return Err(fail(e, &mut self.process));
         }
@@ -243,14 +250,16 @@ impl OpenFoamSolver {
         let (mut solve, mut pressure) = (0.0f64, 0.0f64);
         self.max_courant = 0.0;
         for (rank, cells) in self.map.global.iter().enumerate() {
+            let gather_start = std::time::Instant::now();
             let r = self.endpoint.reply(rank).expect("replies received");
-            let v3 = |a: &[f64], c: usize| Vec3::new(a[3 * c], a[3 * c + 1], a[3 * c + 2]);
-            for (c, &g) in cells.iter().enumerate() {
-                self.velocity[g] = v3(r.velocity, c);
-                self.grad_p[g] = v3(r.pressure_gradient, c);
-                self.div_tau[g] = v3(r.viscous_stress_divergence, c);
-                self.pressure[g] = r.pressure[c];
-            }
+            let mut dst = Incoming {
+                velocity: &mut self.velocity,
+                grad_p: &mut self.grad_p,
+                div_tau: &mut self.div_tau,
+                pressure: &mut self.pressure,
+            };
+            gather(cells, self.map.identity, &r, &mut dst);
+            copy += gather_start.elapsed().as_secs_f64();
             if rank == 0 {
                 self.time = r.report.time;
                 self.fluid_steps = self.steps_before + r.report.fluid_steps.max(0) as u64;
@@ -262,6 +271,7 @@ impl OpenFoamSolver {
             self.max_courant = self.max_courant.max(r.report.max_courant);
         }
         self.solve_seconds += solve;
+        self.copy_seconds += copy;
         self.pressure_seconds += pressure;
         Ok(StepReport {
             sub_steps: self.fluid_steps.saturating_sub(before),
@@ -314,6 +324,10 @@ impl FluidSolver for OpenFoamSolver {
 
     fn solver_seconds(&self) -> Option<(f64, f64)> {
         Some((self.solve_seconds, self.pressure_seconds))
+    }
+
+    fn exchange_copy_seconds(&self) -> Option<f64> {
+        Some(self.copy_seconds)
     }
 
     fn save_state(&self) -> Result<Vec<u8>, FluidError> {
