@@ -297,7 +297,11 @@ fn main() -> ExitCode {
                 tolerance,
                 reuse,
                 progress: !quiet,
+                signals: true,
             };
+            if let Err(e) = cfddem::checkpoint::signal::install() {
+                eprintln!("warning: cannot catch SIGINT/SIGTERM ({e}): an interrupted compare leaves no checkpoint");
+            }
             match cfddem::compare::compare(&scene, &opts) {
                 Ok(r) => {
                     for f in &r.figures {
@@ -325,6 +329,12 @@ fn main() -> ExitCode {
                     println!("report in {}", out_dir.join("report.md").display());
                     ExitCode::SUCCESS
                 }
+                Err(e @ cfddem::run::RunError::Interrupted { .. }) => fail(
+                    &format!(
+                        "{e}\n(compare) to go on with the study, rerun the same compare command with --reuse: finished runs are kept and this one continues from its checkpoint"
+                    ),
+                    e.exit_code() as u8,
+                ),
                 Err(e) => fail(&e.to_string(), e.exit_code() as u8),
             }
         }

@@ -2,6 +2,8 @@
 //! with a two-point Mach sweep), then the meshio checks of tests/scripts/check_vtk.py on both
 //! runs' VTK output. Needs cfddemFoam (adapters/openfoam/build.sh, run by tests/run-all.sh).
 
+mod shipped;
+
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -155,4 +157,49 @@ fn compare_refuses_a_case_without_liquid_and_a_bad_sweep() {
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("--mach-sweep") && err.contains("positive"), "{err}");
     let _ = std::fs::remove_dir_all(&out);
+}
+
+/// `--reuse` continues an unfinished run from its checkpoint instead of starting it again, and
+/// the continued run is the run that was not interrupted, to the bit.
+#[test]
+fn compare_reuse_continues_an_unfinished_run_from_its_checkpoint() {
+    let case = shipped::case_with_time("segregation-small", 0.06, 0.02);
+    let out = std::env::temp_dir().join(format!("cfddem-compare-reuse-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let cfddem = |args: &[&str], dir: &Path| {
+        Command::new(env!("CARGO_BIN_EXE_cfddem"))
+            .args(args)
+            .arg(&case)
+            .arg("--out")
+            .arg(dir)
+            .output()
+            .unwrap()
+    };
+    // The wc run of the study stopped half-way with a checkpoint (as SIGINT would leave it).
+    let o = cfddem(
+        &["run", "--quiet", "--fluid", "wc", "--stop-at", "0.03"],
+        &out.join("wc"),
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+
+    let o = cfddem(&["compare", "--quiet", "--reuse"], &out);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "compare failed: {err}");
+    assert!(err.contains("continuing the unfinished wc run"), "not continued: {err}");
+    assert!(
+        !err.contains("running segregation-small on wc"),
+        "started afresh: {err}"
+    );
+    let summary: Value = serde_json::from_str(&std::fs::read_to_string(out.join("wc/summary.json")).unwrap()).unwrap();
+    assert!((summary["simulated_seconds"].as_f64().unwrap() - 0.06).abs() < 1e-4);
+
+    // The same wc run without the interruption: the global series agree to the bit.
+    let straight = out.join("straight");
+    let o = cfddem(&["run", "--quiet", "--fluid", "wc"], &straight);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let a = std::fs::read_to_string(out.join("wc/series.csv")).unwrap();
+    let b = std::fs::read_to_string(straight.join("series.csv")).unwrap();
+    assert_eq!(a, b, "the continued run differs from the uninterrupted one");
+    let _ = std::fs::remove_dir_all(&out);
+    let _ = std::fs::remove_dir_all(case.parent().unwrap());
 }

@@ -10,7 +10,7 @@ pub mod fields;
 pub mod plots;
 pub mod report;
 
-use crate::run::{run, RunError, RunOptions};
+use crate::run::{run, CheckpointOptions, RunError, RunOptions};
 use crate::scene::{FluidBackend, Scene};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -29,9 +29,12 @@ pub struct CompareOptions {
     pub mach_sweep: Vec<f64>,
     /// Relative tolerance on the case's headline figure for the sweep's verdict.
     pub tolerance: f64,
-    /// Keep a run whose folder already holds a finished run of the same case and end time.
+    /// Keep a run whose folder already holds a finished run of the same case and end time, and
+    /// continue an unfinished one from its newest checkpoint.
     pub reuse: bool,
     pub progress: bool,
+    /// Checkpoint and stop on SIGINT/SIGTERM (the CLI; library callers may not want handlers).
+    pub signals: bool,
 }
 
 /// One finished run: where it is and its summary.json.
@@ -87,20 +90,39 @@ fn run_backend(
             }
         }
     }
-    eprintln!("compare: running {} on {label} into {}", scene.name, dir.display());
-    let _ = std::fs::remove_dir_all(dir);
-    run(
-        scene,
-        &RunOptions {
-            out_dir: dir.into(),
-            threads: opts.threads,
-            fluid: Some(backend),
-            progress: opts.progress,
-            vtk: true,
-            np: if backend == FluidBackend::OpenFoam { opts.np } else { 1 },
-            checkpoint: Default::default(),
+    let run_opts = |restart: Option<PathBuf>| RunOptions {
+        out_dir: dir.into(),
+        threads: opts.threads,
+        fluid: Some(backend),
+        progress: opts.progress,
+        vtk: true,
+        np: if backend == FluidBackend::OpenFoam { opts.np } else { 1 },
+        checkpoint: CheckpointOptions {
+            restart,
+            stop_at: None,
+            signals: opts.signals,
         },
-    )?;
+    };
+    // An unfinished run (interrupted, or the machine went down) continues from its newest
+    // checkpoint, so a long study loses at most one checkpoint interval. The checkpoint's
+    // fingerprint refuses one of another case, end time or c0; that run then starts afresh.
+    let mut continued = false;
+    if opts.reuse && crate::checkpoint::store::resolve(dir).is_ok() {
+        eprintln!(
+            "compare: continuing the unfinished {label} run in {} from its newest checkpoint",
+            dir.display()
+        );
+        match run(scene, &run_opts(Some(dir.into()))) {
+            Ok(_) => continued = true,
+            Err(RunError::Case(why)) => eprintln!("compare: it cannot be continued ({why}); running it afresh"),
+            Err(e) => return Err(e),
+        }
+    }
+    if !continued {
+        eprintln!("compare: running {} on {label} into {}", scene.name, dir.display());
+        let _ = std::fs::remove_dir_all(dir);
+        run(scene, &run_opts(None))?;
+    }
     let summary = read_summary(dir).ok_or_else(|| RunError::Io(format!("no summary.json in {}", dir.display())))?;
     Ok(BackendRun {
         label: label.into(),
