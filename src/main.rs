@@ -229,9 +229,7 @@ fn main() -> ExitCode {
             let out_dir = out
                 .or(restart_dir)
                 .unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
-            if let Err(e) = cfddem::checkpoint::signal::install() {
-                eprintln!("warning: cannot catch SIGINT/SIGTERM ({e}): an interrupted run leaves no checkpoint");
-            }
+            catch_signals("run");
             let opts = RunOptions {
                 out_dir: out_dir.clone(),
                 threads,
@@ -299,9 +297,7 @@ fn main() -> ExitCode {
                 progress: !quiet,
                 signals: true,
             };
-            if let Err(e) = cfddem::checkpoint::signal::install() {
-                eprintln!("warning: cannot catch SIGINT/SIGTERM ({e}): an interrupted compare leaves no checkpoint");
-            }
+            catch_signals("compare");
             match cfddem::compare::compare(&scene, &opts) {
                 Ok(r) => {
                     for f in &r.figures {
@@ -421,6 +417,14 @@ fn set_drag(scene: &mut scene::Scene, drag: Option<String>) -> Result<(), String
         scene.fluid.coupling.drag = d;
     }
     Ok(())
+}
+
+/// SIGINT/SIGTERM stop a run (or each run of a compare) with a checkpoint; without the handler
+/// they kill it and only the periodic checkpoints are left.
+fn catch_signals(what: &str) {
+    if let Err(e) = cfddem::checkpoint::signal::install() {
+        eprintln!("warning: cannot catch SIGINT/SIGTERM ({e}): an interrupted {what} leaves no checkpoint");
+    }
 }
 
 fn fail(message: &str, code: u8) -> ExitCode {

@@ -53,15 +53,6 @@ impl RectilinearMesh {
         }
     }
 
-    /// Whether every axis has cells of one width (to a relative 1e-9).
-    pub fn is_uniform(&self) -> bool {
-        (0..3).all(|a| {
-            let n = self.faces[a].len() - 1;
-            let w = (self.faces[a][n] - self.faces[a][0]) / n as f64;
-            (0..n).all(|i| (self.width(a, i) - w).abs() <= 1e-9 * w)
-        })
-    }
-
     pub fn dims(&self) -> [usize; 3] {
         [
             self.faces[0].len() - 1,
@@ -174,8 +165,12 @@ mod tests {
         for i in 1..5 {
             assert!((m.width(2, i) / m.width(2, i - 1) - r).abs() < 1e-12);
         }
-        assert!(!m.is_uniform());
-        assert!(RectilinearMesh::graded(Vec3::zeros(), Vec3::repeat(1.0), [3, 3, 3], [1.0; 3]).is_uniform());
+        // Grading 1 is the uniform mesh exactly.
+        let flat = RectilinearMesh::graded(Vec3::zeros(), Vec3::repeat(1.0), [3, 3, 3], [1.0; 3]);
+        assert_eq!(
+            flat,
+            RectilinearMesh::uniform(Vec3::zeros(), Vec3::repeat(1.0), [3, 3, 3])
+        );
     }
 
     #[test]
