@@ -7,6 +7,8 @@
 use rayon::prelude::*;
 
 use super::grid::Grid;
+use super::lanes::{fill_row, for_blocks, Real, F4};
+use super::padded::Padded;
 use super::tait::Tait;
 
 /// One copy of the conserved variables (the Runge-Kutta stages keep three).
@@ -111,61 +113,190 @@ impl Stats {
 /// Pass 1: ρ, p at cells and u on faces, for ε = ε0 + θ (ε1 − ε0). The q ghosts must be filled.
 pub(crate) fn derive(g: &Grid, tait: &Tait, c: &Cons, eps: [&[f64]; 2], theta: f64, d: &mut Derived) -> Stats {
     let row_len = g.s[1];
-    let [nx, ny, nz] = g.n;
-    let (s1, s2, p1) = (g.s[1], g.s[2], g.p[1]);
-    let (q, [mx, my, mz]) = (&c.q[..], [&c.m[0][..], &c.m[1][..], &c.m[2][..]]);
     let Derived { rho, p, u, div_m, .. } = d;
     let [ux, uy, uz] = u;
-    let [i0, i1, i2] = g.ih;
-    let inv_rho0 = 1.0 / tait.rho0;
-    // One x-row (j, k) per task: parallel for 2-D (nz = 1) meshes too, and every value is computed
-    // by the same code whatever the split, so the results do not depend on the thread count.
-    rho.par_chunks_mut(row_len)
-        .zip(p.par_chunks_mut(row_len))
-        .zip(ux.par_chunks_mut(row_len))
-        .zip(uy.par_chunks_mut(row_len))
-        .zip(uz.par_chunks_mut(row_len))
-        .zip(div_m.par_chunks_mut(row_len))
+    let view = Pass1 {
+        n: g.n,
+        s: g.s,
+        ih: g.ih,
+        theta,
+        inv_rho0: 1.0 / tait.rho0,
+        tait: *tait,
+        q: Padded::new(&c.q, g),
+        m: Padded::three(&c.m, g),
+        eps: [Padded::new(eps[0], g), Padded::new(eps[1], g)],
+    };
+    let task = task_fn();
+    // A few x-rows (j, k) per task: parallel for 2-D (nz = 1) meshes too, and
+    // every value is computed by the same code whatever the split, so the results do not depend
+    // on the thread count.
+    let task_len = row_len * g.rows_per_task();
+    rho.par_chunks_mut(task_len)
+        .zip(p.par_chunks_mut(task_len))
+        .zip(ux.par_chunks_mut(task_len))
+        .zip(uy.par_chunks_mut(task_len))
+        .zip(uz.par_chunks_mut(task_len))
+        .zip(div_m.par_chunks_mut(task_len))
         .enumerate()
-        .map(|(r, (((((rho, p), ux), uy), uz), dm))| {
-            let mut st = Stats::default();
+        .map(|(t, (((((rho, p), ux), uy), uz), dm))| task(&view, t * task_len, [rho, p, ux, uy, uz, dm]))
+        .reduce(Stats::default, Stats::merge)
+}
+
+/// Pass 1's inputs by value (see fluxes.rs `View` for why a copy in locals).
+#[derive(Clone, Copy)]
+struct Pass1<'a> {
+    n: [usize; 3],
+    s: [usize; 3],
+    ih: [f64; 3],
+    theta: f64,
+    inv_rho0: f64,
+    tait: Tait,
+    q: Padded<'a>,
+    m: [Padded<'a>; 3],
+    eps: [Padded<'a>; 2],
+}
+
+impl Pass1<'_> {
+    /// ρ and p of the cell(s) at f.
+    #[inline(always)]
+    fn rho_p<T: Real>(&self, f: usize) -> (T, T) {
+        let ld = |p: Padded, i: usize| T::load(p, i);
+        let (e0, e1) = (ld(self.eps[0], f), ld(self.eps[1], f));
+        let e = e0 + T::splat(self.theta) * (e1 - e0);
+        let r = ld(self.q, f) / e;
+        (r, self.tait.pressure_lanes(r))
+    }
+
+    /// u_A = m_A/(ε ρ)_f on the face(s) at f.
+    #[inline(always)]
+    fn vel<T: Real, const A: usize>(&self, f: usize) -> T {
+        let ld = |p: Padded, i: usize| T::load(p, i);
+        ld(self.m[A], f) / (T::splat(0.5) * (ld(self.q, f - self.s[A]) + ld(self.q, f)))
+    }
+
+    /// Σ_a ∂m_a/∂x_a of the cell(s) at c.
+    #[inline(always)]
+    fn div<T: Real>(&self, c: usize) -> T {
+        let ld = |p: Padded, i: usize| T::load(p, i);
+        let ([mx, my, mz], [_, s1, s2], [i0, i1, i2]) = (self.m, self.s, self.ih);
+        (ld(mx, c + 1) - ld(mx, c)) * T::splat(i0)
+            + (ld(my, c + s1) - ld(my, c)) * T::splat(i1)
+            + (ld(mz, c + s2) - ld(mz, c)) * T::splat(i2)
+    }
+
+    /// Row (j, k): the cells and their x- and z-faces when j ≤ ny, and the y-faces (j runs to
+    /// ny + 1 for the top y-wall faces).
+    #[inline(always)]
+    fn row(&self, j: usize, k: usize, out: [&mut [f64]; 6], st: &mut Stats) {
+        let v = *self;
+        let [rho, p, ux, uy, uz, dm] = out;
+        let [nx, ny, _] = v.n;
+        let base = j * v.s[1] + k * v.s[2];
+        if j <= ny {
+            let (rho, p) = (&mut rho[1..=nx], &mut p[1..=nx]);
+            for_blocks(
+                nx,
+                #[inline(always)]
+                |i, four| {
+                    let f = base + 1 + i;
+                    if four {
+                        let (r, pr) = v.rho_p::<F4>(f);
+                        r.store(rho, i);
+                        pr.store(p, i);
+                    } else {
+                        (rho[i], p[i]) = v.rho_p::<f64>(f);
+                    }
+                },
+            );
+            // The statistics from the stored row: branches here, none in the blocks above.
+            for (i, &r) in rho.iter().enumerate() {
+                let f = base + 1 + i;
+                if !(r.is_finite() && r > 0.0) {
+                    st.bad_rho = st.bad_rho.min(f);
+                    continue;
+                }
+                st.max_drho = st.max_drho.max((r * v.inv_rho0 - 1.0).abs());
+                st.min_q = st.min_q.min(v.q.at(f));
+            }
+            fill_row(
+                &mut ux[1..=nx + 1],
+                base + 1,
+                #[inline(always)]
+                |f| v.vel::<F4, 0>(f),
+                #[inline(always)]
+                |f| v.vel::<f64, 0>(f),
+            );
+            fill_row(
+                &mut dm[1..=nx],
+                base + 1,
+                #[inline(always)]
+                |c| v.div::<F4>(c),
+                #[inline(always)]
+                |c| v.div::<f64>(c),
+            );
+            fill_row(
+                &mut uz[1..=nx],
+                base + 1,
+                #[inline(always)]
+                |f| v.vel::<F4, 2>(f),
+                #[inline(always)]
+                |f| v.vel::<f64, 2>(f),
+            );
+        }
+        fill_row(
+            &mut uy[1..=nx],
+            base + 1,
+            #[inline(always)]
+            |f| v.vel::<F4, 1>(f),
+            #[inline(always)]
+            |f| v.vel::<f64, 1>(f),
+        );
+    }
+
+    /// The rows of one task: `out` are its chunks, starting at padded index `first`.
+    #[inline(always)]
+    fn task(&self, first: usize, out: [&mut [f64]; 6]) -> Stats {
+        let [_, ny, nz] = self.n;
+        let (row_len, p1) = (self.s[1], self.s[2] / self.s[1]);
+        let mut st = Stats::default();
+        let [a, b, c, d, e, f] = out;
+        for rr in 0..a.len() / row_len {
+            let r = first / row_len + rr;
             let (j, k) = (r % p1, r / p1);
             if k == 0 || k > nz || j == 0 || j > ny + 1 {
-                return st;
+                continue;
             }
-            let base = r * row_len;
-            if j <= ny {
-                for i in 1..=nx {
-                    let f = base + i;
-                    let e = eps[0][f] + theta * (eps[1][f] - eps[0][f]);
-                    let r = q[f] / e;
-                    if !(r.is_finite() && r > 0.0) {
-                        st.bad_rho = st.bad_rho.min(f);
-                        continue;
-                    }
-                    rho[i] = r;
-                    p[i] = tait.pressure(r);
-                    st.max_drho = st.max_drho.max((r * inv_rho0 - 1.0).abs());
-                    st.min_q = st.min_q.min(q[f]);
-                }
-                for i in 1..=nx + 1 {
-                    let f = base + i;
-                    ux[i] = mx[f] / (0.5 * (q[f - 1] + q[f]));
-                }
-                for i in 1..=nx {
-                    let c = base + i;
-                    dm[i] = (mx[c + 1] - mx[c]) * i0 + (my[c + s1] - my[c]) * i1 + (mz[c + s2] - mz[c]) * i2;
-                }
-                for i in 1..=nx {
-                    let f = base + i;
-                    uz[i] = mz[f] / (0.5 * (q[f - s2] + q[f]));
-                }
-            }
-            for i in 1..=nx {
-                let f = base + i;
-                uy[i] = my[f] / (0.5 * (q[f - s1] + q[f]));
-            }
-            st
-        })
-        .reduce(Stats::default, Stats::merge)
+            let o = rr * row_len..(rr + 1) * row_len;
+            let out = [
+                &mut a[o.clone()],
+                &mut b[o.clone()],
+                &mut c[o.clone()],
+                &mut d[o.clone()],
+                &mut e[o.clone()],
+                &mut f[o],
+            ];
+            self.row(j, k, out, &mut st);
+        }
+        st
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn task_avx2(v: &Pass1, first: usize, out: [&mut [f64]; 6]) -> Stats {
+    v.task(first, out)
+}
+
+fn task_baseline(v: &Pass1, first: usize, out: [&mut [f64]; 6]) -> Stats {
+    v.task(first, out)
+}
+
+/// The task function for this CPU (AVX2 when it has it; bit-identical results either way).
+fn task_fn() -> fn(&Pass1, usize, [&mut [f64]; 6]) -> Stats {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2 (checked just above).
+        return |v, first, out| unsafe { task_avx2(v, first, out) };
+    }
+    task_baseline
 }

@@ -13,6 +13,7 @@ use rayon::prelude::*;
 use super::derived::{Cons, Derived};
 use super::exchange::FaceExchange;
 use super::grid::Grid;
+use super::lanes::{fill_row, Real, F4};
 use super::padded::Padded;
 
 /// Everything the update kernel reads.
@@ -48,22 +49,34 @@ impl<'a> Stresses<'a> {
 
     /// ∇·τ along A at face f (also used for the cell-centred output).
     #[inline(always)]
-    pub fn div_tau<const A: usize>(&self, g: &Grid, f: usize) -> f64 {
-        let (s, ih) = (g.s, g.ih);
-        let mut v = (self.tau_d[A].at(f) - self.tau_d[A].at(f - s[A])) * ih[A];
+    pub fn div_tau<T: Real, const A: usize>(&self, s: [usize; 3], ih: [f64; 3], f: usize) -> T {
+        let ld = |p: Padded, i: usize| T::load(p, i);
+        let mut v = (ld(self.tau_d[A], f) - ld(self.tau_d[A], f - s[A])) * T::splat(ih[A]);
         for b in 0..3 {
             if b != A {
                 let t = self.tau_o[3 - A - b];
-                v += (t.at(f + s[b]) - t.at(f)) * ih[b];
+                v = v + (ld(t, f + s[b]) - ld(t, f)) * T::splat(ih[b]);
             }
         }
         v
     }
 }
 
-/// The kernel's inputs as unchecked padded views (see padded.rs for why and why it is sound).
+/// The kernel's inputs as unchecked padded views (see padded.rs for why and why it is sound),
+/// and its scalars by value: each row loop works on a copy of the view in locals, so LLVM sees
+/// loop-invariant bases and strides instead of loads through `&Kernel` and `&Grid` that a store to
+/// the output might change. That, and the output being its own `&mut` argument, is what lets it
+/// vectorise the loops.
+#[derive(Clone, Copy)]
 struct View<'a> {
-    k: &'a Kernel<'a>,
+    s: [usize; 3],
+    ih: [f64; 3],
+    gravity: [f64; 3],
+    dt: f64,
+    a: f64,
+    b: f64,
+    n: [usize; 3],
+    first_face: [usize; 3],
     start_q: Padded<'a>,
     start_m: [Padded<'a>; 3],
     q: Padded<'a>,
@@ -78,73 +91,143 @@ struct View<'a> {
 }
 
 impl View<'_> {
-    /// The explicit right-hand side of momentum along A at face f.
+    /// The explicit right-hand side of momentum along A at face f (and the next three for `F4`).
     #[inline(always)]
-    fn rhs<const A: usize>(&self, f: usize) -> f64 {
-        let g = self.k.g;
-        let (s, ih) = (g.s, g.ih);
+    fn rhs<T: Real, const A: usize>(&self, f: usize) -> T {
+        let (s, ih) = (self.s, self.ih);
         let sa = s[A];
         let (ua, ma, q) = (self.u[A], self.m[A], self.q);
-        let normal = |c: usize| 0.25 * (ma.at(c) + ma.at(c + sa)) * (ua.at(c) + ua.at(c + sa));
-        let mut adv = (normal(f) - normal(f - sa)) * ih[A];
+        let ld = |p: Padded, i: usize| T::load(p, i);
+        let quarter = T::splat(0.25);
+        let normal = |c: usize| quarter * (ld(ma, c) + ld(ma, c + sa)) * (ld(ua, c) + ld(ua, c + sa));
+        let mut adv = (normal(f) - normal(f - sa)) * T::splat(ih[A]);
         for b in 0..3 {
             if b != A {
                 let (sb, mb) = (s[b], self.m[b]);
-                let edge = |e: usize| 0.25 * (mb.at(e - sa) + mb.at(e)) * (ua.at(e - sb) + ua.at(e));
-                adv += (edge(f + sb) - edge(f)) * ih[b];
+                let edge = |e: usize| quarter * (ld(mb, e - sa) + ld(mb, e)) * (ld(ua, e - sb) + ld(ua, e));
+                adv = adv + (edge(f + sb) - edge(f)) * T::splat(ih[b]);
             }
         }
-        let grad_p = (self.p.at(f) - self.p.at(f - sa)) * ih[A];
-        let qf = 0.5 * (q.at(f - sa) + q.at(f));
-        -adv - grad_p + self.tau.div_tau::<A>(g, f) + qf * self.k.gravity[A] + self.force[A].at(f)
+        let grad_p = (ld(self.p, f) - ld(self.p, f - sa)) * T::splat(ih[A]);
+        let qf = T::splat(0.5) * (ld(q, f - sa) + ld(q, f));
+        -adv - grad_p + self.tau.div_tau::<T, A>(s, ih, f) + qf * T::splat(self.gravity[A]) + ld(self.force[A], f)
     }
 
-    /// New momentum along A at face f.
+    /// New momentum along A at face f (and the next three for `F4`).
     #[inline(always)]
-    fn face<const A: usize, const DRAG: bool>(&self, f: usize) -> f64 {
-        let dt = self.k.dt;
-        let mut mv = self.m[A].at(f) + dt * self.rhs::<A>(f);
+    fn face<T: Real, const A: usize, const DRAG: bool>(&self, f: usize) -> T {
+        let ld = |p: Padded, i: usize| T::load(p, i);
+        let dt = T::splat(self.dt);
+        let mut mv = ld(self.m[A], f) + dt * self.rhs::<T, A>(f);
         if DRAG {
             // Backward Euler on −K_f u + S_f with u = m/(ε ρ)_f of V itself: stable for any K.
-            let sa = self.k.g.s[A];
-            let (q, l) = (self.q, f - sa);
-            let qf = 0.5 * ((q.at(l) - dt * self.div_m.at(l)) + (q.at(f) - dt * self.div_m.at(f)));
+            let sa = self.s[A];
+            let (q, dm, l) = (self.q, self.div_m, f - sa);
+            let qf = T::splat(0.5) * ((ld(q, l) - dt * ld(dm, l)) + (ld(q, f) - dt * ld(dm, f)));
             // (mv + Δt S)/(1 + Δt K/qf) with one division instead of two.
-            mv = qf * (mv + dt * self.drag_s[A].at(f)) / (qf + dt * self.drag_k[A].at(f));
+            mv = qf * (mv + dt * ld(self.drag_s[A], f)) / (qf + dt * ld(self.drag_k[A], f));
         }
-        self.k.a * self.start_m[A].at(f) + self.k.b * mv
+        T::splat(self.a) * ld(self.start_m[A], f) + T::splat(self.b) * mv
     }
 
     /// One x-row (j, k) of every output: the cells, the x-faces, and the y- and z-faces whose
     /// low-side cell is in this row. DRAG is a type parameter: the branch leaves the face loops.
-    fn row<const DRAG: bool>(&self, j: usize, k: usize, q: &mut [f64], m: [&mut [f64]; 3]) {
-        let kn = self.k;
-        let g = kn.g;
-        let [nx, ny, nz] = g.n;
-        let base = (k * g.p[1] + j) * g.s[1];
-        let (a, b, dt) = (kn.a, kn.b, kn.dt);
-        // Lengths pinned to the row, so the loops below carry no bounds checks.
-        let q = &mut q[..nx + 2];
-        let [mx, my, mz] = m;
-        let (mx, my, mz) = (&mut mx[..nx + 2], &mut my[..nx + 2], &mut mz[..nx + 2]);
-        for i in 1..=nx {
-            let c = base + i;
-            q[i] = a * self.start_q.at(c) + b * (self.q.at(c) - dt * self.div_m.at(c));
+    #[inline(always)]
+    fn row<const DRAG: bool>(&self, j: usize, k: usize, q: &mut [f64], mx: &mut [f64], my: &mut [f64], mz: &mut [f64]) {
+        let [nx, ny, nz] = self.n;
+        let base = j * self.s[1] + k * self.s[2];
+        self.cells(base + 1, &mut q[1..=nx]);
+        let x0 = self.first_face[0];
+        self.faces::<0, DRAG>(base + x0, &mut mx[x0..=nx]);
+        if j >= self.first_face[1] && j <= ny {
+            self.faces::<1, DRAG>(base + 1, &mut my[1..=nx]);
         }
-        for i in kn.first_face[0]..=nx {
-            mx[i] = self.face::<0, DRAG>(base + i);
+        if k >= self.first_face[2] && k <= nz {
+            self.faces::<2, DRAG>(base + 1, &mut mz[1..=nx]);
         }
-        if j >= kn.first_face[1] && j <= ny {
-            for i in 1..=nx {
-                my[i] = self.face::<1, DRAG>(base + i);
-            }
-        }
-        if k >= kn.first_face[2] && k <= nz {
-            for i in 1..=nx {
-                mz[i] = self.face::<2, DRAG>(base + i);
+    }
+
+    /// The rows of one task: `out` are its chunks (q, mx, my, mz), starting at padded index `first`.
+    #[inline(always)]
+    fn task<const DRAG: bool>(&self, first: usize, out: [&mut [f64]; 4]) {
+        let [_, ny, nz] = self.n;
+        let row_len = self.s[1];
+        let p1 = self.s[2] / row_len;
+        let [q, mx, my, mz] = out;
+        for rr in 0..q.len() / row_len {
+            let r = first / row_len + rr;
+            let (j, k) = (r % p1, r / p1);
+            if (1..=ny).contains(&j) && (1..=nz).contains(&k) {
+                let o = rr * row_len..(rr + 1) * row_len;
+                self.row::<DRAG>(
+                    j,
+                    k,
+                    &mut q[o.clone()],
+                    &mut mx[o.clone()],
+                    &mut my[o.clone()],
+                    &mut mz[o],
+                );
             }
         }
     }
+
+    /// Continuity on the cells from padded index `first` on. `out` is its own argument (not
+    /// a field) so that LLVM knows no input aliases it, which is what lets it vectorise the loop.
+    #[inline(always)]
+    fn cells(&self, first: usize, out: &mut [f64]) {
+        let v = *self;
+        fill_row(
+            out,
+            first,
+            #[inline(always)]
+            |c| v.cell::<F4>(c),
+            #[inline(always)]
+            |c| v.cell::<f64>(c),
+        );
+    }
+
+    #[inline(always)]
+    fn cell<T: Real>(&self, c: usize) -> T {
+        let ld = |p: Padded, i: usize| T::load(p, i);
+        let (a, b, dt) = (T::splat(self.a), T::splat(self.b), T::splat(self.dt));
+        a * ld(self.start_q, c) + b * (ld(self.q, c) - dt * ld(self.div_m, c))
+    }
+
+    /// Momentum along A on the faces from padded index `first` on (see `cells` for `out`).
+    #[inline(always)]
+    fn faces<const A: usize, const DRAG: bool>(&self, first: usize, out: &mut [f64]) {
+        let v = *self;
+        fill_row(
+            out,
+            first,
+            #[inline(always)]
+            |f| v.face::<F4, A, DRAG>(f),
+            #[inline(always)]
+            |f| v.face::<f64, A, DRAG>(f),
+        );
+    }
+}
+
+/// The task kernel compiled for AVX2 (4 lanes instead of SSE2's 2). Same IEEE operations in the
+/// same order, no FMA contraction: the results are bit-identical to the baseline build.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn task_avx2<const DRAG: bool>(v: &View, first: usize, out: [&mut [f64]; 4]) {
+    v.task::<DRAG>(first, out)
+}
+
+fn task_baseline<const DRAG: bool>(v: &View, first: usize, out: [&mut [f64]; 4]) {
+    v.task::<DRAG>(first, out)
+}
+
+/// The task function for this CPU, chosen once per kernel call.
+fn task_fn<const DRAG: bool>() -> fn(&View, usize, [&mut [f64]; 4]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2 (checked just above).
+        return |v, first, out| unsafe { task_avx2::<DRAG>(v, first, out) };
+    }
+    task_baseline::<DRAG>
 }
 
 impl Kernel<'_> {
@@ -152,7 +235,14 @@ impl Kernel<'_> {
     pub fn run(&self, out: &mut Cons) {
         let g = self.g;
         let view = View {
-            k: self,
+            s: g.s,
+            ih: g.ih,
+            gravity: self.gravity,
+            dt: self.dt,
+            a: self.a,
+            b: self.b,
+            n: g.n,
+            first_face: self.first_face,
             start_q: Padded::new(&self.start.q, g),
             start_m: Padded::three(&self.start.m, g),
             q: Padded::new(&self.inp.q, g),
@@ -165,25 +255,19 @@ impl Kernel<'_> {
             drag_k: Padded::three(&self.ex.k, g),
             drag_s: Padded::three(&self.ex.s, g),
         };
-        let (row_len, p1) = (g.s[1], g.p[1]);
-        let [_, ny, nz] = g.n;
+        let task_len = g.s[1] * g.rows_per_task();
         let [mx, my, mz] = &mut out.m;
-        let drag = self.ex.has_drag;
+        let task = if self.ex.has_drag {
+            task_fn::<true>()
+        } else {
+            task_fn::<false>()
+        };
         out.q
-            .par_chunks_mut(row_len)
-            .zip(mx.par_chunks_mut(row_len))
-            .zip(my.par_chunks_mut(row_len))
-            .zip(mz.par_chunks_mut(row_len))
+            .par_chunks_mut(task_len)
+            .zip(mx.par_chunks_mut(task_len))
+            .zip(my.par_chunks_mut(task_len))
+            .zip(mz.par_chunks_mut(task_len))
             .enumerate()
-            .for_each(|(r, (((q, mx), my), mz))| {
-                let (j, k) = (r % p1, r / p1);
-                if (1..=ny).contains(&j) && (1..=nz).contains(&k) {
-                    if drag {
-                        view.row::<true>(j, k, q, [mx, my, mz]);
-                    } else {
-                        view.row::<false>(j, k, q, [mx, my, mz]);
-                    }
-                }
-            });
+            .for_each(|(t, (((q, mx), my), mz))| task(&view, t * task_len, [q, mx, my, mz]));
     }
 }

@@ -10,6 +10,9 @@
 use crate::fluid::FluidError;
 use crate::mesh::RectilinearMesh;
 
+/// Padded values per rayon task (see `Grid::rows_per_task`).
+const TASK_VALUES: usize = 8192;
+
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct Grid {
     /// Interior cells per axis.
@@ -57,6 +60,16 @@ impl Grid {
             ih: h.map(|x| 1.0 / x),
             len: p[0] * p[1] * p[2],
         })
+    }
+
+    /// x-rows per rayon task: about 8192 padded values (~60 µs of one pass on this host). One
+    /// row per task made 2 threads slower than 1 on the segregation grid (8×8×24, 2,600 padded
+    /// values): a task of 8 cells cost more to hand to the other thread than to compute, and rows
+    /// of 80 B written by different threads share cache lines. Measured per fluid step there
+    /// (examples in the issue-5 note): 1 row per task 1 thread 351 µs, 2 threads 373 µs; 8192
+    /// values per task (one task) 171 / 175 µs. Large grids still split into many tasks.
+    pub fn rows_per_task(&self) -> usize {
+        (TASK_VALUES / self.s[1]).max(1)
     }
 
     /// Padded index of padded coordinates (I, J, K).

@@ -9,6 +9,7 @@ mod exchange;
 mod fluxes;
 mod grid;
 mod hydrostatic;
+mod lanes;
 mod outputs;
 mod padded;
 mod snapshot;

@@ -41,9 +41,9 @@ impl CellOutputs {
         let grad = |a: usize, f: usize| (d.p[f] - d.p[f - g.s[a]]) * g.ih[a];
         let tau = Stresses::new(g, d);
         let divt = |a: usize, f: usize| match a {
-            0 => tau.div_tau::<0>(g, f),
-            1 => tau.div_tau::<1>(g, f),
-            _ => tau.div_tau::<2>(g, f),
+            0 => tau.div_tau::<f64, 0>(g.s, g.ih, f),
+            1 => tau.div_tau::<f64, 1>(g.s, g.ih, f),
+            _ => tau.div_tau::<f64, 2>(g.s, g.ih, f),
         };
         self.velocity
             .par_chunks_mut(nx)

@@ -37,4 +37,18 @@ impl<'a> Padded<'a> {
         // SAFETY: see the module comment; `new` pinned the length to the frame.
         unsafe { *self.v.get_unchecked(i) }
     }
+
+    /// The four values from i on.
+    #[inline(always)]
+    pub fn at4(self, i: usize) -> [f64; 4] {
+        debug_assert!(
+            i + 4 <= self.v.len(),
+            "padded read {i}..{} outside the frame of {}",
+            i + 4,
+            self.v.len()
+        );
+        // SAFETY: as `at`; a block of four starts at most 3 cells before the last cell it needs,
+        // and `fill_row` only asks for blocks that end inside the row.
+        unsafe { self.v.as_ptr().add(i).cast::<[f64; 4]>().read_unaligned() }
+    }
 }

@@ -5,6 +5,8 @@
 //! B = ρ0 c0²/n − p0. With gauge pressure (p0 = 0) this is the textbook B = ρ0 c0²/n; with an
 //! absolute p0 and a lowered c0 the textbook B would give c(ρ0) = √(c0² + n p0/ρ0) instead.
 
+use super::lanes::Real;
+
 /// The equation of state, with the power evaluated by `powi` when n is an integer (much faster
 /// than `powf` in the hot loop, same value to round-off).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -33,28 +35,35 @@ impl Tait {
     }
 
     #[inline(always)]
-    fn pow_n(&self, x: f64) -> f64 {
+    fn pow_n<T: Real>(&self, x: T) -> T {
         match self.n_int {
             Some(i) if i > 0 => {
-                // Square-and-multiply inline: powi is an out-of-line libcall here.
-                let (mut acc, mut base, mut e) = (1.0, x, i);
+                // Square-and-multiply inline: powi is an out-of-line libcall here. The first
+                // multiply is by 1.0, exact, so the value is the same as without it.
+                let (mut acc, mut base, mut e) = (T::splat(1.0), x, i);
                 while e > 0 {
                     if e & 1 == 1 {
-                        acc *= base;
+                        acc = acc * base;
                     }
-                    base *= base;
+                    base = base * base;
                     e >>= 1;
                 }
                 acc
             }
-            Some(i) => x.powi(i),
-            None => x.powf(self.n),
+            Some(i) => x.map(|x| x.powi(i)),
+            None => x.map(|x| x.powf(self.n)),
         }
     }
 
     #[inline(always)]
     pub fn pressure(&self, rho: f64) -> f64 {
-        self.k * self.pow_n(rho / self.rho0) - self.b
+        self.pressure_lanes(rho)
+    }
+
+    /// `pressure` for one or four lanes (bit-identical per lane).
+    #[inline(always)]
+    pub(crate) fn pressure_lanes<T: Real>(&self, rho: T) -> T {
+        T::splat(self.k) * self.pow_n(rho / T::splat(self.rho0)) - T::splat(self.b)
     }
 
     /// c² = dp/dρ = n (p + B)/ρ.

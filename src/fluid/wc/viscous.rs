@@ -10,6 +10,8 @@ use rayon::prelude::*;
 
 use super::derived::{Derived, Stats};
 use super::grid::Grid;
+use super::lanes::{fill_row, for_blocks, Real, F4};
+use super::padded::Padded;
 use super::tait::Tait;
 
 /// Shear and bulk coefficients: μ = μs and λ = μb − 2/3 μs.
@@ -29,11 +31,6 @@ impl Viscosity {
 /// `diagnostics` the Mach number and wave speeds, otherwise only the first non-finite velocity.
 pub(crate) fn stresses(g: &Grid, tait: &Tait, visc: Viscosity, q: &[f64], d: &mut Derived, diagnostics: bool) -> Stats {
     let row_len = g.s[1];
-    let [nx, ny, nz] = g.n;
-    let [s0, s1, s2] = g.s;
-    let p1 = g.p[1];
-    let [i0, i1, i2] = g.ih;
-    let (mu, lam, active) = (visc.mu, visc.lambda, visc.active());
     let Derived {
         rho,
         p,
@@ -42,87 +39,245 @@ pub(crate) fn stresses(g: &Grid, tait: &Tait, visc: Viscosity, q: &[f64], d: &mu
         tau_o,
         ..
     } = d;
-    let (rho, p, [ux, uy, uz]) = (&rho[..], &p[..], [&u[0][..], &u[1][..], &u[2][..]]);
+    let view = Pass2 {
+        n: g.n,
+        s: g.s,
+        ih: g.ih,
+        mu: visc.mu,
+        lam: visc.lambda,
+        active: visc.active(),
+        diagnostics,
+        tait: *tait,
+        rho: Padded::new(rho, g),
+        p: Padded::new(p, g),
+        q: Padded::new(q, g),
+        u: Padded::three(u, g),
+    };
+    let task = task_fn();
     let [txx, tyy, tzz] = tau_d;
     let [tyz, txz, txy] = tau_o;
-    txx.par_chunks_mut(row_len)
-        .zip(tyy.par_chunks_mut(row_len))
-        .zip(tzz.par_chunks_mut(row_len))
-        .zip(tyz.par_chunks_mut(row_len))
-        .zip(txz.par_chunks_mut(row_len))
-        .zip(txy.par_chunks_mut(row_len))
+    let task_len = row_len * g.rows_per_task();
+    txx.par_chunks_mut(task_len)
+        .zip(tyy.par_chunks_mut(task_len))
+        .zip(tzz.par_chunks_mut(task_len))
+        .zip(tyz.par_chunks_mut(task_len))
+        .zip(txz.par_chunks_mut(task_len))
+        .zip(txy.par_chunks_mut(task_len))
         .enumerate()
-        .map(|(r, (((((txx, tyy), tzz), tyz), txz), txy))| {
-            let mut st = Stats::default();
+        .map(|(t, (((((txx, tyy), tzz), tyz), txz), txy))| task(&view, t * task_len, [txx, tyy, tzz, tyz, txz, txy]))
+        .reduce(Stats::default, Stats::merge)
+}
+
+/// Pass 2's inputs by value (see fluxes.rs `View` for why a copy in locals).
+#[derive(Clone, Copy)]
+struct Pass2<'a> {
+    n: [usize; 3],
+    s: [usize; 3],
+    ih: [f64; 3],
+    mu: f64,
+    lam: f64,
+    active: bool,
+    diagnostics: bool,
+    tait: Tait,
+    rho: Padded<'a>,
+    p: Padded<'a>,
+    q: Padded<'a>,
+    u: [Padded<'a>; 3],
+}
+
+/// What a cell block gives its statistics: |u|², and with diagnostics (Mach)², c²/ε.
+struct CellLanes<T> {
+    u2: T,
+    mach2: T,
+    c2_eps: T,
+}
+
+impl Pass2<'_> {
+    /// Normal stresses of the cell(s) at c, stored from index i of the row outputs.
+    #[inline(always)]
+    fn cells<T: Real>(&self, c: usize) -> ([T; 3], CellLanes<T>) {
+        let ld = |p: Padded, i: usize| T::load(p, i);
+        let ([ux, uy, uz], [s0, s1, s2], [i0, i1, i2]) = (self.u, self.s, self.ih);
+        let (ax, bx) = (ld(ux, c), ld(ux, c + s0));
+        let (ay, by) = (ld(uy, c), ld(uy, c + s1));
+        let (az, bz) = (ld(uz, c), ld(uz, c + s2));
+        // Squares throughout: one division per cell, the square roots only on the maxima.
+        let u2 = T::splat(0.25) * ((ax + bx) * (ax + bx) + (ay + by) * (ay + by) + (az + bz) * (az + bz));
+        let (dx, dy, dz) = (
+            (bx - ax) * T::splat(i0),
+            (by - ay) * T::splat(i1),
+            (bz - az) * T::splat(i2),
+        );
+        let div = T::splat(self.lam) * (dx + dy + dz);
+        let two_mu = T::splat(2.0) * T::splat(self.mu);
+        let tau = [div + two_mu * dx, div + two_mu * dy, div + two_mu * dz];
+        let (mut mach2, mut c2_eps) = (u2, u2);
+        if self.diagnostics {
+            let r = ld(self.rho, c);
+            // c² = n (p + B)/ρ from the stored (ρ, p), as Tait::sound_speed_sq_at.
+            let c2 = T::splat(self.tait.n) * (ld(self.p, c) + T::splat(self.tait.b)) / r;
+            mach2 = u2 / c2;
+            // c²/ε: with ε < 1 and the full −∇p on the fluid the acoustic speed of (1)-(2) rises.
+            c2_eps = c2 * r / ld(self.q, c);
+        }
+        (tau, CellLanes { u2, mach2, c2_eps })
+    }
+
+    /// The statistics of one cell from its lane values.
+    #[inline(always)]
+    fn note(&self, st: &mut Stats, c: usize, u2: f64, mach2: f64, c2_eps: f64) {
+        if !u2.is_finite() {
+            st.bad_u = st.bad_u.min(c);
+            return;
+        }
+        if !self.diagnostics {
+            return;
+        }
+        if !mach2.is_finite() {
+            st.bad_u = st.bad_u.min(c);
+            return;
+        }
+        // The first (lowest) cell of the largest Mach number, as a scan in index order finds it: the
+        // overlapping last block revisits cells below ones already seen.
+        if mach2 > st.max_mach || (mach2 == st.max_mach && mach2 > 0.0 && c < st.mach_cell) {
+            st.max_mach = mach2;
+            st.mach_cell = c;
+        }
+        st.max_u = st.max_u.max(u2);
+        st.max_c = st.max_c.max(c2_eps);
+    }
+
+    /// τ_xy, τ_xz, τ_yz on the edge(s) at e.
+    #[inline(always)]
+    fn edge<T: Real, const E: usize>(&self, e: usize) -> T {
+        let ld = |p: Padded, i: usize| T::load(p, i);
+        let ([ux, uy, uz], [s0, s1, s2], [i0, i1, i2]) = (self.u, self.s, self.ih);
+        let mu = T::splat(self.mu);
+        match E {
+            0 => mu * ((ld(ux, e) - ld(ux, e - s1)) * T::splat(i1) + (ld(uy, e) - ld(uy, e - s0)) * T::splat(i0)),
+            1 => mu * ((ld(ux, e) - ld(ux, e - s2)) * T::splat(i2) + (ld(uz, e) - ld(uz, e - s0)) * T::splat(i0)),
+            _ => mu * ((ld(uy, e) - ld(uy, e - s2)) * T::splat(i2) + (ld(uz, e) - ld(uz, e - s1)) * T::splat(i1)),
+        }
+    }
+
+    /// Row (j, k), its squared speeds noted in `st`.
+    #[inline(always)]
+    fn row(&self, j: usize, k: usize, out: [&mut [f64]; 6], st: &mut Stats) {
+        let v = *self;
+        let [txx, tyy, tzz, tyz, txz, txy] = out;
+        let [nx, ny, nz] = v.n;
+        let base = j * v.s[1] + k * v.s[2];
+        let (cell_row, xy_row) = (k <= nz && j <= ny, k <= nz);
+        if cell_row {
+            let (txx, tyy, tzz) = (&mut txx[1..=nx], &mut tyy[1..=nx], &mut tzz[1..=nx]);
+            for_blocks(
+                nx,
+                #[inline(always)]
+                |i, four| {
+                    let c = base + 1 + i;
+                    if four {
+                        let ([xx, yy, zz], l) = v.cells::<F4>(c);
+                        if v.active {
+                            xx.store(txx, i);
+                            yy.store(tyy, i);
+                            zz.store(tzz, i);
+                        }
+                        for n in 0..4 {
+                            v.note(st, c + n, l.u2.0[n], l.mach2.0[n], l.c2_eps.0[n]);
+                        }
+                    } else {
+                        let ([xx, yy, zz], l) = v.cells::<f64>(c);
+                        if v.active {
+                            (txx[i], tyy[i], tzz[i]) = (xx, yy, zz);
+                        }
+                        v.note(st, c, l.u2, l.mach2, l.c2_eps);
+                    }
+                },
+            );
+        }
+        if !v.active {
+            return;
+        }
+        if xy_row && j <= ny + 1 {
+            fill_row(
+                &mut txy[1..=nx + 1],
+                base + 1,
+                #[inline(always)]
+                |e| v.edge::<F4, 0>(e),
+                #[inline(always)]
+                |e| v.edge::<f64, 0>(e),
+            );
+        }
+        if j <= ny {
+            fill_row(
+                &mut txz[1..=nx + 1],
+                base + 1,
+                #[inline(always)]
+                |e| v.edge::<F4, 1>(e),
+                #[inline(always)]
+                |e| v.edge::<f64, 1>(e),
+            );
+        }
+        if j <= ny + 1 {
+            fill_row(
+                &mut tyz[1..=nx],
+                base + 1,
+                #[inline(always)]
+                |e| v.edge::<F4, 2>(e),
+                #[inline(always)]
+                |e| v.edge::<f64, 2>(e),
+            );
+        }
+    }
+
+    /// The rows of one task: `out` are its chunks, starting at padded index `first`.
+    #[inline(always)]
+    fn task(&self, first: usize, out: [&mut [f64]; 6]) -> Stats {
+        let row_len = self.s[1];
+        let p1 = self.s[2] / row_len;
+        let mut st = Stats::default();
+        let [a, b, c, d, e, f] = out;
+        for rr in 0..a.len() / row_len {
+            let r = first / row_len + rr;
             let (j, k) = (r % p1, r / p1);
             if k == 0 || j == 0 {
-                return st;
+                continue;
             }
-            let base = r * row_len;
-            let (cell_row, xy_row) = (k <= nz && j <= ny, k <= nz);
-            if cell_row {
-                for i in 1..=nx {
-                    let c = base + i;
-                    let (ax, bx) = (ux[c], ux[c + s0]);
-                    let (ay, by) = (uy[c], uy[c + s1]);
-                    let (az, bz) = (uz[c], uz[c + s2]);
-                    // Squares throughout: one division per cell, the square roots only on the maxima.
-                    let u2 = 0.25 * ((ax + bx) * (ax + bx) + (ay + by) * (ay + by) + (az + bz) * (az + bz));
-                    if !u2.is_finite() {
-                        st.bad_u = st.bad_u.min(c);
-                        continue;
-                    }
-                    if active {
-                        let (dx, dy, dz) = ((bx - ax) * i0, (by - ay) * i1, (bz - az) * i2);
-                        let div = lam * (dx + dy + dz);
-                        txx[i] = div + 2.0 * mu * dx;
-                        tyy[i] = div + 2.0 * mu * dy;
-                        tzz[i] = div + 2.0 * mu * dz;
-                    }
-                    if !diagnostics {
-                        continue;
-                    }
-                    let r = rho[c];
-                    let c2 = tait.sound_speed_sq_at(r, p[c]);
-                    let mach2 = u2 / c2;
-                    if !mach2.is_finite() {
-                        st.bad_u = st.bad_u.min(c);
-                        continue;
-                    }
-                    if mach2 > st.max_mach {
-                        st.max_mach = mach2;
-                        st.mach_cell = c;
-                    }
-                    st.max_u = st.max_u.max(u2);
-                    // c²/ε: with ε < 1 and the full −∇p on the fluid the acoustic speed of (1)-(2) rises.
-                    st.max_c = st.max_c.max(c2 * r / q[c]);
-                }
-            }
-            st.max_mach = st.max_mach.sqrt();
-            st.max_u = st.max_u.sqrt();
-            st.max_c = st.max_c.sqrt();
-            if !active {
-                return st;
-            }
-            if xy_row && j <= ny + 1 {
-                for i in 1..=nx + 1 {
-                    let e = base + i;
-                    txy[i] = mu * ((ux[e] - ux[e - s1]) * i1 + (uy[e] - uy[e - s0]) * i0);
-                }
-            }
-            if j <= ny {
-                for i in 1..=nx + 1 {
-                    let e = base + i;
-                    txz[i] = mu * ((ux[e] - ux[e - s2]) * i2 + (uz[e] - uz[e - s0]) * i0);
-                }
-            }
-            if j <= ny + 1 {
-                for i in 1..=nx {
-                    let e = base + i;
-                    tyz[i] = mu * ((uy[e] - uy[e - s2]) * i2 + (uz[e] - uz[e - s1]) * i1);
-                }
-            }
-            st
-        })
-        .reduce(Stats::default, Stats::merge)
+            let o = rr * row_len..(rr + 1) * row_len;
+            let out = [
+                &mut a[o.clone()],
+                &mut b[o.clone()],
+                &mut c[o.clone()],
+                &mut d[o.clone()],
+                &mut e[o.clone()],
+                &mut f[o],
+            ];
+            self.row(j, k, out, &mut st);
+        }
+        // Squares throughout; the square roots only on the maxima.
+        st.max_mach = st.max_mach.sqrt();
+        st.max_u = st.max_u.sqrt();
+        st.max_c = st.max_c.sqrt();
+        st
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn task_avx2(v: &Pass2, first: usize, out: [&mut [f64]; 6]) -> Stats {
+    v.task(first, out)
+}
+
+fn task_baseline(v: &Pass2, first: usize, out: [&mut [f64]; 6]) -> Stats {
+    v.task(first, out)
+}
+
+/// The task function for this CPU (AVX2 when it has it; bit-identical results either way).
+fn task_fn() -> fn(&Pass2, usize, [&mut [f64]; 6]) -> Stats {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2 (checked just above).
+        return |v, first, out| unsafe { task_avx2(v, first, out) };
+    }
+    task_baseline
 }
