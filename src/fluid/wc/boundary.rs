@@ -66,27 +66,23 @@ impl Boundary {
 }
 
 fn fill_axis(g: &Grid, a: usize, v: &mut [f64], sides: [Side; 2]) {
-    if sides == [Side::Skip, Side::Skip] {
-        return;
-    }
     let (b, c) = ((a + 1) % 3, (a + 2) % 3);
     let (sa, n) = (g.s[a], g.n[a]);
-    for jb in 0..g.p[b] {
-        for jc in 0..g.p[c] {
-            let base = jb * g.s[b] + jc * g.s[c];
-            let (lo, first, last, hi) = (base, base + sa, base + n * sa, base + (n + 1) * sa);
-            match sides[0] {
-                Side::Skip => {}
-                Side::Copy => v[lo] = v[first],
-                Side::Mirror(w) => v[lo] = 2.0 * w - v[first],
-                Side::Periodic => v[lo] = v[last],
+    // Side by side, the kind matched once per side rather than once per ghost: these loops run
+    // 15 times per Runge-Kutta stage.
+    let lines = |f: &mut dyn FnMut(usize)| {
+        for jb in 0..g.p[b] {
+            for jc in 0..g.p[c] {
+                f(jb * g.s[b] + jc * g.s[c]);
             }
-            match sides[1] {
-                Side::Skip => {}
-                Side::Copy => v[hi] = v[last],
-                Side::Mirror(w) => v[hi] = 2.0 * w - v[last],
-                Side::Periodic => v[hi] = v[first],
-            }
+        }
+    };
+    for (side, ghost, near, far) in [(sides[0], 0, sa, n * sa), (sides[1], (n + 1) * sa, n * sa, sa)] {
+        match side {
+            Side::Skip => {}
+            Side::Copy => lines(&mut |base| v[base + ghost] = v[base + near]),
+            Side::Mirror(w) => lines(&mut |base| v[base + ghost] = 2.0 * w - v[base + near]),
+            Side::Periodic => lines(&mut |base| v[base + ghost] = v[base + far]),
         }
     }
 }
