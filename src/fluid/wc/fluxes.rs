@@ -234,7 +234,26 @@ impl Kernel<'_> {
     /// Runs the kernel over all x-rows in parallel; each row writes only its own chunk.
     pub fn run(&self, out: &mut Cons) {
         let g = self.g;
-        let view = View {
+        let view = self.view();
+        let task_len = g.s[1] * g.rows_per_task();
+        let [mx, my, mz] = &mut out.m;
+        let task = if self.ex.has_drag {
+            task_fn::<true>()
+        } else {
+            task_fn::<false>()
+        };
+        out.q
+            .par_chunks_mut(task_len)
+            .zip(mx.par_chunks_mut(task_len))
+            .zip(my.par_chunks_mut(task_len))
+            .zip(mz.par_chunks_mut(task_len))
+            .enumerate()
+            .for_each(|(t, (((q, mx), my), mz))| task(&view, t * task_len, [q, mx, my, mz]));
+    }
+
+    fn view(&self) -> View<'_> {
+        let g = self.g;
+        View {
             s: g.s,
             ih: g.ih,
             gravity: self.gravity,
@@ -254,20 +273,88 @@ impl Kernel<'_> {
             force: Padded::three(&self.ex.force, g),
             drag_k: Padded::three(&self.ex.k, g),
             drag_s: Padded::three(&self.ex.s, g),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::{RectilinearMesh, Vec3};
+    use rand::{Rng, SeedableRng};
+
+    fn lanes_equal_scalar<const A: usize, const DRAG: bool>(v: &View, f: usize) {
+        let block = v.face::<F4, A, DRAG>(f);
+        for l in 0..4 {
+            let one = v.face::<f64, A, DRAG>(f + l);
+            assert_eq!(
+                block.0[l].to_bits(),
+                one.to_bits(),
+                "axis {A}, drag {DRAG}, face {}",
+                f + l
+            );
+        }
+    }
+
+    /// Every lane of a four-lane block equals the scalar kernel at its face, to the bit: the
+    /// block loads read the right cells and the lane arithmetic is the scalar arithmetic. (The
+    /// rows shorter than a block, and nothing else, run the scalar kernel.)
+    #[test]
+    fn four_lane_blocks_equal_the_scalar_kernel_bit_for_bit() {
+        let mesh = RectilinearMesh::uniform(Vec3::zeros(), Vec3::new(0.007, 0.005, 0.004), [7, 5, 4]);
+        let g = Grid::from_mesh(&mesh).unwrap();
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
+        let mut fill = |v: &mut Vec<f64>, lo: f64, hi: f64| v.iter_mut().for_each(|x| *x = rng.gen_range(lo..hi));
+        let (mut start, mut inp) = (Cons::new(&g, 1000.0), Cons::new(&g, 1000.0));
+        let mut d = Derived::new(&g);
+        let mut ex = FaceExchange::new(&g);
+        for c in [&mut start, &mut inp] {
+            fill(&mut c.q, 900.0, 1100.0);
+            c.m.iter_mut().for_each(|m| fill(m, -1.0, 1.0));
+        }
+        for v in [&mut d.rho, &mut d.p, &mut d.div_m] {
+            fill(v, 1.0, 1000.0);
+        }
+        for v in
+            d.u.iter_mut()
+                .chain(&mut d.tau_d)
+                .chain(&mut d.tau_o)
+                .chain(&mut ex.force)
+                .chain(&mut ex.s)
+        {
+            fill(v, -1.0, 1.0);
+        }
+        ex.k.iter_mut().for_each(|k| fill(k, 0.0, 1e4));
+        let kernel = Kernel {
+            g: &g,
+            start: &start,
+            inp: &inp,
+            d: &d,
+            ex: &ex,
+            gravity: [0.1, -0.2, -9.81],
+            first_face: [2, 2, 2],
+            dt: 1e-5,
+            a: 0.75,
+            b: 0.25,
         };
-        let task_len = g.s[1] * g.rows_per_task();
-        let [mx, my, mz] = &mut out.m;
-        let task = if self.ex.has_drag {
-            task_fn::<true>()
-        } else {
-            task_fn::<false>()
-        };
-        out.q
-            .par_chunks_mut(task_len)
-            .zip(mx.par_chunks_mut(task_len))
-            .zip(my.par_chunks_mut(task_len))
-            .zip(mz.par_chunks_mut(task_len))
-            .enumerate()
-            .for_each(|(t, (((q, mx), my), mz))| task(&view, t * task_len, [q, mx, my, mz]));
+        let v = kernel.view();
+        let [nx, ny, nz] = g.n;
+        for k in 1..=nz {
+            for j in 1..=ny {
+                for i in 1..=nx - 3 {
+                    let f = g.at(i, j, k);
+                    let block = v.cell::<F4>(f);
+                    for l in 0..4 {
+                        assert_eq!(block.0[l].to_bits(), v.cell::<f64>(f + l).to_bits(), "cell {}", f + l);
+                    }
+                    lanes_equal_scalar::<0, false>(&v, f);
+                    lanes_equal_scalar::<1, false>(&v, f);
+                    lanes_equal_scalar::<2, false>(&v, f);
+                    lanes_equal_scalar::<0, true>(&v, f);
+                    lanes_equal_scalar::<1, true>(&v, f);
+                    lanes_equal_scalar::<2, true>(&v, f);
+                }
+            }
+        }
     }
 }

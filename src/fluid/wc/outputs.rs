@@ -51,6 +51,9 @@ impl CellOutputs {
             .zip(self.grad_p.par_chunks_mut(nx))
             .zip(self.div_tau.par_chunks_mut(nx))
             .enumerate()
+            // A few rows per task, as in the passes (Grid::rows_per_task): one row of 8 cells
+            // per task cost more to hand out than to compute.
+            .with_min_len(g.rows_per_task())
             .for_each(|(r, (((vel, pres), gp), dt))| {
                 let (j, k) = (r % ny, r / ny);
                 {
