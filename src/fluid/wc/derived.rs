@@ -6,7 +6,7 @@
 
 use rayon::prelude::*;
 
-use super::grid::Grid;
+use super::grid::{for_task_rows, Grid};
 use super::lanes::{fill_row, for_blocks, Real, F4};
 use super::padded::Padded;
 use super::tait::Tait;
@@ -257,26 +257,18 @@ impl Pass1<'_> {
     #[inline(always)]
     fn task(&self, first: usize, out: [&mut [f64]; 6]) -> Stats {
         let [_, ny, nz] = self.n;
-        let (row_len, p1) = (self.s[1], self.s[2] / self.s[1]);
         let mut st = Stats::default();
-        let [a, b, c, d, e, f] = out;
-        for rr in 0..a.len() / row_len {
-            let r = first / row_len + rr;
-            let (j, k) = (r % p1, r / p1);
-            if k == 0 || k > nz || j == 0 || j > ny + 1 {
-                continue;
-            }
-            let o = rr * row_len..(rr + 1) * row_len;
-            let out = [
-                &mut a[o.clone()],
-                &mut b[o.clone()],
-                &mut c[o.clone()],
-                &mut d[o.clone()],
-                &mut e[o.clone()],
-                &mut f[o],
-            ];
-            self.row(j, k, out, &mut st);
-        }
+        for_task_rows(
+            self.s,
+            first,
+            out,
+            #[inline(always)]
+            |j, k, rows| {
+                if (1..=nz).contains(&k) && (1..=ny + 1).contains(&j) {
+                    self.row(j, k, rows, &mut st);
+                }
+            },
+        );
         st
     }
 }

@@ -12,7 +12,7 @@ use rayon::prelude::*;
 
 use super::derived::{Cons, Derived};
 use super::exchange::FaceExchange;
-use super::grid::Grid;
+use super::grid::{for_task_rows, Grid};
 use super::lanes::{fill_row, Real, F4};
 use super::padded::Padded;
 
@@ -151,24 +151,17 @@ impl View<'_> {
     #[inline(always)]
     fn task<const DRAG: bool>(&self, first: usize, out: [&mut [f64]; 4]) {
         let [_, ny, nz] = self.n;
-        let row_len = self.s[1];
-        let p1 = self.s[2] / row_len;
-        let [q, mx, my, mz] = out;
-        for rr in 0..q.len() / row_len {
-            let r = first / row_len + rr;
-            let (j, k) = (r % p1, r / p1);
-            if (1..=ny).contains(&j) && (1..=nz).contains(&k) {
-                let o = rr * row_len..(rr + 1) * row_len;
-                self.row::<DRAG>(
-                    j,
-                    k,
-                    &mut q[o.clone()],
-                    &mut mx[o.clone()],
-                    &mut my[o.clone()],
-                    &mut mz[o],
-                );
-            }
-        }
+        for_task_rows(
+            self.s,
+            first,
+            out,
+            #[inline(always)]
+            |j, k, [q, mx, my, mz]| {
+                if (1..=ny).contains(&j) && (1..=nz).contains(&k) {
+                    self.row::<DRAG>(j, k, q, mx, my, mz);
+                }
+            },
+        );
     }
 
     /// Continuity on the cells from padded index `first` on. `out` is its own argument (not

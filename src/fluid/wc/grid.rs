@@ -65,9 +65,8 @@ impl Grid {
     /// x-rows per rayon task: about 8192 padded values (~60 µs of one pass on this host). One
     /// row per task made 2 threads slower than 1 on the segregation grid (8×8×24, 2,600 padded
     /// values): a task of 8 cells cost more to hand to the other thread than to compute, and rows
-    /// of 80 B written by different threads share cache lines. Measured per fluid step there
-    /// (examples in the issue-5 note): 1 row per task 1 thread 351 µs, 2 threads 373 µs; 8192
-    /// values per task (one task) 171 / 175 µs. Large grids still split into many tasks.
+    /// of 80 B written by different threads share cache lines (`cargo bench --bench wc_step`,
+    /// BENCHMARKS.md). Large grids still split into many tasks.
     pub fn rows_per_task(&self) -> usize {
         (TASK_VALUES / self.s[1]).max(1)
     }
@@ -115,5 +114,23 @@ impl Grid {
                 }
             }
         }
+    }
+}
+
+/// The x-rows of one rayon task: `out` are the task's chunks of N padded arrays (strides `s`),
+/// starting at padded index `first`; `row(j, k, rows)` gets each array's slice of row (j, k) and
+/// decides itself which rows it computes.
+#[inline(always)]
+pub(crate) fn for_task_rows<const N: usize>(
+    s: [usize; 3],
+    first: usize,
+    mut out: [&mut [f64]; N],
+    mut row: impl FnMut(usize, usize, [&mut [f64]; N]),
+) {
+    let (row_len, p1) = (s[1], s[2] / s[1]);
+    for rr in 0..out[0].len() / row_len {
+        let r = first / row_len + rr;
+        let o = rr * row_len..(rr + 1) * row_len;
+        row(r % p1, r / p1, out.each_mut().map(|a| &mut a[o.clone()]));
     }
 }

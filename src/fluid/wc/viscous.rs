@@ -9,7 +9,7 @@
 use rayon::prelude::*;
 
 use super::derived::{Derived, Stats};
-use super::grid::Grid;
+use super::grid::{for_task_rows, Grid};
 use super::lanes::{fill_row, for_blocks, Real, F4};
 use super::padded::Padded;
 use super::tait::Tait;
@@ -233,27 +233,18 @@ impl Pass2<'_> {
     /// The rows of one task: `out` are its chunks, starting at padded index `first`.
     #[inline(always)]
     fn task(&self, first: usize, out: [&mut [f64]; 6]) -> Stats {
-        let row_len = self.s[1];
-        let p1 = self.s[2] / row_len;
         let mut st = Stats::default();
-        let [a, b, c, d, e, f] = out;
-        for rr in 0..a.len() / row_len {
-            let r = first / row_len + rr;
-            let (j, k) = (r % p1, r / p1);
-            if k == 0 || j == 0 {
-                continue;
-            }
-            let o = rr * row_len..(rr + 1) * row_len;
-            let out = [
-                &mut a[o.clone()],
-                &mut b[o.clone()],
-                &mut c[o.clone()],
-                &mut d[o.clone()],
-                &mut e[o.clone()],
-                &mut f[o],
-            ];
-            self.row(j, k, out, &mut st);
-        }
+        for_task_rows(
+            self.s,
+            first,
+            out,
+            #[inline(always)]
+            |j, k, rows| {
+                if k > 0 && j > 0 {
+                    self.row(j, k, rows, &mut st);
+                }
+            },
+        );
         // Squares throughout; the square roots only on the maxima.
         st.max_mach = st.max_mach.sqrt();
         st.max_u = st.max_u.sqrt();
