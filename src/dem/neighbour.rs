@@ -46,6 +46,27 @@ pub(crate) struct SharedMut<T>(pub(crate) *mut T);
 unsafe impl<T> Send for SharedMut<T> {}
 unsafe impl<T> Sync for SharedMut<T> {}
 
+impl<T> SharedMut<T> {
+    /// `len` elements from `start`, to write.
+    ///
+    /// # Safety
+    /// In bounds, and no other live reference touches the range.
+    #[allow(clippy::mut_from_ref)]
+    #[inline(always)]
+    pub(crate) unsafe fn slice(&self, start: usize, len: usize) -> &mut [T] {
+        std::slice::from_raw_parts_mut(self.0.add(start), len)
+    }
+
+    /// `len` elements from `start`, to read.
+    ///
+    /// # Safety
+    /// In bounds, and nothing writes the range while the slice lives.
+    #[inline(always)]
+    pub(crate) unsafe fn view(&self, start: usize, len: usize) -> &[T] {
+        std::slice::from_raw_parts(self.0.add(start), len)
+    }
+}
+
 struct Grid {
     origin: Vec3,
     inv_cell: f64,

@@ -47,6 +47,9 @@ pub(crate) struct Batch {
     pub pair: [u32; CAP],
     pub i: [u32; CAP],
     pub j: [u32; CAP],
+    /// Pairs whose contact ended (for the caller to reset).
+    pub ended: [u32; CAP],
+    pub ended_len: usize,
     // inputs: d = x_i − x_j, |d|², radii and masses
     pub dx: [f64; CAP],
     pub dy: [f64; CAP],
@@ -103,6 +106,8 @@ impl Batch {
             pair: [0; CAP],
             i: [0; CAP],
             j: [0; CAP],
+            ended: [0; CAP],
+            ended_len: 0,
             dx: z,
             dy: z,
             dz: z,

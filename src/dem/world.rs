@@ -5,9 +5,11 @@
 use super::hertz_mindlin::{contact_force, rolling_torque};
 use super::neighbour::{NeighbourList, SharedMut};
 use super::pair_kernel::{Batch, LawLane, CAP};
+use super::team;
 use super::{ContactLaw, ContactTable, Particles, PlaneWall, Vec3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 /// What the pair kernel leaves for particle j of a pair (i, j): the force on j is −`force`.
@@ -134,11 +136,12 @@ impl DemWorld {
             self.compute_forces();
         }
         let half = 0.5 * self.dt;
-        let t0 = Instant::now();
-        let moved = self.kick_drift_pack(half);
-        self.phase_times.integrate += t0.elapsed().as_secs_f64();
         // The second half kick is done in the per-particle sums, once the force is complete.
-        self.forces(Some(moved), Some(half));
+        if !self.step_in_one_region(half) {
+            // A neighbour rebuild is due between the drift and the forces (or the pair arrays
+            // are to be set up after a restart).
+            self.forces(None, Some(half));
+        }
         self.time += self.dt;
         self.steps += 1;
     }
@@ -164,43 +167,101 @@ impl DemWorld {
             });
     }
 
-    /// First half kick with the prediction of the end-of-step velocity, drift, and the packing of
-    /// the pair kernel's inputs, in one pass; the same arithmetic as `kick_and_predict` then
-    /// `drift`. Returns whether some particle moved more than half the skin since the last build.
-    fn kick_drift_pack(&mut self, half_dt: f64) -> bool {
+    /// The whole step in one parallel region (see `team`): first half kick with the prediction
+    /// of the end-of-step velocity, drift and the packing of the pair kernel's inputs (the same
+    /// arithmetic as `kick_and_predict` then `drift`); then, unless some particle moved more
+    /// than half the skin since the last build, the pair forces and the sums with the final
+    /// half kick. Returns whether the step is complete (else the caller rebuilds the list and
+    /// computes the forces).
+    fn step_in_one_region(&mut self, half_dt: f64) -> bool {
         let dt = self.dt;
-        let p = &mut self.particles;
-        let n = p.len();
+        let n = self.particles.len();
         self.kin.resize(n, Kin::default());
-        let reference = self.neighbours.reference();
-        let have_ref = reference.len() == n;
+        let have_ref = self.neighbours.reference().len() == n && self.neighbours.offsets.len() == n + 1;
+        if have_ref && !self.pair_arrays_match() {
+            // After a restart: the j shares and slots are not stored.
+            self.refresh_j_side();
+        }
+        // Without a list, the region stops after the drift and the caller builds one.
+        let lists_ok = have_ref && self.pair_arrays_match();
         let half = 0.5 * self.neighbours.skin;
         let limit = half * half;
-        let ctx = KickCtx {
-            force: &p.force,
-            torque: &p.torque,
-            inv_m: &p.inv_mass,
-            inv_i: &p.inv_inertia,
-            r: &p.radius,
-            m: &p.mass,
-            reference: if have_ref { reference } else { &[] },
-            limit,
-            half_dt,
-            dt,
-        };
-        let moved = p
-            .velocity
-            .par_chunks_mut(KICK_CHUNK)
-            .zip(p.spin.par_chunks_mut(KICK_CHUNK))
-            .zip(p.velocity_predicted.par_chunks_mut(KICK_CHUNK))
-            .zip(p.spin_predicted.par_chunks_mut(KICK_CHUNK))
-            .zip(p.position.par_chunks_mut(KICK_CHUNK))
-            .zip(self.kin.par_chunks_mut(KICK_CHUNK))
-            .enumerate()
-            .map(|(c, (((((v, w), vp), wp), x), kin))| kick_drift_chunk(&ctx, c * KICK_CHUNK, v, w, vp, wp, x, kin))
-            .reduce(|| false, |a, b| a || b);
+        let arrays = StepArrays::new(self);
+        let p = &self.particles;
+        let reference = self.neighbours.reference();
+        let reference = if have_ref { reference } else { &[] };
+        let moved = AtomicBool::new(!lists_ok);
+        let times = std::sync::Mutex::new(PhaseTimes::default());
+        let nl = &self.neighbours;
+        let (walls, laws, gravity) = (&self.walls, &self.laws, self.gravity);
+        team::run(|m| {
+            let t0 = Instant::now();
+            let r = m.share(n);
+            // SAFETY: each member writes only its own particle range r of the per-particle
+            // arrays, and reads force/torque (not written in this phase) in that range.
+            let moved_here = unsafe {
+                let (force, torque) = (arrays.force.view(0, n), arrays.torque.view(0, n));
+                let (a, len) = (r.start, r.len());
+                let ctx = KickCtx {
+                    force,
+                    torque,
+                    inv_m: &p.inv_mass,
+                    inv_i: &p.inv_inertia,
+                    r: &p.radius,
+                    m: &p.mass,
+                    reference,
+                    limit,
+                    half_dt,
+                    dt,
+                };
+                kick_drift_chunk(
+                    &ctx,
+                    a,
+                    arrays.velocity.slice(a, len),
+                    arrays.spin.slice(a, len),
+                    arrays.velocity_predicted.slice(a, len),
+                    arrays.spin_predicted.slice(a, len),
+                    arrays.position.slice(a, len),
+                    arrays.kin.slice(a, len),
+                )
+            };
+            if moved_here {
+                moved.store(true, Ordering::Relaxed);
+            }
+            m.sync();
+            let t1 = Instant::now();
+            if moved.load(Ordering::Relaxed) {
+                if m.index == 0 {
+                    times.lock().unwrap().integrate += (t1 - t0).as_secs_f64();
+                }
+                return;
+            }
+            // SAFETY: the drift is done (the barrier above): kin, positions and predicted
+            // velocities are only read from here on.
+            unsafe { arrays.pairs_of_member(m, p, nl, laws, gravity, dt) };
+            m.sync();
+            let t2 = Instant::now();
+            // SAFETY: the pair results are complete (the barrier above).
+            unsafe { arrays.sums_of_member(m, p, nl, walls, laws, dt, Some(half_dt)) };
+            if m.index == 0 {
+                let t3 = Instant::now();
+                let mut t = times.lock().unwrap();
+                t.integrate += (t1 - t0).as_secs_f64();
+                t.pairs += (t2 - t1).as_secs_f64();
+                t.sums += (t3 - t2).as_secs_f64();
+            }
+        });
+        let t = times.into_inner().unwrap();
+        self.phase_times.integrate += t.integrate;
+        self.phase_times.pairs += t.pairs;
+        self.phase_times.sums += t.sums;
         self.kin_fresh = true;
-        moved || !have_ref
+        if moved.into_inner() {
+            return false;
+        }
+        self.kin_fresh = false;
+        self.forces_ready = true;
+        true
     }
 
     fn pack(&mut self) {
@@ -254,24 +315,48 @@ impl DemWorld {
             self.update_wall_candidates();
             self.refresh_j_side();
         }
-        if self.j_side.len() != self.neighbours.pair_count() || self.pair_overlap.len() != self.j_side.len() {
+        if !self.pair_arrays_match() {
             self.refresh_j_side();
         }
         let t1 = Instant::now();
-        self.pair_forces();
-        let t2 = Instant::now();
-        self.sum_forces(kick);
-        self.kin_fresh = false;
-        let t3 = Instant::now();
         self.phase_times.neighbours += (t1 - t0).as_secs_f64();
-        self.phase_times.pairs += (t2 - t1).as_secs_f64();
-        self.phase_times.sums += (t3 - t2).as_secs_f64();
+        let arrays = StepArrays::new(self);
+        let (p, nl) = (&self.particles, &self.neighbours);
+        let (walls, laws, gravity, dt) = (&self.walls, &self.laws, self.gravity, self.dt);
+        let times = std::sync::Mutex::new(PhaseTimes::default());
+        team::run(|m| {
+            let t1 = Instant::now();
+            // SAFETY: nothing writes kin, positions or predicted velocities in this region.
+            unsafe { arrays.pairs_of_member(m, p, nl, laws, gravity, dt) };
+            m.sync();
+            let t2 = Instant::now();
+            // SAFETY: the pair results are complete (the barrier above).
+            unsafe { arrays.sums_of_member(m, p, nl, walls, laws, dt, kick) };
+            if m.index == 0 {
+                let mut t = times.lock().unwrap();
+                t.pairs += (t2 - t1).as_secs_f64();
+                t.sums += t2.elapsed().as_secs_f64();
+            }
+        });
+        let t = times.into_inner().unwrap();
+        self.phase_times.pairs += t.pairs;
+        self.phase_times.sums += t.sums;
+        self.kin_fresh = false;
         self.forces_ready = true;
     }
 
     /// Contacts in the last force evaluation (particle-particle).
     pub fn contact_count(&self) -> usize {
         self.pair_overlap.iter().filter(|&&d| d > 0.0).count()
+    }
+
+    /// Whether the per-pair arrays derived from the list (not stored in checkpoints) match it.
+    fn pair_arrays_match(&self) -> bool {
+        let np = self.neighbours.pair_count();
+        self.j_side.len() == np
+            && self.j_slot.len() == np
+            && self.pair_overlap.len() == np
+            && self.wall_candidates.len() == self.particles.len()
     }
 
     /// The j shares of a new list: all zero (the pair kernel fills the contacts), with the slot
@@ -317,86 +402,6 @@ impl DemWorld {
             });
     }
 
-    /// The pair kernel, over chunks of particles i and their own pairs (i, j > i): the contacts
-    /// found are evaluated in batches (`pair_kernel`), then i's share of each is summed in list
-    /// order onto gravity and the external force (left in `force`/`torque`) and j's share is
-    /// written to its slot in `j_side`. The same operations, in the same order, as a result per
-    /// pair summed afterwards: the same bits, whatever the chunks, batches or threads.
-    fn pair_forces(&mut self) {
-        let p = &mut self.particles;
-        let nl = &mut self.neighbours;
-        let n = self.kin.len();
-        let np = nl.pair_j.len();
-        assert!(self.j_slot.len() == np && self.j_side.len() == np && self.pair_overlap.len() == np);
-        assert!(nl.history.len() == np && nl.pair_i.len() == np && nl.offsets.len() == n + 1);
-        assert!(nl.offsets[n] as usize == np && p.material.len() == n && p.force.len() == n);
-        let single = self.laws.single();
-        let ctx = PairCtx {
-            kin: &self.kin,
-            pair_i: &nl.pair_i,
-            pair_j: &nl.pair_j,
-            slot: &self.j_slot,
-            offsets: &nl.offsets,
-            mat: &p.material,
-            ext_f: &p.external_force,
-            ext_t: &p.external_torque,
-            laws: &self.laws,
-            single,
-            uniform: single.map(LawLane::new),
-            rolling: self.laws.any_rolling_friction(),
-            g: self.gravity,
-            dt: self.dt,
-            j_side: SharedMut(self.j_side.as_mut_ptr()),
-            overlaps: SharedMut(self.pair_overlap.as_mut_ptr()),
-            springs: SharedMut(nl.history.as_mut_ptr()),
-        };
-        p.force
-            .par_chunks_mut(PAIR_CHUNK)
-            .zip(p.torque.par_chunks_mut(PAIR_CHUNK))
-            .enumerate()
-            .for_each_init(Batch::new, |batch, (chunk, (f_out, t_out))| {
-                pair_chunk(&ctx, chunk * PAIR_CHUNK, f_out, t_out, batch)
-            });
-    }
-
-    /// Completes each particle's force with the j shares of its pairs (in pair order) and the
-    /// walls; with `kick`, also applies the final half kick (as `integrator::kick`).
-    fn sum_forces(&mut self, kick: Option<f64>) {
-        let p = &mut self.particles;
-        let n = p.force.len();
-        let nl = &self.neighbours;
-        assert!(nl.j_offsets.len() == n + 1 && nl.j_offsets[n] as usize == self.j_side.len());
-        assert!(self.wall_candidates.len() == n);
-        // One slot per particle even with no walls (the history then holds one unused slot).
-        let nw = self.walls.len().max(1);
-        let ctx = SumCtx {
-            x: &p.position,
-            r: &p.radius,
-            m: &p.mass,
-            mat: &p.material,
-            vp: &p.velocity_predicted,
-            wp: &p.spin_predicted,
-            inv_m: &p.inv_mass,
-            inv_i: &p.inv_inertia,
-            j_off: &nl.j_offsets,
-            j_side: &self.j_side,
-            candidates: &self.wall_candidates,
-            walls: &self.walls,
-            laws: &self.laws,
-            dt: self.dt,
-            kick,
-            nw,
-        };
-        p.force
-            .par_chunks_mut(SUM_CHUNK)
-            .zip(p.torque.par_chunks_mut(SUM_CHUNK))
-            .zip(p.velocity.par_chunks_mut(SUM_CHUNK))
-            .zip(p.spin.par_chunks_mut(SUM_CHUNK))
-            .zip(self.wall_history.par_chunks_mut(SUM_CHUNK * nw))
-            .enumerate()
-            .for_each(|(c, ((((f, t), v), w), h))| sum_chunk(&ctx, c * SUM_CHUNK, f, t, v, w, h));
-    }
-
     /// NaN/Inf, particles outside the box, overlaps beyond the limit: the first one found.
     pub fn check_faults(&self) -> Result<(), StepFault> {
         let p = &self.particles;
@@ -438,8 +443,181 @@ impl DemWorld {
     }
 }
 
-/// Particles per task of the pair kernel.
-const PAIR_CHUNK: usize = 128;
+/// The arrays the phases of a step write, as raw pointers: each phase of a `team` region makes
+/// of them, per member, the slices it may touch (its own particles' entries, or for the
+/// per-pair arrays its own pairs'), and shared slices of what no one writes in that phase.
+struct StepArrays {
+    /// Whether the list and the per-pair arrays are consistent (else only the kick may run).
+    pairs_ok: bool,
+    n: usize,
+    np: usize,
+    nw: usize,
+    force: SharedMut<Vec3>,
+    torque: SharedMut<Vec3>,
+    velocity: SharedMut<Vec3>,
+    spin: SharedMut<Vec3>,
+    velocity_predicted: SharedMut<Vec3>,
+    spin_predicted: SharedMut<Vec3>,
+    position: SharedMut<Vec3>,
+    kin: SharedMut<Kin>,
+    wall_history: SharedMut<Vec3>,
+    j_side: SharedMut<JSide>,
+    j_slot: SharedMut<u32>,
+    overlaps: SharedMut<f64>,
+    springs: SharedMut<Vec3>,
+    candidates: SharedMut<u64>,
+}
+
+impl StepArrays {
+    /// Checks every length the phases rely on, once (the pair phases assert `pairs_ok`).
+    fn new(w: &mut DemWorld) -> Self {
+        let p = &mut w.particles;
+        let nl = &mut w.neighbours;
+        let n = p.len();
+        let np = nl.pair_j.len();
+        let nw = w.walls.len().max(1);
+        assert!(w.kin.len() == n && p.force.len() == n && p.torque.len() == n && p.velocity.len() == n);
+        assert!(p.spin.len() == n && p.velocity_predicted.len() == n && p.spin_predicted.len() == n);
+        assert!(p.position.len() == n && p.material.len() == n && p.external_force.len() == n);
+        assert!(p.external_torque.len() == n && w.wall_history.len() == n * nw);
+        let pairs_ok = w.j_slot.len() == np
+            && w.j_side.len() == np
+            && w.pair_overlap.len() == np
+            && nl.history.len() == np
+            && nl.pair_i.len() == np
+            && nl.offsets.len() == n + 1
+            && nl.offsets[n] as usize == np
+            && nl.j_offsets.len() == n + 1
+            && nl.j_offsets[n] as usize == np
+            && w.wall_candidates.len() == n;
+        StepArrays {
+            pairs_ok,
+            n,
+            np,
+            nw,
+            force: SharedMut(p.force.as_mut_ptr()),
+            torque: SharedMut(p.torque.as_mut_ptr()),
+            velocity: SharedMut(p.velocity.as_mut_ptr()),
+            spin: SharedMut(p.spin.as_mut_ptr()),
+            velocity_predicted: SharedMut(p.velocity_predicted.as_mut_ptr()),
+            spin_predicted: SharedMut(p.spin_predicted.as_mut_ptr()),
+            position: SharedMut(p.position.as_mut_ptr()),
+            kin: SharedMut(w.kin.as_mut_ptr()),
+            wall_history: SharedMut(w.wall_history.as_mut_ptr()),
+            j_side: SharedMut(w.j_side.as_mut_ptr()),
+            j_slot: SharedMut(w.j_slot.as_mut_ptr()),
+            overlaps: SharedMut(w.pair_overlap.as_mut_ptr()),
+            springs: SharedMut(nl.history.as_mut_ptr()),
+            candidates: SharedMut(w.wall_candidates.as_mut_ptr()),
+        }
+    }
+
+    /// The pair kernel for the member's particles i (balanced by pair count) and their own
+    /// pairs (i, j > i): the contacts found are evaluated in batches (`pair_kernel`), then i's
+    /// share of each is summed in list order onto gravity and the external force (left in
+    /// `force`/`torque`) and j's share is written to its slot in `j_side`. The same operations,
+    /// in the same order, as a result per pair summed afterwards: the same bits, whatever the
+    /// split into members and batches.
+    ///
+    /// # Safety
+    /// `p`, `nl` are the world's (the arrays were taken from them); no one writes kin during the
+    /// phase, and each member calls this once per phase.
+    #[allow(clippy::too_many_arguments)]
+    unsafe fn pairs_of_member(
+        &self,
+        m: &team::Member,
+        p: &Particles,
+        nl: &NeighbourList,
+        laws: &ContactTable,
+        gravity: Vec3,
+        dt: f64,
+    ) {
+        let (n, np) = (self.n, self.np);
+        assert!(self.pairs_ok);
+        let single = laws.single();
+        let ctx = PairCtx {
+            kin: self.kin.view(0, n),
+            pair_i: &nl.pair_i,
+            pair_j: &nl.pair_j,
+            slot: self.j_slot.view(0, np),
+            offsets: &nl.offsets,
+            mat: &p.material,
+            ext_f: &p.external_force,
+            ext_t: &p.external_torque,
+            laws,
+            single,
+            uniform: single.map(LawLane::new),
+            rolling: laws.any_rolling_friction(),
+            g: gravity,
+            dt,
+            j_side: self.j_side,
+            overlaps: self.overlaps,
+            springs: self.springs,
+        };
+        let r = m.share_weighted(&nl.offsets, PAIR_WORK_PER_PARTICLE);
+        let mut batch = Batch::new();
+        pair_chunk(
+            &ctx,
+            r.start,
+            self.force.slice(r.start, r.len()),
+            self.torque.slice(r.start, r.len()),
+            &mut batch,
+        );
+    }
+
+    /// Completes each of the member's particles' force with the j shares of its pairs (in pair
+    /// order) and the walls; with `kick`, also applies the final half kick (as
+    /// `integrator::kick`).
+    ///
+    /// # Safety
+    /// As `pairs_of_member`, and the pair phase is complete.
+    #[allow(clippy::too_many_arguments)]
+    unsafe fn sums_of_member(
+        &self,
+        m: &team::Member,
+        p: &Particles,
+        nl: &NeighbourList,
+        walls: &[PlaneWall],
+        laws: &ContactTable,
+        dt: f64,
+        kick: Option<f64>,
+    ) {
+        let (n, np, nw) = (self.n, self.np, self.nw);
+        assert!(self.pairs_ok);
+        let ctx = SumCtx {
+            x: self.position.view(0, n),
+            r: &p.radius,
+            m: &p.mass,
+            mat: &p.material,
+            vp: self.velocity_predicted.view(0, n),
+            wp: self.spin_predicted.view(0, n),
+            inv_m: &p.inv_mass,
+            inv_i: &p.inv_inertia,
+            j_off: &nl.j_offsets,
+            j_side: self.j_side.view(0, np),
+            candidates: self.candidates.view(0, n),
+            walls,
+            laws,
+            dt,
+            kick,
+            nw,
+        };
+        let r = m.share(n);
+        let (a, len) = (r.start, r.len());
+        sum_chunk(
+            &ctx,
+            a,
+            self.force.slice(a, len),
+            self.torque.slice(a, len),
+            self.velocity.slice(a, len),
+            self.spin.slice(a, len),
+            self.wall_history.slice(a * nw, len * nw),
+        );
+    }
+}
+
+/// The pair phase's balance: a particle's work is its list pairs plus this (its own sums).
+const PAIR_WORK_PER_PARTICLE: u64 = 2;
 
 /// What the pair kernel reads, and the pair arrays it writes through raw pointers (each task
 /// only the pairs of its own particles, and their j slots).
@@ -479,20 +657,14 @@ fn pair_chunk(ctx: &PairCtx, i0: usize, f_out: &mut [Vec3], t_out: &mut [Vec3], 
     let (a, b) = (ctx.offsets[i0] as usize, ctx.offsets[i1] as usize);
     let (pi, pj) = (&ctx.pair_i[a..b], &ctx.pair_j[a..b]);
     batch.len = 0;
+    batch.ended_len = 0;
     for (k, (&i, &j)) in (a..b).zip(pi.iter().zip(pj)) {
         let (i, j) = (i as usize, j as usize);
         debug_assert!(i0 <= i && i < i1 && j < n);
         // SAFETY: the list holds particle indices < n = kin.len(); pair k (a <= k < b) belongs to
         // particle i of this chunk (pair_i), so its entries of the pair arrays (of length np >=
         // b, checked by the caller) are this task's alone.
-        let (ki, kj, overlap, spring) = unsafe {
-            (
-                kin.get_unchecked(i),
-                kin.get_unchecked(j),
-                &mut *ctx.overlaps.0.add(k),
-                ctx.springs.0.add(k),
-            )
-        };
+        let (ki, kj, overlap) = unsafe { (kin.get_unchecked(i), kin.get_unchecked(j), *ctx.overlaps.0.add(k)) };
         let d = ki.x - kj.x;
         let dist2 = d.norm_squared();
         let sum_r = ki.r + kj.r;
@@ -503,21 +675,17 @@ fn pair_chunk(ctx: &PairCtx, i0: usize, f_out: &mut [Vec3], t_out: &mut [Vec3], 
         batch.i[c] = i as u32;
         batch.j[c] = j as u32;
         batch.len = c + (!apart) as usize;
-        if apart && *overlap > 0.0 {
-            // The contact ended: its spring and j share go back to zero.
-            *overlap = 0.0;
-            // SAFETY: as above; j_slot is a permutation of 0..np (the inverse of j_pairs), so
-            // slot[k] belongs to this pair alone.
-            unsafe {
-                *spring = Vec3::zeros();
-                *ctx.j_side.0.add(*ctx.slot.get_unchecked(k) as usize) = JSide::default();
-            }
-        }
-        if batch.len == CAP {
+        // A contact that ended is queued for `flush` (its spring and j share go back to zero)
+        // the same branch-free way: a branch on `apart` would mispredict half the time.
+        let ended = apart & (overlap > 0.0);
+        let e = batch.ended_len & (CAP - 1);
+        batch.ended[e] = k as u32;
+        batch.ended_len = e + ended as usize;
+        if (batch.len == CAP) | (batch.ended_len == CAP) {
             flush(ctx, i0, f_out, t_out, batch);
         }
     }
-    if batch.len > 0 {
+    if (batch.len > 0) | (batch.ended_len > 0) {
         flush(ctx, i0, f_out, t_out, batch);
     }
 }
@@ -526,6 +694,18 @@ fn pair_chunk(ctx: &PairCtx, i0: usize, f_out: &mut [Vec3], t_out: &mut [Vec3], 
 /// contact order.
 #[inline(never)]
 fn flush(ctx: &PairCtx, i0: usize, f_out: &mut [Vec3], t_out: &mut [Vec3], batch: &mut Batch) {
+    for &k in &batch.ended[..batch.ended_len.min(CAP)] {
+        let k = k as usize;
+        debug_assert!(k < ctx.slot.len());
+        // SAFETY: pair k was queued by `pair_chunk` for this chunk: see the argument there;
+        // j_slot is a permutation of 0..np (the inverse of j_pairs), so slot[k] is this pair's.
+        unsafe {
+            *ctx.overlaps.0.add(k) = 0.0;
+            *ctx.springs.0.add(k) = Vec3::zeros();
+            *ctx.j_side.0.add(*ctx.slot.get_unchecked(k) as usize) = JSide::default();
+        }
+    }
+    batch.ended_len = 0;
     let len = batch.len.min(CAP);
     let kin = ctx.kin;
     for c in 0..len {
@@ -593,10 +773,6 @@ fn flush(ctx: &PairCtx, i0: usize, f_out: &mut [Vec3], t_out: &mut [Vec3], batch
     }
     batch.len = 0;
 }
-
-/// Particles per task of the first pass and of the per-particle sums.
-const KICK_CHUNK: usize = 1024;
-const SUM_CHUNK: usize = 256;
 
 struct KickCtx<'a> {
     force: &'a [Vec3],
