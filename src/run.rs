@@ -425,7 +425,17 @@ fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBacke
     };
     let stepped = (|| -> Result<Option<Stop>, RunError> {
         while world.steps < total_steps {
-            world.step();
+            // As many steps at once as there are before the next exchange, check, output or
+            // checkpoint (the same bits as one at a time; the threads wake once per batch).
+            let s = world.steps;
+            let mut k = (total_steps - s)
+                .min(FAULT_CHECK_INTERVAL - s % FAULT_CHECK_INTERVAL)
+                .min(steps_per_output - s % steps_per_output);
+            if let Some(w) = coupling.as_ref() {
+                k = k.min((last_exchange + w.interval).saturating_sub(s).max(1));
+            }
+            let k = plan.steps_to_next(s, first_step, world.time, world.dt, k);
+            world.run_steps(k);
             if let Some(w) = coupling.as_mut() {
                 // Also at output times, so that the fluid frames show the fluid at the particles' time.
                 let output_due = world.steps % steps_per_output == 0;

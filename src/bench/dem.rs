@@ -122,9 +122,7 @@ pub fn measure(
         match &snapshot {
             Some(path) if path.exists() => read_snapshot(path, &mut world.particles)?,
             _ => {
-                for _ in 0..settle {
-                    world.step();
-                }
+                world.run_steps(settle);
                 if let Some(path) = &snapshot {
                     write_snapshot(path, &world.particles)?;
                 }
@@ -135,9 +133,7 @@ pub fn measure(
         for _ in 0..repeats {
             world.phase_times = Default::default();
             let t0 = Instant::now();
-            for _ in 0..steps {
-                world.step();
-            }
+            world.run_steps(steps);
             let seconds = t0.elapsed().as_secs_f64();
             world.check_faults().map_err(|e| e.to_string())?;
             let contacts = world.contact_count();

@@ -51,6 +51,26 @@ impl Plan {
             .is_some_and(|k| step > first && (step - first).is_multiple_of(k))
     }
 
+    /// Steps from `step` (of a run that started at `first`) to the next one where `due` or the
+    /// stop time may hold, at most `limit`; `time` is the time at `step`, advanced by `dt` per
+    /// step exactly as the run does. The run steps that many at once in between.
+    pub fn steps_to_next(&self, step: u64, first: u64, time: f64, dt: f64, limit: u64) -> u64 {
+        let mut k = limit;
+        if let Some(every) = self.every {
+            k = k.min(every - (step - first) % every);
+        }
+        if let Some(stop) = self.stop_at {
+            let mut t = time;
+            for i in 1..=k {
+                t += dt;
+                if t >= stop {
+                    return i;
+                }
+            }
+        }
+        k
+    }
+
     pub fn stop_requested(&self, time: f64) -> Option<Stop> {
         if self.signals {
             if let Some(sig) = super::signal::pending() {

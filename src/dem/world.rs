@@ -9,7 +9,7 @@ use super::team;
 use super::{ContactLaw, ContactTable, Particles, PlaneWall, Vec3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 /// What the pair kernel leaves for particle j of a pair (i, j): the force on j is −`force`.
@@ -132,18 +132,33 @@ impl DemWorld {
 
     /// One velocity-Verlet step. The external force/torque in `particles` apply throughout it.
     pub fn step(&mut self) {
-        if !self.forces_ready {
-            self.compute_forces();
-        }
+        self.run_steps(1);
+    }
+
+    /// `k` velocity-Verlet steps with the external force/torque unchanged: as `k` calls of
+    /// `step` (the same bits), but in one parallel region until a neighbour rebuild is due, so
+    /// the pool's threads wake once per region, not once per step (see `team`).
+    pub fn run_steps(&mut self, k: u64) {
         let half = 0.5 * self.dt;
-        // The second half kick is done in the per-particle sums, once the force is complete.
-        if !self.step_in_one_region(half) {
-            // A neighbour rebuild is due between the drift and the forces (or the pair arrays
-            // are to be set up after a restart).
-            self.forces(None, Some(half));
+        let mut left = k;
+        while left > 0 {
+            if !self.forces_ready {
+                self.compute_forces();
+            }
+            let (mut done, kicked) = self.steps_in_one_region(left, half);
+            if kicked {
+                // The drift left some particle more than half the skin from where the list was
+                // built (or the pair arrays are to be set up after a restart): rebuild, then
+                // the forces and the second half kick of that step.
+                self.forces(None, Some(half));
+                done += 1;
+            }
+            for _ in 0..done {
+                self.time += self.dt;
+                self.steps += 1;
+            }
+            left -= done;
         }
-        self.time += self.dt;
-        self.steps += 1;
     }
 
     /// After the external force and torque were replaced between steps (a coupling exchange):
@@ -167,13 +182,13 @@ impl DemWorld {
             });
     }
 
-    /// The whole step in one parallel region (see `team`): first half kick with the prediction
-    /// of the end-of-step velocity, drift and the packing of the pair kernel's inputs (the same
-    /// arithmetic as `kick_and_predict` then `drift`); then, unless some particle moved more
-    /// than half the skin since the last build, the pair forces and the sums with the final
-    /// half kick. Returns whether the step is complete (else the caller rebuilds the list and
-    /// computes the forces).
-    fn step_in_one_region(&mut self, half_dt: f64) -> bool {
+    /// Up to `k` steps in one parallel region (see `team`). Each: first half kick with the
+    /// prediction of the end-of-step velocity, drift and the packing of the pair kernel's inputs
+    /// (the same arithmetic as `kick_and_predict` then `drift`); then, unless some particle
+    /// moved more than half the skin since the last build, the pair forces and the sums with
+    /// the final half kick. Returns the steps completed and whether one more was kicked and
+    /// drifted but awaits a rebuild and its forces.
+    fn steps_in_one_region(&mut self, k: u64, half_dt: f64) -> (u64, bool) {
         let dt = self.dt;
         let n = self.particles.len();
         self.kin.resize(n, Kin::default());
@@ -182,7 +197,7 @@ impl DemWorld {
             // After a restart: the j shares and slots are not stored.
             self.refresh_j_side();
         }
-        // Without a list, the region stops after the drift and the caller builds one.
+        // Without a list, the region stops after the first drift and the caller builds one.
         let lists_ok = have_ref && self.pair_arrays_match();
         let half = 0.5 * self.neighbours.skin;
         let limit = half * half;
@@ -190,78 +205,83 @@ impl DemWorld {
         let p = &self.particles;
         let reference = self.neighbours.reference();
         let reference = if have_ref { reference } else { &[] };
-        let moved = AtomicBool::new(!lists_ok);
+        // The first step whose drift calls for a rebuild (only ever lowered, so a member that
+        // reads it for step s sees every member's verdict on s, and no later one matters).
+        let moved = AtomicU64::new(if lists_ok { u64::MAX } else { 0 });
         let times = std::sync::Mutex::new(PhaseTimes::default());
         let nl = &self.neighbours;
         let (walls, laws, gravity) = (&self.walls, &self.laws, self.gravity);
         team::run(|m| {
-            let t0 = Instant::now();
+            let mut local = PhaseTimes::default();
             let r = m.share(n);
-            // SAFETY: each member writes only its own particle range r of the per-particle
-            // arrays, and reads force/torque (not written in this phase) in that range.
-            let moved_here = unsafe {
-                let (force, torque) = (arrays.force.view(0, n), arrays.torque.view(0, n));
-                let (a, len) = (r.start, r.len());
-                let ctx = KickCtx {
-                    force,
-                    torque,
-                    inv_m: &p.inv_mass,
-                    inv_i: &p.inv_inertia,
-                    r: &p.radius,
-                    m: &p.mass,
-                    reference,
-                    limit,
-                    half_dt,
-                    dt,
+            for s in 0..k {
+                let t0 = Instant::now();
+                // SAFETY: each member writes only its own particle range r of the per-particle
+                // arrays, and reads force/torque there, which only its own sums wrote. The other
+                // members' sums of the step before read nothing of this range but j_side and
+                // their own particles.
+                let moved_here = unsafe {
+                    let (a, len) = (r.start, r.len());
+                    let (force, torque) = (arrays.force.view(a, len), arrays.torque.view(a, len));
+                    let ctx = KickCtx {
+                        force,
+                        torque,
+                        inv_m: &p.inv_mass,
+                        inv_i: &p.inv_inertia,
+                        r: &p.radius,
+                        m: &p.mass,
+                        reference,
+                        limit,
+                        half_dt,
+                        dt,
+                    };
+                    kick_drift_chunk(
+                        &ctx,
+                        a,
+                        arrays.velocity.slice(a, len),
+                        arrays.spin.slice(a, len),
+                        arrays.velocity_predicted.slice(a, len),
+                        arrays.spin_predicted.slice(a, len),
+                        arrays.position.slice(a, len),
+                        arrays.kin.slice(a, len),
+                    )
                 };
-                kick_drift_chunk(
-                    &ctx,
-                    a,
-                    arrays.velocity.slice(a, len),
-                    arrays.spin.slice(a, len),
-                    arrays.velocity_predicted.slice(a, len),
-                    arrays.spin_predicted.slice(a, len),
-                    arrays.position.slice(a, len),
-                    arrays.kin.slice(a, len),
-                )
-            };
-            if moved_here {
-                moved.store(true, Ordering::Relaxed);
-            }
-            m.sync();
-            let t1 = Instant::now();
-            if moved.load(Ordering::Relaxed) {
-                if m.index == 0 {
-                    times.lock().unwrap().integrate += (t1 - t0).as_secs_f64();
+                if moved_here {
+                    moved.fetch_min(s, Ordering::Relaxed);
                 }
-                return;
+                m.sync();
+                let t1 = Instant::now();
+                local.integrate += (t1 - t0).as_secs_f64();
+                if moved.load(Ordering::Relaxed) <= s {
+                    break;
+                }
+                // SAFETY: the drift is done (the barrier above): kin, positions and predicted
+                // velocities are only read until this member's next drift, which comes after
+                // the next barrier every member reaches only after its sums.
+                unsafe { arrays.pairs_of_member(m, p, nl, laws, gravity, dt) };
+                m.sync();
+                let t2 = Instant::now();
+                // SAFETY: the pair results are complete (the barrier above).
+                unsafe { arrays.sums_of_member(m, p, nl, walls, laws, dt, Some(half_dt)) };
+                local.pairs += (t2 - t1).as_secs_f64();
+                local.sums += t2.elapsed().as_secs_f64();
             }
-            // SAFETY: the drift is done (the barrier above): kin, positions and predicted
-            // velocities are only read from here on.
-            unsafe { arrays.pairs_of_member(m, p, nl, laws, gravity, dt) };
-            m.sync();
-            let t2 = Instant::now();
-            // SAFETY: the pair results are complete (the barrier above).
-            unsafe { arrays.sums_of_member(m, p, nl, walls, laws, dt, Some(half_dt)) };
             if m.index == 0 {
-                let t3 = Instant::now();
-                let mut t = times.lock().unwrap();
-                t.integrate += (t1 - t0).as_secs_f64();
-                t.pairs += (t2 - t1).as_secs_f64();
-                t.sums += (t3 - t2).as_secs_f64();
+                *times.lock().unwrap() = local;
             }
         });
         let t = times.into_inner().unwrap();
         self.phase_times.integrate += t.integrate;
         self.phase_times.pairs += t.pairs;
         self.phase_times.sums += t.sums;
-        self.kin_fresh = true;
-        if moved.into_inner() {
-            return false;
+        let moved = moved.into_inner();
+        if moved < k {
+            self.kin_fresh = true;
+            return (moved, true);
         }
         self.kin_fresh = false;
         self.forces_ready = true;
-        true
+        (k, false)
     }
 
     fn pack(&mut self) {
@@ -584,13 +604,15 @@ impl StepArrays {
     ) {
         let (n, np, nw) = (self.n, self.np, self.nw);
         assert!(self.pairs_ok);
+        let r = m.share(n);
+        let (a, len) = (r.start, r.len());
         let ctx = SumCtx {
-            x: self.position.view(0, n),
+            x: self.position.view(a, len),
             r: &p.radius,
             m: &p.mass,
             mat: &p.material,
-            vp: self.velocity_predicted.view(0, n),
-            wp: self.spin_predicted.view(0, n),
+            vp: self.velocity_predicted.view(a, len),
+            wp: self.spin_predicted.view(a, len),
             inv_m: &p.inv_mass,
             inv_i: &p.inv_inertia,
             j_off: &nl.j_offsets,
@@ -602,8 +624,6 @@ impl StepArrays {
             kick,
             nw,
         };
-        let r = m.share(n);
-        let (a, len) = (r.start, r.len());
         sum_chunk(
             &ctx,
             a,
@@ -775,6 +795,7 @@ fn flush(ctx: &PairCtx, i0: usize, f_out: &mut [Vec3], t_out: &mut [Vec3], batch
 }
 
 struct KickCtx<'a> {
+    /// Of the chunk's particles only (the other members' sums may still write theirs).
     force: &'a [Vec3],
     torque: &'a [Vec3],
     inv_m: &'a [f64],
@@ -803,9 +824,10 @@ fn kick_drift_chunk(
 ) -> bool {
     let len = v.len();
     let i1 = i0 + len;
-    let (force, torque) = (&ctx.force[i0..i1], &ctx.torque[i0..i1]);
+    let (force, torque) = (ctx.force, ctx.torque);
     let (inv_m, inv_i, r, m) = (&ctx.inv_m[i0..i1], &ctx.inv_i[i0..i1], &ctx.r[i0..i1], &ctx.m[i0..i1]);
     assert!(w.len() == len && vp.len() == len && wp.len() == len && x.len() == len && kin.len() == len);
+    assert!(force.len() == len && torque.len() == len);
     let (half_dt, dt) = (ctx.half_dt, ctx.dt);
     for k in 0..len {
         let dv = force[k] * (half_dt * inv_m[k]);
@@ -835,10 +857,12 @@ fn kick_drift_chunk(
 }
 
 struct SumCtx<'a> {
+    /// Of the chunk's particles only (the other members' next drift may write theirs).
     x: &'a [Vec3],
     r: &'a [f64],
     m: &'a [f64],
     mat: &'a [u16],
+    /// Of the chunk's particles only, as `x`.
     vp: &'a [Vec3],
     wp: &'a [Vec3],
     inv_m: &'a [f64],
@@ -882,8 +906,8 @@ fn sum_chunk(
         let mut mask = cand[k];
         if mask != 0 {
             let i = i0 + k;
-            let (x, r, m) = (ctx.x[i], ctx.r[i], ctx.m[i]);
-            let (v_i, w_i) = (ctx.vp[i], ctx.wp[i]);
+            let (x, r, m) = (ctx.x[k], ctx.r[i], ctx.m[i]);
+            let (v_i, w_i) = (ctx.vp[k], ctx.wp[k]);
             let hist = &mut hist[k * nw..(k + 1) * nw];
             while mask != 0 {
                 let w = mask.trailing_zeros() as usize;
