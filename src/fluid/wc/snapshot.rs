@@ -136,6 +136,8 @@ impl WcSolver {
         self.seen_mach = s.seen_mach;
         self.seen_drho = s.seen_drho;
         self.last = s.last;
+        // The snapshot holds ρ, p and u but not every derived field: refresh at the next advance.
+        self.current = None;
         self.pending = s.pending.map(FluidError::InvalidInput);
         Ok(())
     }

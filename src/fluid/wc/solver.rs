@@ -42,6 +42,10 @@ pub struct WcSolver {
     pub(super) seen_mach: f64,
     pub(super) seen_drho: f64,
     pub(super) last: Stats,
+    /// The statistics of `refresh(0, 0.0)` while `der` holds that refresh's fields, i.e. while
+    /// bufs[0] and eps[0] are unchanged since it ran: the first refresh of the next advance
+    /// (the same state at the same ε) is then skipped. Not stored in snapshots.
+    pub(super) current: Option<Stats>,
     /// Bad input from a setter without a Result, reported by the next advance.
     pub(super) pending: Option<FluidError>,
 }
@@ -75,6 +79,7 @@ impl WcSolver {
             seen_mach: 0.0,
             seen_drho: 0.0,
             last: Stats::default(),
+            current: None,
             pending: None,
             mesh,
             cfg,
@@ -242,8 +247,10 @@ impl WcSolver {
     /// Derived fields and cell outputs for the current state.
     fn sync(&mut self) -> Result<(), FluidError> {
         let st = self.refresh(0, 0.0);
+        self.current = None;
         self.check(&st, self.time)?;
         self.last = st;
+        self.current = Some(st);
         self.out.update(&self.grid, self.periodic, &self.der);
         Ok(())
     }
@@ -261,11 +268,18 @@ impl WcSolver {
             ..
         } = self;
         let c = &mut bufs[buf];
+        // At θ = 1 exactly ε1 (ε0 + 1·(ε1 − ε0) may differ from it in the last bit), so that the
+        // end of an advance is the same state as the start of the next (see `current`).
+        let (eps, theta) = if theta == 1.0 {
+            ([&eps[1], &eps[1]], 0.0)
+        } else {
+            ([&eps[0], &eps[1]], theta)
+        };
         bnd.fill_cells(grid, &mut c.q);
         for m in &mut c.m {
             bnd.fill_periodic(grid, m);
         }
-        let s1 = derive(grid, tait, c, [&eps[0], &eps[1]], theta, der);
+        let s1 = derive(grid, tait, c, [eps[0], eps[1]], theta, der);
         if s1.bad_rho != usize::MAX {
             return s1;
         }
@@ -440,8 +454,13 @@ impl FluidSolver for WcSolver {
         let (t0, t_end) = (self.time, self.time + dt);
         let mut rep = StepReport::default();
         let mut t = t0;
+        let mut reuse = self.current.take();
         loop {
-            let st = self.refresh(0, (t - t0) / dt);
+            // The first sub-step starts from the state the last advance (or `sync`) refreshed.
+            let st = match reuse.take() {
+                Some(st) => st,
+                None => self.refresh(0, (t - t0) / dt),
+            };
             self.check(&st, t)?;
             self.note(&st, &mut rep);
             let h_max = match self.cfg.dt {
@@ -473,6 +492,7 @@ impl FluidSolver for WcSolver {
         self.last = st;
         let [e0, e1] = &mut self.eps;
         e0.copy_from_slice(e1);
+        self.current = Some(st);
         self.out.update(&self.grid, self.periodic, &self.der);
         Ok(rep)
     }
