@@ -101,6 +101,10 @@ pub struct VoidFraction {
     weights: Vec<Vec<(usize, f64)>>,
     /// Divided: the sample points in units of the radius, inside the unit sphere.
     unit_samples: Vec<Vec3>,
+    /// The inputs of the last `compute`: called again with the same bits (a coupling interval
+    /// asks for ε before the fluid step and again for the exchange after it, with the particles
+    /// not moved in between), it keeps its results instead of redoing them.
+    computed_for: Option<(RectilinearMesh, Vec<Vec3>, Vec<f64>)>,
 }
 
 impl VoidFraction {
@@ -124,6 +128,7 @@ impl VoidFraction {
             min_unclamped_eps: 1.0,
             weights: Vec::new(),
             unit_samples,
+            computed_for: None,
         }
     }
 
@@ -164,6 +169,17 @@ impl VoidFraction {
     /// the particle or cell count grows (or a particle reaches more cells than before).
     pub fn compute(&mut self, mesh: &RectilinearMesh, position: &[Vec3], radius: &[f64]) {
         let n = position.len().min(radius.len());
+        let (position, radius) = (&position[..n], &radius[..n]);
+        if let Some((m, x, r)) = &self.computed_for {
+            if m == mesh && x.as_slice() == position && r.as_slice() == radius {
+                return;
+            }
+        }
+        // Set again at the end: a panic half-way must not leave a stale match.
+        let mut inputs = self
+            .computed_for
+            .take()
+            .unwrap_or_else(|| (mesh.clone(), Vec::new(), Vec::new()));
         if !mesh_has_cells(mesh) {
             self.eps.clear();
             self.solid_volume.clear();
@@ -216,6 +232,12 @@ impl VoidFraction {
                 self.eps[c] = raw;
             }
         }
+        inputs.0.clone_from(mesh);
+        inputs.1.clear();
+        inputs.1.extend_from_slice(position);
+        inputs.2.clear();
+        inputs.2.extend_from_slice(radius);
+        self.computed_for = Some(inputs);
     }
 }
 
@@ -301,6 +323,68 @@ fn kernel(mesh: &RectilinearMesh, x: &Vec3, r: f64, bandwidth: f64, w: &mut Vec<
     let hi = [0, 1, 2].map(|a| nearest_axis(mesh, a, x[a] + reach));
     let inv_two_var = 1.0 / (2.0 * sigma * sigma);
     let mut total = 0.0;
+    let span = [0, 1, 2].map(|a| hi[a] - lo[a] + 1);
+    if span.iter().all(|&m| m <= KERNEL_AXIS_CAP) {
+        // The Gaussian is a product over the axes: 3 × span exponentials per particle instead of
+        // one per cell (span³), and no index arithmetic per cell. The distances, the truncation
+        // test and the volumes are the same bits as `mesh.centre`/`mesh.volume` give.
+        let mut d = [[0.0; KERNEL_AXIS_CAP]; 3];
+        let mut e = [[0.0; KERNEL_AXIS_CAP]; 3];
+        let mut width = [[0.0; KERNEL_AXIS_CAP]; 3];
+        for a in 0..3 {
+            let f = &mesh.faces[a];
+            for t in 0..span[a] {
+                let i = lo[a] + t;
+                d[a][t] = 0.5 * (f[i] + f[i + 1]) - x[a];
+                e[a][t] = (-(d[a][t] * d[a][t]) * inv_two_var).exp();
+                width[a][t] = f[i + 1] - f[i];
+            }
+        }
+        let reach2 = reach * reach;
+        for tk in 0..span[2] {
+            for tj in 0..span[1] {
+                let eyz = e[1][tj] * e[2][tk];
+                for ti in 0..span[0] {
+                    let d2 = d[0][ti] * d[0][ti] + d[1][tj] * d[1][tj] + d[2][tk] * d[2][tk];
+                    if d2 <= reach2 {
+                        let g = e[0][ti] * eyz * (width[0][ti] * width[1][tj] * width[2][tk]);
+                        if g > 0.0 && g.is_finite() {
+                            w.push((mesh.index(lo[0] + ti, lo[1] + tj, lo[2] + tk), g));
+                            total += g;
+                        }
+                    }
+                }
+            }
+        }
+    } else {
+        kernel_per_cell(mesh, x, lo, hi, reach, inv_two_var, w, &mut total);
+    }
+    if !(total > 0.0 && total.is_finite()) {
+        // No cell centre within reach (bandwidth far below the cell size): fall back to Centre.
+        w.clear();
+        w.push((centre_cell, 1.0));
+        return;
+    }
+    let inv = 1.0 / total;
+    w.iter_mut().for_each(|e| e.1 *= inv);
+}
+
+/// Cells per axis up to which `kernel` evaluates the Gaussian axis by axis (larger reaches, a
+/// kernel much wider than the cells, take the per-cell loop).
+const KERNEL_AXIS_CAP: usize = 24;
+
+/// `kernel`'s sum cell by cell.
+#[allow(clippy::too_many_arguments)]
+fn kernel_per_cell(
+    mesh: &RectilinearMesh,
+    x: &Vec3,
+    lo: [usize; 3],
+    hi: [usize; 3],
+    reach: f64,
+    inv_two_var: f64,
+    w: &mut Vec<(usize, f64)>,
+    total: &mut f64,
+) {
     for k in lo[2]..=hi[2] {
         for j in lo[1]..=hi[1] {
             for i in lo[0]..=hi[0] {
@@ -311,18 +395,10 @@ fn kernel(mesh: &RectilinearMesh, x: &Vec3, r: f64, bandwidth: f64, w: &mut Vec<
                     let g = (-d2 * inv_two_var).exp() * mesh.volume(c);
                     if g > 0.0 && g.is_finite() {
                         w.push((c, g));
-                        total += g;
+                        *total += g;
                     }
                 }
             }
         }
     }
-    if !(total > 0.0 && total.is_finite()) {
-        // No cell centre within reach (bandwidth far below the cell size): fall back to Centre.
-        w.clear();
-        w.push((centre_cell, 1.0));
-        return;
-    }
-    let inv = 1.0 / total;
-    w.iter_mut().for_each(|e| e.1 *= inv);
 }

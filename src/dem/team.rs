@@ -15,8 +15,8 @@ use std::ops::Range;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// A reusable barrier for the threads of one region: spins (the wait between two phases is
-/// microseconds), and yields the core after a while so that an oversubscribed machine still
-/// makes progress.
+/// microseconds), and after ~1,000 spins (tens of µs) yields the core at every check, so that
+/// with more threads than cores the thread being waited for gets to run.
 struct SpinBarrier {
     threads: usize,
     arrived: AtomicUsize,
@@ -35,7 +35,7 @@ impl SpinBarrier {
         }
         let mut spins = 0u32;
         while self.generation.load(Ordering::Acquire) == generation {
-            if spins < 20_000 {
+            if spins < 1_000 {
                 std::hint::spin_loop();
                 spins += 1;
             } else {

@@ -292,3 +292,62 @@ fn task_fn() -> fn(&Pass1, usize, [&mut [f64]; 6]) -> Stats {
     }
     task_baseline
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::{RectilinearMesh, Vec3};
+    use rand::{Rng, SeedableRng};
+
+    fn same(block: F4, one: impl Fn(usize) -> f64, what: &str, f: usize) {
+        for l in 0..4 {
+            assert_eq!(block.0[l].to_bits(), one(f + l).to_bits(), "{what} at {}", f + l);
+        }
+    }
+
+    /// Every lane of pass 1's four-lane blocks (ρ and p, the three face velocities, div m)
+    /// equals the scalar kernel at its cell or face, to the bit, at an interior θ and at the
+    /// end points (the companion of fluxes.rs's test for pass 3).
+    #[test]
+    fn pass1_four_lane_blocks_equal_the_scalar_kernel_bit_for_bit() {
+        let mesh = RectilinearMesh::uniform(Vec3::zeros(), Vec3::new(0.007, 0.005, 0.004), [7, 5, 4]);
+        let g = Grid::from_mesh(&mesh).unwrap();
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(11);
+        let mut fill = |v: &mut Vec<f64>, lo: f64, hi: f64| v.iter_mut().for_each(|x| *x = rng.gen_range(lo..hi));
+        let mut c = Cons::new(&g, 1000.0);
+        fill(&mut c.q, 400.0, 1100.0);
+        c.m.iter_mut().for_each(|m| fill(m, -1.0, 1.0));
+        let (mut e0, mut e1) = (vec![0.0; g.len], vec![0.0; g.len]);
+        fill(&mut e0, 0.4, 1.0);
+        fill(&mut e1, 0.4, 1.0);
+        let tait = Tait::new(1000.0, 1e5, 7.0, 10.0);
+        for theta in [0.0, 0.37, 1.0] {
+            let v = Pass1 {
+                n: g.n,
+                s: g.s,
+                ih: g.ih,
+                theta,
+                inv_rho0: 1.0 / tait.rho0,
+                tait,
+                q: Padded::new(&c.q, &g),
+                m: Padded::three(&c.m, &g),
+                eps: [Padded::new(&e0, &g), Padded::new(&e1, &g)],
+            };
+            let [nx, ny, nz] = g.n;
+            for k in 1..=nz {
+                for j in 1..=ny {
+                    for i in 1..=nx - 3 {
+                        let f = g.at(i, j, k);
+                        let (r4, p4) = v.rho_p::<F4>(f);
+                        same(r4, |x| v.rho_p::<f64>(x).0, "ρ", f);
+                        same(p4, |x| v.rho_p::<f64>(x).1, "p", f);
+                        same(v.vel::<F4, 0>(f), |x| v.vel::<f64, 0>(x), "u_x", f);
+                        same(v.vel::<F4, 1>(f), |x| v.vel::<f64, 1>(x), "u_y", f);
+                        same(v.vel::<F4, 2>(f), |x| v.vel::<f64, 2>(x), "u_z", f);
+                        same(v.div::<F4>(f), |x| v.div::<f64>(x), "div m", f);
+                    }
+                }
+            }
+        }
+    }
+}

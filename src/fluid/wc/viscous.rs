@@ -272,3 +272,68 @@ fn task_fn() -> fn(&Pass2, usize, [&mut [f64]; 6]) -> Stats {
     }
     task_baseline
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::{RectilinearMesh, Vec3};
+    use rand::{Rng, SeedableRng};
+
+    fn same(block: F4, one: impl Fn(usize) -> f64, what: &str, f: usize) {
+        for l in 0..4 {
+            assert_eq!(block.0[l].to_bits(), one(f + l).to_bits(), "{what} at {}", f + l);
+        }
+    }
+
+    /// Every lane of pass 2's four-lane blocks (the normal stresses and the statistics' lane
+    /// values of the cells, the three shear stresses on the edges) equals the scalar kernel, to
+    /// the bit, with and without the diagnostics.
+    #[test]
+    fn pass2_four_lane_blocks_equal_the_scalar_kernel_bit_for_bit() {
+        let mesh = RectilinearMesh::uniform(Vec3::zeros(), Vec3::new(0.007, 0.005, 0.004), [7, 5, 4]);
+        let g = Grid::from_mesh(&mesh).unwrap();
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(13);
+        let mut fill = |v: &mut Vec<f64>, lo: f64, hi: f64| v.iter_mut().for_each(|x| *x = rng.gen_range(lo..hi));
+        let mut d = Derived::new(&g);
+        let mut q = vec![0.0; g.len];
+        fill(&mut d.rho, 900.0, 1100.0);
+        fill(&mut d.p, 0.9e5, 1.1e5);
+        fill(&mut q, 400.0, 1100.0);
+        d.u.iter_mut().for_each(|u| fill(u, -1.0, 1.0));
+        let tait = Tait::new(1000.0, 1e5, 7.0, 10.0);
+        for diagnostics in [false, true] {
+            let v = Pass2 {
+                n: g.n,
+                s: g.s,
+                ih: g.ih,
+                mu: 1e-3,
+                lam: -2.0 / 3.0 * 1e-3,
+                active: true,
+                diagnostics,
+                tait,
+                rho: Padded::new(&d.rho, &g),
+                p: Padded::new(&d.p, &g),
+                q: Padded::new(&q, &g),
+                u: Padded::three(&d.u, &g),
+            };
+            let [nx, ny, nz] = g.n;
+            for k in 1..=nz {
+                for j in 1..=ny {
+                    for i in 1..=nx - 3 {
+                        let f = g.at(i, j, k);
+                        let (tau4, lanes4) = v.cells::<F4>(f);
+                        for a in 0..3 {
+                            same(tau4[a], |x| v.cells::<f64>(x).0[a], "τ_aa", f);
+                        }
+                        same(lanes4.u2, |x| v.cells::<f64>(x).1.u2, "|u|²", f);
+                        same(lanes4.mach2, |x| v.cells::<f64>(x).1.mach2, "Ma²", f);
+                        same(lanes4.c2_eps, |x| v.cells::<f64>(x).1.c2_eps, "c²/ε", f);
+                        same(v.edge::<F4, 0>(f), |x| v.edge::<f64, 0>(x), "τ_xy", f);
+                        same(v.edge::<F4, 1>(f), |x| v.edge::<f64, 1>(x), "τ_xz", f);
+                        same(v.edge::<F4, 2>(f), |x| v.edge::<f64, 2>(x), "τ_yz", f);
+                    }
+                }
+            }
+        }
+    }
+}
