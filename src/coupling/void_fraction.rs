@@ -402,3 +402,76 @@ fn kernel_per_cell(
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The axis-by-axis Gaussian gives the per-cell loop's cells in the same order and the same
+    /// weights to 1e-14 relative (only the exponentials' rounding differs), on a graded mesh.
+    #[test]
+    fn axis_by_axis_kernel_equals_the_per_cell_loop() {
+        let axis = |n: usize, h: f64| (0..=n).map(|i| h * (i as f64).powf(1.1)).collect::<Vec<f64>>();
+        let mesh = RectilinearMesh {
+            faces: [axis(12, 1e-3), axis(10, 1.2e-3), axis(14, 0.9e-3)],
+        };
+        for (x, r) in [
+            (Vec3::new(4.1e-3, 5.3e-3, 6.7e-3), 0.6e-3),
+            (Vec3::new(0.2e-3, 0.1e-3, 9e-3), 0.9e-3),
+        ] {
+            let mut fast = Vec::new();
+            kernel(&mesh, &x, r, 1.0, &mut fast);
+            let sigma = 2.0 * r;
+            let reach = 3.0 * sigma;
+            let lo = [0, 1, 2].map(|a| nearest_axis(&mesh, a, x[a] - reach));
+            let hi = [0, 1, 2].map(|a| nearest_axis(&mesh, a, x[a] + reach));
+            let (mut slow, mut total) = (Vec::new(), 0.0);
+            kernel_per_cell(
+                &mesh,
+                &x,
+                lo,
+                hi,
+                reach,
+                1.0 / (2.0 * sigma * sigma),
+                &mut slow,
+                &mut total,
+            );
+            assert!(fast.len() > 8 && fast.len() == slow.len());
+            for (&(cf, wf), &(cs, ws)) in fast.iter().zip(&slow) {
+                assert_eq!(cf, cs);
+                assert!(
+                    (wf - ws / total).abs() <= 1e-14 * wf.max(ws / total),
+                    "cell {cf}: {wf} vs {}",
+                    ws / total
+                );
+            }
+        }
+    }
+
+    /// A second `compute` with the same inputs keeps the results; one moved particle (by one
+    /// ulp of its x) or a changed radius gives what a fresh `VoidFraction` computes.
+    #[test]
+    fn compute_is_redone_whenever_an_input_changed() {
+        let mesh = RectilinearMesh::uniform(Vec3::zeros(), Vec3::repeat(0.01), [5, 5, 5]);
+        let mut x: Vec<Vec3> = (0..20).map(|i| Vec3::new(1e-3 + 4e-4 * i as f64, 5e-3, 3e-3)).collect();
+        let mut r = vec![0.8e-3; 20];
+        let mut vf = VoidFraction::new(VoidFractionMethod::kernel(), DEFAULT_EPS_MIN);
+        vf.compute(&mesh, &x, &r);
+        let first = vf.eps().to_vec();
+        vf.compute(&mesh, &x, &r);
+        assert_eq!(vf.eps(), first.as_slice());
+        let fresh = |x: &[Vec3], r: &[f64]| {
+            let mut f = VoidFraction::new(VoidFractionMethod::kernel(), DEFAULT_EPS_MIN);
+            f.compute(&mesh, x, r);
+            f.eps().to_vec()
+        };
+        x[7].x = f64::from_bits(x[7].x.to_bits() + 1);
+        x[3].z += 2e-3;
+        vf.compute(&mesh, &x, &r);
+        assert_eq!(vf.eps(), fresh(&x, &r).as_slice());
+        assert_ne!(vf.eps(), first.as_slice());
+        r[0] = 1.0e-3;
+        vf.compute(&mesh, &x, &r);
+        assert_eq!(vf.eps(), fresh(&x, &r).as_slice());
+    }
+}

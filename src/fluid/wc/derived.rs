@@ -115,17 +115,7 @@ pub(crate) fn derive(g: &Grid, tait: &Tait, c: &Cons, eps: [&[f64]; 2], theta: f
     let row_len = g.s[1];
     let Derived { rho, p, u, div_m, .. } = d;
     let [ux, uy, uz] = u;
-    let view = Pass1 {
-        n: g.n,
-        s: g.s,
-        ih: g.ih,
-        theta,
-        inv_rho0: 1.0 / tait.rho0,
-        tait: *tait,
-        q: Padded::new(&c.q, g),
-        m: Padded::three(&c.m, g),
-        eps: [Padded::new(eps[0], g), Padded::new(eps[1], g)],
-    };
+    let view = Pass1::new(g, tait, c, eps, theta);
     let task = task_fn();
     // A few x-rows (j, k) per task: parallel for 2-D (nz = 1) meshes too, and
     // every value is computed by the same code whatever the split, so the results do not depend
@@ -156,7 +146,21 @@ struct Pass1<'a> {
     eps: [Padded<'a>; 2],
 }
 
-impl Pass1<'_> {
+impl<'a> Pass1<'a> {
+    fn new(g: &Grid, tait: &Tait, c: &'a Cons, eps: [&'a [f64]; 2], theta: f64) -> Self {
+        Pass1 {
+            n: g.n,
+            s: g.s,
+            ih: g.ih,
+            theta,
+            inv_rho0: 1.0 / tait.rho0,
+            tait: *tait,
+            q: Padded::new(&c.q, g),
+            m: Padded::three(&c.m, g),
+            eps: [Padded::new(eps[0], g), Padded::new(eps[1], g)],
+        }
+    }
+
     /// ρ and p of the cell(s) at f.
     #[inline(always)]
     fn rho_p<T: Real>(&self, f: usize) -> (T, T) {
@@ -296,24 +300,14 @@ fn task_fn() -> fn(&Pass1, usize, [&mut [f64]; 6]) -> Stats {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mesh::{RectilinearMesh, Vec3};
-    use rand::{Rng, SeedableRng};
-
-    fn same(block: F4, one: impl Fn(usize) -> f64, what: &str, f: usize) {
-        for l in 0..4 {
-            assert_eq!(block.0[l].to_bits(), one(f + l).to_bits(), "{what} at {}", f + l);
-        }
-    }
+    use crate::fluid::wc::lanes::{assert_lanes_equal as same, test_grid};
 
     /// Every lane of pass 1's four-lane blocks (ρ and p, the three face velocities, div m)
     /// equals the scalar kernel at its cell or face, to the bit, at an interior θ and at the
     /// end points (the companion of fluxes.rs's test for pass 3).
     #[test]
     fn pass1_four_lane_blocks_equal_the_scalar_kernel_bit_for_bit() {
-        let mesh = RectilinearMesh::uniform(Vec3::zeros(), Vec3::new(0.007, 0.005, 0.004), [7, 5, 4]);
-        let g = Grid::from_mesh(&mesh).unwrap();
-        let mut rng = rand_pcg::Pcg64::seed_from_u64(11);
-        let mut fill = |v: &mut Vec<f64>, lo: f64, hi: f64| v.iter_mut().for_each(|x| *x = rng.gen_range(lo..hi));
+        let (g, mut fill) = test_grid(11);
         let mut c = Cons::new(&g, 1000.0);
         fill(&mut c.q, 400.0, 1100.0);
         c.m.iter_mut().for_each(|m| fill(m, -1.0, 1.0));
@@ -322,17 +316,7 @@ mod tests {
         fill(&mut e1, 0.4, 1.0);
         let tait = Tait::new(1000.0, 1e5, 7.0, 10.0);
         for theta in [0.0, 0.37, 1.0] {
-            let v = Pass1 {
-                n: g.n,
-                s: g.s,
-                ih: g.ih,
-                theta,
-                inv_rho0: 1.0 / tait.rho0,
-                tait,
-                q: Padded::new(&c.q, &g),
-                m: Padded::three(&c.m, &g),
-                eps: [Padded::new(&e0, &g), Padded::new(&e1, &g)],
-            };
+            let v = Pass1::new(&g, &tait, &c, [&e0, &e1], theta);
             let [nx, ny, nz] = g.n;
             for k in 1..=nz {
                 for j in 1..=ny {

@@ -273,20 +273,11 @@ impl Kernel<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mesh::{RectilinearMesh, Vec3};
-    use rand::{Rng, SeedableRng};
+    use crate::fluid::wc::lanes::{assert_lanes_equal, test_grid};
 
     fn lanes_equal_scalar<const A: usize, const DRAG: bool>(v: &View, f: usize) {
-        let block = v.face::<F4, A, DRAG>(f);
-        for l in 0..4 {
-            let one = v.face::<f64, A, DRAG>(f + l);
-            assert_eq!(
-                block.0[l].to_bits(),
-                one.to_bits(),
-                "axis {A}, drag {DRAG}, face {}",
-                f + l
-            );
-        }
+        let what = format!("axis {A}, drag {DRAG}, face");
+        assert_lanes_equal(v.face::<F4, A, DRAG>(f), |x| v.face::<f64, A, DRAG>(x), &what, f);
     }
 
     /// Every lane of a four-lane block equals the scalar kernel at its face, to the bit: the
@@ -294,10 +285,7 @@ mod tests {
     /// rows shorter than a block, and nothing else, run the scalar kernel.)
     #[test]
     fn four_lane_blocks_equal_the_scalar_kernel_bit_for_bit() {
-        let mesh = RectilinearMesh::uniform(Vec3::zeros(), Vec3::new(0.007, 0.005, 0.004), [7, 5, 4]);
-        let g = Grid::from_mesh(&mesh).unwrap();
-        let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
-        let mut fill = |v: &mut Vec<f64>, lo: f64, hi: f64| v.iter_mut().for_each(|x| *x = rng.gen_range(lo..hi));
+        let (g, mut fill) = test_grid(7);
         let (mut start, mut inp) = (Cons::new(&g, 1000.0), Cons::new(&g, 1000.0));
         let mut d = Derived::new(&g);
         let mut ex = FaceExchange::new(&g);
@@ -336,10 +324,7 @@ mod tests {
             for j in 1..=ny {
                 for i in 1..=nx - 3 {
                     let f = g.at(i, j, k);
-                    let block = v.cell::<F4>(f);
-                    for l in 0..4 {
-                        assert_eq!(block.0[l].to_bits(), v.cell::<f64>(f + l).to_bits(), "cell {}", f + l);
-                    }
+                    assert_lanes_equal(v.cell::<F4>(f), |x| v.cell::<f64>(x), "cell", f);
                     lanes_equal_scalar::<0, false>(&v, f);
                     lanes_equal_scalar::<1, false>(&v, f);
                     lanes_equal_scalar::<2, false>(&v, f);

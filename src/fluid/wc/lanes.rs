@@ -151,3 +151,24 @@ mod tests {
         }
     }
 }
+
+/// For the passes' lane tests: a small uneven grid (rows of 7: full blocks and an overlapping
+/// one) and a seeded filler of uniform random values.
+#[cfg(test)]
+pub(crate) fn test_grid(seed: u64) -> (super::grid::Grid, impl FnMut(&mut Vec<f64>, f64, f64)) {
+    use crate::mesh::{RectilinearMesh, Vec3};
+    use rand::{Rng, SeedableRng};
+    let mesh = RectilinearMesh::uniform(Vec3::zeros(), Vec3::new(0.007, 0.005, 0.004), [7, 5, 4]);
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+    let fill = move |v: &mut Vec<f64>, lo: f64, hi: f64| v.iter_mut().for_each(|x| *x = rng.gen_range(lo..hi));
+    (super::grid::Grid::from_mesh(&mesh).unwrap(), fill)
+}
+
+/// For the passes' lane tests: every lane of `block` (computed at padded index f) is the bits
+/// of the scalar kernel `one` at f + lane.
+#[cfg(test)]
+pub(crate) fn assert_lanes_equal(block: F4, one: impl Fn(usize) -> f64, what: &str, f: usize) {
+    for l in 0..4 {
+        assert_eq!(block.0[l].to_bits(), one(f + l).to_bits(), "{what} at {}", f + l);
+    }
+}

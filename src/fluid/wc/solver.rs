@@ -268,8 +268,9 @@ impl WcSolver {
             ..
         } = self;
         let c = &mut bufs[buf];
-        // At θ = 1 exactly ε1 (ε0 + 1·(ε1 − ε0) may differ from it in the last bit), so that the
-        // end of an advance is the same state as the start of the next (see `current`).
+        // At θ = 1 exactly ε1 (ε0 + 1·(ε1 − ε0) is ε1 only while ε1/ε0 is within [1/2, 2], where
+        // the difference is exact), so that the end of an advance is the same state as the start
+        // of the next (see `current`).
         let (eps, theta) = if theta == 1.0 {
             ([&eps[1], &eps[1]], 0.0)
         } else {
@@ -559,5 +560,47 @@ impl FluidSolver for WcSolver {
 
     fn restore_state(&mut self, bytes: &[u8]) -> Result<(), FluidError> {
         WcSolver::restore_state(self, bytes)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::Vec3 as V;
+
+    /// Skipping the first refresh of an advance (`current`) gives the same bits as doing it,
+    /// with ε changing between advances: the end of one advance is the start of the next.
+    #[test]
+    fn the_reused_refresh_gives_the_same_state_as_a_fresh_one() {
+        let run = |reuse: bool| {
+            let mesh = RectilinearMesh::uniform(V::zeros(), V::new(0.01, 0.01, 0.02), [4, 4, 8]);
+            let mut s = WcSolver::new(mesh, WcConfig::default()).unwrap();
+            let n = 4 * 4 * 8;
+            // A gentle change per advance, as particles moving a little between exchanges.
+            let eps = |t: f64| {
+                (0..n)
+                    .map(|c| 0.6 + 0.3 * (0.7 * c as f64).sin().abs() + 0.002 * (c as f64 + t).sin())
+                    .collect::<Vec<f64>>()
+            };
+            s.set_initial_void_fraction(&eps(0.0)).unwrap();
+            s.set_hydrostatic().unwrap();
+            for step in 1..=6 {
+                if !reuse {
+                    s.current = None;
+                }
+                s.set_void_fraction(&eps(step as f64));
+                s.advance(2e-4).unwrap();
+            }
+            let mut bits: Vec<u64> = s
+                .velocity()
+                .iter()
+                .flat_map(|v| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>())
+                .collect();
+            bits.extend(s.pressure().iter().map(|p| p.to_bits()));
+            (bits, s.fluid_steps())
+        };
+        let (with, steps) = run(true);
+        assert!(steps >= 12, "{steps} sub-steps: the advances should take several");
+        assert_eq!(with, run(false).0);
     }
 }

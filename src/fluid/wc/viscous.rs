@@ -276,24 +276,14 @@ fn task_fn() -> fn(&Pass2, usize, [&mut [f64]; 6]) -> Stats {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mesh::{RectilinearMesh, Vec3};
-    use rand::{Rng, SeedableRng};
-
-    fn same(block: F4, one: impl Fn(usize) -> f64, what: &str, f: usize) {
-        for l in 0..4 {
-            assert_eq!(block.0[l].to_bits(), one(f + l).to_bits(), "{what} at {}", f + l);
-        }
-    }
+    use crate::fluid::wc::lanes::{assert_lanes_equal as same, test_grid};
 
     /// Every lane of pass 2's four-lane blocks (the normal stresses and the statistics' lane
     /// values of the cells, the three shear stresses on the edges) equals the scalar kernel, to
     /// the bit, with and without the diagnostics.
     #[test]
     fn pass2_four_lane_blocks_equal_the_scalar_kernel_bit_for_bit() {
-        let mesh = RectilinearMesh::uniform(Vec3::zeros(), Vec3::new(0.007, 0.005, 0.004), [7, 5, 4]);
-        let g = Grid::from_mesh(&mesh).unwrap();
-        let mut rng = rand_pcg::Pcg64::seed_from_u64(13);
-        let mut fill = |v: &mut Vec<f64>, lo: f64, hi: f64| v.iter_mut().for_each(|x| *x = rng.gen_range(lo..hi));
+        let (g, mut fill) = test_grid(13);
         let mut d = Derived::new(&g);
         let mut q = vec![0.0; g.len];
         fill(&mut d.rho, 900.0, 1100.0);
