@@ -662,8 +662,8 @@ struct PairCtx<'a> {
 }
 
 /// The pairs of particles i0..i0 + f_out.len(), in list order, as one flat loop: each pair is
-/// written into the batch's next slot and the slot kept only if the two touch (no branch on
-/// the contact test).
+/// written into the batch's next slot (with the distance and radii the contact test computed)
+/// and the slot kept only if the two touch (no branch on the contact test).
 #[inline(never)]
 fn pair_chunk(ctx: &PairCtx, i0: usize, f_out: &mut [Vec3], t_out: &mut [Vec3], batch: &mut Batch) {
     let kin = ctx.kin;
@@ -676,8 +676,10 @@ fn pair_chunk(ctx: &PairCtx, i0: usize, f_out: &mut [Vec3], t_out: &mut [Vec3], 
     }
     let (a, b) = (ctx.offsets[i0] as usize, ctx.offsets[i1] as usize);
     let (pi, pj) = (&ctx.pair_i[a..b], &ctx.pair_j[a..b]);
-    batch.len = 0;
-    batch.ended_len = 0;
+    // The batch's counts live in registers through the loop (kept in the struct, each step
+    // would wait for the store of the one before).
+    let mut len = 0usize;
+    let mut ended_len = 0usize;
     for (k, (&i, &j)) in (a..b).zip(pi.iter().zip(pj)) {
         let (i, j) = (i as usize, j as usize);
         debug_assert!(i0 <= i && i < i1 && j < n);
@@ -689,29 +691,41 @@ fn pair_chunk(ctx: &PairCtx, i0: usize, f_out: &mut [Vec3], t_out: &mut [Vec3], 
         let dist2 = d.norm_squared();
         let sum_r = ki.r + kj.r;
         let apart = dist2 >= sum_r * sum_r;
-        // batch.len < CAP here (flushed when it reaches CAP), so the mask changes nothing.
-        let c = batch.len & (CAP - 1);
+        // len < CAP here (flushed when it reaches CAP), so the mask changes nothing.
+        let c = len & (CAP - 1);
         batch.pair[c] = k as u32;
         batch.i[c] = i as u32;
         batch.j[c] = j as u32;
-        batch.len = c + (!apart) as usize;
+        batch.dx[c] = d.x;
+        batch.dy[c] = d.y;
+        batch.dz[c] = d.z;
+        batch.dist2[c] = dist2;
+        batch.ri[c] = ki.r;
+        batch.rj[c] = kj.r;
+        len = c + (!apart) as usize;
         // A contact that ended is queued for `flush` (its spring and j share go back to zero)
         // the same branch-free way: a branch on `apart` would mispredict half the time.
         let ended = apart & (overlap > 0.0);
-        let e = batch.ended_len & (CAP - 1);
+        let e = ended_len & (CAP - 1);
         batch.ended[e] = k as u32;
-        batch.ended_len = e + ended as usize;
-        if (batch.len == CAP) | (batch.ended_len == CAP) {
+        ended_len = e + ended as usize;
+        if (len == CAP) | (ended_len == CAP) {
+            batch.len = len;
+            batch.ended_len = ended_len;
             flush(ctx, i0, f_out, t_out, batch);
+            len = 0;
+            ended_len = 0;
         }
     }
-    if (batch.len > 0) | (batch.ended_len > 0) {
+    if (len > 0) | (ended_len > 0) {
+        batch.len = len;
+        batch.ended_len = ended_len;
         flush(ctx, i0, f_out, t_out, batch);
     }
 }
 
-/// Gathers the inputs of the batch's contacts, evaluates them and hands out the results, in
-/// contact order.
+/// Gathers the rest of the inputs of the batch's contacts, evaluates them and hands out the
+/// results, in contact order.
 #[inline(never)]
 fn flush(ctx: &PairCtx, i0: usize, f_out: &mut [Vec3], t_out: &mut [Vec3], batch: &mut Batch) {
     for &k in &batch.ended[..batch.ended_len.min(CAP)] {
@@ -731,21 +745,11 @@ fn flush(ctx: &PairCtx, i0: usize, f_out: &mut [Vec3], t_out: &mut [Vec3], batch
     for c in 0..len {
         let (k, i, j) = (batch.pair[c] as usize, batch.i[c] as usize, batch.j[c] as usize);
         let (ki, kj) = (&kin[i], &kin[j]);
-        // The same operations as the contact test of `pair_chunk`: the same bits.
-        let d = ki.x - kj.x;
-        let dist2 = d.norm_squared();
-        let (ri, rj) = (ki.r, kj.r);
         let dv = ki.v - kj.v;
-        let ws = ki.w * ri + kj.w * rj;
+        let ws = ki.w * batch.ri[c] + kj.w * batch.rj[c];
         debug_assert!(k < ctx.slot.len());
         // SAFETY: pair k was added by `pair_chunk` for this chunk: see the argument there.
         let s = unsafe { *ctx.springs.0.add(k) };
-        batch.dx[c] = d.x;
-        batch.dy[c] = d.y;
-        batch.dz[c] = d.z;
-        batch.dist2[c] = dist2;
-        batch.ri[c] = ri;
-        batch.rj[c] = rj;
         batch.mi[c] = ki.m;
         batch.mj[c] = kj.m;
         batch.dvx[c] = dv.x;
@@ -762,6 +766,10 @@ fn flush(ctx: &PairCtx, i0: usize, f_out: &mut [Vec3], t_out: &mut [Vec3], batch
         }
     }
     batch.compute(ctx.dt, ctx.uniform.as_ref());
+    // i's share is summed in registers over a run of the same i (the batch is in list order,
+    // grouped by i), in the same order as adding each to f_out: the same bits.
+    let mut cur = usize::MAX;
+    let (mut f_i, mut t_i_sum) = (Vec3::zeros(), Vec3::zeros());
     for c in 0..len {
         let (k, i, j) = (batch.pair[c] as usize, batch.i[c] as usize, batch.j[c] as usize);
         let force = Vec3::new(batch.fx[c], batch.fy[c], batch.fz[c]);
@@ -781,8 +789,17 @@ fn flush(ctx: &PairCtx, i0: usize, f_out: &mut [Vec3], t_out: &mut [Vec3], batch
                 t_j -= t_r;
             }
         }
-        f_out[i - i0] += force;
-        t_out[i - i0] += t_i;
+        if i != cur {
+            if cur != usize::MAX {
+                f_out[cur - i0] = f_i;
+                t_out[cur - i0] = t_i_sum;
+            }
+            cur = i;
+            f_i = f_out[i - i0];
+            t_i_sum = t_out[i - i0];
+        }
+        f_i += force;
+        t_i_sum += t_i;
         debug_assert!(k < ctx.slot.len());
         // SAFETY: pair k was added by `pair_chunk` for this chunk: see the argument there.
         unsafe {
@@ -790,6 +807,10 @@ fn flush(ctx: &PairCtx, i0: usize, f_out: &mut [Vec3], t_out: &mut [Vec3], batch
             *ctx.overlaps.0.add(k) = batch.delta[c];
             *ctx.j_side.0.add(*ctx.slot.get_unchecked(k) as usize) = JSide { force, torque: t_j };
         }
+    }
+    if cur != usize::MAX {
+        f_out[cur - i0] = f_i;
+        t_out[cur - i0] = t_i_sum;
     }
     batch.len = 0;
 }
