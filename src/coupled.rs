@@ -127,9 +127,19 @@ pub enum CouplingFailure {
 /// the fluid for the whole interval; held longer than a cell's acoustic time, that delayed
 /// feedback pumps the acoustic modes. Measured on segregation-small at c0 = 12 m/s (Δx/c =
 /// 20 DEM steps): stable at 20 and 30 steps, growing at 40, blown up (Mach > 0.1) at 50.
+///
+/// The crossing time is the fluid's at the initial ε (`Coupling::with_interval`): sound runs at
+/// c/√ε in the particle-laden liquid (20 % faster than c0 in the segregation case), and the
+/// cap is 5 % below it. The wc back-end sub-steps at CFL·Δx/(c + |u|), half the crossing time
+/// at its CFL of 0.5: an interval of exactly the crossing time takes three sub-steps as soon as
+/// |u| or c grows by a hair, two within the 5 %. Measured on the shipped segregation case to
+/// 0.05 s: before (ε = 1 and no margin) 32 DEM steps per exchange and 3.0 sub-steps each, i.e.
+/// 1.2 true crossing times and sub-steps 22 % below the limit; now 25 steps and 2.25 sub-steps
+/// (4 % fewer sub-steps per simulated second, 28 % more exchanges).
 pub fn auto_interval(world: &crate::dem::DemWorld, fluid_dt: f64, acoustic_time: Option<f64>, mu: f64) -> u64 {
     const MAX_STEPS: u64 = 50;
     const RESPONSE_FRACTION: f64 = 0.02;
+    const ACOUSTIC_MARGIN: f64 = 0.05;
     let p = &world.particles;
     let tau = (0..p.len())
         .map(|i| p.mass[i] / (3.0 * std::f64::consts::PI * mu * 2.0 * p.radius[i]))
@@ -142,9 +152,19 @@ pub fn auto_interval(world: &crate::dem::DemWorld, fluid_dt: f64, acoustic_time:
         1
     };
     if let Some(t) = acoustic_time {
-        by_response = by_response.min((t / world.dt).floor() as u64);
+        by_response = by_response.min((t * (1.0 - ACOUSTIC_MARGIN) / world.dt).floor() as u64);
     }
     one_fluid_step.max(by_response).max(1)
+}
+
+/// The acoustic cell-crossing time of the wc back-end for this scene at the initial ε (as
+/// `Coupling::with_interval` finds it for that back-end), or None if the case cannot run on it.
+fn initial_wc_crossing_time(scene: &Scene, world: &crate::dem::DemWorld) -> Option<f64> {
+    let mut wc = wc_solver(scene).ok()?;
+    let mut c = coupler(scene).ok()?;
+    c.update_void_fraction(wc.mesh(), &world.particles).ok()?;
+    wc.set_initial_void_fraction(c.void_fraction().eps()).ok()?;
+    wc.acoustic_crossing_time()
 }
 
 impl Coupling {
@@ -155,24 +175,18 @@ impl Coupling {
         world: &mut crate::dem::DemWorld,
         fluid: Box<dyn FluidSolver>,
     ) -> Result<Self, CouplingFailure> {
-        let interval = match scene.fluid.coupling.interval {
-            Some(k) => k as u64,
-            None => auto_interval(
-                world,
-                fluid.stable_dt(),
-                fluid.acoustic_crossing_time(),
-                scene.fluid.viscosity,
-            ),
-        };
+        let interval = scene.fluid.coupling.interval.map(u64::from);
         Coupling::with_interval(scene, world, fluid, interval)
     }
 
-    /// As [`Coupling::new`] with a given number of DEM steps per exchange.
+    /// As [`Coupling::new`] with a given number of DEM steps per exchange, or (None)
+    /// `auto_interval` from the fluid's limits once it knows the initial ε: its acoustic speed
+    /// c/√ε is higher where particles are (by 20 % in the segregation case).
     pub fn with_interval(
         scene: &Scene,
         world: &mut crate::dem::DemWorld,
         mut fluid: Box<dyn FluidSolver>,
-        interval: u64,
+        interval: Option<u64>,
     ) -> Result<Self, CouplingFailure> {
         let mut coupler = coupler(scene).map_err(CouplingFailure::Setup)?;
         let (rho, mu) = (scene.fluid.density, scene.fluid.viscosity);
@@ -188,6 +202,8 @@ impl Coupling {
         fluid
             .set_initial_void_fraction(coupler.void_fraction().eps())
             .map_err(|e| CouplingFailure::Setup(e.to_string()))?;
+        let interval =
+            interval.unwrap_or_else(|| auto_interval(world, fluid.stable_dt(), fluid.acoustic_crossing_time(), mu));
         let last_report = exchange(&mut coupler, &mesh, &mut *fluid, &mut world.particles, rho, mu)
             .map_err(CouplingFailure::Setup)?;
         Ok(Coupling {
@@ -250,14 +266,16 @@ impl Coupling {
         // differs in the fluid method only, not in how often the phases exchange.
         let interval = match scene.fluid.coupling.interval {
             Some(k) => k as u64,
-            None => match wc_solver(scene) {
-                Ok(wc) => auto_interval(world, 0.0, wc.acoustic_crossing_time(), scene.fluid.viscosity),
-                Err(_) => auto_interval(world, 0.0, None, scene.fluid.viscosity),
-            },
+            None => auto_interval(
+                world,
+                0.0,
+                initial_wc_crossing_time(scene, world),
+                scene.fluid.viscosity,
+            ),
         };
         let fluid = crate::fluid::openfoam::setup::start_for_scene(scene, case_dir, np, interval as f64 * world.dt)
             .map_err(CouplingFailure::Setup)?;
-        Coupling::with_interval(scene, world, Box::new(fluid), interval)
+        Coupling::with_interval(scene, world, Box::new(fluid), Some(interval))
     }
 
     /// The OpenFOAM back-end continuing from a checkpoint at `time`: cfddemFoam restarted from

@@ -235,6 +235,10 @@ impl Kernel<'_> {
         } else {
             task_fn::<false>()
         };
+        if task_len >= out.q.len() {
+            // One task: run it here (see `derive`).
+            return task(&view, 0, [&mut out.q, mx, my, mz]);
+        }
         out.q
             .par_chunks_mut(task_len)
             .zip(mx.par_chunks_mut(task_len))
