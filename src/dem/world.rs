@@ -211,44 +211,24 @@ impl DemWorld {
         let times = std::sync::Mutex::new(PhaseTimes::default());
         let nl = &self.neighbours;
         let (walls, laws, gravity) = (&self.walls, &self.laws, self.gravity);
+        let drift = Drift {
+            reference,
+            limit,
+            half_dt,
+            dt,
+        };
         team::run(|m| {
             let mut local = PhaseTimes::default();
-            let r = m.share(n);
+            let t0 = Instant::now();
+            // SAFETY: each member writes only its own particle range of the per-particle arrays,
+            // and reads force/torque there, which only its own sums wrote.
+            let mut moved_here = unsafe { arrays.kick_drift_of_member(m, p, &drift) };
+            local.integrate += t0.elapsed().as_secs_f64();
             for s in 0..k {
-                let t0 = Instant::now();
-                // SAFETY: each member writes only its own particle range r of the per-particle
-                // arrays, and reads force/torque there, which only its own sums wrote. The other
-                // members' sums of the step before read nothing of this range but j_side and
-                // their own particles.
-                let moved_here = unsafe {
-                    let (a, len) = (r.start, r.len());
-                    let (force, torque) = (arrays.force.view(a, len), arrays.torque.view(a, len));
-                    let ctx = KickCtx {
-                        force,
-                        torque,
-                        inv_m: &p.inv_mass,
-                        inv_i: &p.inv_inertia,
-                        r: &p.radius,
-                        m: &p.mass,
-                        reference,
-                        limit,
-                        half_dt,
-                        dt,
-                    };
-                    kick_drift_chunk(
-                        &ctx,
-                        a,
-                        arrays.velocity.slice(a, len),
-                        arrays.spin.slice(a, len),
-                        arrays.velocity_predicted.slice(a, len),
-                        arrays.spin_predicted.slice(a, len),
-                        arrays.position.slice(a, len),
-                        arrays.kin.slice(a, len),
-                    )
-                };
                 if moved_here {
                     moved.fetch_min(s, Ordering::Relaxed);
                 }
+                let t0 = Instant::now();
                 m.sync();
                 let t1 = Instant::now();
                 local.integrate += (t1 - t0).as_secs_f64();
@@ -257,12 +237,15 @@ impl DemWorld {
                 }
                 // SAFETY: the drift is done (the barrier above): kin, positions and predicted
                 // velocities are only read until this member's next drift, which comes after
-                // the next barrier every member reaches only after its sums.
+                // the next barrier every member reaches only after its pairs.
                 unsafe { arrays.pairs_of_member(m, p, nl, laws, gravity, dt) };
                 m.sync();
                 let t2 = Instant::now();
-                // SAFETY: the pair results are complete (the barrier above).
-                unsafe { arrays.sums_of_member(m, p, nl, walls, laws, dt, Some(half_dt)) };
+                // SAFETY: the pair results are complete (the barrier above). The next step's
+                // kick and drift of the member's own particles follow each one's sum: the other
+                // members read none of them (nor kin) until the barrier after that drift.
+                let next = (s + 1 < k).then_some(&drift);
+                moved_here = unsafe { arrays.sums_of_member(m, p, nl, walls, laws, dt, Some(half_dt), next) };
                 local.pairs += (t2 - t1).as_secs_f64();
                 local.sums += t2.elapsed().as_secs_f64();
             }
@@ -351,7 +334,7 @@ impl DemWorld {
             m.sync();
             let t2 = Instant::now();
             // SAFETY: the pair results are complete (the barrier above).
-            unsafe { arrays.sums_of_member(m, p, nl, walls, laws, dt, kick) };
+            unsafe { arrays.sums_of_member(m, p, nl, walls, laws, dt, kick, None) };
             if m.index == 0 {
                 let mut t = times.lock().unwrap();
                 t.pairs += (t2 - t1).as_secs_f64();
@@ -585,9 +568,46 @@ impl StepArrays {
         );
     }
 
+    /// The first half of a step for the member's particles: half kick with the prediction of
+    /// the end-of-step velocity, drift, and the packing of the pair kernel's inputs. Whether one
+    /// moved more than half the skin from where the list was built.
+    ///
+    /// # Safety
+    /// `p` is the world's; no other member touches this member's particles in the phase.
+    unsafe fn kick_drift_of_member(&self, m: &team::Member, p: &Particles, drift: &Drift) -> bool {
+        let r = m.share(self.n);
+        let (a, len) = (r.start, r.len());
+        let mut moved = false;
+        let own = Own::new(p, a, len);
+        let (force, torque) = (self.force.view(a, len), self.torque.view(a, len));
+        let (v, w) = (self.velocity.slice(a, len), self.spin.slice(a, len));
+        let (vp, wp) = (self.velocity_predicted.slice(a, len), self.spin_predicted.slice(a, len));
+        let (x, kin) = (self.position.slice(a, len), self.kin.slice(a, len));
+        assert!(force.len() == len && torque.len() == len);
+        for k in 0..len {
+            moved |= kick_drift(
+                &own,
+                drift,
+                a,
+                k,
+                force[k],
+                torque[k],
+                &mut v[k],
+                &mut w[k],
+                &mut vp[k],
+                &mut wp[k],
+                &mut x[k],
+                &mut kin[k],
+            );
+        }
+        moved | drift.reference.is_empty()
+    }
+
     /// Completes each of the member's particles' force with the j shares of its pairs (in pair
     /// order) and the walls; with `kick`, also applies the final half kick (as
-    /// `integrator::kick`).
+    /// `integrator::kick`); with `next`, then the next step's first half as
+    /// `kick_drift_of_member` (in the same pass over the particles), and returns whether one
+    /// moved too far.
     ///
     /// # Safety
     /// As `pairs_of_member`, and the pair phase is complete.
@@ -601,20 +621,16 @@ impl StepArrays {
         laws: &ContactTable,
         dt: f64,
         kick: Option<f64>,
-    ) {
+        next: Option<&Drift>,
+    ) -> bool {
         let (n, np, nw) = (self.n, self.np, self.nw);
         assert!(self.pairs_ok);
         let r = m.share(n);
         let (a, len) = (r.start, r.len());
         let ctx = SumCtx {
-            x: self.position.view(a, len),
             r: &p.radius,
             m: &p.mass,
             mat: &p.material,
-            vp: self.velocity_predicted.view(a, len),
-            wp: self.spin_predicted.view(a, len),
-            inv_m: &p.inv_mass,
-            inv_i: &p.inv_inertia,
             j_off: &nl.j_offsets,
             j_side: self.j_side.view(0, np),
             candidates: self.candidates.view(0, n),
@@ -624,15 +640,21 @@ impl StepArrays {
             kick,
             nw,
         };
-        sum_chunk(
-            &ctx,
-            a,
-            self.force.slice(a, len),
-            self.torque.slice(a, len),
-            self.velocity.slice(a, len),
-            self.spin.slice(a, len),
-            self.wall_history.slice(a * nw, len * nw),
-        );
+        let out = SumOut {
+            f: self.force.slice(a, len),
+            t: self.torque.slice(a, len),
+            v: self.velocity.slice(a, len),
+            w: self.spin.slice(a, len),
+            hist: self.wall_history.slice(a * nw, len * nw),
+            x: self.position.slice(a, len),
+            vp: self.velocity_predicted.slice(a, len),
+            wp: self.spin_predicted.slice(a, len),
+            kin: self.kin.slice(a, len),
+        };
+        match next {
+            Some(d) => sum_chunk::<true>(&ctx, &Own::new(p, a, len), d, a, out) | d.reference.is_empty(),
+            None => sum_chunk::<false>(&ctx, &Own::new(p, a, len), &Drift::NONE, a, out),
+        }
     }
 }
 
@@ -815,79 +837,87 @@ fn flush(ctx: &PairCtx, i0: usize, f_out: &mut [Vec3], t_out: &mut [Vec3], batch
     batch.len = 0;
 }
 
-struct KickCtx<'a> {
-    /// Of the chunk's particles only (the other members' sums may still write theirs).
-    force: &'a [Vec3],
-    torque: &'a [Vec3],
-    inv_m: &'a [f64],
-    inv_i: &'a [f64],
-    r: &'a [f64],
-    m: &'a [f64],
-    /// Positions at the last build, or empty (then a rebuild is due anyway).
+/// The scalars of a step's first half, and the positions at the last build (or empty: then a
+/// rebuild is due anyway).
+struct Drift<'a> {
     reference: &'a [Vec3],
     limit: f64,
     half_dt: f64,
     dt: f64,
 }
 
-/// `DemWorld::kick_drift_pack` for particles i0..i0 + v.len(); whether one moved too far.
+impl Drift<'_> {
+    const NONE: Drift<'static> = Drift {
+        reference: &[],
+        limit: 0.0,
+        half_dt: 0.0,
+        dt: 0.0,
+    };
+}
+
+/// The constant per-particle arrays of a member's range.
+struct Own<'a> {
+    inv_m: &'a [f64],
+    inv_i: &'a [f64],
+    r: &'a [f64],
+    m: &'a [f64],
+}
+
+impl<'a> Own<'a> {
+    fn new(p: &'a Particles, a: usize, len: usize) -> Self {
+        let range = a..a + len;
+        Own {
+            inv_m: &p.inv_mass[range.clone()],
+            inv_i: &p.inv_inertia[range.clone()],
+            r: &p.radius[range.clone()],
+            m: &p.mass[range],
+        }
+    }
+}
+
+/// Half kick of particle `a + k` with the prediction of the end-of-step velocity, drift and the
+/// packing of its pair-kernel inputs; whether it moved more than half the skin since the build.
 #[allow(clippy::too_many_arguments)]
-#[inline(never)]
-fn kick_drift_chunk(
-    ctx: &KickCtx,
-    i0: usize,
-    v: &mut [Vec3],
-    w: &mut [Vec3],
-    vp: &mut [Vec3],
-    wp: &mut [Vec3],
-    x: &mut [Vec3],
-    kin: &mut [Kin],
+#[inline(always)]
+fn kick_drift(
+    own: &Own,
+    d: &Drift,
+    a: usize,
+    k: usize,
+    force: Vec3,
+    torque: Vec3,
+    v: &mut Vec3,
+    w: &mut Vec3,
+    vp: &mut Vec3,
+    wp: &mut Vec3,
+    x: &mut Vec3,
+    kin: &mut Kin,
 ) -> bool {
-    let len = v.len();
-    let i1 = i0 + len;
-    let (force, torque) = (ctx.force, ctx.torque);
-    let (inv_m, inv_i, r, m) = (&ctx.inv_m[i0..i1], &ctx.inv_i[i0..i1], &ctx.r[i0..i1], &ctx.m[i0..i1]);
-    assert!(w.len() == len && vp.len() == len && wp.len() == len && x.len() == len && kin.len() == len);
-    assert!(force.len() == len && torque.len() == len);
-    let (half_dt, dt) = (ctx.half_dt, ctx.dt);
-    for k in 0..len {
-        let dv = force[k] * (half_dt * inv_m[k]);
-        let dw = torque[k] * (half_dt * inv_i[k]);
-        v[k] += dv;
-        w[k] += dw;
-        vp[k] = v[k] + dv;
-        wp[k] = w[k] + dw;
-        x[k] += v[k] * dt;
-        kin[k] = Kin {
-            x: x[k],
-            r: r[k],
-            v: vp[k],
-            m: m[k],
-            w: wp[k],
-            inv_inertia: inv_i[k],
-        };
+    let dv = force * (d.half_dt * own.inv_m[k]);
+    let dw = torque * (d.half_dt * own.inv_i[k]);
+    *v += dv;
+    *w += dw;
+    *vp = *v + dv;
+    *wp = *w + dw;
+    *x += *v * d.dt;
+    *kin = Kin {
+        x: *x,
+        r: own.r[k],
+        v: *vp,
+        m: own.m[k],
+        w: *wp,
+        inv_inertia: own.inv_i[k],
+    };
+    match d.reference.get(a + k) {
+        Some(r) => (*x - r).norm_squared() > d.limit,
+        None => false,
     }
-    if ctx.reference.is_empty() {
-        return true;
-    }
-    let reference = &ctx.reference[i0..i1];
-    let limit = ctx.limit;
-    x.iter()
-        .zip(reference)
-        .fold(false, |moved, (x, r)| moved | ((x - r).norm_squared() > limit))
 }
 
 struct SumCtx<'a> {
-    /// Of the chunk's particles only (the other members' next drift may write theirs).
-    x: &'a [Vec3],
     r: &'a [f64],
     m: &'a [f64],
     mat: &'a [u16],
-    /// Of the chunk's particles only, as `x`.
-    vp: &'a [Vec3],
-    wp: &'a [Vec3],
-    inv_m: &'a [f64],
-    inv_i: &'a [f64],
     j_off: &'a [u32],
     j_side: &'a [JSide],
     candidates: &'a [u64],
@@ -898,25 +928,44 @@ struct SumCtx<'a> {
     nw: usize,
 }
 
-/// `DemWorld::sum_forces` for particles i0..i0 + f.len().
-#[allow(clippy::too_many_arguments)]
+/// The member's own entries of the arrays the sums (and the next step's first half) write.
+struct SumOut<'a> {
+    f: &'a mut [Vec3],
+    t: &'a mut [Vec3],
+    v: &'a mut [Vec3],
+    w: &'a mut [Vec3],
+    hist: &'a mut [Vec3],
+    x: &'a mut [Vec3],
+    vp: &'a mut [Vec3],
+    wp: &'a mut [Vec3],
+    kin: &'a mut [Kin],
+}
+
+/// `DemWorld::sum_forces` for particles i0..i0 + len, each followed (NEXT) by its first half of
+/// the next step; whether one moved too far.
 #[inline(never)]
-fn sum_chunk(
-    ctx: &SumCtx,
-    i0: usize,
-    f_out: &mut [Vec3],
-    t_out: &mut [Vec3],
-    v_out: &mut [Vec3],
-    w_out: &mut [Vec3],
-    hist: &mut [Vec3],
-) {
-    let len = f_out.len();
+fn sum_chunk<const NEXT: bool>(ctx: &SumCtx, own: &Own, drift: &Drift, i0: usize, o: SumOut) -> bool {
+    let len = o.f.len();
     let i1 = i0 + len;
     let nw = ctx.nw;
+    let SumOut {
+        f: f_out,
+        t: t_out,
+        v: v_out,
+        w: w_out,
+        hist,
+        x,
+        vp,
+        wp,
+        kin,
+    } = o;
     assert!(t_out.len() == len && v_out.len() == len && w_out.len() == len && hist.len() == len * nw);
+    assert!(x.len() == len && vp.len() == len && wp.len() == len && kin.len() == len);
+    assert!(own.inv_m.len() == len && own.inv_i.len() == len);
     let j_off = &ctx.j_off[i0..i1 + 1];
-    let (inv_m, inv_i, cand) = (&ctx.inv_m[i0..i1], &ctx.inv_i[i0..i1], &ctx.candidates[i0..i1]);
+    let cand = &ctx.candidates[i0..i1];
     let j_side = ctx.j_side;
+    let mut moved = false;
     for k in 0..len {
         let mut f = f_out[k];
         let mut t = t_out[k];
@@ -927,8 +976,8 @@ fn sum_chunk(
         let mut mask = cand[k];
         if mask != 0 {
             let i = i0 + k;
-            let (x, r, m) = (ctx.x[k], ctx.r[i], ctx.m[i]);
-            let (v_i, w_i) = (ctx.vp[k], ctx.wp[k]);
+            let (xk, r, m) = (x[k], ctx.r[i], ctx.m[i]);
+            let (v_i, w_i) = (vp[k], wp[k]);
             let hist = &mut hist[k * nw..(k + 1) * nw];
             while mask != 0 {
                 let w = mask.trailing_zeros() as usize;
@@ -936,7 +985,7 @@ fn sum_chunk(
                 let (Some(wall), Some(spring)) = (ctx.walls.get(w), hist.get_mut(w)) else {
                     break;
                 };
-                let delta = wall.overlap(&x, r);
+                let delta = wall.overlap(&xk, r);
                 if delta <= 0.0 {
                     *spring = Vec3::zeros();
                     continue;
@@ -952,8 +1001,25 @@ fn sum_chunk(
         f_out[k] = f;
         t_out[k] = t;
         if let Some(half_dt) = ctx.kick {
-            v_out[k] += f * (half_dt * inv_m[k]);
-            w_out[k] += t * (half_dt * inv_i[k]);
+            v_out[k] += f * (half_dt * own.inv_m[k]);
+            w_out[k] += t * (half_dt * own.inv_i[k]);
+        }
+        if NEXT {
+            moved |= kick_drift(
+                own,
+                drift,
+                i0,
+                k,
+                f,
+                t,
+                &mut v_out[k],
+                &mut w_out[k],
+                &mut vp[k],
+                &mut wp[k],
+                &mut x[k],
+                &mut kin[k],
+            );
         }
     }
+    moved
 }
