@@ -132,26 +132,6 @@ pub(crate) fn fill_row(out: &mut [f64], first: usize, value4: impl Fn(usize) -> 
     );
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn overlapping_tail_covers_every_cell_once_in_value() {
-        for n in 0..13 {
-            let mut out = vec![f64::NAN; n];
-            fill_row(
-                &mut out,
-                10,
-                |i| F4([i as f64, (i + 1) as f64, (i + 2) as f64, (i + 3) as f64]),
-                |i| i as f64,
-            );
-            let want: Vec<f64> = (10..10 + n).map(|i| i as f64).collect();
-            assert_eq!(out, want, "row of {n}");
-        }
-    }
-}
-
 /// For the passes' lane tests: a small uneven grid (rows of 7: full blocks and an overlapping
 /// one) and a seeded filler of uniform random values.
 #[cfg(test)]
@@ -170,5 +150,25 @@ pub(crate) fn test_grid(seed: u64) -> (super::grid::Grid, impl FnMut(&mut Vec<f6
 pub(crate) fn assert_lanes_equal(block: F4, one: impl Fn(usize) -> f64, what: &str, f: usize) {
     for l in 0..4 {
         assert_eq!(block.0[l].to_bits(), one(f + l).to_bits(), "{what} at {}", f + l);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn overlapping_tail_covers_every_cell_once_in_value() {
+        for n in 0..13 {
+            let mut out = vec![f64::NAN; n];
+            fill_row(
+                &mut out,
+                10,
+                |i| F4([i as f64, (i + 1) as f64, (i + 2) as f64, (i + 3) as f64]),
+                |i| i as f64,
+            );
+            let want: Vec<f64> = (10..10 + n).map(|i| i as f64).collect();
+            assert_eq!(out, want, "row of {n}");
+        }
     }
 }
