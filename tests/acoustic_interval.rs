@@ -75,3 +75,39 @@ fn the_capped_interval_is_stable_where_a_longer_one_blows_up() {
         100.0 * long_drho
     );
 }
+
+/// The cap uses the fluid's sound speed at the initial ε (c/√ε, faster than c0 where particles
+/// are) and sits 5 % below that crossing time, so that an exchange is two whole wc sub-steps at
+/// the start. Fails if the cap goes back to c0 at ε = 1 (the interval would be ~20 % longer than
+/// the true crossing time on the segregation case) or loses its margin.
+#[test]
+fn the_automatic_interval_is_within_the_crossing_time_at_the_initial_void_fraction() {
+    use cfddem::fluid::FluidSolver;
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("openfoam-case/segregation/case.toml");
+    let s = cfddem::scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let mut world = cfddem::dem::setup::world_from_scene(&s, s.time_step());
+    let at_c0 = cfddem::coupled::wc_solver(&s)
+        .unwrap()
+        .acoustic_crossing_time()
+        .unwrap();
+    let c = cfddem::coupled::Coupling::wc(&s, &mut world).unwrap();
+    let span = c.interval as f64 * world.dt;
+    let crossing = c.fluid.acoustic_crossing_time().unwrap();
+    println!(
+        "interval {} steps = {span:.4e} s; crossing at the initial ε {crossing:.4e} s, at ε = 1 {at_c0:.4e} s; sub-step limit {:.4e} s",
+        c.interval,
+        c.fluid.stable_dt()
+    );
+    assert!(
+        crossing < 0.9 * at_c0,
+        "ε did not raise the sound speed: {crossing:.4e} vs {at_c0:.4e} s"
+    );
+    assert!(
+        span <= 0.95 * crossing && span > 0.95 * crossing - world.dt,
+        "interval {span:.4e} s is not the last whole DEM step below 0.95 × {crossing:.4e} s"
+    );
+    assert!(
+        span <= 2.0 * c.fluid.stable_dt(),
+        "an exchange takes more than two wc sub-steps at the start"
+    );
+}

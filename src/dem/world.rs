@@ -630,8 +630,6 @@ impl StepArrays {
         let r = m.share(n);
         let (a, len) = (r.start, r.len());
         let ctx = SumCtx {
-            r: &p.radius,
-            m: &p.mass,
             mat: &p.material,
             j_off: &nl.j_offsets,
             j_side: self.j_side.view(0, np),
@@ -917,8 +915,6 @@ fn kick_drift(
 }
 
 struct SumCtx<'a> {
-    r: &'a [f64],
-    m: &'a [f64],
     mat: &'a [u16],
     j_off: &'a [u32],
     j_side: &'a [JSide],
@@ -963,7 +959,7 @@ fn sum_chunk<const NEXT: bool>(ctx: &SumCtx, own: &Own, drift: &Drift, i0: usize
     } = o;
     assert!(t_out.len() == len && v_out.len() == len && w_out.len() == len && hist.len() == len * nw);
     assert!(x.len() == len && vp.len() == len && wp.len() == len && kin.len() == len);
-    assert!(own.inv_m.len() == len && own.inv_i.len() == len);
+    assert!(own.inv_m.len() == len && own.inv_i.len() == len && own.r.len() == len && own.m.len() == len);
     let j_off = &ctx.j_off[i0..i1 + 1];
     let cand = &ctx.candidates[i0..i1];
     let j_side = ctx.j_side;
@@ -978,7 +974,7 @@ fn sum_chunk<const NEXT: bool>(ctx: &SumCtx, own: &Own, drift: &Drift, i0: usize
         let mut mask = cand[k];
         if mask != 0 {
             let i = i0 + k;
-            let (xk, r, m) = (x[k], ctx.r[i], ctx.m[i]);
+            let (xk, r, m) = (x[k], own.r[k], own.m[k]);
             let (v_i, w_i) = (vp[k], wp[k]);
             let hist = &mut hist[k * nw..(k + 1) * nw];
             while mask != 0 {

@@ -121,9 +121,7 @@ pub(crate) fn derive(g: &Grid, tait: &Tait, c: &Cons, eps: [&[f64]; 2], theta: f
     // every value is computed by the same code whatever the split, so the results do not depend
     // on the thread count.
     let task_len = row_len * g.rows_per_task();
-    if task_len >= rho.len() {
-        // One task (small grids): run it here. Through rayon it cost a little more even with
-        // nothing to split (the wc_step bench: 245 µs a step on 2 threads, 210 µs on one).
+    if g.one_task() {
         return Stats::merge(Stats::default(), task(&view, 0, [rho, p, ux, uy, uz, div_m]));
     }
     rho.par_chunks_mut(task_len)

@@ -235,8 +235,7 @@ impl Kernel<'_> {
         } else {
             task_fn::<false>()
         };
-        if task_len >= out.q.len() {
-            // One task: run it here (see `derive`).
+        if g.one_task() {
             return task(&view, 0, [&mut out.q, mx, my, mz]);
         }
         out.q

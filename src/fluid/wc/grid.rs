@@ -71,6 +71,13 @@ impl Grid {
         (TASK_VALUES / self.s[1]).max(1)
     }
 
+    /// Whether the whole padded grid is one task: the passes then run on the calling thread
+    /// (through rayon, with nothing to split, the segregation grid's step measured 245 µs on 2
+    /// threads against 210 µs on one; the same bits either way).
+    pub fn one_task(&self) -> bool {
+        self.s[1] * self.rows_per_task() >= self.len
+    }
+
     /// Padded index of padded coordinates (I, J, K).
     #[inline(always)]
     pub fn at(&self, i: usize, j: usize, k: usize) -> usize {

@@ -57,8 +57,7 @@ pub(crate) fn stresses(g: &Grid, tait: &Tait, visc: Viscosity, q: &[f64], d: &mu
     let [txx, tyy, tzz] = tau_d;
     let [tyz, txz, txy] = tau_o;
     let task_len = row_len * g.rows_per_task();
-    if task_len >= txx.len() {
-        // One task: run it here (see `derive`).
+    if g.one_task() {
         return Stats::merge(Stats::default(), task(&view, 0, [txx, tyy, tzz, tyz, txz, txy]));
     }
     txx.par_chunks_mut(task_len)
