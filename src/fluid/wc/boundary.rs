@@ -66,23 +66,45 @@ impl Boundary {
 }
 
 fn fill_axis(g: &Grid, a: usize, v: &mut [f64], sides: [Side; 2]) {
-    let (b, c) = ((a + 1) % 3, (a + 2) % 3);
-    let (sa, n) = (g.s[a], g.n[a]);
-    // Side by side, the kind matched once per side rather than once per ghost: these loops run
-    // 15 times per Runge-Kutta stage.
-    let lines = |f: &mut dyn FnMut(usize)| {
-        for jb in 0..g.p[b] {
-            for jc in 0..g.p[c] {
-                f(jb * g.s[b] + jc * g.s[c]);
-            }
-        }
-    };
-    for (side, ghost, near, far) in [(sides[0], 0, sa, n * sa), (sides[1], (n + 1) * sa, n * sa, sa)] {
+    for (side, ghost, near, far) in [(sides[0], 0, 1, g.n[a]), (sides[1], g.n[a] + 1, g.n[a], 1)] {
+        // The kind matched once per side rather than once per ghost, and each kind its own
+        // monomorphic loop: these fills run 15 times per Runge-Kutta stage, and through a
+        // `dyn FnMut` per ghost they cost a fifth of a pass (cachegrind, segregation grid).
         match side {
             Side::Skip => {}
-            Side::Copy => lines(&mut |base| v[base + ghost] = v[base + near]),
-            Side::Mirror(w) => lines(&mut |base| v[base + ghost] = 2.0 * w - v[base + near]),
-            Side::Periodic => lines(&mut |base| v[base + ghost] = v[base + far]),
+            Side::Copy => for_lines(g, a, ghost, near, v, |x| x),
+            Side::Mirror(w) => for_lines(g, a, ghost, near, v, |x| 2.0 * w - x),
+            Side::Periodic => for_lines(g, a, ghost, far, v, |x| x),
         }
     }
+}
+
+/// v[ghost plane] = value(v[source plane]) over the full padded extent of the other two axes;
+/// `ghost` and `source` are padded indices along axis `a`.
+#[inline(always)]
+fn for_lines(g: &Grid, a: usize, ghost: usize, source: usize, v: &mut [f64], value: impl Fn(f64) -> f64) {
+    let sa = g.s[a];
+    let (gh, src) = (ghost * sa, source * sa);
+    match a {
+        // x: one ghost per padded row.
+        0 => v.chunks_exact_mut(g.s[1]).for_each(|row| row[gh] = value(row[src])),
+        // y: a contiguous row of the ghost plane in each z-plane.
+        1 => v
+            .chunks_exact_mut(g.s[2])
+            .for_each(|plane| copy_block(plane, gh, src, sa, &value)),
+        // z: one contiguous ghost plane.
+        _ => copy_block(v, gh, src, sa, &value),
+    }
+}
+
+/// v[to..to + len] = value(v[from..from + len]) for two disjoint blocks.
+#[inline(always)]
+fn copy_block(v: &mut [f64], to: usize, from: usize, len: usize, value: &impl Fn(f64) -> f64) {
+    let (lo, hi) = v.split_at_mut(to.max(from));
+    let (dst, src) = if to > from {
+        (&mut hi[..len], &lo[from..from + len])
+    } else {
+        (&mut lo[to..to + len], &hi[..len])
+    };
+    dst.iter_mut().zip(src).for_each(|(x, &y)| *x = value(y));
 }

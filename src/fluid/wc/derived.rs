@@ -7,7 +7,7 @@
 use rayon::prelude::*;
 
 use super::grid::{for_task_rows, Grid};
-use super::lanes::{fill_row, for_blocks, Real, F4};
+use super::lanes::{blocks, eight_lanes, fill_row, run_task, Real, RowTask};
 use super::padded::Padded;
 use super::tait::Tait;
 
@@ -116,13 +116,13 @@ pub(crate) fn derive(g: &Grid, tait: &Tait, c: &Cons, eps: [&[f64]; 2], theta: f
     let Derived { rho, p, u, div_m, .. } = d;
     let [ux, uy, uz] = u;
     let view = Pass1::new(g, tait, c, eps, theta);
-    let task = task_fn();
+    let task = |first: usize, out| run_task(view.eight, &view, first, out);
     // A few x-rows (j, k) per task: parallel for 2-D (nz = 1) meshes too, and
     // every value is computed by the same code whatever the split, so the results do not depend
     // on the thread count.
     let task_len = row_len * g.rows_per_task();
     if g.one_task() {
-        return Stats::merge(Stats::default(), task(&view, 0, [rho, p, ux, uy, uz, div_m]));
+        return Stats::merge(Stats::default(), task(0, [rho, p, ux, uy, uz, div_m]));
     }
     rho.par_chunks_mut(task_len)
         .zip(p.par_chunks_mut(task_len))
@@ -131,13 +131,15 @@ pub(crate) fn derive(g: &Grid, tait: &Tait, c: &Cons, eps: [&[f64]; 2], theta: f
         .zip(uz.par_chunks_mut(task_len))
         .zip(div_m.par_chunks_mut(task_len))
         .enumerate()
-        .map(|(t, (((((rho, p), ux), uy), uz), dm))| task(&view, t * task_len, [rho, p, ux, uy, uz, dm]))
+        .map(|(t, (((((rho, p), ux), uy), uz), dm))| task(t * task_len, [rho, p, ux, uy, uz, dm]))
         .reduce(Stats::default, Stats::merge)
 }
 
 /// Pass 1's inputs by value (see fluxes.rs `View` for why a copy in locals).
 #[derive(Clone, Copy)]
 struct Pass1<'a> {
+    /// Blocks of eight lanes (see lanes.rs).
+    eight: bool,
     n: [usize; 3],
     s: [usize; 3],
     ih: [f64; 3],
@@ -152,6 +154,7 @@ struct Pass1<'a> {
 impl<'a> Pass1<'a> {
     fn new(g: &Grid, tait: &Tait, c: &'a Cons, eps: [&'a [f64]; 2], theta: f64) -> Self {
         Pass1 {
+            eight: eight_lanes(),
             n: g.n,
             s: g.s,
             ih: g.ih,
@@ -201,20 +204,11 @@ impl<'a> Pass1<'a> {
         let base = j * v.s[1] + k * v.s[2];
         if j <= ny {
             let (rho, p) = (&mut rho[1..=nx], &mut p[1..=nx]);
-            for_blocks(
-                nx,
-                #[inline(always)]
-                |i, four| {
-                    let f = base + 1 + i;
-                    if four {
-                        let (r, pr) = v.rho_p::<F4>(f);
-                        r.store(rho, i);
-                        pr.store(p, i);
-                    } else {
-                        (rho[i], p[i]) = v.rho_p::<f64>(f);
-                    }
-                },
-            );
+            blocks!(nx, v.eight, |i, T| {
+                let (r, pr) = v.rho_p::<T>(base + 1 + i);
+                r.store(rho, i);
+                pr.store(p, i);
+            });
             // The statistics from the stored row: branches here, none in the blocks above.
             for (i, &r) in rho.iter().enumerate() {
                 let f = base + 1 + i;
@@ -225,39 +219,11 @@ impl<'a> Pass1<'a> {
                 st.max_drho = st.max_drho.max((r * v.inv_rho0 - 1.0).abs());
                 st.min_q = st.min_q.min(v.q.at(f));
             }
-            fill_row(
-                &mut ux[1..=nx + 1],
-                base + 1,
-                #[inline(always)]
-                |f| v.vel::<F4, 0>(f),
-                #[inline(always)]
-                |f| v.vel::<f64, 0>(f),
-            );
-            fill_row(
-                &mut dm[1..=nx],
-                base + 1,
-                #[inline(always)]
-                |c| v.div::<F4>(c),
-                #[inline(always)]
-                |c| v.div::<f64>(c),
-            );
-            fill_row(
-                &mut uz[1..=nx],
-                base + 1,
-                #[inline(always)]
-                |f| v.vel::<F4, 2>(f),
-                #[inline(always)]
-                |f| v.vel::<f64, 2>(f),
-            );
+            fill_row!(&mut ux[1..=nx + 1], base + 1, v.eight, |f, T| v.vel::<T, 0>(f));
+            fill_row!(&mut dm[1..=nx], base + 1, v.eight, |c, T| v.div::<T>(c));
+            fill_row!(&mut uz[1..=nx], base + 1, v.eight, |f, T| v.vel::<T, 2>(f));
         }
-        fill_row(
-            &mut uy[1..=nx],
-            base + 1,
-            #[inline(always)]
-            |f| v.vel::<F4, 1>(f),
-            #[inline(always)]
-            |f| v.vel::<f64, 1>(f),
-        );
+        fill_row!(&mut uy[1..=nx], base + 1, v.eight, |f, T| v.vel::<T, 1>(f));
     }
 
     /// The rows of one task: `out` are its chunks, starting at padded index `first`.
@@ -280,36 +246,38 @@ impl<'a> Pass1<'a> {
     }
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn task_avx2(v: &Pass1, first: usize, out: [&mut [f64]; 6]) -> Stats {
-    v.task(first, out)
-}
+impl RowTask for Pass1<'_> {
+    type Out<'o> = [&'o mut [f64]; 6];
+    type Ret = Stats;
 
-fn task_baseline(v: &Pass1, first: usize, out: [&mut [f64]; 6]) -> Stats {
-    v.task(first, out)
-}
-
-/// The task function for this CPU (AVX2 when it has it; bit-identical results either way).
-fn task_fn() -> fn(&Pass1, usize, [&mut [f64]; 6]) -> Stats {
-    #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU supports AVX2 (checked just above).
-        return |v, first, out| unsafe { task_avx2(v, first, out) };
+    #[inline(always)]
+    fn task(&self, first: usize, out: [&mut [f64]; 6]) -> Stats {
+        Pass1::task(self, first, out)
     }
-    task_baseline
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fluid::wc::lanes::{assert_lanes_equal as same, test_grid};
+    use crate::fluid::wc::lanes::{assert_lanes_equal as same, for_block_starts, test_grid, F4, F8};
 
-    /// Every lane of pass 1's four-lane blocks (ρ and p, the three face velocities, div m)
+    fn check<T: Real>(g: &Grid, v: &Pass1) {
+        for_block_starts::<T>(g, |f| {
+            let (r, p) = v.rho_p::<T>(f);
+            same(r, |x| v.rho_p::<f64>(x).0, "ρ", f);
+            same(p, |x| v.rho_p::<f64>(x).1, "p", f);
+            same(v.vel::<T, 0>(f), |x| v.vel::<f64, 0>(x), "u_x", f);
+            same(v.vel::<T, 1>(f), |x| v.vel::<f64, 1>(x), "u_y", f);
+            same(v.vel::<T, 2>(f), |x| v.vel::<f64, 2>(x), "u_z", f);
+            same(v.div::<T>(f), |x| v.div::<f64>(x), "div m", f);
+        });
+    }
+
+    /// Every lane of pass 1's blocks of four and of eight (ρ and p, the three face velocities, div m)
     /// equals the scalar kernel at its cell or face, to the bit, at an interior θ and at the
     /// end points (the companion of fluxes.rs's test for pass 3).
     #[test]
-    fn pass1_four_lane_blocks_equal_the_scalar_kernel_bit_for_bit() {
+    fn pass1_lane_blocks_equal_the_scalar_kernel_bit_for_bit() {
         let (g, mut fill) = test_grid(11);
         let mut c = Cons::new(&g, 1000.0);
         fill(&mut c.q, 400.0, 1100.0);
@@ -320,21 +288,8 @@ mod tests {
         let tait = Tait::new(1000.0, 1e5, 7.0, 10.0);
         for theta in [0.0, 0.37, 1.0] {
             let v = Pass1::new(&g, &tait, &c, [&e0, &e1], theta);
-            let [nx, ny, nz] = g.n;
-            for k in 1..=nz {
-                for j in 1..=ny {
-                    for i in 1..=nx - 3 {
-                        let f = g.at(i, j, k);
-                        let (r4, p4) = v.rho_p::<F4>(f);
-                        same(r4, |x| v.rho_p::<f64>(x).0, "ρ", f);
-                        same(p4, |x| v.rho_p::<f64>(x).1, "p", f);
-                        same(v.vel::<F4, 0>(f), |x| v.vel::<f64, 0>(x), "u_x", f);
-                        same(v.vel::<F4, 1>(f), |x| v.vel::<f64, 1>(x), "u_y", f);
-                        same(v.vel::<F4, 2>(f), |x| v.vel::<f64, 2>(x), "u_z", f);
-                        same(v.div::<F4>(f), |x| v.div::<f64>(x), "div m", f);
-                    }
-                }
-            }
+            check::<F4>(&g, &v);
+            check::<F8>(&g, &v);
         }
     }
 }

@@ -13,7 +13,7 @@ use rayon::prelude::*;
 use super::derived::{Cons, Derived};
 use super::exchange::FaceExchange;
 use super::grid::{for_task_rows, Grid};
-use super::lanes::{fill_row, Real, F4};
+use super::lanes::{eight_lanes, fill_row, run_task, Real, RowTask};
 use super::padded::Padded;
 
 /// Everything the update kernel reads.
@@ -77,6 +77,8 @@ struct View<'a> {
     b: f64,
     n: [usize; 3],
     first_face: [usize; 3],
+    /// Blocks of eight lanes (see lanes.rs).
+    eight: bool,
     start_q: Padded<'a>,
     start_m: [Padded<'a>; 3],
     q: Padded<'a>,
@@ -169,14 +171,7 @@ impl View<'_> {
     #[inline(always)]
     fn cells(&self, first: usize, out: &mut [f64]) {
         let v = *self;
-        fill_row(
-            out,
-            first,
-            #[inline(always)]
-            |c| v.cell::<F4>(c),
-            #[inline(always)]
-            |c| v.cell::<f64>(c),
-        );
+        fill_row!(out, first, v.eight, |c, T| v.cell::<T>(c));
     }
 
     #[inline(always)]
@@ -190,37 +185,21 @@ impl View<'_> {
     #[inline(always)]
     fn faces<const A: usize, const DRAG: bool>(&self, first: usize, out: &mut [f64]) {
         let v = *self;
-        fill_row(
-            out,
-            first,
-            #[inline(always)]
-            |f| v.face::<F4, A, DRAG>(f),
-            #[inline(always)]
-            |f| v.face::<f64, A, DRAG>(f),
-        );
+        fill_row!(out, first, v.eight, |f, T| v.face::<T, A, DRAG>(f));
     }
 }
 
-/// The task kernel compiled for AVX2 (4 lanes instead of SSE2's 2). Same IEEE operations in the
-/// same order, no FMA contraction: the results are bit-identical to the baseline build.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn task_avx2<const DRAG: bool>(v: &View, first: usize, out: [&mut [f64]; 4]) {
-    v.task::<DRAG>(first, out)
-}
+/// The update of one task, with or without the implicit drag.
+struct Update<'a, const DRAG: bool>(View<'a>);
 
-fn task_baseline<const DRAG: bool>(v: &View, first: usize, out: [&mut [f64]; 4]) {
-    v.task::<DRAG>(first, out)
-}
+impl<const DRAG: bool> RowTask for Update<'_, DRAG> {
+    type Out<'o> = [&'o mut [f64]; 4];
+    type Ret = ();
 
-/// The task function for this CPU, chosen once per kernel call.
-fn task_fn<const DRAG: bool>() -> fn(&View, usize, [&mut [f64]; 4]) {
-    #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU supports AVX2 (checked just above).
-        return |v, first, out| unsafe { task_avx2::<DRAG>(v, first, out) };
+    #[inline(always)]
+    fn task(&self, first: usize, out: [&mut [f64]; 4]) {
+        self.0.task::<DRAG>(first, out)
     }
-    task_baseline::<DRAG>
 }
 
 impl Kernel<'_> {
@@ -230,13 +209,16 @@ impl Kernel<'_> {
         let view = self.view();
         let task_len = g.s[1] * g.rows_per_task();
         let [mx, my, mz] = &mut out.m;
-        let task = if self.ex.has_drag {
-            task_fn::<true>()
-        } else {
-            task_fn::<false>()
+        // DRAG is a type parameter: the branch leaves the face loops.
+        let task = |first: usize, out: [&mut [f64]; 4]| {
+            if self.ex.has_drag {
+                run_task(view.eight, &Update::<true>(view), first, out)
+            } else {
+                run_task(view.eight, &Update::<false>(view), first, out)
+            }
         };
         if g.one_task() {
-            return task(&view, 0, [&mut out.q, mx, my, mz]);
+            return task(0, [&mut out.q, mx, my, mz]);
         }
         out.q
             .par_chunks_mut(task_len)
@@ -244,7 +226,7 @@ impl Kernel<'_> {
             .zip(my.par_chunks_mut(task_len))
             .zip(mz.par_chunks_mut(task_len))
             .enumerate()
-            .for_each(|(t, (((q, mx), my), mz))| task(&view, t * task_len, [q, mx, my, mz]));
+            .for_each(|(t, (((q, mx), my), mz))| task(t * task_len, [q, mx, my, mz]));
     }
 
     fn view(&self) -> View<'_> {
@@ -258,6 +240,7 @@ impl Kernel<'_> {
             b: self.b,
             n: g.n,
             first_face: self.first_face,
+            eight: eight_lanes(),
             start_q: Padded::new(&self.start.q, g),
             start_m: Padded::three(&self.start.m, g),
             q: Padded::new(&self.inp.q, g),
@@ -276,18 +259,40 @@ impl Kernel<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fluid::wc::lanes::{assert_lanes_equal, test_grid};
+    use crate::fluid::wc::lanes::{assert_lanes_equal as same, for_block_starts, test_grid, F4, F8};
 
-    fn lanes_equal_scalar<const A: usize, const DRAG: bool>(v: &View, f: usize) {
-        let what = format!("axis {A}, drag {DRAG}, face");
-        assert_lanes_equal(v.face::<F4, A, DRAG>(f), |x| v.face::<f64, A, DRAG>(x), &what, f);
+    fn check<T: Real>(g: &Grid, v: &View) {
+        for_block_starts::<T>(g, |f| {
+            same(v.cell::<T>(f), |x| v.cell::<f64>(x), "cell", f);
+            same(v.face::<T, 0, false>(f), |x| v.face::<f64, 0, false>(x), "x face", f);
+            same(v.face::<T, 1, false>(f), |x| v.face::<f64, 1, false>(x), "y face", f);
+            same(v.face::<T, 2, false>(f), |x| v.face::<f64, 2, false>(x), "z face", f);
+            same(
+                v.face::<T, 0, true>(f),
+                |x| v.face::<f64, 0, true>(x),
+                "x face, drag",
+                f,
+            );
+            same(
+                v.face::<T, 1, true>(f),
+                |x| v.face::<f64, 1, true>(x),
+                "y face, drag",
+                f,
+            );
+            same(
+                v.face::<T, 2, true>(f),
+                |x| v.face::<f64, 2, true>(x),
+                "z face, drag",
+                f,
+            );
+        });
     }
 
-    /// Every lane of a four-lane block equals the scalar kernel at its face, to the bit: the
+    /// Every lane of a block of four or eight equals the scalar kernel at its face, to the bit: the
     /// block loads read the right cells and the lane arithmetic is the scalar arithmetic. (The
     /// rows shorter than a block, and nothing else, run the scalar kernel.)
     #[test]
-    fn four_lane_blocks_equal_the_scalar_kernel_bit_for_bit() {
+    fn lane_blocks_equal_the_scalar_kernel_bit_for_bit() {
         let (g, mut fill) = test_grid(7);
         let (mut start, mut inp) = (Cons::new(&g, 1000.0), Cons::new(&g, 1000.0));
         let mut d = Derived::new(&g);
@@ -322,20 +327,7 @@ mod tests {
             b: 0.25,
         };
         let v = kernel.view();
-        let [nx, ny, nz] = g.n;
-        for k in 1..=nz {
-            for j in 1..=ny {
-                for i in 1..=nx - 3 {
-                    let f = g.at(i, j, k);
-                    assert_lanes_equal(v.cell::<F4>(f), |x| v.cell::<f64>(x), "cell", f);
-                    lanes_equal_scalar::<0, false>(&v, f);
-                    lanes_equal_scalar::<1, false>(&v, f);
-                    lanes_equal_scalar::<2, false>(&v, f);
-                    lanes_equal_scalar::<0, true>(&v, f);
-                    lanes_equal_scalar::<1, true>(&v, f);
-                    lanes_equal_scalar::<2, true>(&v, f);
-                }
-            }
-        }
+        check::<F4>(&g, &v);
+        check::<F8>(&g, &v);
     }
 }

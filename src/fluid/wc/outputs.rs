@@ -8,6 +8,7 @@ use rayon::prelude::*;
 use super::derived::Derived;
 use super::fluxes::Stresses;
 use super::grid::Grid;
+use super::padded::Padded;
 use crate::mesh::Vec3;
 
 #[derive(Clone, Debug, Default)]
@@ -31,21 +32,15 @@ impl CellOutputs {
 
     pub fn update(&mut self, g: &Grid, periodic: [bool; 3], d: &Derived) {
         let [nx, ny, _] = g.n;
-        // A face of axis a at padded position I carries a momentum equation.
-        let live = |a: usize, i: usize| periodic[a] || (i >= 2 && i <= g.n[a]);
-        let pick = |lo: Option<f64>, hi: Option<f64>| match (lo, hi) {
-            (Some(x), Some(y)) => 0.5 * (x + y),
-            (Some(x), None) | (None, Some(x)) => x,
-            (None, None) => 0.0,
+        let view = Faces {
+            g,
+            p: Padded::new(&d.p, g),
+            u: Padded::three(&d.u, g),
+            tau: Stresses::new(g, d),
+            periodic,
         };
-        let grad = |a: usize, f: usize| (d.p[f] - d.p[f - g.s[a]]) * g.ih[a];
-        let tau = Stresses::new(g, d);
-        let divt = |a: usize, f: usize| match a {
-            0 => tau.div_tau::<f64, 0>(g.s, g.ih, f),
-            1 => tau.div_tau::<f64, 1>(g.s, g.ih, f),
-            _ => tau.div_tau::<f64, 2>(g.s, g.ih, f),
-        };
-        self.velocity
+        let rows = self
+            .velocity
             .par_chunks_mut(nx)
             .zip(self.pressure.par_chunks_mut(nx))
             .zip(self.grad_p.par_chunks_mut(nx))
@@ -53,23 +48,67 @@ impl CellOutputs {
             .enumerate()
             // A few rows per task, as in the passes (Grid::rows_per_task): one row of 8 cells
             // per task cost more to hand out than to compute.
-            .with_min_len(g.rows_per_task())
-            .for_each(|(r, (((vel, pres), gp), dt))| {
-                let (j, k) = (r % ny, r / ny);
-                {
-                    for i in 0..nx {
-                        let (l, c) = (i, g.cell(i, j, k));
-                        let pad = [i + 1, j + 1, k + 1];
-                        pres[l] = d.p[c];
-                        for a in 0..3 {
-                            let hi = c + g.s[a];
-                            vel[l][a] = 0.5 * (d.u[a][c] + d.u[a][hi]);
-                            let (lo_live, hi_live) = (live(a, pad[a]), live(a, pad[a] + 1));
-                            gp[l][a] = pick(lo_live.then(|| grad(a, c)), hi_live.then(|| grad(a, hi)));
-                            dt[l][a] = pick(lo_live.then(|| divt(a, c)), hi_live.then(|| divt(a, hi)));
-                        }
-                    }
-                }
-            });
+            .with_min_len(g.rows_per_task());
+        rows.for_each(|(r, (((vel, pres), gp), dt))| view.row(r % ny, r / ny, vel, pres, gp, dt));
+    }
+}
+
+/// What a row of outputs reads.
+struct Faces<'a> {
+    g: &'a Grid,
+    p: Padded<'a>,
+    u: [Padded<'a>; 3],
+    tau: Stresses<'a>,
+    periodic: [bool; 3],
+}
+
+impl Faces<'_> {
+    /// Whether the face of axis a at padded position i carries a momentum equation.
+    #[inline(always)]
+    fn live(&self, a: usize, i: usize) -> bool {
+        self.periodic[a] || (i >= 2 && i <= self.g.n[a])
+    }
+
+    /// (∇p, ∇·τ) along A on face f.
+    #[inline(always)]
+    fn face<const A: usize>(&self, f: usize) -> (f64, f64) {
+        let (g, p) = (self.g, self.p);
+        (
+            (p.at(f) - p.at(f - g.s[A])) * g.ih[A],
+            self.tau.div_tau::<f64, A>(g.s, g.ih, f),
+        )
+    }
+
+    /// The cell value from its two faces along A: their mean, or the live one's value.
+    #[inline(always)]
+    fn pick<const A: usize>(&self, c: usize, pad: usize) -> (f64, f64) {
+        let hi = c + self.g.s[A];
+        match (self.live(A, pad), self.live(A, pad + 1)) {
+            (true, true) => {
+                let (l, h) = (self.face::<A>(c), self.face::<A>(hi));
+                (0.5 * (l.0 + h.0), 0.5 * (l.1 + h.1))
+            }
+            (true, false) => self.face::<A>(c),
+            (false, true) => self.face::<A>(hi),
+            (false, false) => (0.0, 0.0),
+        }
+    }
+
+    #[inline(always)]
+    fn row(&self, j: usize, k: usize, vel: &mut [Vec3], pres: &mut [f64], gp: &mut [Vec3], dt: &mut [Vec3]) {
+        let g = self.g;
+        for i in 0..g.n[0] {
+            let c = g.cell(i, j, k);
+            pres[i] = self.p.at(c);
+            let mean = |a: usize| 0.5 * (self.u[a].at(c) + self.u[a].at(c + g.s[a]));
+            vel[i] = Vec3::new(mean(0), mean(1), mean(2));
+            let [x, y, z] = [
+                self.pick::<0>(c, i + 1),
+                self.pick::<1>(c, j + 1),
+                self.pick::<2>(c, k + 1),
+            ];
+            gp[i] = Vec3::new(x.0, y.0, z.0);
+            dt[i] = Vec3::new(x.1, y.1, z.1);
+        }
     }
 }

@@ -51,4 +51,17 @@ impl<'a> Padded<'a> {
         // and `fill_row` only asks for blocks that end inside the row.
         unsafe { self.v.as_ptr().add(i).cast::<[f64; 4]>().read_unaligned() }
     }
+
+    /// The eight values from i on.
+    #[inline(always)]
+    pub fn at8(self, i: usize) -> [f64; 8] {
+        debug_assert!(
+            i + 8 <= self.v.len(),
+            "padded read {i}..{} outside the frame of {}",
+            i + 8,
+            self.v.len()
+        );
+        // SAFETY: as `at4`, for blocks of eight.
+        unsafe { self.v.as_ptr().add(i).cast::<[f64; 8]>().read_unaligned() }
+    }
 }

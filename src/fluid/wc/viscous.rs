@@ -10,7 +10,7 @@ use rayon::prelude::*;
 
 use super::derived::{Derived, Stats};
 use super::grid::{for_task_rows, Grid};
-use super::lanes::{fill_row, for_blocks, Real, F4};
+use super::lanes::{blocks, eight_lanes, fill_row, run_task, Real, RowTask};
 use super::padded::Padded;
 use super::tait::Tait;
 
@@ -40,6 +40,7 @@ pub(crate) fn stresses(g: &Grid, tait: &Tait, visc: Viscosity, q: &[f64], d: &mu
         ..
     } = d;
     let view = Pass2 {
+        eight: eight_lanes(),
         n: g.n,
         s: g.s,
         ih: g.ih,
@@ -53,12 +54,12 @@ pub(crate) fn stresses(g: &Grid, tait: &Tait, visc: Viscosity, q: &[f64], d: &mu
         q: Padded::new(q, g),
         u: Padded::three(u, g),
     };
-    let task = task_fn();
+    let task = |first: usize, out| run_task(view.eight, &view, first, out);
     let [txx, tyy, tzz] = tau_d;
     let [tyz, txz, txy] = tau_o;
     let task_len = row_len * g.rows_per_task();
     if g.one_task() {
-        return Stats::merge(Stats::default(), task(&view, 0, [txx, tyy, tzz, tyz, txz, txy]));
+        return Stats::merge(Stats::default(), task(0, [txx, tyy, tzz, tyz, txz, txy]));
     }
     txx.par_chunks_mut(task_len)
         .zip(tyy.par_chunks_mut(task_len))
@@ -67,13 +68,15 @@ pub(crate) fn stresses(g: &Grid, tait: &Tait, visc: Viscosity, q: &[f64], d: &mu
         .zip(txz.par_chunks_mut(task_len))
         .zip(txy.par_chunks_mut(task_len))
         .enumerate()
-        .map(|(t, (((((txx, tyy), tzz), tyz), txz), txy))| task(&view, t * task_len, [txx, tyy, tzz, tyz, txz, txy]))
+        .map(|(t, (((((txx, tyy), tzz), tyz), txz), txy))| task(t * task_len, [txx, tyy, tzz, tyz, txz, txy]))
         .reduce(Stats::default, Stats::merge)
 }
 
 /// Pass 2's inputs by value (see fluxes.rs `View` for why a copy in locals).
 #[derive(Clone, Copy)]
 struct Pass2<'a> {
+    /// Blocks of eight lanes (see lanes.rs).
+    eight: bool,
     n: [usize; 3],
     s: [usize; 3],
     ih: [f64; 3],
@@ -173,63 +176,30 @@ impl Pass2<'_> {
         let (cell_row, xy_row) = (k <= nz && j <= ny, k <= nz);
         if cell_row {
             let (txx, tyy, tzz) = (&mut txx[1..=nx], &mut tyy[1..=nx], &mut tzz[1..=nx]);
-            for_blocks(
-                nx,
-                #[inline(always)]
-                |i, four| {
-                    let c = base + 1 + i;
-                    if four {
-                        let ([xx, yy, zz], l) = v.cells::<F4>(c);
-                        if v.active {
-                            xx.store(txx, i);
-                            yy.store(tyy, i);
-                            zz.store(tzz, i);
-                        }
-                        for n in 0..4 {
-                            v.note(st, c + n, l.u2.0[n], l.mach2.0[n], l.c2_eps.0[n]);
-                        }
-                    } else {
-                        let ([xx, yy, zz], l) = v.cells::<f64>(c);
-                        if v.active {
-                            (txx[i], tyy[i], tzz[i]) = (xx, yy, zz);
-                        }
-                        v.note(st, c, l.u2, l.mach2, l.c2_eps);
-                    }
-                },
-            );
+            blocks!(nx, v.eight, |i, T| {
+                let c = base + 1 + i;
+                let ([xx, yy, zz], l) = v.cells::<T>(c);
+                if v.active {
+                    xx.store(txx, i);
+                    yy.store(tyy, i);
+                    zz.store(tzz, i);
+                }
+                for n in 0..T::LANES {
+                    v.note(st, c + n, l.u2.lane(n), l.mach2.lane(n), l.c2_eps.lane(n));
+                }
+            });
         }
         if !v.active {
             return;
         }
         if xy_row && j <= ny + 1 {
-            fill_row(
-                &mut txy[1..=nx + 1],
-                base + 1,
-                #[inline(always)]
-                |e| v.edge::<F4, 0>(e),
-                #[inline(always)]
-                |e| v.edge::<f64, 0>(e),
-            );
+            fill_row!(&mut txy[1..=nx + 1], base + 1, v.eight, |e, T| v.edge::<T, 0>(e));
         }
         if j <= ny {
-            fill_row(
-                &mut txz[1..=nx + 1],
-                base + 1,
-                #[inline(always)]
-                |e| v.edge::<F4, 1>(e),
-                #[inline(always)]
-                |e| v.edge::<f64, 1>(e),
-            );
+            fill_row!(&mut txz[1..=nx + 1], base + 1, v.eight, |e, T| v.edge::<T, 1>(e));
         }
         if j <= ny + 1 {
-            fill_row(
-                &mut tyz[1..=nx],
-                base + 1,
-                #[inline(always)]
-                |e| v.edge::<F4, 2>(e),
-                #[inline(always)]
-                |e| v.edge::<f64, 2>(e),
-            );
+            fill_row!(&mut tyz[1..=nx], base + 1, v.eight, |e, T| v.edge::<T, 2>(e));
         }
     }
 
@@ -256,36 +226,41 @@ impl Pass2<'_> {
     }
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn task_avx2(v: &Pass2, first: usize, out: [&mut [f64]; 6]) -> Stats {
-    v.task(first, out)
-}
+impl RowTask for Pass2<'_> {
+    type Out<'o> = [&'o mut [f64]; 6];
+    type Ret = Stats;
 
-fn task_baseline(v: &Pass2, first: usize, out: [&mut [f64]; 6]) -> Stats {
-    v.task(first, out)
-}
-
-/// The task function for this CPU (AVX2 when it has it; bit-identical results either way).
-fn task_fn() -> fn(&Pass2, usize, [&mut [f64]; 6]) -> Stats {
-    #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU supports AVX2 (checked just above).
-        return |v, first, out| unsafe { task_avx2(v, first, out) };
+    #[inline(always)]
+    fn task(&self, first: usize, out: [&mut [f64]; 6]) -> Stats {
+        Pass2::task(self, first, out)
     }
-    task_baseline
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fluid::wc::lanes::{assert_lanes_equal as same, test_grid};
+    use crate::fluid::wc::lanes::{assert_lanes_equal as same, for_block_starts, test_grid, F4, F8};
 
-    /// Every lane of pass 2's four-lane blocks (the normal stresses and the statistics' lane
+    fn check<T: Real>(g: &Grid, v: &Pass2) {
+        for_block_starts::<T>(g, |f| {
+            let (tau, lanes) = v.cells::<T>(f);
+            for a in 0..3 {
+                same(tau[a], |x| v.cells::<f64>(x).0[a], "τ_aa", f);
+            }
+            same(lanes.u2, |x| v.cells::<f64>(x).1.u2, "|u|²", f);
+            same(lanes.mach2, |x| v.cells::<f64>(x).1.mach2, "Ma²", f);
+            same(lanes.c2_eps, |x| v.cells::<f64>(x).1.c2_eps, "c²/ε", f);
+            same(v.edge::<T, 0>(f), |x| v.edge::<f64, 0>(x), "τ_xy", f);
+            same(v.edge::<T, 1>(f), |x| v.edge::<f64, 1>(x), "τ_xz", f);
+            same(v.edge::<T, 2>(f), |x| v.edge::<f64, 2>(x), "τ_yz", f);
+        });
+    }
+
+    /// Every lane of pass 2's blocks of four and of eight (the normal stresses and the statistics' lane
     /// values of the cells, the three shear stresses on the edges) equals the scalar kernel, to
     /// the bit, with and without the diagnostics.
     #[test]
-    fn pass2_four_lane_blocks_equal_the_scalar_kernel_bit_for_bit() {
+    fn pass2_lane_blocks_equal_the_scalar_kernel_bit_for_bit() {
         let (g, mut fill) = test_grid(13);
         let mut d = Derived::new(&g);
         let mut q = vec![0.0; g.len];
@@ -296,6 +271,7 @@ mod tests {
         let tait = Tait::new(1000.0, 1e5, 7.0, 10.0);
         for diagnostics in [false, true] {
             let v = Pass2 {
+                eight: false,
                 n: g.n,
                 s: g.s,
                 ih: g.ih,
@@ -309,24 +285,8 @@ mod tests {
                 q: Padded::new(&q, &g),
                 u: Padded::three(&d.u, &g),
             };
-            let [nx, ny, nz] = g.n;
-            for k in 1..=nz {
-                for j in 1..=ny {
-                    for i in 1..=nx - 3 {
-                        let f = g.at(i, j, k);
-                        let (tau4, lanes4) = v.cells::<F4>(f);
-                        for a in 0..3 {
-                            same(tau4[a], |x| v.cells::<f64>(x).0[a], "τ_aa", f);
-                        }
-                        same(lanes4.u2, |x| v.cells::<f64>(x).1.u2, "|u|²", f);
-                        same(lanes4.mach2, |x| v.cells::<f64>(x).1.mach2, "Ma²", f);
-                        same(lanes4.c2_eps, |x| v.cells::<f64>(x).1.c2_eps, "c²/ε", f);
-                        same(v.edge::<F4, 0>(f), |x| v.edge::<f64, 0>(x), "τ_xy", f);
-                        same(v.edge::<F4, 1>(f), |x| v.edge::<f64, 1>(x), "τ_xz", f);
-                        same(v.edge::<F4, 2>(f), |x| v.edge::<f64, 2>(x), "τ_yz", f);
-                    }
-                }
-            }
+            check::<F4>(&g, &v);
+            check::<F8>(&g, &v);
         }
     }
 }
