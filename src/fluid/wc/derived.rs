@@ -4,9 +4,7 @@
 //! with (ε ρ)_f the mean of the two cells' q. Derived (pass 1): ρ = q/ε(t) and p = p(ρ) per cell,
 //! u_a = m_a/(ε ρ)_f per face.
 
-use rayon::prelude::*;
-
-use super::grid::{for_task_rows, Grid};
+use super::grid::{for_task_rows, run_tasks, Grid};
 use super::lanes::{blocks, eight_lanes, fill_row, run_task, Real, RowTask};
 use super::padded::Padded;
 use super::tait::Tait;
@@ -112,27 +110,17 @@ impl Stats {
 
 /// Pass 1: ρ, p at cells and u on faces, for ε = ε0 + θ (ε1 − ε0). The q ghosts must be filled.
 pub(crate) fn derive(g: &Grid, tait: &Tait, c: &Cons, eps: [&[f64]; 2], theta: f64, d: &mut Derived) -> Stats {
-    let row_len = g.s[1];
     let Derived { rho, p, u, div_m, .. } = d;
     let [ux, uy, uz] = u;
     let view = Pass1::new(g, tait, c, eps, theta);
-    let task = |first: usize, out| run_task(view.eight, &view, first, out);
-    // A few x-rows (j, k) per task: parallel for 2-D (nz = 1) meshes too, and
-    // every value is computed by the same code whatever the split, so the results do not depend
-    // on the thread count.
-    let task_len = row_len * g.rows_per_task();
-    if g.one_task() {
-        return Stats::merge(Stats::default(), task(0, [rho, p, ux, uy, uz, div_m]));
-    }
-    rho.par_chunks_mut(task_len)
-        .zip(p.par_chunks_mut(task_len))
-        .zip(ux.par_chunks_mut(task_len))
-        .zip(uy.par_chunks_mut(task_len))
-        .zip(uz.par_chunks_mut(task_len))
-        .zip(div_m.par_chunks_mut(task_len))
-        .enumerate()
-        .map(|(t, (((((rho, p), ux), uy), uz), dm))| task(t * task_len, [rho, p, ux, uy, uz, dm]))
-        .reduce(Stats::default, Stats::merge)
+    // A few x-rows (j, k) per task: parallel for 2-D (nz = 1) meshes too.
+    run_tasks(
+        g,
+        [rho, p, ux, uy, uz, div_m],
+        Stats::default,
+        Stats::merge,
+        |first, out| run_task(view.eight, &view, first, out),
+    )
 }
 
 /// Pass 1's inputs by value (see fluxes.rs `View` for why a copy in locals).

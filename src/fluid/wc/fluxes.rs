@@ -8,11 +8,9 @@
 //! from the two cells, +∇·τ from the stored stresses, + (ε ρ)_f g_a + the exchange force. Every
 //! term is a difference of fluxes, so the total momentum changes only through walls and sources.
 
-use rayon::prelude::*;
-
 use super::derived::{Cons, Derived};
 use super::exchange::FaceExchange;
-use super::grid::{for_task_rows, Grid};
+use super::grid::{for_task_rows, run_tasks, Grid};
 use super::lanes::{eight_lanes, fill_row, run_task, Real, RowTask};
 use super::padded::Padded;
 
@@ -205,28 +203,19 @@ impl<const DRAG: bool> RowTask for Update<'_, DRAG> {
 impl Kernel<'_> {
     /// Runs the kernel over all x-rows in parallel; each row writes only its own chunk.
     pub fn run(&self, out: &mut Cons) {
-        let g = self.g;
         let view = self.view();
-        let task_len = g.s[1] * g.rows_per_task();
         let [mx, my, mz] = &mut out.m;
+        let (none, both) = (|| (), |_, _| ());
         // DRAG is a type parameter: the branch leaves the face loops.
-        let task = |first: usize, out: [&mut [f64]; 4]| {
-            if self.ex.has_drag {
+        if self.ex.has_drag {
+            run_tasks(self.g, [&mut out.q, mx, my, mz], none, both, |first, out| {
                 run_task(view.eight, &Update::<true>(view), first, out)
-            } else {
+            })
+        } else {
+            run_tasks(self.g, [&mut out.q, mx, my, mz], none, both, |first, out| {
                 run_task(view.eight, &Update::<false>(view), first, out)
-            }
-        };
-        if g.one_task() {
-            return task(0, [&mut out.q, mx, my, mz]);
+            })
         }
-        out.q
-            .par_chunks_mut(task_len)
-            .zip(mx.par_chunks_mut(task_len))
-            .zip(my.par_chunks_mut(task_len))
-            .zip(mz.par_chunks_mut(task_len))
-            .enumerate()
-            .for_each(|(t, (((q, mx), my), mz))| task(t * task_len, [q, mx, my, mz]));
     }
 
     fn view(&self) -> View<'_> {

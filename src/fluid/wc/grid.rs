@@ -124,6 +124,47 @@ impl Grid {
     }
 }
 
+/// Runs `task(first, chunks)` over the padded grid in rayon tasks of `rows_per_task` rows, each
+/// getting its own chunk of every array in `out` (all `Grid::len` long) from padded index
+/// `first` on, and reduces the results; a grid of one task runs on the calling thread. The
+/// split decides only who computes what: every value is computed by the same code whatever the
+/// thread count.
+pub(crate) fn run_tasks<const N: usize, R: Send>(
+    g: &Grid,
+    out: [&mut [f64]; N],
+    identity: impl Fn() -> R + Sync + Send,
+    reduce: impl Fn(R, R) -> R + Sync + Send,
+    task: impl Fn(usize, [&mut [f64]; N]) -> R + Sync,
+) -> R {
+    use rayon::prelude::*;
+    assert!(
+        out.iter().all(|o| o.len() == g.len),
+        "every output holds the padded frame"
+    );
+    if g.one_task() {
+        return reduce(identity(), task(0, out));
+    }
+    /// The arrays' base pointers, shared by the tasks.
+    struct Bases<const N: usize>([*mut f64; N]);
+    // SAFETY: the pointers come from N distinct `&mut` slices borrowed for this call, and each
+    // task below makes slices of its own disjoint index range only.
+    unsafe impl<const N: usize> Sync for Bases<N> {}
+    let bases = Bases(out.map(|o| o.as_mut_ptr()));
+    let task_len = g.s[1] * g.rows_per_task();
+    (0..g.len.div_ceil(task_len))
+        .into_par_iter()
+        .map(|t| {
+            let (lo, hi) = (t * task_len, ((t + 1) * task_len).min(g.len));
+            let b = &bases;
+            // SAFETY: [lo, hi) is inside every array (all are g.len long) and disjoint from every
+            // other task's range, so no two live slices overlap.
+            let chunks =
+                b.0.map(|p| unsafe { std::slice::from_raw_parts_mut(p.add(lo), hi - lo) });
+            task(lo, chunks)
+        })
+        .reduce(identity, reduce)
+}
+
 /// The x-rows of one rayon task: `out` are the task's chunks of N padded arrays (strides `s`),
 /// starting at padded index `first`; `row(j, k, rows)` gets each array's slice of row (j, k) and
 /// decides itself which rows it computes.

@@ -6,10 +6,8 @@
 //! enter only through the velocity ghosts (no-slip: mirror about the wall velocity; free-slip: copy),
 //! so a free-slip wall carries zero shear stress and a no-slip wall the one-sided half-cell gradient.
 
-use rayon::prelude::*;
-
 use super::derived::{Derived, Stats};
-use super::grid::{for_task_rows, Grid};
+use super::grid::{for_task_rows, run_tasks, Grid};
 use super::lanes::{blocks, eight_lanes, fill_row, run_task, Real, RowTask};
 use super::padded::Padded;
 use super::tait::Tait;
@@ -30,7 +28,6 @@ impl Viscosity {
 /// Velocity ghosts must be filled. Writes `tau_d`, `tau_o` and returns the cell statistics: with
 /// `diagnostics` the Mach number and wave speeds, otherwise only the first non-finite velocity.
 pub(crate) fn stresses(g: &Grid, tait: &Tait, visc: Viscosity, q: &[f64], d: &mut Derived, diagnostics: bool) -> Stats {
-    let row_len = g.s[1];
     let Derived {
         rho,
         p,
@@ -54,22 +51,15 @@ pub(crate) fn stresses(g: &Grid, tait: &Tait, visc: Viscosity, q: &[f64], d: &mu
         q: Padded::new(q, g),
         u: Padded::three(u, g),
     };
-    let task = |first: usize, out| run_task(view.eight, &view, first, out);
     let [txx, tyy, tzz] = tau_d;
     let [tyz, txz, txy] = tau_o;
-    let task_len = row_len * g.rows_per_task();
-    if g.one_task() {
-        return Stats::merge(Stats::default(), task(0, [txx, tyy, tzz, tyz, txz, txy]));
-    }
-    txx.par_chunks_mut(task_len)
-        .zip(tyy.par_chunks_mut(task_len))
-        .zip(tzz.par_chunks_mut(task_len))
-        .zip(tyz.par_chunks_mut(task_len))
-        .zip(txz.par_chunks_mut(task_len))
-        .zip(txy.par_chunks_mut(task_len))
-        .enumerate()
-        .map(|(t, (((((txx, tyy), tzz), tyz), txz), txy))| task(t * task_len, [txx, tyy, tzz, tyz, txz, txy]))
-        .reduce(Stats::default, Stats::merge)
+    run_tasks(
+        g,
+        [txx, tyy, tzz, tyz, txz, txy],
+        Stats::default,
+        Stats::merge,
+        |first, out| run_task(view.eight, &view, first, out),
+    )
 }
 
 /// Pass 2's inputs by value (see fluxes.rs `View` for why a copy in locals).
