@@ -197,15 +197,22 @@ impl<'a> Pass1<'a> {
                 r.store(rho, i);
                 pr.store(p, i);
             });
-            // The statistics from the stored row: branches here, none in the blocks above.
-            for (i, &r) in rho.iter().enumerate() {
-                let f = base + 1 + i;
-                if !(r.is_finite() && r > 0.0) {
-                    st.bad_rho = st.bad_rho.min(f);
-                    continue;
+            // The statistics from the stored row. Comparisons and selects that LLVM vectorises
+            // when every ρ is finite and positive (the rule), the scalar search for the first
+            // bad cell only when one is not: f64::max/min and a branch per cell cost as much
+            // as the blocks above.
+            let ok = rho.iter().fold(true, |ok, &r| ok & (r > 0.0) & (r < f64::INFINITY));
+            if ok {
+                let q = v.q.row(base + 1, nx);
+                let (mut drho, mut min_q) = (st.max_drho, st.min_q);
+                for (&r, &q) in rho.iter().zip(q) {
+                    let d = (r * v.inv_rho0 - 1.0).abs();
+                    drho = if d > drho { d } else { drho };
+                    min_q = if q < min_q { q } else { min_q };
                 }
-                st.max_drho = st.max_drho.max((r * v.inv_rho0 - 1.0).abs());
-                st.min_q = st.min_q.min(v.q.at(f));
+                (st.max_drho, st.min_q) = (drho, min_q);
+            } else if let Some(i) = rho.iter().position(|&r| !(r.is_finite() && r > 0.0)) {
+                st.bad_rho = st.bad_rho.min(base + 1 + i);
             }
             fill_row!(&mut ux[1..=nx + 1], base + 1, v.eight, |f, T| v.vel::<T, 0>(f));
             fill_row!(&mut dm[1..=nx], base + 1, v.eight, |c, T| v.div::<T>(c));

@@ -152,7 +152,11 @@ pub(crate) enum Width {
 pub(crate) fn eight_lanes() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
-        std::is_x86_feature_detected!("avx512f") && std::env::var("CFDDEM_WC_LANES").map_or(true, |v| v != "4")
+        // Once per process: the kernels ask at every call.
+        static EIGHT: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+        *EIGHT.get_or_init(|| {
+            std::is_x86_feature_detected!("avx512f") && std::env::var("CFDDEM_WC_LANES").map_or(true, |v| v != "4")
+        })
     }
     #[cfg(not(target_arch = "x86_64"))]
     {

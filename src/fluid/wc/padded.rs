@@ -52,6 +52,12 @@ impl<'a> Padded<'a> {
         unsafe { self.v.as_ptr().add(i).cast::<[f64; 4]>().read_unaligned() }
     }
 
+    /// The n values from i on (checked: for the statistics loops, not the stencils).
+    #[inline(always)]
+    pub fn row(self, i: usize, n: usize) -> &'a [f64] {
+        &self.v[i..i + n]
+    }
+
     /// The eight values from i on.
     #[inline(always)]
     pub fn at8(self, i: usize) -> [f64; 8] {

@@ -37,6 +37,13 @@ impl Tait {
     #[inline(always)]
     fn pow_n<T: Real>(&self, x: T) -> T {
         match self.n_int {
+            // The usual exponent, straight-line: the loop below with its bit tests and branches
+            // was a tenth of pass 1 (perf). The same multiplications in the same order
+            // (1·x is exact): x · x² · x⁴.
+            Some(7) => {
+                let x2 = x * x;
+                x * x2 * (x2 * x2)
+            }
             Some(i) if i > 0 => {
                 // Square-and-multiply inline: powi is an out-of-line libcall here. The first
                 // multiply is by 1.0, exact, so the value is the same as without it.

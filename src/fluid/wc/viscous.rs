@@ -119,6 +119,30 @@ impl Pass2<'_> {
         (tau, CellLanes { u2, mach2, c2_eps })
     }
 
+    /// The statistics of a block of cells from c on: `note` per lane, with the common case (every
+    /// value finite, no new largest Mach number) in selects LLVM vectorises instead of a branchy
+    /// scalar update per cell. The same statistics either way.
+    #[inline(always)]
+    fn note_block<T: Real>(&self, st: &mut Stats, c: usize, l: &CellLanes<T>) {
+        let lanes = 0..T::LANES;
+        let finite = |x: T| lanes.clone().fold(true, |ok, n| ok & (x.lane(n).abs() < f64::INFINITY));
+        let max = |x: T, m: f64| {
+            lanes
+                .clone()
+                .map(|n| x.lane(n))
+                .fold(m, |m, y| if y > m { y } else { m })
+        };
+        let ok = finite(l.u2) && (!self.diagnostics || finite(l.mach2));
+        if !ok || (self.diagnostics && max(l.mach2, 0.0) >= st.max_mach) {
+            for n in lanes {
+                self.note(st, c + n, l.u2.lane(n), l.mach2.lane(n), l.c2_eps.lane(n));
+            }
+        } else if self.diagnostics {
+            st.max_u = max(l.u2, st.max_u);
+            st.max_c = max(l.c2_eps, st.max_c);
+        }
+    }
+
     /// The statistics of one cell from its lane values.
     #[inline(always)]
     fn note(&self, st: &mut Stats, c: usize, u2: f64, mach2: f64, c2_eps: f64) {
@@ -174,9 +198,7 @@ impl Pass2<'_> {
                     yy.store(tyy, i);
                     zz.store(tzz, i);
                 }
-                for n in 0..T::LANES {
-                    v.note(st, c + n, l.u2.lane(n), l.mach2.lane(n), l.c2_eps.lane(n));
-                }
+                v.note_block::<T>(st, c, &l);
             });
         }
         if !v.active {
