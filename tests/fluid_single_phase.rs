@@ -363,11 +363,19 @@ fn fixed_dt_above_the_acoustic_limit_is_refused() {
 
 #[test]
 fn one_and_two_threads_give_identical_bits() {
+    // 16×12×10 is one rayon task (runs on the calling thread); 40×30×12 (18,816 padded values)
+    // splits into three, so the passes' task split is exercised on 2 threads.
+    for (cells, steps) in [([16, 12, 10], 200), ([40, 30, 12], 40)] {
+        one_and_two_threads_give_identical_bits_on(cells, steps);
+    }
+}
+
+fn one_and_two_threads_give_identical_bits_on(cells: [usize; 3], steps: usize) {
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| {
-            let (mut s, base) = busy_case([16, 12, 10], 11);
-            for _ in 0..200 {
+            let (mut s, base) = busy_case(cells, 11);
+            for _ in 0..steps {
                 let dt = s.stable_dt();
                 s.set_void_fraction(&eps_at(&base, s.time() + dt));
                 s.advance(dt).unwrap();
@@ -388,7 +396,7 @@ fn one_and_two_threads_give_identical_bits() {
         })
     };
     // Tolerance: none, bit-identical.
-    assert!(run(1) == run(2));
+    assert!(run(1) == run(2), "{cells:?}");
 }
 
 #[test]

@@ -220,6 +220,11 @@ impl<'a> Pass1<'a> {
         }
         fill_row!(&mut uy[1..=nx], base + 1, v.eight, |f, T| v.vel::<T, 1>(f));
     }
+}
+
+impl RowTask for Pass1<'_> {
+    type Out<'o> = [&'o mut [f64]; 6];
+    type Ret = Stats;
 
     /// The rows of one task: `out` are its chunks, starting at padded index `first`.
     #[inline(always)]
@@ -238,16 +243,6 @@ impl<'a> Pass1<'a> {
             },
         );
         st
-    }
-}
-
-impl RowTask for Pass1<'_> {
-    type Out<'o> = [&'o mut [f64]; 6];
-    type Ret = Stats;
-
-    #[inline(always)]
-    fn task(&self, first: usize, out: [&mut [f64]; 6]) -> Stats {
-        Pass1::task(self, first, out)
     }
 }
 

@@ -182,3 +182,42 @@ pub(crate) fn for_task_rows<const N: usize>(
         row(r % p1, r / p1, out.each_mut().map(|a| &mut a[o.clone()]));
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::{RectilinearMesh, Vec3};
+
+    /// A grid of several tasks on 2 threads: every padded index is written exactly once, by the
+    /// task whose chunk holds it (chunk i of array a at index first + i), and the reduction sees
+    /// every task (the count of values); a one-task grid gives the same.
+    #[test]
+    fn run_tasks_writes_each_index_once_from_its_own_chunk() {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        for (cells, several) in [([40, 30, 12], true), ([8, 8, 24], false)] {
+            let mesh = RectilinearMesh::uniform(Vec3::zeros(), Vec3::new(1.0, 1.0, 1.0), cells);
+            let g = Grid::from_mesh(&mesh).unwrap();
+            assert_eq!(!g.one_task(), several, "{cells:?}");
+            let (mut a, mut b) = (vec![-1.0; g.len], vec![-1.0; g.len]);
+            let count = pool.install(|| {
+                run_tasks(
+                    &g,
+                    [&mut a, &mut b],
+                    || 0usize,
+                    |x, y| x + y,
+                    |first, [a, b]| {
+                        for i in 0..a.len() {
+                            assert_eq!(a[i], -1.0, "index {} written twice", first + i);
+                            a[i] = (first + i) as f64;
+                            b[i] = -((first + i) as f64);
+                        }
+                        a.len()
+                    },
+                )
+            });
+            assert_eq!(count, g.len);
+            assert!(a.iter().enumerate().all(|(i, &x)| x == i as f64));
+            assert!(b.iter().enumerate().all(|(i, &x)| x == -(i as f64)));
+        }
+    }
+}

@@ -73,7 +73,7 @@ impl Real for f64 {
 /// An array of N lanes with lane-wise arithmetic (`$l` lists the lane indices, written out so
 /// that each operator is one expression LLVM vectorises whole).
 macro_rules! lanes_type {
-    ($name:ident, $n:literal, $at:ident, [$($l:literal),*]) => {
+    ($name:ident, $n:literal, [$($l:literal),*]) => {
         #[derive(Clone, Copy, Debug, PartialEq)]
         pub(crate) struct $name(pub [f64; $n]);
 
@@ -99,7 +99,7 @@ macro_rules! lanes_type {
 
             #[inline(always)]
             fn load(p: Padded, i: usize) -> Self {
-                $name(p.$at(i))
+                $name(p.block::<$n>(i))
             }
 
             #[inline(always)]
@@ -136,8 +136,8 @@ macro_rules! lanes_type {
         }
     };
 }
-lanes_type!(F4, 4, at4, [0, 1, 2, 3]);
-lanes_type!(F8, 8, at8, [0, 1, 2, 3, 4, 5, 6, 7]);
+lanes_type!(F4, 4, [0, 1, 2, 3]);
+lanes_type!(F8, 8, [0, 1, 2, 3, 4, 5, 6, 7]);
 
 /// The block a row visit computes: one value, four or eight.
 #[derive(Clone, Copy, Debug, PartialEq)]

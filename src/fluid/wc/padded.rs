@@ -38,36 +38,23 @@ impl<'a> Padded<'a> {
         unsafe { *self.v.get_unchecked(i) }
     }
 
-    /// The four values from i on.
+    /// The N values from i on (a lane block).
     #[inline(always)]
-    pub fn at4(self, i: usize) -> [f64; 4] {
+    pub fn block<const N: usize>(self, i: usize) -> [f64; N] {
         debug_assert!(
-            i + 4 <= self.v.len(),
+            i + N <= self.v.len(),
             "padded read {i}..{} outside the frame of {}",
-            i + 4,
+            i + N,
             self.v.len()
         );
-        // SAFETY: as `at`; a block of four starts at most 3 cells before the last cell it needs,
-        // and `fill_row` only asks for blocks that end inside the row.
-        unsafe { self.v.as_ptr().add(i).cast::<[f64; 4]>().read_unaligned() }
+        // SAFETY: as `at`; a block starts at most N − 1 cells before the last cell it needs,
+        // and `for_blocks` only asks for blocks that end inside the row.
+        unsafe { self.v.as_ptr().add(i).cast::<[f64; N]>().read_unaligned() }
     }
 
     /// The n values from i on (checked: for the statistics loops, not the stencils).
     #[inline(always)]
     pub fn row(self, i: usize, n: usize) -> &'a [f64] {
         &self.v[i..i + n]
-    }
-
-    /// The eight values from i on.
-    #[inline(always)]
-    pub fn at8(self, i: usize) -> [f64; 8] {
-        debug_assert!(
-            i + 8 <= self.v.len(),
-            "padded read {i}..{} outside the frame of {}",
-            i + 8,
-            self.v.len()
-        );
-        // SAFETY: as `at4`, for blocks of eight.
-        unsafe { self.v.as_ptr().add(i).cast::<[f64; 8]>().read_unaligned() }
     }
 }

@@ -214,6 +214,11 @@ impl Pass2<'_> {
             fill_row!(&mut tyz[1..=nx], base + 1, v.eight, |e, T| v.edge::<T, 2>(e));
         }
     }
+}
+
+impl RowTask for Pass2<'_> {
+    type Out<'o> = [&'o mut [f64]; 6];
+    type Ret = Stats;
 
     /// The rows of one task: `out` are its chunks, starting at padded index `first`.
     #[inline(always)]
@@ -235,16 +240,6 @@ impl Pass2<'_> {
         st.max_u = st.max_u.sqrt();
         st.max_c = st.max_c.sqrt();
         st
-    }
-}
-
-impl RowTask for Pass2<'_> {
-    type Out<'o> = [&'o mut [f64]; 6];
-    type Ret = Stats;
-
-    #[inline(always)]
-    fn task(&self, first: usize, out: [&mut [f64]; 6]) -> Stats {
-        Pass2::task(self, first, out)
     }
 }
 
