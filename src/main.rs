@@ -101,6 +101,11 @@ enum Command {
         /// Keep runs already finished in the report folder (same case, end time and c0).
         #[arg(long)]
         reuse: bool,
+        /// The runs take turns in this many slices of simulated time, each going on from its
+        /// checkpoint (same results), so that a change of the host's speed during the study
+        /// falls on every run alike; 1 runs them one after the other.
+        #[arg(long, default_value_t = 8)]
+        slices: usize,
         /// No progress output.
         #[arg(long, short)]
         quiet: bool,
@@ -278,6 +283,7 @@ fn main() -> ExitCode {
             tolerance,
             drag,
             reuse,
+            slices,
             quiet,
         } => {
             let scene = match load_case(&case, drag) {
@@ -294,6 +300,7 @@ fn main() -> ExitCode {
                 mach_sweep,
                 tolerance,
                 reuse,
+                slices,
                 progress: !quiet,
                 signals: true,
             };

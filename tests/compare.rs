@@ -42,7 +42,7 @@ fn compare_segregation_small_on_both_back_ends_with_a_mach_sweep() {
     let _ = std::fs::remove_dir_all(&out);
     let o = compare(
         &out,
-        &[&case("segregation-small"), "--end", "0.1", "--mach-sweep", "6,12"],
+        &[&case("segregation-small"), "--end", "0.1", "--mach-sweep", "6,12", "--slices", "4"],
     );
     assert!(
         o.status.success(),
@@ -51,6 +51,10 @@ fn compare_segregation_small_on_both_back_ends_with_a_mach_sweep() {
     );
     let r: Value = serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
     println!("{}", String::from_utf8_lossy(&o.stdout));
+
+    // The runs took turns in four slices (each going on from its checkpoint).
+    assert_eq!(r["slices"].as_u64(), Some(4));
+    assert!(r["dem_time_ratio"].as_f64().is_some_and(|x| x > 0.0));
 
     // Both back-ends start from the same particles: the case's seed fixes the fill.
     assert_eq!(r["initial_particles_identical"], Value::Bool(true));
@@ -182,7 +186,8 @@ fn compare_reuse_continues_an_unfinished_run_from_its_checkpoint() {
     );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 
-    let o = cfddem(&["compare", "--quiet", "--reuse"], &out);
+    // In three slices: the OpenFOAM run and the rest of the wc run take turns.
+    let o = cfddem(&["compare", "--quiet", "--reuse", "--slices", "3"], &out);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "compare failed: {err}");
     assert!(err.contains("continuing the unfinished wc run"), "not continued: {err}");
@@ -200,6 +205,16 @@ fn compare_reuse_continues_an_unfinished_run_from_its_checkpoint() {
     let a = std::fs::read_to_string(out.join("wc/series.csv")).unwrap();
     let b = std::fs::read_to_string(straight.join("series.csv")).unwrap();
     assert_eq!(a, b, "the continued run differs from the uninterrupted one");
+
+    // The OpenFOAM run, stopped and restarted at each slice's end, is its uninterrupted run.
+    let straight = out.join("straight-openfoam");
+    let o = cfddem(&["run", "--quiet", "--fluid", "openfoam"], &straight);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let a = std::fs::read_to_string(out.join("openfoam/series.csv")).unwrap();
+    let b = std::fs::read_to_string(straight.join("series.csv")).unwrap();
+    assert_eq!(a, b, "the sliced OpenFOAM run differs from the uninterrupted one");
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(md.contains("took turns in 3 slices"), "{md}");
     let _ = std::fs::remove_dir_all(&out);
     let _ = std::fs::remove_dir_all(case.parent().unwrap());
 }

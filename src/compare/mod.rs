@@ -32,6 +32,8 @@ pub struct CompareOptions {
     /// Keep a run whose folder already holds a finished run of the same case and end time, and
     /// continue an unfinished one from its newest checkpoint.
     pub reuse: bool,
+    /// The runs take turns in this many slices of simulated time (1: one after the other).
+    pub slices: usize,
     pub progress: bool,
     /// Checkpoint and stop on SIGINT/SIGTERM (the CLI; library callers may not want handlers).
     pub signals: bool,
@@ -60,77 +62,141 @@ fn read_summary(dir: &Path) -> Option<Value> {
     serde_json::from_str(&text).ok()
 }
 
-/// Runs `scene` on `backend` into `dir`, or reuses a finished run there of the same case, end
-/// time and sound speed.
-fn run_backend(
-    scene: &Scene,
+/// One run of the study: a scene on a back-end into a folder, advanced slice by slice.
+struct Job {
+    scene: Scene,
     backend: FluidBackend,
-    label: &str,
-    dir: &Path,
-    opts: &CompareOptions,
-) -> Result<BackendRun, RunError> {
-    let sound_speed = (backend == FluidBackend::Wc).then_some(scene.fluid.sound_speed);
-    if opts.reuse {
-        if let Some(s) = read_summary(dir) {
+    label: String,
+    dir: PathBuf,
+    sound_speed: Option<f64>,
+    /// Simulated time its newest checkpoint is at (None: nothing run yet, start afresh).
+    reached: Option<f64>,
+    /// Whether the checkpoint it goes on from was left by an earlier invocation (`--reuse`).
+    inherited: bool,
+    /// Its summary once it has run to the end (or was found finished).
+    done: Option<BackendRun>,
+}
+
+impl Job {
+    fn new(scene: &Scene, backend: FluidBackend, label: &str, dir: PathBuf, opts: &CompareOptions) -> Job {
+        let sound_speed = (backend == FluidBackend::Wc).then_some(scene.fluid.sound_speed);
+        let mut job = Job {
+            scene: scene.clone(),
+            backend,
+            label: label.into(),
+            dir,
+            sound_speed,
+            reached: None,
+            inherited: false,
+            done: None,
+        };
+        if opts.reuse {
+            job.adopt_earlier_run();
+        }
+        job
+    }
+
+    /// `--reuse`: a finished run of the same case, end time and sound speed is kept; an
+    /// unfinished one continues from its newest checkpoint (the checkpoint's fingerprint
+    /// refuses one of another case, end time or c0; that run then starts afresh).
+    fn adopt_earlier_run(&mut self) {
+        let scene = &self.scene;
+        if let Some(s) = read_summary(&self.dir) {
             let same = s.get("case").and_then(Value::as_str) == Some(scene.name.as_str())
-                && s.get("backend").and_then(Value::as_str) == Some(backend.name())
+                && s.get("backend").and_then(Value::as_str) == Some(self.backend.name())
                 && s.get("simulated_seconds")
                     .and_then(Value::as_f64)
                     .is_some_and(|t| (t - scene.time.end).abs() <= 1e-9 * scene.time.end.max(1.0) + scene.time_step())
-                && s.get("sound_speed").and_then(Value::as_f64).or(sound_speed) == sound_speed;
+                && s.get("sound_speed").and_then(Value::as_f64).or(self.sound_speed) == self.sound_speed;
             if same {
-                eprintln!("compare: reusing the {label} run in {}", dir.display());
-                return Ok(BackendRun {
-                    label: label.into(),
-                    dir: dir.into(),
+                eprintln!("compare: reusing the {} run in {}", self.label, self.dir.display());
+                self.done = Some(BackendRun {
+                    label: self.label.clone(),
+                    dir: self.dir.clone(),
                     summary: s,
-                    sound_speed,
+                    sound_speed: self.sound_speed,
                     fresh: false,
                 });
+                return;
             }
         }
-    }
-    let run_opts = |restart: Option<PathBuf>| RunOptions {
-        out_dir: dir.into(),
-        threads: opts.threads,
-        fluid: Some(backend),
-        progress: opts.progress,
-        vtk: true,
-        np: if backend == FluidBackend::OpenFoam { opts.np } else { 1 },
-        checkpoint: CheckpointOptions {
-            restart,
-            stop_at: None,
-            signals: opts.signals,
-        },
-    };
-    // An unfinished run (interrupted, or the machine went down) continues from its newest
-    // checkpoint, so a long study loses at most one checkpoint interval. The checkpoint's
-    // fingerprint refuses one of another case, end time or c0; that run then starts afresh.
-    let mut continued = false;
-    if opts.reuse && crate::checkpoint::store::resolve(dir).is_ok() {
-        eprintln!(
-            "compare: continuing the unfinished {label} run in {} from its newest checkpoint",
-            dir.display()
-        );
-        match run(scene, &run_opts(Some(dir.into()))) {
-            Ok(_) => continued = true,
-            Err(RunError::Case(why)) => eprintln!("compare: it cannot be continued ({why}); running it afresh"),
-            Err(e) => return Err(e),
+        let time = crate::checkpoint::store::resolve(&self.dir)
+            .ok()
+            .and_then(|(file, _)| crate::checkpoint::Checkpoint::read(&file).ok())
+            .map(|ck| ck.world.time);
+        if let Some(t) = time {
+            eprintln!(
+                "compare: continuing the unfinished {} run in {} from its newest checkpoint (t = {t:.4} s)",
+                self.label,
+                self.dir.display()
+            );
+            self.reached = Some(t);
+            self.inherited = true;
         }
     }
-    if !continued {
-        eprintln!("compare: running {} on {label} into {}", scene.name, dir.display());
-        let _ = std::fs::remove_dir_all(dir);
-        run(scene, &run_opts(None))?;
+
+    /// Runs on to `stop` (None: to the end), from its checkpoint if it has one.
+    fn advance(&mut self, stop: Option<f64>, opts: &CompareOptions) -> Result<(), RunError> {
+        if self.done.is_some() || matches!((self.reached, stop), (Some(r), Some(s)) if r >= s) {
+            return Ok(());
+        }
+        let run_opts = |restart: Option<PathBuf>| RunOptions {
+            out_dir: self.dir.clone(),
+            threads: opts.threads,
+            fluid: Some(self.backend),
+            progress: opts.progress,
+            vtk: true,
+            np: if self.backend == FluidBackend::OpenFoam { opts.np } else { 1 },
+            checkpoint: CheckpointOptions {
+                restart,
+                stop_at: stop,
+                signals: opts.signals,
+            },
+        };
+        let mut outcome = None;
+        if self.reached.is_some() {
+            match run(&self.scene, &run_opts(Some(self.dir.clone()))) {
+                Err(RunError::Case(why)) if self.inherited => {
+                    eprintln!("compare: the {} run cannot be continued ({why}); running it afresh", self.label);
+                }
+                r => outcome = Some(r),
+            }
+            self.inherited = false;
+        }
+        let outcome = match outcome {
+            Some(r) => r,
+            None => {
+                eprintln!(
+                    "compare: running {} on {} into {}",
+                    self.scene.name,
+                    self.label,
+                    self.dir.display()
+                );
+                let _ = std::fs::remove_dir_all(&self.dir);
+                run(&self.scene, &run_opts(None))
+            }
+        };
+        match outcome {
+            Ok(_) => {
+                let summary = read_summary(&self.dir)
+                    .ok_or_else(|| RunError::Io(format!("no summary.json in {}", self.dir.display())))?;
+                self.done = Some(BackendRun {
+                    label: self.label.clone(),
+                    dir: self.dir.clone(),
+                    summary,
+                    sound_speed: self.sound_speed,
+                    fresh: true,
+                });
+                Ok(())
+            }
+            // The slice's end (`--stop-at`, exit code 0): its checkpoint is where the next slice goes on.
+            Err(RunError::Interrupted { code: 0, .. }) => {
+                self.reached = stop;
+                Ok(())
+            }
+            Err(e) => Err(e),
+        }
     }
-    let summary = read_summary(dir).ok_or_else(|| RunError::Io(format!("no summary.json in {}", dir.display())))?;
-    Ok(BackendRun {
-        label: label.into(),
-        dir: dir.into(),
-        summary,
-        sound_speed,
-        fresh: true,
-    })
 }
 
 /// Everything the report is made of.
@@ -166,31 +232,62 @@ pub fn compare(scene: &Scene, opts: &CompareOptions) -> Result<report::Report, R
     }
     std::fs::create_dir_all(&opts.out_dir)
         .map_err(|e| RunError::Io(format!("cannot create {}: {e}", opts.out_dir.display())))?;
+    if opts.slices == 0 {
+        return Err(RunError::Case("--slices 0: give at least 1 (1 runs the back-ends one after the other)".into()));
+    }
     // OpenFOAM first: a missing or broken OpenFOAM install is the likelier failure, and it
     // should not come after a long wc run.
-    let openfoam = run_backend(
-        &scene,
-        FluidBackend::OpenFoam,
-        "openfoam",
-        &opts.out_dir.join("openfoam"),
-        opts,
-    )?;
-    let wc = run_backend(&scene, FluidBackend::Wc, "wc", &opts.out_dir.join("wc"), opts)?;
-    let mut sweep = Vec::new();
+    let mut jobs = vec![
+        Job::new(&scene, FluidBackend::OpenFoam, "openfoam", opts.out_dir.join("openfoam"), opts),
+        Job::new(&scene, FluidBackend::Wc, "wc", opts.out_dir.join("wc"), opts),
+    ];
     let mut speeds = opts.mach_sweep.clone();
     speeds.sort_by(f64::total_cmp);
     speeds.dedup();
+    // The sweep's entry for each speed: the wc run itself for the case's own c0.
+    let mut sweep_jobs = Vec::new();
     for c0 in speeds {
         if c0 == scene.fluid.sound_speed {
-            sweep.push(wc.clone());
+            sweep_jobs.push(1);
             continue;
         }
         let mut s = scene.clone();
         s.fluid.sound_speed = c0;
         let dir = opts.out_dir.join(format!("wc-c0-{c0}"));
-        let label = format!("wc c0 = {c0} m/s");
-        sweep.push(run_backend(&s, FluidBackend::Wc, &label, &dir, opts)?);
+        sweep_jobs.push(jobs.len());
+        jobs.push(Job::new(&s, FluidBackend::Wc, &format!("wc c0 = {c0} m/s"), dir, opts));
     }
+    // The runs take turns, slice by slice of simulated time, so that a change in the host's
+    // speed during the study (other tenants of a VM, clock and thermal changes) falls on all of
+    // them alike. One after the other, a 3 s segregation study measured its DEM, the same work
+    // in both runs, 1.43× slower in the second run than in the first; the cost ratio of the
+    // fluid parts moved with it. Each slice ends on a checkpoint and the next goes on from it,
+    // to the bit (tests/compare.rs), so slicing changes no result, only when each part runs.
+    let end = scene.time.end;
+    for k in 1..=opts.slices {
+        let stop = (k < opts.slices).then(|| end * k as f64 / opts.slices as f64);
+        if opts.slices > 1 && opts.progress {
+            eprintln!(
+                "compare: slice {k}/{} (to t = {:.4} s)",
+                opts.slices,
+                stop.unwrap_or(end)
+            );
+        }
+        for job in jobs.iter_mut() {
+            job.advance(stop, opts)?;
+        }
+    }
+    let mut runs = jobs.into_iter().map(|j| {
+        j.done
+            .ok_or_else(|| RunError::Io(format!("the {} run did not reach the end time", j.label)))
+    });
+    let openfoam = runs.next().expect("the OpenFOAM job")?;
+    let wc = runs.next().expect("the wc job")?;
+    let rest = runs.collect::<Result<Vec<_>, _>>()?;
+    let sweep = sweep_jobs
+        .into_iter()
+        .map(|i| if i == 1 { wc.clone() } else { rest[i - 2].clone() })
+        .collect();
     let cmp = Comparison {
         scene,
         wc,

@@ -78,6 +78,11 @@ pub struct Report {
     /// OpenFOAM's cost over wc's: the fluid part, and the whole run.
     pub fluid_cost_ratio: f64,
     pub wall_ratio: f64,
+    /// The OpenFOAM run's DEM seconds over the wc run's: the same DEM work in both, so how far
+    /// this is from 1 shows how much the host's speed differed between the runs.
+    pub dem_time_ratio: f64,
+    /// The slices of simulated time the runs took turns in (1: one after the other).
+    pub slices: usize,
     pub headline: Option<String>,
     pub tolerance: f64,
     pub sweep: Vec<SweepRow>,
@@ -274,6 +279,7 @@ pub fn write(c: &Comparison) -> Result<Report, String> {
     let ratio = |a: f64, b: f64| if b > 0.0 { a / b } else { f64::NAN };
     let fluid_cost_ratio = ratio(cost[1].fluid_seconds, cost[0].fluid_seconds);
     let wall_ratio = ratio(cost[1].wall_seconds, cost[0].wall_seconds);
+    let dem_time_ratio = ratio(cost[1].dem_seconds, cost[0].dem_seconds);
 
     // The sweep, judged on the headline figure.
     let of_curves = co.as_ref();
@@ -354,6 +360,8 @@ pub fn write(c: &Comparison) -> Result<Report, String> {
         cost,
         fluid_cost_ratio,
         wall_ratio,
+        dem_time_ratio,
+        slices: c.opts.slices,
         headline,
         tolerance: c.opts.tolerance,
         sweep,
@@ -475,8 +483,18 @@ fn markdown(c: &Comparison, r: &Report) -> String {
     }
     let _ = writeln!(
         s,
-        "\nOpenFOAM / wc: fluid part **{:.1}×**, whole run **{:.2}×**. For OpenFOAM, \"fluid\" is cfddem's wall time from sending the exchange to receiving the answer: the solver's own time (its pressure equation's part beside it) plus the exchange and waiting.\n\n![cost](cost.png)",
+        "\nOpenFOAM / wc: fluid part **{:.1}×**, whole run **{:.2}×**. For OpenFOAM, \"fluid\" is cfddem's wall time from sending the exchange to receiving the answer: the solver's own time (its pressure equation's part beside it) plus the exchange and waiting.",
         r.fluid_cost_ratio, r.wall_ratio
+    );
+    let turns = if r.slices > 1 {
+        format!("The runs took turns in {} slices of simulated time, each going on from its checkpoint, so that a change of the host's speed during the study falls on both alike.", r.slices)
+    } else {
+        "The runs ran one after the other (`--slices 1`): a change of the host's speed between them goes into the ratios.".to_string()
+    };
+    let _ = writeln!(
+        s,
+        "\n{turns} Both runs do the same DEM work; its time, OpenFOAM run over wc run, is **{:.2}** (1 means the host ran at the same speed for both).\n\n![cost](cost.png)",
+        r.dem_time_ratio
     );
     if !r.sweep.is_empty() {
         let h = r.headline.as_deref().unwrap_or("–");
