@@ -262,7 +262,7 @@ pub fn compare(scene: &Scene, opts: &CompareOptions) -> Result<report::Report, R
     // them alike. One after the other, a 3 s segregation study measured its DEM, the same work
     // in both runs, 1.43× slower in the second run than in the first; the cost ratio of the
     // fluid parts moved with it. Each slice ends on a checkpoint and the next goes on from it,
-    // to the bit (tests/compare.rs), so slicing changes no result, only when each part runs.
+    // to the bit (tests/suite/compare.rs), so slicing changes no result, only when each part runs.
     let end = scene.time.end;
     for k in 1..=opts.slices {
         let stop = (k < opts.slices).then(|| end * k as f64 / opts.slices as f64);

@@ -75,7 +75,7 @@ impl SolverEndpoint {
         // cfddem creates its node (and the services) before it starts the solver, so its node is
         // there now unless cfddem was killed or ended while the solver started: then say so at
         // once, as a wait for it would only end at the timeout and blame a hang
-        // (tests/openfoam_faults.rs). Looked up before this side's node exists: creating a node
+        // (tests/suite/openfoam_faults.rs). Looked up before this side's node exists: creating a node
         // cleans dead nodes, and so may any other iceoryx2 program on the machine at any time.
         let dem_node = names::dem_node(run_id);
         let dem_state = super::liveness::state_before_open(&dem_node);

@@ -75,7 +75,7 @@ pub(crate) fn receive_all(
             // process was stopped and continued (SIGSTOP/SIGCONT, Ctrl-Z and fg) even with no
             // handler, and the host program may have handlers of its own. Not a failure of the
             // transport: the liveness checks below tell whether the peer is still there
-            // (tests/openfoam_faults.rs: a resumed cfddem reported "InterruptSignal" instead of
+            // (tests/suite/openfoam_faults.rs: a resumed cfddem reported "InterruptSignal" instead of
             // its solver's exit).
             Err(ListenerWaitError::InterruptSignal) => {}
             Err(e) => return Err(TransportError::ipc("waiting on the listener", e)),

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The Ten Cate E1–E4 table of VALIDATION.md: each case with each drag law on a fluid back-end
 # (default wc), printed as a Markdown table. Not part of the test command (16 runs, ~3 min on
-# 2 cores); tests/ten_cate.rs checks the default law.
+# 2 cores); tests/suite/ten_cate.rs checks the default law.
 #   tests/scripts/ten-cate-table.sh [wc|openfoam]
 set -euo pipefail
 cd "$(dirname "$0")/../.."

@@ -6,7 +6,7 @@
 //! A restart starts cfddemFoam from that directory (controlDict `startTime`). The fields are
 //! written in ASCII with 17 significant digits (`writePrecision`), which read back to the same
 //! doubles, and cfddemFoam adopts cfddem's exact time at the first step, so in serial the
-//! continuation reproduces the uninterrupted run (tests/openfoam_checkpoint.rs checks it); this is
+//! continuation reproduces the uninterrupted run (tests/suite/openfoam_checkpoint.rs checks it); this is
 //! not guaranteed across OpenFOAM versions or rank counts.
 
 use super::OpenFoamSolver;

@@ -8,7 +8,7 @@
 //! automatic interval would then be the DEM's 50) or if the instability it guards against is no
 //! longer there to guard against (then the cap is costing exchanges for nothing).
 
-mod shipped;
+use crate::shipped;
 
 use serde_json::Value;
 use shipped::{case_edited, spawn_case_at};

@@ -8,7 +8,7 @@
 //!   from the initial 0.01 mm before the pair reaches the floor, and the pair ends side by side
 //!   (`tumbled`, cases.md).
 
-mod shipped;
+use crate::shipped;
 use shipped::run_case;
 
 fn column(csv: &str, name: &str) -> Vec<f64> {

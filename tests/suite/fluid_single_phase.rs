@@ -400,7 +400,7 @@ fn one_and_two_threads_give_identical_bits_on(cells: [usize; 3], steps: usize) {
 }
 
 #[test]
-#[ignore = "performance measurement: cargo test --release --test fluid_single_phase -- --ignored --nocapture"]
+#[ignore = "performance measurement: cargo test --release --test suite fluid_single_phase:: -- --ignored --nocapture"]
 fn throughput_64_cubed() {
     let cfg = WcConfig {
         sound_speed: 20.0,

@@ -1,6 +1,6 @@
 //! Conservation laws and determinism of the DEM integrator.
 
-mod common;
+use crate::common;
 use cfddem::dem::diagnostics::diagnostics;
 use cfddem::dem::{ContactTable, DemWorld, Vec3};
 use common::*;

@@ -1,6 +1,6 @@
 //! Normal and oblique impacts against Hertz and Mindlin theory (physics.md §3).
 
-mod common;
+use crate::common;
 use cfddem::dem::{Particles, PlaneWall, Vec3};
 use cfddem::scene::DampingModel;
 use common::*;

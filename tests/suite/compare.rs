@@ -2,7 +2,7 @@
 //! with a two-point Mach sweep), then the meshio checks of tests/scripts/check_vtk.py on both
 //! runs' VTK output. Needs cfddemFoam (adapters/openfoam/build.sh, run by tests/run-all.sh).
 
-mod shipped;
+use crate::shipped;
 
 use serde_json::Value;
 use std::path::{Path, PathBuf};

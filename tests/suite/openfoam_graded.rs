@@ -2,7 +2,7 @@
 //! the coupling locates particles in is the one blockMesh made, and Ten Cate E1 settles as on the
 //! uniform mesh. Needs cfddemFoam (adapters/openfoam/build.sh, run by tests/run-all.sh).
 
-mod shipped;
+use crate::shipped;
 
 use cfddem::mesh::RectilinearMesh;
 use shipped::{case_edited, finished, spawn_case_at};

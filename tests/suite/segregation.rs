@@ -3,7 +3,7 @@
 //! uniform mixture; the run gives 0.29), at weakly-compressible conditions (Mach < 0.1, density
 //! variation < 2 %), with its CSV and PNG written.
 
-mod shipped;
+use crate::shipped;
 use shipped::run_case;
 
 #[test]

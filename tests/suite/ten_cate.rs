@@ -2,7 +2,7 @@
 //! settings: the terminal settling velocity (largest settling speed) within 10 % of the
 //! experiment's u∞ (issue 3 §4). Each case is a real `cfddem run` of openfoam-case/sedimentation-E*.
 
-mod shipped;
+use crate::shipped;
 use shipped::run_case;
 
 fn run(case: &str) -> (f64, f64) {

@@ -16,7 +16,7 @@ fn shipped_dem_bed_case_is_the_benchmark_case() {
     }
     assert_eq!(
         shipped, generated,
-        "regenerate with CFDDEM_WRITE_CASES=1 cargo test --test dem_bed_case"
+        "regenerate with CFDDEM_WRITE_CASES=1 cargo test --test suite dem_bed_case::"
     );
     let scene = cfddem::scene::load(std::path::Path::new(concat!(
         env!("CARGO_MANIFEST_DIR"),

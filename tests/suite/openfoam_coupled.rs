@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 
 use std::time::{Duration, Instant};
 
-mod shipped;
+use crate::shipped;
 use shipped::{finished, run_case, spawn_case};
 
 fn case(name: &str) -> String {

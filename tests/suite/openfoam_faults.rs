@@ -29,7 +29,7 @@ use std::time::{Duration, Instant};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 
-mod shipped;
+use crate::shipped;
 use shipped::{case_edited, case_with_time, finished, spawn_case_at};
 
 /// The schedule's default seed.

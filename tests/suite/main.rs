@@ -1,0 +1,31 @@
+//! Every integration test of cfddem in one binary: linked once (the release profile links with
+//! LTO), not once per file. Each file is a module; run one with
+//! `cargo test --release --test suite <module>::`.
+
+mod common;
+mod shipped;
+
+mod acoustic_interval;
+mod case_errors;
+mod case_files;
+mod checkpoint;
+mod cli;
+mod compare;
+mod conservation;
+mod contact_impacts;
+mod coupled_conservation;
+mod coupled_settling;
+mod coupling_laws;
+mod dem_bed_case;
+mod dkt;
+mod fluid_single_phase;
+mod fuzz_case_parser;
+mod numerical_faults;
+mod openfoam_checkpoint;
+mod openfoam_coupled;
+mod openfoam_faults;
+mod openfoam_graded;
+mod openfoam_solver;
+mod pour;
+mod segregation;
+mod ten_cate;
