@@ -21,13 +21,20 @@ pub struct JSide {
     pub torque: Vec3,
 }
 
-/// The per-particle inputs of the pair kernel packed in one record (refreshed each step), so
-/// that a partner costs one or two cache lines instead of one per array.
+/// The per-particle inputs of the pair kernel, packed (refreshed each step) so that a partner
+/// costs one cache line per record instead of one per array, and split in two: the contact
+/// test of every list pair reads only `Place` (half a line), the contacts found read `Kin`
+/// (one line). Whole, the record was 96 bytes: the test touched a third of what it loaded.
 #[derive(Clone, Copy, Debug, Default)]
 #[repr(C, align(32))]
-struct Kin {
+struct Place {
     x: Vec3,
     r: f64,
+}
+
+#[derive(Clone, Copy, Debug, Default)]
+#[repr(C, align(64))]
+struct Kin {
     v: Vec3,
     m: f64,
     w: Vec3,
@@ -74,6 +81,8 @@ pub struct DemWorld {
     j_slot: Vec<u32>,
     #[serde(skip)]
     kin: Vec<Kin>,
+    #[serde(skip)]
+    place: Vec<Place>,
     /// Whether `kin` holds the current state (set by the step's first pass).
     #[serde(skip)]
     kin_fresh: bool,
@@ -119,6 +128,7 @@ impl DemWorld {
             j_side: Vec::new(),
             j_slot: Vec::new(),
             kin: Vec::new(),
+            place: Vec::new(),
             kin_fresh: false,
             pair_overlap: Vec::new(),
             wall_candidates: Vec::new(),
@@ -194,6 +204,7 @@ impl DemWorld {
         let dt = self.dt;
         let n = self.particles.len();
         self.kin.resize(n, Kin::default());
+        self.place.resize(n, Place::default());
         let have_ref = self.neighbours.reference().len() == n && self.neighbours.offsets.len() == n + 1;
         if have_ref && !self.pair_arrays_match() {
             // After a restart: the j shares and slots are not stored.
@@ -272,14 +283,18 @@ impl DemWorld {
     fn pack(&mut self) {
         let p = &self.particles;
         self.kin.resize(p.len(), Kin::default());
+        self.place.resize(p.len(), Place::default());
         self.kin
             .par_iter_mut()
+            .zip(self.place.par_iter_mut())
             .enumerate()
             .with_min_len(1024)
-            .for_each(|(i, k)| {
-                *k = Kin {
+            .for_each(|(i, (k, pl))| {
+                *pl = Place {
                     x: p.position[i],
                     r: p.radius[i],
+                };
+                *k = Kin {
                     v: p.velocity_predicted[i],
                     m: p.mass[i],
                     w: p.spin_predicted[i],
@@ -298,7 +313,7 @@ impl DemWorld {
     /// once the forces are summed.
     fn forces(&mut self, moved: Option<bool>, kick: Option<f64>) {
         let t0 = Instant::now();
-        if !self.kin_fresh || self.kin.len() != self.particles.len() {
+        if !self.kin_fresh || self.kin.len() != self.particles.len() || self.place.len() != self.particles.len() {
             self.pack();
         }
         let rebuild = match moved {
@@ -465,6 +480,7 @@ struct StepArrays {
     spin_predicted: SharedMut<Vec3>,
     position: SharedMut<Vec3>,
     kin: SharedMut<Kin>,
+    place: SharedMut<Place>,
     wall_history: SharedMut<Vec3>,
     j_side: SharedMut<JSide>,
     j_slot: SharedMut<u32>,
@@ -481,7 +497,7 @@ impl StepArrays {
         let n = p.len();
         let np = nl.pair_j.len();
         let nw = w.walls.len().max(1);
-        assert!(w.kin.len() == n && p.force.len() == n && p.torque.len() == n && p.velocity.len() == n);
+        assert!(w.kin.len() == n && w.place.len() == n && p.force.len() == n && p.torque.len() == n && p.velocity.len() == n);
         assert!(p.spin.len() == n && p.velocity_predicted.len() == n && p.spin_predicted.len() == n);
         assert!(p.position.len() == n && p.material.len() == n && p.external_force.len() == n);
         assert!(p.external_torque.len() == n && w.wall_history.len() == n * nw);
@@ -508,6 +524,7 @@ impl StepArrays {
             spin_predicted: SharedMut(p.spin_predicted.as_mut_ptr()),
             position: SharedMut(p.position.as_mut_ptr()),
             kin: SharedMut(w.kin.as_mut_ptr()),
+            place: SharedMut(w.place.as_mut_ptr()),
             wall_history: SharedMut(w.wall_history.as_mut_ptr()),
             j_side: SharedMut(w.j_side.as_mut_ptr()),
             j_slot: SharedMut(w.j_slot.as_mut_ptr()),
@@ -542,6 +559,7 @@ impl StepArrays {
         let single = laws.single();
         let ctx = PairCtx {
             kin: self.kin.view(0, n),
+            place: self.place.view(0, n),
             pair_i: &nl.pair_i,
             pair_j: &nl.pair_j,
             slot: self.j_slot.view(0, np),
@@ -585,6 +603,7 @@ impl StepArrays {
         let (v, w) = (self.velocity.slice(a, len), self.spin.slice(a, len));
         let (vp, wp) = (self.velocity_predicted.slice(a, len), self.spin_predicted.slice(a, len));
         let (x, kin) = (self.position.slice(a, len), self.kin.slice(a, len));
+        let place = self.place.slice(a, len);
         assert!(force.len() == len && torque.len() == len);
         for k in 0..len {
             moved |= kick_drift(
@@ -600,6 +619,7 @@ impl StepArrays {
                 &mut wp[k],
                 &mut x[k],
                 &mut kin[k],
+                &mut place[k],
             );
         }
         moved | drift.reference.is_empty()
@@ -650,6 +670,7 @@ impl StepArrays {
             vp: self.velocity_predicted.slice(a, len),
             wp: self.spin_predicted.slice(a, len),
             kin: self.kin.slice(a, len),
+            place: self.place.slice(a, len),
         };
         match next {
             Some(d) => sum_chunk::<true>(&ctx, &Own::new(p, a, len), d, a, out) | d.reference.is_empty(),
@@ -665,6 +686,7 @@ const PAIR_WORK_PER_PARTICLE: u64 = 2;
 /// only the pairs of its own particles, and their j slots).
 struct PairCtx<'a> {
     kin: &'a [Kin],
+    place: &'a [Place],
     pair_i: &'a [u32],
     pair_j: &'a [u32],
     slot: &'a [u32],
@@ -688,10 +710,10 @@ struct PairCtx<'a> {
 /// and the slot kept only if the two touch (no branch on the contact test).
 #[inline(never)]
 fn pair_chunk(ctx: &PairCtx, i0: usize, f_out: &mut [Vec3], t_out: &mut [Vec3], batch: &mut Batch) {
-    let kin = ctx.kin;
+    let (kin, place) = (ctx.kin, ctx.place);
     let n = kin.len();
     let i1 = i0 + f_out.len();
-    assert!(i1 <= n && t_out.len() == f_out.len() && ctx.ext_f.len() == n && ctx.ext_t.len() == n);
+    assert!(i1 <= n && place.len() == n && t_out.len() == f_out.len() && ctx.ext_f.len() == n && ctx.ext_t.len() == n);
     for (il, (f, t)) in f_out.iter_mut().zip(t_out.iter_mut()).enumerate() {
         *f = ctx.g * kin[i0 + il].m + ctx.ext_f[i0 + il];
         *t = ctx.ext_t[i0 + il];
@@ -705,10 +727,10 @@ fn pair_chunk(ctx: &PairCtx, i0: usize, f_out: &mut [Vec3], t_out: &mut [Vec3], 
     for (k, (&i, &j)) in (a..b).zip(pi.iter().zip(pj)) {
         let (i, j) = (i as usize, j as usize);
         debug_assert!(i0 <= i && i < i1 && j < n);
-        // SAFETY: the list holds particle indices < n = kin.len(); pair k (a <= k < b) belongs to
-        // particle i of this chunk (pair_i), so its entries of the pair arrays (of length np >=
-        // b, checked by the caller) are this task's alone.
-        let (ki, kj, overlap) = unsafe { (kin.get_unchecked(i), kin.get_unchecked(j), *ctx.overlaps.0.add(k)) };
+        // SAFETY: the list holds particle indices < n = place.len(); pair k (a <= k < b) belongs
+        // to particle i of this chunk (pair_i), so its entries of the pair arrays (of length np
+        // >= b, checked by the caller) are this task's alone.
+        let (ki, kj, overlap) = unsafe { (place.get_unchecked(i), place.get_unchecked(j), *ctx.overlaps.0.add(k)) };
         let d = ki.x - kj.x;
         let dist2 = d.norm_squared();
         let sum_r = ki.r + kj.r;
@@ -892,6 +914,7 @@ fn kick_drift(
     wp: &mut Vec3,
     x: &mut Vec3,
     kin: &mut Kin,
+    place: &mut Place,
 ) -> bool {
     let dv = force * (d.half_dt * own.inv_m[k]);
     let dw = torque * (d.half_dt * own.inv_i[k]);
@@ -900,9 +923,8 @@ fn kick_drift(
     *vp = *v + dv;
     *wp = *w + dw;
     *x += *v * d.dt;
+    *place = Place { x: *x, r: own.r[k] };
     *kin = Kin {
-        x: *x,
-        r: own.r[k],
         v: *vp,
         m: own.m[k],
         w: *wp,
@@ -937,6 +959,7 @@ struct SumOut<'a> {
     vp: &'a mut [Vec3],
     wp: &'a mut [Vec3],
     kin: &'a mut [Kin],
+    place: &'a mut [Place],
 }
 
 /// `DemWorld::sum_forces` for particles i0..i0 + len, each followed (NEXT) by its first half of
@@ -956,9 +979,10 @@ fn sum_chunk<const NEXT: bool>(ctx: &SumCtx, own: &Own, drift: &Drift, i0: usize
         vp,
         wp,
         kin,
+        place,
     } = o;
     assert!(t_out.len() == len && v_out.len() == len && w_out.len() == len && hist.len() == len * nw);
-    assert!(x.len() == len && vp.len() == len && wp.len() == len && kin.len() == len);
+    assert!(x.len() == len && vp.len() == len && wp.len() == len && kin.len() == len && place.len() == len);
     assert!(own.inv_m.len() == len && own.inv_i.len() == len && own.r.len() == len && own.m.len() == len);
     let j_off = &ctx.j_off[i0..i1 + 1];
     let cand = &ctx.candidates[i0..i1];
@@ -1016,6 +1040,7 @@ fn sum_chunk<const NEXT: bool>(ctx: &SumCtx, own: &Own, drift: &Drift, i0: usize
                 &mut wp[k],
                 &mut x[k],
                 &mut kin[k],
+                &mut place[k],
             );
         }
     }
