@@ -146,7 +146,11 @@ impl Job {
             fluid: Some(self.backend),
             progress: opts.progress,
             vtk: true,
-            np: if self.backend == FluidBackend::OpenFoam { opts.np } else { 1 },
+            np: if self.backend == FluidBackend::OpenFoam {
+                opts.np
+            } else {
+                1
+            },
             checkpoint: CheckpointOptions {
                 restart,
                 stop_at: stop,
@@ -157,7 +161,10 @@ impl Job {
         if self.reached.is_some() {
             match run(&self.scene, &run_opts(Some(self.dir.clone()))) {
                 Err(RunError::Case(why)) if self.inherited => {
-                    eprintln!("compare: the {} run cannot be continued ({why}); running it afresh", self.label);
+                    eprintln!(
+                        "compare: the {} run cannot be continued ({why}); running it afresh",
+                        self.label
+                    );
                 }
                 r => outcome = Some(r),
             }
@@ -233,12 +240,20 @@ pub fn compare(scene: &Scene, opts: &CompareOptions) -> Result<report::Report, R
     std::fs::create_dir_all(&opts.out_dir)
         .map_err(|e| RunError::Io(format!("cannot create {}: {e}", opts.out_dir.display())))?;
     if opts.slices == 0 {
-        return Err(RunError::Case("--slices 0: give at least 1 (1 runs the back-ends one after the other)".into()));
+        return Err(RunError::Case(
+            "--slices 0: give at least 1 (1 runs the back-ends one after the other)".into(),
+        ));
     }
     // OpenFOAM first: a missing or broken OpenFOAM install is the likelier failure, and it
     // should not come after a long wc run.
     let mut jobs = vec![
-        Job::new(&scene, FluidBackend::OpenFoam, "openfoam", opts.out_dir.join("openfoam"), opts),
+        Job::new(
+            &scene,
+            FluidBackend::OpenFoam,
+            "openfoam",
+            opts.out_dir.join("openfoam"),
+            opts,
+        ),
         Job::new(&scene, FluidBackend::Wc, "wc", opts.out_dir.join("wc"), opts),
     ];
     let mut speeds = opts.mach_sweep.clone();

@@ -497,7 +497,13 @@ impl StepArrays {
         let n = p.len();
         let np = nl.pair_j.len();
         let nw = w.walls.len().max(1);
-        assert!(w.kin.len() == n && w.place.len() == n && p.force.len() == n && p.torque.len() == n && p.velocity.len() == n);
+        assert!(
+            w.kin.len() == n
+                && w.place.len() == n
+                && p.force.len() == n
+                && p.torque.len() == n
+                && p.velocity.len() == n
+        );
         assert!(p.spin.len() == n && p.velocity_predicted.len() == n && p.spin_predicted.len() == n);
         assert!(p.position.len() == n && p.material.len() == n && p.external_force.len() == n);
         assert!(p.external_torque.len() == n && w.wall_history.len() == n * nw);

@@ -42,7 +42,15 @@ fn compare_segregation_small_on_both_back_ends_with_a_mach_sweep() {
     let _ = std::fs::remove_dir_all(&out);
     let o = compare(
         &out,
-        &[&case("segregation-small"), "--end", "0.1", "--mach-sweep", "6,12", "--slices", "4"],
+        &[
+            &case("segregation-small"),
+            "--end",
+            "0.1",
+            "--mach-sweep",
+            "6,12",
+            "--slices",
+            "4",
+        ],
     );
     assert!(
         o.status.success(),
