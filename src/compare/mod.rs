@@ -110,13 +110,7 @@ impl Job {
                 && s.get("sound_speed").and_then(Value::as_f64).or(self.sound_speed) == self.sound_speed;
             if same {
                 eprintln!("compare: reusing the {} run in {}", self.label, self.dir.display());
-                self.done = Some(BackendRun {
-                    label: self.label.clone(),
-                    dir: self.dir.clone(),
-                    summary: s,
-                    sound_speed: self.sound_speed,
-                    fresh: false,
-                });
+                self.finished(s, false);
                 return;
             }
         }
@@ -133,6 +127,16 @@ impl Job {
             self.reached = Some(t);
             self.inherited = true;
         }
+    }
+
+    fn finished(&mut self, summary: Value, fresh: bool) {
+        self.done = Some(BackendRun {
+            label: self.label.clone(),
+            dir: self.dir.clone(),
+            summary,
+            sound_speed: self.sound_speed,
+            fresh,
+        });
     }
 
     /// Runs on to `stop` (None: to the end), from its checkpoint if it has one.
@@ -187,13 +191,7 @@ impl Job {
             Ok(_) => {
                 let summary = read_summary(&self.dir)
                     .ok_or_else(|| RunError::Io(format!("no summary.json in {}", self.dir.display())))?;
-                self.done = Some(BackendRun {
-                    label: self.label.clone(),
-                    dir: self.dir.clone(),
-                    summary,
-                    sound_speed: self.sound_speed,
-                    fresh: true,
-                });
+                self.finished(summary, true);
                 Ok(())
             }
             // The slice's end (`--stop-at`, exit code 0): its checkpoint is where the next slice goes on.
@@ -237,13 +235,13 @@ pub fn compare(scene: &Scene, opts: &CompareOptions) -> Result<report::Report, R
             "--mach-sweep: sound speed {bad} m/s must be positive"
         )));
     }
-    std::fs::create_dir_all(&opts.out_dir)
-        .map_err(|e| RunError::Io(format!("cannot create {}: {e}", opts.out_dir.display())))?;
     if opts.slices == 0 {
         return Err(RunError::Case(
             "--slices 0: give at least 1 (1 runs the back-ends one after the other)".into(),
         ));
     }
+    std::fs::create_dir_all(&opts.out_dir)
+        .map_err(|e| RunError::Io(format!("cannot create {}: {e}", opts.out_dir.display())))?;
     // OpenFOAM first: a missing or broken OpenFOAM install is the likelier failure, and it
     // should not come after a long wc run.
     let mut jobs = vec![
@@ -259,7 +257,8 @@ pub fn compare(scene: &Scene, opts: &CompareOptions) -> Result<report::Report, R
     let mut speeds = opts.mach_sweep.clone();
     speeds.sort_by(f64::total_cmp);
     speeds.dedup();
-    // The sweep's entry for each speed: the wc run itself for the case's own c0.
+    // The sweep's entry for each speed, as an index into `jobs`: the wc run (1) itself for the
+    // case's own c0.
     let mut sweep_jobs = Vec::new();
     for c0 in speeds {
         if c0 == scene.fluid.sound_speed {
@@ -276,8 +275,9 @@ pub fn compare(scene: &Scene, opts: &CompareOptions) -> Result<report::Report, R
     // speed during the study (other tenants of a VM, clock and thermal changes) falls on all of
     // them alike. One after the other, a 3 s segregation study measured its DEM, the same work
     // in both runs, 1.43× slower in one run than in the other, and the cost ratio of the fluid
-    // parts moved with it; in 8 slices the same study measured 1.08. Each slice ends on a checkpoint and the next goes on from it,
-    // to the bit (tests/suite/compare.rs), so slicing changes no result, only when each part runs.
+    // parts moved with it; in 8 slices the same study measured 1.08. Each slice ends on a
+    // checkpoint and the next goes on from it, to the bit (tests/suite/compare.rs), so slicing
+    // changes no result, only when each part runs.
     let end = scene.time.end;
     for k in 1..=opts.slices {
         let stop = (k < opts.slices).then(|| end * k as f64 / opts.slices as f64);
@@ -292,17 +292,15 @@ pub fn compare(scene: &Scene, opts: &CompareOptions) -> Result<report::Report, R
             job.advance(stop, opts)?;
         }
     }
-    let mut runs = jobs.into_iter().map(|j| {
-        j.done
-            .ok_or_else(|| RunError::Io(format!("the {} run did not reach the end time", j.label)))
-    });
-    let openfoam = runs.next().expect("the OpenFOAM job")?;
-    let wc = runs.next().expect("the wc job")?;
-    let rest = runs.collect::<Result<Vec<_>, _>>()?;
-    let sweep = sweep_jobs
+    let runs = jobs
         .into_iter()
-        .map(|i| if i == 1 { wc.clone() } else { rest[i - 2].clone() })
-        .collect();
+        .map(|j| {
+            j.done
+                .ok_or_else(|| RunError::Io(format!("the {} run did not reach the end time", j.label)))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let sweep = sweep_jobs.iter().map(|&i| runs[i].clone()).collect();
+    let (openfoam, wc) = (runs[0].clone(), runs[1].clone());
     let cmp = Comparison {
         scene,
         wc,
