@@ -140,9 +140,10 @@ pub fn measure(
             let np = world.particles.len();
             let pt = world.phase_times;
             eprintln!(
-                "  split: pairs {:.0} %, sums+walls {:.0} %, neighbour check/build {:.0} % ({} builds), integration {:.0} %; {:.2} list pairs and {:.2} contacts per particle",
+                "  split (thread 0): sweep {:.0} %, deferred sums {:.0} % ({} particles), neighbour check/build {:.0} % ({} builds), first half-steps and waits {:.0} %; {:.2} list pairs and {:.2} contacts per particle",
                 100.0 * pt.pairs / seconds,
                 100.0 * pt.sums / seconds,
+                world.deferred_particles(),
                 100.0 * pt.neighbours / seconds,
                 world.neighbours.builds,
                 100.0 * pt.integrate / seconds,

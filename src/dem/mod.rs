@@ -11,6 +11,7 @@ mod pair_kernel;
 pub mod particles;
 pub mod restitution;
 pub mod setup;
+mod split;
 mod team;
 pub mod time_step;
 pub mod walls;

@@ -56,15 +56,6 @@ impl<T> SharedMut<T> {
     pub(crate) unsafe fn slice(&self, start: usize, len: usize) -> &mut [T] {
         std::slice::from_raw_parts_mut(self.0.add(start), len)
     }
-
-    /// `len` elements from `start`, to read.
-    ///
-    /// # Safety
-    /// In bounds, and nothing writes the range while the slice lives.
-    #[inline(always)]
-    pub(crate) unsafe fn view(&self, start: usize, len: usize) -> &[T] {
-        std::slice::from_raw_parts(self.0.add(start), len)
-    }
 }
 
 struct Grid {

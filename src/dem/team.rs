@@ -68,34 +68,36 @@ impl Member<'_> {
 
     /// This member's part of the items 0..n = offsets.len() - 1, balanced by the work
     /// `offsets[i + 1] - offsets[i]` of each item plus `per_item`.
+    #[cfg(test)]
     pub fn share_weighted(&self, offsets: &[u32], per_item: u64) -> Range<usize> {
-        let n = offsets.len().saturating_sub(1);
-        if self.count == 1 || n == 0 {
-            return 0..n;
-        }
-        let total = offsets[n] as u64 + per_item * n as u64;
-        // First item whose cumulative work reaches the member's start.
-        let cut = |m: usize| -> usize {
-            if m == 0 {
-                return 0;
-            }
-            if m == self.count {
-                return n;
-            }
-            let target = total * m as u64 / self.count as u64;
-            let (mut lo, mut hi) = (0usize, n);
-            while lo < hi {
-                let mid = (lo + hi) / 2;
-                if offsets[mid] as u64 + per_item * mid as u64 >= target {
-                    hi = mid;
-                } else {
-                    lo = mid + 1;
-                }
-            }
-            lo
-        };
-        cut(self.index)..cut(self.index + 1)
+        weighted_cut(offsets, per_item, self.index, self.count)
+            ..weighted_cut(offsets, per_item, self.index + 1, self.count)
     }
+}
+
+/// Where member m of `count` starts in the items 0..n = offsets.len() - 1 shared by the work
+/// `offsets[i + 1] - offsets[i] + per_item` of each item (m = count: n).
+pub(crate) fn weighted_cut(offsets: &[u32], per_item: u64, m: usize, count: usize) -> usize {
+    let n = offsets.len().saturating_sub(1);
+    if m == 0 || n == 0 {
+        return 0;
+    }
+    if m >= count {
+        return n;
+    }
+    let total = offsets[n] as u64 + per_item * n as u64;
+    // First item whose cumulative work reaches the member's start.
+    let target = total * m as u64 / count as u64;
+    let (mut lo, mut hi) = (0usize, n);
+    while lo < hi {
+        let mid = (lo + hi) / 2;
+        if offsets[mid] as u64 + per_item * mid as u64 >= target {
+            hi = mid;
+        } else {
+            lo = mid + 1;
+        }
+    }
+    lo
 }
 
 /// Runs `body` once on every thread of the current rayon pool, concurrently. Must not be called

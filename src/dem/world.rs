@@ -1,24 +1,33 @@
 //! The DEM pipeline for one time step, top to bottom:
 //! kick ½Δt → drift Δt → (rebuild neighbours if needed) → pair forces → per-particle sums with
 //! walls, gravity and the coupling's external force → kick ½Δt.
+//!
+//! After the first drift, those stages run as one sweep over the particles in index order: the
+//! contacts of a few particles are evaluated (in batches, `pair_kernel`), each partner j > i
+//! takes its share at once, and every particle whose pairs are all done is summed, kicked, and
+//! kicked and drifted into the next step, while its data and its partners' are still in cache.
+//! Three passes over the arrays per step became one, and the per-pair store of j's share became
+//! an add to j's running sum (see `split` for what that means with several threads).
 
 use super::hertz_mindlin::{contact_force, rolling_torque};
 use super::neighbour::{NeighbourList, SharedMut};
 use super::pair_kernel::{Batch, LawLane, CAP};
+use super::split::Split;
 use super::team;
 use super::{ContactLaw, ContactTable, Particles, PlaneWall, Vec3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use std::ops::Range;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
-/// What the pair kernel leaves for particle j of a pair (i, j): the force on j is −`force`.
-/// Stored in j's order (`NeighbourList::j_pairs`), so that j's sum reads it contiguously; zero
-/// for pairs not in contact.
+/// A contact's results kept for a deferred particle (see `split`): i's share is +`force` and
+/// `torque_i`, j's is −`force` and `torque_j`.
 #[derive(Clone, Copy, Debug, Default)]
-pub struct JSide {
-    pub force: Vec3,
-    pub torque: Vec3,
+struct PairResult {
+    force: Vec3,
+    torque_i: Vec3,
+    torque_j: Vec3,
 }
 
 /// The per-particle inputs of the pair kernel, packed (refreshed each step) so that a partner
@@ -44,9 +53,12 @@ struct Kin {
 /// Wall-clock seconds spent in each stage of the step (for benchmarks and cost reports).
 #[derive(Clone, Copy, Debug, Default, Serialize, Deserialize)]
 pub struct PhaseTimes {
+    /// The first half-step of a region and the waits at the barrier before each sweep.
     pub integrate: f64,
     pub neighbours: f64,
+    /// The sweeps: pair forces, sums, final kick and the next first half-step.
     pub pairs: f64,
+    /// The deferred particles' sums, with the wait for the other members' sweeps before them.
     pub sums: f64,
 }
 
@@ -73,12 +85,13 @@ pub struct DemWorld {
     pub neighbours: NeighbourList,
     /// Mindlin spring of each (particle, wall): `wall_history[i * max(1, walls.len()) + w]`.
     pub wall_history: Vec<Vec3>,
-    /// j's share of each pair result, in j's order (see [`JSide`]); rebuilt from the list.
+    /// The contact results of the pairs of deferred particles, by pair (see `split`). At least
+    /// as long as the list; an entry is read only in a step that wrote it, so never cleared.
     #[serde(skip)]
-    j_side: Vec<JSide>,
-    /// Where pair k's j share goes in `j_side`: the inverse of `neighbours.j_pairs`.
+    kept: Vec<PairResult>,
+    /// Who sweeps which particles, made for the list and the team size.
     #[serde(skip)]
-    j_slot: Vec<u32>,
+    split: Split,
     #[serde(skip)]
     kin: Vec<Kin>,
     #[serde(skip)]
@@ -125,8 +138,8 @@ impl DemWorld {
             steps: 0,
             neighbours: NeighbourList::new(skin),
             wall_history: vec![Vec3::zeros(); n * nw.max(1)],
-            j_side: Vec::new(),
-            j_slot: Vec::new(),
+            kept: Vec::new(),
+            split: Split::default(),
             kin: Vec::new(),
             place: Vec::new(),
             kin_fresh: false,
@@ -192,50 +205,49 @@ impl DemWorld {
             });
     }
 
-    /// Up to `k` steps in one parallel region (see `team`). Each: first half kick with the
-    /// prediction of the end-of-step velocity, drift and the packing of the pair kernel's inputs
-    /// (the same arithmetic as `kick_and_predict` then `drift`); then, unless some particle
-    /// moved more than half the skin since the last build, the pair forces and the sums with
-    /// the final half kick. The sums pass also runs each particle's first half of the next step
-    /// right after its sum (one sweep over the particle arrays between two pair phases, not two:
-    /// +4 to +15 % at 100,000 particles). Returns the steps completed and whether one more was
-    /// kicked and drifted but awaits a rebuild and its forces.
+    /// Up to `k` steps in one parallel region (see `team`). Each member first gives its
+    /// particles the first half kick with the prediction of the end-of-step velocity, the drift
+    /// and the packing of the pair kernel's inputs; then, unless some particle moved more than
+    /// half the skin since the last build, every step is one sweep (module doc): pair forces,
+    /// sums with the final half kick, and the next step's first half, particle by particle.
+    /// Returns the steps completed and whether one more was kicked and drifted but awaits a
+    /// rebuild and its forces.
     fn steps_in_one_region(&mut self, k: u64, half_dt: f64) -> (u64, bool) {
         let dt = self.dt;
         let n = self.particles.len();
         self.kin.resize(n, Kin::default());
         self.place.resize(n, Place::default());
         let have_ref = self.neighbours.reference().len() == n && self.neighbours.offsets.len() == n + 1;
-        if have_ref && !self.pair_arrays_match() {
-            // After a restart: the j shares and slots are not stored.
-            self.refresh_j_side();
+        if have_ref {
+            // After a restart or a change of team size: the split and kept results are not stored.
+            self.prepare_pair_arrays();
         }
         // Without a list, the region stops after the first drift and the caller builds one.
         let lists_ok = have_ref && self.pair_arrays_match();
         let half = 0.5 * self.neighbours.skin;
         let limit = half * half;
         let arrays = StepArrays::new(self);
-        let p = &self.particles;
+        let ctx = StepCtx::new(self);
         let reference = self.neighbours.reference();
         let reference = if have_ref { reference } else { &[] };
         // The first step whose drift calls for a rebuild (only ever lowered, so a member that
         // reads it for step s sees every member's verdict on s, and no later one matters).
         let moved = AtomicU64::new(if lists_ok { u64::MAX } else { 0 });
         let times = std::sync::Mutex::new(PhaseTimes::default());
-        let nl = &self.neighbours;
-        let (walls, laws, gravity) = (&self.walls, &self.laws, self.gravity);
         let drift = Drift {
             reference,
             limit,
             half_dt,
             dt,
         };
+        let split = &self.split;
         team::run(|m| {
             let mut local = PhaseTimes::default();
             let t0 = Instant::now();
-            // SAFETY: each member writes only its own particle range of the per-particle arrays,
-            // and reads force/torque there, which only its own sums wrote.
-            let mut moved_here = unsafe { arrays.kick_drift_of_member(m, p, &drift) };
+            let own = if lists_ok { split.range(m.index) } else { m.share(n) };
+            // SAFETY: each member writes only its own particles' entries of the per-particle
+            // arrays, and reads force/torque there, which only its own sums wrote.
+            let mut moved_here = unsafe { arrays.kick_drift_range(&ctx, own, &drift) };
             local.integrate += t0.elapsed().as_secs_f64();
             for s in 0..k {
                 if moved_here {
@@ -248,19 +260,18 @@ impl DemWorld {
                 if moved.load(Ordering::Relaxed) <= s {
                     break;
                 }
-                // SAFETY: the drift is done (the barrier above): kin, positions and predicted
-                // velocities are only read until this member's next drift, which comes after
-                // the next barrier every member reaches only after its pairs.
-                unsafe { arrays.pairs_of_member(m, p, nl, laws, gravity, dt) };
-                m.sync();
-                let t2 = Instant::now();
-                // SAFETY: the pair results are complete (the barrier above). The next step's
-                // kick and drift of the member's own particles follow each one's sum: the other
-                // members read none of them (nor kin) until the barrier after that drift.
                 let next = (s + 1 < k).then_some(&drift);
-                moved_here = unsafe { arrays.sums_of_member(m, p, nl, walls, laws, dt, Some(half_dt), next) };
+                // SAFETY: every member's drift is done (the barrier above), and the split is
+                // this list's (`lists_ok`): see `sweep_of_member`.
+                moved_here = unsafe { arrays.sweep_of_member(m, &ctx, Some(half_dt), next) };
+                let t2 = Instant::now();
                 local.pairs += (t2 - t1).as_secs_f64();
-                local.sums += t2.elapsed().as_secs_f64();
+                if split.any_deferred() {
+                    m.sync();
+                    // SAFETY: every sweep is done (the barrier above).
+                    moved_here |= unsafe { arrays.finish_deferred(m, &ctx, Some(half_dt), next) };
+                    local.sums += t2.elapsed().as_secs_f64();
+                }
             }
             if m.index == 0 {
                 *times.lock().unwrap() = local;
@@ -330,28 +341,40 @@ impl DemWorld {
                 &(self.bounds_lo - margin),
                 &(self.bounds_hi + margin),
             );
+            // A pair whose spring carried over was in contact: a positive overlap makes the
+            // pair kernel reset the spring if the two are apart now (else it would wait, stale,
+            // for their next contact). Real overlaps replace it in the sweep.
+            let history = &self.neighbours.history;
             self.pair_overlap.clear();
-            self.pair_overlap.resize(self.neighbours.pair_count(), 0.0);
+            self.pair_overlap.extend(
+                history
+                    .iter()
+                    .map(|s| if *s != Vec3::zeros() { f64::MIN_POSITIVE } else { 0.0 }),
+            );
             self.update_wall_candidates();
-            self.refresh_j_side();
         }
-        if !self.pair_arrays_match() {
-            self.refresh_j_side();
-        }
+        self.prepare_pair_arrays();
         let t1 = Instant::now();
         self.phase_times.neighbours += (t1 - t0).as_secs_f64();
         let arrays = StepArrays::new(self);
-        let (p, nl) = (&self.particles, &self.neighbours);
-        let (walls, laws, gravity, dt) = (&self.walls, &self.laws, self.gravity, self.dt);
+        let ctx = StepCtx::new(self);
+        let split = &self.split;
         let times = std::sync::Mutex::new(PhaseTimes::default());
         team::run(|m| {
             let t1 = Instant::now();
-            // SAFETY: nothing writes kin, positions or predicted velocities in this region.
-            unsafe { arrays.pairs_of_member(m, p, nl, laws, gravity, dt) };
-            m.sync();
+            // SAFETY: the split is this list's (`prepare_pair_arrays`); each member resets only
+            // its own particles, and nothing writes kin, positions or velocities before the
+            // sweeps, which follow as in a step.
+            unsafe {
+                arrays.reset_sums(&ctx, split.range(m.index));
+                arrays.sweep_of_member(m, &ctx, kick, None);
+            }
             let t2 = Instant::now();
-            // SAFETY: the pair results are complete (the barrier above).
-            unsafe { arrays.sums_of_member(m, p, nl, walls, laws, dt, kick, None) };
+            if split.any_deferred() {
+                m.sync();
+                // SAFETY: every sweep is done (the barrier above).
+                unsafe { arrays.finish_deferred(m, &ctx, kick, None) };
+            }
             if m.index == 0 {
                 let mut t = times.lock().unwrap();
                 t.pairs += (t2 - t1).as_secs_f64();
@@ -365,38 +388,42 @@ impl DemWorld {
         self.forces_ready = true;
     }
 
+    /// Particles summed after the barrier in the last step (see `split`); 0 with one thread.
+    pub fn deferred_particles(&self) -> usize {
+        self.split.deferred_count()
+    }
+
     /// Contacts in the last force evaluation (particle-particle).
     pub fn contact_count(&self) -> usize {
         self.pair_overlap.iter().filter(|&&d| d > 0.0).count()
     }
 
-    /// Whether the per-pair arrays derived from the list (not stored in checkpoints) match it.
+    /// Whether the per-pair arrays and the split derived from the list match it and the team.
     fn pair_arrays_match(&self) -> bool {
-        let np = self.neighbours.pair_count();
-        self.j_side.len() == np
-            && self.j_slot.len() == np
-            && self.pair_overlap.len() == np
-            && self.wall_candidates.len() == self.particles.len()
+        let (n, np) = (self.particles.len(), self.neighbours.pair_count());
+        self.pair_overlap.len() == np
+            && self.wall_candidates.len() == n
+            && self.split.is_for(&self.neighbours, n, rayon::current_num_threads())
+            && (!self.split.any_deferred() || self.kept.len() >= np)
     }
 
-    /// The j shares of a new list: all zero (the pair kernel fills the contacts), with the slot
-    /// of each pair. Also after a restart, where these are not stored.
-    fn refresh_j_side(&mut self) {
-        let nl = &self.neighbours;
-        let np = nl.pair_count();
-        self.j_side.clear();
-        self.j_side.resize(np, JSide::default());
-        self.j_slot.clear();
-        self.j_slot.resize(np, 0);
-        for (s, &k) in nl.j_pairs.iter().enumerate() {
-            self.j_slot[k as usize] = s as u32;
-        }
+    /// Makes what `pair_arrays_match` checks: after a build, a restart (none of it is stored
+    /// but the overlaps) or a change of team size.
+    fn prepare_pair_arrays(&mut self) {
+        let (n, np) = (self.particles.len(), self.neighbours.pair_count());
         if self.pair_overlap.len() != np {
             self.pair_overlap.clear();
             self.pair_overlap.resize(np, 0.0);
         }
-        if self.wall_candidates.len() != self.particles.len() {
+        if self.wall_candidates.len() != n {
             self.update_wall_candidates();
+        }
+        let members = rayon::current_num_threads();
+        if !self.split.is_for(&self.neighbours, n, members) {
+            self.split.plan(&self.neighbours, n, members, PAIR_WORK_PER_PARTICLE);
+        }
+        if self.split.any_deferred() && self.kept.len() < np {
+            self.kept.resize(np, PairResult::default());
         }
     }
 
@@ -463,14 +490,12 @@ impl DemWorld {
     }
 }
 
-/// The arrays the phases of a step write, as raw pointers: each phase of a `team` region makes
-/// of them, per member, the slices it may touch (its own particles' entries, or for the
-/// per-pair arrays its own pairs'), and shared slices of what no one writes in that phase.
+/// The arrays a step writes, as raw pointers: in a `team` region each member writes only its
+/// own particles' entries (and its own pairs'), and reads other members' entries only where no
+/// one writes them in that phase; the methods state which.
 struct StepArrays {
     /// Whether the list and the per-pair arrays are consistent (else only the kick may run).
     pairs_ok: bool,
-    n: usize,
-    np: usize,
     nw: usize,
     force: SharedMut<Vec3>,
     torque: SharedMut<Vec3>,
@@ -482,11 +507,52 @@ struct StepArrays {
     kin: SharedMut<Kin>,
     place: SharedMut<Place>,
     wall_history: SharedMut<Vec3>,
-    j_side: SharedMut<JSide>,
-    j_slot: SharedMut<u32>,
+    kept: SharedMut<PairResult>,
     overlaps: SharedMut<f64>,
     springs: SharedMut<Vec3>,
-    candidates: SharedMut<u64>,
+}
+
+/// What a step reads and no one writes during it.
+struct StepCtx<'a> {
+    p: &'a Particles,
+    nl: &'a NeighbourList,
+    split: &'a Split,
+    walls: &'a [PlaneWall],
+    laws: &'a ContactTable,
+    candidates: &'a [u64],
+    single: Option<&'a ContactLaw>,
+    uniform: Option<LawLane>,
+    rolling: bool,
+    g: Vec3,
+    dt: f64,
+}
+
+impl<'a> StepCtx<'a> {
+    fn new(w: &'a DemWorld) -> Self {
+        let single = w.laws.single();
+        StepCtx {
+            p: &w.particles,
+            nl: &w.neighbours,
+            split: &w.split,
+            walls: &w.walls,
+            laws: &w.laws,
+            candidates: &w.wall_candidates,
+            single,
+            uniform: single.map(LawLane::new),
+            rolling: w.laws.any_rolling_friction(),
+            g: w.gravity,
+            dt: w.dt,
+        }
+    }
+
+    /// What particle q's sum starts from: gravity and the external force and torque.
+    #[inline(always)]
+    fn base(&self, q: usize) -> (Vec3, Vec3) {
+        (
+            self.g * self.p.mass[q] + self.p.external_force[q],
+            self.p.external_torque[q],
+        )
+    }
 }
 
 impl StepArrays {
@@ -507,20 +573,20 @@ impl StepArrays {
         assert!(p.spin.len() == n && p.velocity_predicted.len() == n && p.spin_predicted.len() == n);
         assert!(p.position.len() == n && p.material.len() == n && p.external_force.len() == n);
         assert!(p.external_torque.len() == n && w.wall_history.len() == n * nw);
-        let pairs_ok = w.j_slot.len() == np
-            && w.j_side.len() == np
-            && w.pair_overlap.len() == np
+        assert!(p.mass.len() == n && p.inv_mass.len() == n && p.inv_inertia.len() == n && p.radius.len() == n);
+        let pairs_ok = w.pair_overlap.len() == np
             && nl.history.len() == np
             && nl.pair_i.len() == np
             && nl.offsets.len() == n + 1
             && nl.offsets[n] as usize == np
             && nl.j_offsets.len() == n + 1
             && nl.j_offsets[n] as usize == np
-            && w.wall_candidates.len() == n;
+            && nl.j_pairs.len() == np
+            && w.wall_candidates.len() == n
+            && w.split.is_for(nl, n, rayon::current_num_threads())
+            && (!w.split.any_deferred() || w.kept.len() >= np);
         StepArrays {
             pairs_ok,
-            n,
-            np,
             nw,
             force: SharedMut(p.force.as_mut_ptr()),
             torque: SharedMut(p.torque.as_mut_ptr()),
@@ -532,338 +598,376 @@ impl StepArrays {
             kin: SharedMut(w.kin.as_mut_ptr()),
             place: SharedMut(w.place.as_mut_ptr()),
             wall_history: SharedMut(w.wall_history.as_mut_ptr()),
-            j_side: SharedMut(w.j_side.as_mut_ptr()),
-            j_slot: SharedMut(w.j_slot.as_mut_ptr()),
+            kept: SharedMut(w.kept.as_mut_ptr()),
             overlaps: SharedMut(w.pair_overlap.as_mut_ptr()),
             springs: SharedMut(nl.history.as_mut_ptr()),
-            candidates: SharedMut(w.wall_candidates.as_mut_ptr()),
         }
     }
 
-    /// The pair kernel for the member's particles i (balanced by pair count) and their own
-    /// pairs (i, j > i): the contacts found are evaluated in batches (`pair_kernel`), then i's
-    /// share of each is summed in list order onto gravity and the external force (left in
-    /// `force`/`torque`) and j's share is written to its slot in `j_side`. The same operations,
-    /// in the same order, as a result per pair summed afterwards: the same bits, whatever the
-    /// split into members and batches.
+    /// The first half of a step for the particles of `own`: half kick with the prediction of
+    /// the end-of-step velocity, drift, the packing of the pair kernel's inputs, and the sums
+    /// set back to their start (`StepCtx::base`). Whether one moved more than half the skin
+    /// from where the list was built.
     ///
     /// # Safety
-    /// `p`, `nl` are the world's (the arrays were taken from them); no one writes kin during the
-    /// phase, and each member calls this once per phase.
-    #[allow(clippy::too_many_arguments)]
-    unsafe fn pairs_of_member(
-        &self,
-        m: &team::Member,
-        p: &Particles,
-        nl: &NeighbourList,
-        laws: &ContactTable,
-        gravity: Vec3,
-        dt: f64,
-    ) {
-        let (n, np) = (self.n, self.np);
-        assert!(self.pairs_ok);
-        let single = laws.single();
-        let ctx = PairCtx {
-            kin: self.kin.view(0, n),
-            place: self.place.view(0, n),
-            pair_i: &nl.pair_i,
-            pair_j: &nl.pair_j,
-            slot: self.j_slot.view(0, np),
-            offsets: &nl.offsets,
-            mat: &p.material,
-            ext_f: &p.external_force,
-            ext_t: &p.external_torque,
-            laws,
-            single,
-            uniform: single.map(LawLane::new),
-            rolling: laws.any_rolling_friction(),
-            g: gravity,
-            dt,
-            j_side: self.j_side,
-            overlaps: self.overlaps,
-            springs: self.springs,
-        };
-        let r = m.share_weighted(&nl.offsets, PAIR_WORK_PER_PARTICLE);
-        let mut batch = Batch::new();
-        pair_chunk(
-            &ctx,
-            r.start,
-            self.force.slice(r.start, r.len()),
-            self.torque.slice(r.start, r.len()),
-            &mut batch,
-        );
-    }
-
-    /// The first half of a step for the member's particles: half kick with the prediction of
-    /// the end-of-step velocity, drift, and the packing of the pair kernel's inputs. Whether one
-    /// moved more than half the skin from where the list was built.
-    ///
-    /// # Safety
-    /// `p` is the world's; no other member touches this member's particles in the phase.
-    unsafe fn kick_drift_of_member(&self, m: &team::Member, p: &Particles, drift: &Drift) -> bool {
-        let r = m.share(self.n);
-        let (a, len) = (r.start, r.len());
+    /// `c` is of the world the arrays were taken from; no other member touches these particles.
+    unsafe fn kick_drift_range(&self, c: &StepCtx, own: Range<usize>, drift: &Drift) -> bool {
         let mut moved = false;
-        let own = Own::new(p, a, len);
-        let (force, torque) = (self.force.view(a, len), self.torque.view(a, len));
-        let (v, w) = (self.velocity.slice(a, len), self.spin.slice(a, len));
-        let (vp, wp) = (self.velocity_predicted.slice(a, len), self.spin_predicted.slice(a, len));
-        let (x, kin) = (self.position.slice(a, len), self.kin.slice(a, len));
-        let place = self.place.slice(a, len);
-        assert!(force.len() == len && torque.len() == len);
-        for k in 0..len {
-            moved |= kick_drift(
-                &own,
-                drift,
-                a,
-                k,
-                force[k],
-                torque[k],
-                &mut v[k],
-                &mut w[k],
-                &mut vp[k],
-                &mut wp[k],
-                &mut x[k],
-                &mut kin[k],
-                &mut place[k],
-            );
+        for q in own {
+            let (f, t) = (*self.force.0.add(q), *self.torque.0.add(q));
+            moved |= self.kick_drift(c, drift, q, f, t);
         }
         moved | drift.reference.is_empty()
     }
 
-    /// Completes each of the member's particles' force with the j shares of its pairs (in pair
-    /// order) and the walls; with `kick`, also applies the final half kick (as
-    /// `integrator::kick`); with `next`, then the next step's first half as
-    /// `kick_drift_of_member` (in the same pass over the particles), and returns whether one
-    /// moved too far.
+    /// Sets the sums of `own` to their start (before a sweep that follows no drift).
     ///
     /// # Safety
-    /// As `pairs_of_member`, and the pair phase is complete.
-    #[allow(clippy::too_many_arguments)]
-    unsafe fn sums_of_member(
-        &self,
-        m: &team::Member,
-        p: &Particles,
-        nl: &NeighbourList,
-        walls: &[PlaneWall],
-        laws: &ContactTable,
-        dt: f64,
-        kick: Option<f64>,
-        next: Option<&Drift>,
-    ) -> bool {
-        let (n, np, nw) = (self.n, self.np, self.nw);
+    /// As `kick_drift_range`.
+    unsafe fn reset_sums(&self, c: &StepCtx, own: Range<usize>) {
+        for q in own {
+            let (f, t) = c.base(q);
+            *self.force.0.add(q) = f;
+            *self.torque.0.add(q) = t;
+        }
+    }
+
+    /// The member's sweep (module doc): its particles' pairs in list order, each partner's
+    /// share added to its sum, and each particle not deferred completed as soon as its pairs
+    /// are (`complete`). With `kick`, the final half kick; with `next`, then the next step's
+    /// first half; whether a particle moved too far.
+    ///
+    /// # Safety
+    /// `c` is of the world the arrays were taken from, with its split for this team; every
+    /// member's particles were drifted and their sums reset before (a barrier between), and
+    /// each member calls this once per step. Then a member writes only its own particles'
+    /// entries, and the sums of its own not deferred partners (a later member's partner is
+    /// deferred); it reads the kernel inputs of partners, which no one writes until they are
+    /// completed, after all their pairs.
+    unsafe fn sweep_of_member(&self, m: &team::Member, c: &StepCtx, kick: Option<f64>, next: Option<&Drift>) -> bool {
         assert!(self.pairs_ok);
-        let r = m.share(n);
-        let (a, len) = (r.start, r.len());
-        let ctx = SumCtx {
-            mat: &p.material,
-            j_off: &nl.j_offsets,
-            j_side: self.j_side.view(0, np),
-            candidates: self.candidates.view(0, n),
-            walls,
-            laws,
-            dt,
-            kick,
-            nw,
-        };
-        let out = SumOut {
-            f: self.force.slice(a, len),
-            t: self.torque.slice(a, len),
-            v: self.velocity.slice(a, len),
-            w: self.spin.slice(a, len),
-            hist: self.wall_history.slice(a * nw, len * nw),
-            x: self.position.slice(a, len),
-            vp: self.velocity_predicted.slice(a, len),
-            wp: self.spin_predicted.slice(a, len),
-            kin: self.kin.slice(a, len),
-            place: self.place.slice(a, len),
-        };
+        let own = c.split.range(m.index);
+        let mut batch = Batch::new();
         match next {
-            Some(d) => sum_chunk::<true>(&ctx, &Own::new(p, a, len), d, a, out) | d.reference.is_empty(),
-            None => sum_chunk::<false>(&ctx, &Own::new(p, a, len), &Drift::NONE, a, out),
+            Some(d) => self.sweep::<true>(c, d, kick, own, &mut batch),
+            None => self.sweep::<false>(c, &Drift::NONE, kick, own, &mut batch),
+        }
+    }
+
+    /// The pairs of `own`'s particles as one flat loop: each pair is written into the batch's
+    /// next slot (with the distance and radii the contact test computed) and the slot kept
+    /// only if the two touch (no branch on the contact test). After each flush, the particles
+    /// below the current pair's i have all their pairs done and are completed.
+    #[inline(never)]
+    unsafe fn sweep<const NEXT: bool>(
+        &self,
+        c: &StepCtx,
+        d: &Drift,
+        kick: Option<f64>,
+        own: Range<usize>,
+        batch: &mut Batch,
+    ) -> bool {
+        let nl = c.nl;
+        let (a, b) = (nl.offsets[own.start] as usize, nl.offsets[own.end] as usize);
+        let (pi, pj) = (&nl.pair_i[a..b], &nl.pair_j[a..b]);
+        let place = self.place.0 as *const Place;
+        let mut done = own.start;
+        let mut moved = false;
+        // The batch's counts live in registers through the loop (kept in the struct, each step
+        // would wait for the store of the one before).
+        let mut len = 0usize;
+        let mut ended_len = 0usize;
+        for (k, (&i, &j)) in (a..b).zip(pi.iter().zip(pj)) {
+            let (i, j) = (i as usize, j as usize);
+            debug_assert!(own.start <= i && i < own.end && i < j && j < c.p.len());
+            // SAFETY: list entries are particle indices < n (`pairs_ok`), and pair k belongs to
+            // particle i of this member (pair_i), so its per-pair entries are the member's.
+            let (pi_, pj_, overlap) = (&*place.add(i), &*place.add(j), *self.overlaps.0.add(k));
+            let dx = pi_.x - pj_.x;
+            let dist2 = dx.norm_squared();
+            let sum_r = pi_.r + pj_.r;
+            let apart = dist2 >= sum_r * sum_r;
+            // len < CAP here (flushed when it reaches CAP), so the mask changes nothing.
+            let s = len & (CAP - 1);
+            batch.pair[s] = k as u32;
+            batch.i[s] = i as u32;
+            batch.j[s] = j as u32;
+            batch.dx[s] = dx.x;
+            batch.dy[s] = dx.y;
+            batch.dz[s] = dx.z;
+            batch.dist2[s] = dist2;
+            batch.ri[s] = pi_.r;
+            batch.rj[s] = pj_.r;
+            len = s + (!apart) as usize;
+            // A contact that ended is queued for `flush` (its spring goes back to zero) the same
+            // branch-free way: a branch on `apart` would mispredict half the time.
+            let ended = apart & (overlap > 0.0);
+            let e = ended_len & (CAP - 1);
+            batch.ended[e] = k as u32;
+            ended_len = e + ended as usize;
+            if (len == CAP) | (ended_len == CAP) {
+                batch.len = len;
+                batch.ended_len = ended_len;
+                self.flush(c, batch);
+                len = 0;
+                ended_len = 0;
+                moved |= self.complete::<NEXT>(c, d, kick, done..i);
+                done = i;
+            }
+        }
+        if (len > 0) | (ended_len > 0) {
+            batch.len = len;
+            batch.ended_len = ended_len;
+            self.flush(c, batch);
+        }
+        moved | self.complete::<NEXT>(c, d, kick, done..own.end)
+    }
+
+    /// Gathers the rest of the inputs of the batch's contacts, evaluates them and adds the
+    /// results to the sums of both particles (or keeps them, for a deferred one), in contact
+    /// order: the list's order.
+    #[inline(never)]
+    unsafe fn flush(&self, c: &StepCtx, batch: &mut Batch) {
+        for &k in &batch.ended[..batch.ended_len.min(CAP)] {
+            let k = k as usize;
+            // SAFETY: pair k was queued by `sweep` for this member: see the argument there.
+            *self.overlaps.0.add(k) = 0.0;
+            *self.springs.0.add(k) = Vec3::zeros();
+        }
+        batch.ended_len = 0;
+        let len = batch.len.min(CAP);
+        let kin = self.kin.0 as *const Kin;
+        for s in 0..len {
+            let (k, i, j) = (batch.pair[s] as usize, batch.i[s] as usize, batch.j[s] as usize);
+            let (ki, kj) = (&*kin.add(i), &*kin.add(j));
+            let dv = ki.v - kj.v;
+            let ws = ki.w * batch.ri[s] + kj.w * batch.rj[s];
+            let spring = *self.springs.0.add(k);
+            batch.mi[s] = ki.m;
+            batch.mj[s] = kj.m;
+            batch.dvx[s] = dv.x;
+            batch.dvy[s] = dv.y;
+            batch.dvz[s] = dv.z;
+            batch.wsx[s] = ws.x;
+            batch.wsy[s] = ws.y;
+            batch.wsz[s] = ws.z;
+            batch.sx[s] = spring.x;
+            batch.sy[s] = spring.y;
+            batch.sz[s] = spring.z;
+            if c.uniform.is_none() {
+                batch.law[s] = LawLane::new(c.laws.get(c.p.material[i], c.p.material[j]));
+            }
+        }
+        batch.compute(c.dt, c.uniform.as_ref());
+        let keep = c.split.any_deferred();
+        let deferred = c.split.deferred();
+        // i's share is summed in registers over a run of the same i (the batch is in list order,
+        // grouped by i), in the same order as adding each to its sum: the same bits. A j share
+        // never goes to the i of the run (j > i), and the next run's i loads its sum after the
+        // j shares it got earlier in the batch.
+        let mut cur = usize::MAX;
+        let (mut f_i, mut t_i_sum) = (Vec3::zeros(), Vec3::zeros());
+        for s in 0..len {
+            let (k, i, j) = (batch.pair[s] as usize, batch.i[s] as usize, batch.j[s] as usize);
+            let force = Vec3::new(batch.fx[s], batch.fy[s], batch.fz[s]);
+            let mut t_i = Vec3::new(batch.tix[s], batch.tiy[s], batch.tiz[s]);
+            let mut t_j = Vec3::new(batch.tjx[s], batch.tjy[s], batch.tjz[s]);
+            if c.rolling {
+                let law = match c.single {
+                    Some(l) => l,
+                    None => c.laws.get(c.p.material[i], c.p.material[j]),
+                };
+                if law.rolling_friction > 0.0 {
+                    let (ki, kj) = (&*kin.add(i), &*kin.add(j));
+                    let w_rel = ki.w - kj.w;
+                    let inv = ki.inv_inertia + kj.inv_inertia;
+                    let t_r = rolling_torque(law, batch.r_eff[s], batch.f_n[s], &w_rel, inv, c.dt);
+                    t_i += t_r;
+                    t_j -= t_r;
+                }
+            }
+            if i != cur {
+                if cur != usize::MAX {
+                    *self.force.0.add(cur) = f_i;
+                    *self.torque.0.add(cur) = t_i_sum;
+                }
+                cur = i;
+                f_i = *self.force.0.add(i);
+                t_i_sum = *self.torque.0.add(i);
+            }
+            f_i += force;
+            t_i_sum += t_i;
+            // SAFETY: pair k and particle i are this member's (see `sweep`); j, if not deferred,
+            // is too (a partner of a later member is deferred there).
+            *self.springs.0.add(k) = Vec3::new(batch.sx[s], batch.sy[s], batch.sz[s]);
+            *self.overlaps.0.add(k) = batch.delta[s];
+            let j_deferred = keep && deferred[j];
+            if keep && (deferred[i] | j_deferred) {
+                *self.kept.0.add(k) = PairResult {
+                    force,
+                    torque_i: t_i,
+                    torque_j: t_j,
+                };
+            }
+            if !j_deferred {
+                *self.force.0.add(j) -= force;
+                *self.torque.0.add(j) += t_j;
+            }
+        }
+        if cur != usize::MAX {
+            *self.force.0.add(cur) = f_i;
+            *self.torque.0.add(cur) = t_i_sum;
+        }
+        batch.len = 0;
+    }
+
+    /// Completes the particles of `range` that are not deferred: their sums hold every pair.
+    #[inline(always)]
+    unsafe fn complete<const NEXT: bool>(
+        &self,
+        c: &StepCtx,
+        d: &Drift,
+        kick: Option<f64>,
+        range: Range<usize>,
+    ) -> bool {
+        let keep = c.split.any_deferred();
+        let deferred = c.split.deferred();
+        let mut moved = false;
+        for q in range {
+            if keep && deferred[q] {
+                continue;
+            }
+            let (f, t) = (*self.force.0.add(q), *self.torque.0.add(q));
+            moved |= self.finish::<NEXT>(c, d, kick, q, f, t);
+        }
+        moved
+    }
+
+    /// The member's deferred particles, after every sweep: the sum of the kept results of
+    /// their contacts in list order (partners below first, then their own pairs), as the sweep
+    /// would have added them; then as `complete`.
+    ///
+    /// # Safety
+    /// As `sweep_of_member`, and every member's sweep of the step is done.
+    unsafe fn finish_deferred(&self, m: &team::Member, c: &StepCtx, kick: Option<f64>, next: Option<&Drift>) -> bool {
+        assert!(self.pairs_ok);
+        let nl = c.nl;
+        let mut moved = false;
+        for &q in c.split.deferred_of(m.index) {
+            let q = q as usize;
+            let (mut f, mut t) = c.base(q);
+            for &k in &nl.j_pairs[nl.j_offsets[q] as usize..nl.j_offsets[q + 1] as usize] {
+                let k = k as usize;
+                if *self.overlaps.0.add(k) > 0.0 {
+                    let r = &*self.kept.0.add(k);
+                    f -= r.force;
+                    t += r.torque_j;
+                }
+            }
+            for k in nl.offsets[q] as usize..nl.offsets[q + 1] as usize {
+                if *self.overlaps.0.add(k) > 0.0 {
+                    let r = &*self.kept.0.add(k);
+                    f += r.force;
+                    t += r.torque_i;
+                }
+            }
+            moved |= match next {
+                Some(d) => self.finish::<true>(c, d, kick, q, f, t),
+                None => self.finish::<false>(c, &Drift::NONE, kick, q, f, t),
+            };
+        }
+        moved
+    }
+
+    /// Particle q with the sum of its pairs `f`, `t`: the walls, then with `kick` the final
+    /// half kick (as `integrator::kick`), then with NEXT the next step's first half, which sets
+    /// its sums back to the start; without, `force`/`torque` keep the totals.
+    #[inline(always)]
+    unsafe fn finish<const NEXT: bool>(
+        &self,
+        c: &StepCtx,
+        d: &Drift,
+        kick: Option<f64>,
+        q: usize,
+        mut f: Vec3,
+        mut t: Vec3,
+    ) -> bool {
+        let p = c.p;
+        let mut mask = c.candidates[q];
+        if mask != 0 {
+            let (xq, r, m) = (*self.position.0.add(q), p.radius[q], p.mass[q]);
+            let (v_q, w_q) = (*self.velocity_predicted.0.add(q), *self.spin_predicted.0.add(q));
+            let hist = self.wall_history.slice(q * self.nw, self.nw);
+            while mask != 0 {
+                let w = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                let (Some(wall), Some(spring)) = (c.walls.get(w), hist.get_mut(w)) else {
+                    break;
+                };
+                let delta = wall.overlap(&xq, r);
+                if delta <= 0.0 {
+                    *spring = Vec3::zeros();
+                    continue;
+                }
+                let n = wall.normal;
+                let v_rel = v_q - (w_q * r).cross(&n);
+                let law = c.laws.get(p.material[q], wall.material);
+                let cf = contact_force(law, r, m, delta, &n, &v_rel, spring, c.dt);
+                f += n * cf.normal + cf.tangential;
+                t -= n.cross(&cf.tangential) * r;
+            }
+        }
+        if let Some(half_dt) = kick {
+            *self.velocity.0.add(q) += f * (half_dt * p.inv_mass[q]);
+            *self.spin.0.add(q) += t * (half_dt * p.inv_inertia[q]);
+        }
+        if NEXT {
+            self.kick_drift(c, d, q, f, t)
+        } else {
+            *self.force.0.add(q) = f;
+            *self.torque.0.add(q) = t;
+            false
+        }
+    }
+
+    /// Half kick of particle q with its total force `f`, torque `t` and the prediction of the
+    /// end-of-step velocity, drift, the packing of its pair-kernel inputs, and its sums set
+    /// back to the start; whether it moved more than half the skin since the build.
+    #[inline(always)]
+    unsafe fn kick_drift(&self, c: &StepCtx, d: &Drift, q: usize, f: Vec3, t: Vec3) -> bool {
+        let p = c.p;
+        let (inv_m, inv_i) = (p.inv_mass[q], p.inv_inertia[q]);
+        let dv = f * (d.half_dt * inv_m);
+        let dw = t * (d.half_dt * inv_i);
+        let v = &mut *self.velocity.0.add(q);
+        let w = &mut *self.spin.0.add(q);
+        *v += dv;
+        *w += dw;
+        let vp = *v + dv;
+        let wp = *w + dw;
+        *self.velocity_predicted.0.add(q) = vp;
+        *self.spin_predicted.0.add(q) = wp;
+        let x = &mut *self.position.0.add(q);
+        *x += *v * d.dt;
+        *self.place.0.add(q) = Place { x: *x, r: p.radius[q] };
+        *self.kin.0.add(q) = Kin {
+            v: vp,
+            m: p.mass[q],
+            w: wp,
+            inv_inertia: inv_i,
+        };
+        let (f0, t0) = c.base(q);
+        *self.force.0.add(q) = f0;
+        *self.torque.0.add(q) = t0;
+        match d.reference.get(q) {
+            Some(r) => (*x - r).norm_squared() > d.limit,
+            None => false,
         }
     }
 }
 
 /// The pair phase's balance: a particle's work is its list pairs plus this (its own sums).
 const PAIR_WORK_PER_PARTICLE: u64 = 2;
-
-/// What the pair kernel reads, and the pair arrays it writes through raw pointers (each task
-/// only the pairs of its own particles, and their j slots).
-struct PairCtx<'a> {
-    kin: &'a [Kin],
-    place: &'a [Place],
-    pair_i: &'a [u32],
-    pair_j: &'a [u32],
-    slot: &'a [u32],
-    offsets: &'a [u32],
-    mat: &'a [u16],
-    ext_f: &'a [Vec3],
-    ext_t: &'a [Vec3],
-    laws: &'a ContactTable,
-    single: Option<&'a ContactLaw>,
-    uniform: Option<LawLane>,
-    rolling: bool,
-    g: Vec3,
-    dt: f64,
-    j_side: SharedMut<JSide>,
-    overlaps: SharedMut<f64>,
-    springs: SharedMut<Vec3>,
-}
-
-/// The pairs of particles i0..i0 + f_out.len(), in list order, as one flat loop: each pair is
-/// written into the batch's next slot (with the distance and radii the contact test computed)
-/// and the slot kept only if the two touch (no branch on the contact test).
-#[inline(never)]
-fn pair_chunk(ctx: &PairCtx, i0: usize, f_out: &mut [Vec3], t_out: &mut [Vec3], batch: &mut Batch) {
-    let (kin, place) = (ctx.kin, ctx.place);
-    let n = kin.len();
-    let i1 = i0 + f_out.len();
-    assert!(i1 <= n && place.len() == n && t_out.len() == f_out.len() && ctx.ext_f.len() == n && ctx.ext_t.len() == n);
-    for (il, (f, t)) in f_out.iter_mut().zip(t_out.iter_mut()).enumerate() {
-        *f = ctx.g * kin[i0 + il].m + ctx.ext_f[i0 + il];
-        *t = ctx.ext_t[i0 + il];
-    }
-    let (a, b) = (ctx.offsets[i0] as usize, ctx.offsets[i1] as usize);
-    let (pi, pj) = (&ctx.pair_i[a..b], &ctx.pair_j[a..b]);
-    // The batch's counts live in registers through the loop (kept in the struct, each step
-    // would wait for the store of the one before).
-    let mut len = 0usize;
-    let mut ended_len = 0usize;
-    for (k, (&i, &j)) in (a..b).zip(pi.iter().zip(pj)) {
-        let (i, j) = (i as usize, j as usize);
-        debug_assert!(i0 <= i && i < i1 && j < n);
-        // SAFETY: the list holds particle indices < n = place.len(); pair k (a <= k < b) belongs
-        // to particle i of this chunk (pair_i), so its entries of the pair arrays (of length np
-        // >= b, checked by the caller) are this task's alone.
-        let (ki, kj, overlap) = unsafe { (place.get_unchecked(i), place.get_unchecked(j), *ctx.overlaps.0.add(k)) };
-        let d = ki.x - kj.x;
-        let dist2 = d.norm_squared();
-        let sum_r = ki.r + kj.r;
-        let apart = dist2 >= sum_r * sum_r;
-        // len < CAP here (flushed when it reaches CAP), so the mask changes nothing.
-        let c = len & (CAP - 1);
-        batch.pair[c] = k as u32;
-        batch.i[c] = i as u32;
-        batch.j[c] = j as u32;
-        batch.dx[c] = d.x;
-        batch.dy[c] = d.y;
-        batch.dz[c] = d.z;
-        batch.dist2[c] = dist2;
-        batch.ri[c] = ki.r;
-        batch.rj[c] = kj.r;
-        len = c + (!apart) as usize;
-        // A contact that ended is queued for `flush` (its spring and j share go back to zero)
-        // the same branch-free way: a branch on `apart` would mispredict half the time.
-        let ended = apart & (overlap > 0.0);
-        let e = ended_len & (CAP - 1);
-        batch.ended[e] = k as u32;
-        ended_len = e + ended as usize;
-        if (len == CAP) | (ended_len == CAP) {
-            batch.len = len;
-            batch.ended_len = ended_len;
-            flush(ctx, i0, f_out, t_out, batch);
-            len = 0;
-            ended_len = 0;
-        }
-    }
-    if (len > 0) | (ended_len > 0) {
-        batch.len = len;
-        batch.ended_len = ended_len;
-        flush(ctx, i0, f_out, t_out, batch);
-    }
-}
-
-/// Gathers the rest of the inputs of the batch's contacts, evaluates them and hands out the
-/// results, in contact order.
-#[inline(never)]
-fn flush(ctx: &PairCtx, i0: usize, f_out: &mut [Vec3], t_out: &mut [Vec3], batch: &mut Batch) {
-    for &k in &batch.ended[..batch.ended_len.min(CAP)] {
-        let k = k as usize;
-        debug_assert!(k < ctx.slot.len());
-        // SAFETY: pair k was queued by `pair_chunk` for this chunk: see the argument there;
-        // j_slot is a permutation of 0..np (the inverse of j_pairs), so slot[k] is this pair's.
-        unsafe {
-            *ctx.overlaps.0.add(k) = 0.0;
-            *ctx.springs.0.add(k) = Vec3::zeros();
-            *ctx.j_side.0.add(*ctx.slot.get_unchecked(k) as usize) = JSide::default();
-        }
-    }
-    batch.ended_len = 0;
-    let len = batch.len.min(CAP);
-    let kin = ctx.kin;
-    for c in 0..len {
-        let (k, i, j) = (batch.pair[c] as usize, batch.i[c] as usize, batch.j[c] as usize);
-        let (ki, kj) = (&kin[i], &kin[j]);
-        let dv = ki.v - kj.v;
-        let ws = ki.w * batch.ri[c] + kj.w * batch.rj[c];
-        debug_assert!(k < ctx.slot.len());
-        // SAFETY: pair k was added by `pair_chunk` for this chunk: see the argument there.
-        let s = unsafe { *ctx.springs.0.add(k) };
-        batch.mi[c] = ki.m;
-        batch.mj[c] = kj.m;
-        batch.dvx[c] = dv.x;
-        batch.dvy[c] = dv.y;
-        batch.dvz[c] = dv.z;
-        batch.wsx[c] = ws.x;
-        batch.wsy[c] = ws.y;
-        batch.wsz[c] = ws.z;
-        batch.sx[c] = s.x;
-        batch.sy[c] = s.y;
-        batch.sz[c] = s.z;
-        if ctx.uniform.is_none() {
-            batch.law[c] = LawLane::new(ctx.laws.get(ctx.mat[i], ctx.mat[j]));
-        }
-    }
-    batch.compute(ctx.dt, ctx.uniform.as_ref());
-    // i's share is summed in registers over a run of the same i (the batch is in list order,
-    // grouped by i), in the same order as adding each to f_out: the same bits.
-    let mut cur = usize::MAX;
-    let (mut f_i, mut t_i_sum) = (Vec3::zeros(), Vec3::zeros());
-    for c in 0..len {
-        let (k, i, j) = (batch.pair[c] as usize, batch.i[c] as usize, batch.j[c] as usize);
-        let force = Vec3::new(batch.fx[c], batch.fy[c], batch.fz[c]);
-        let mut t_i = Vec3::new(batch.tix[c], batch.tiy[c], batch.tiz[c]);
-        let mut t_j = Vec3::new(batch.tjx[c], batch.tjy[c], batch.tjz[c]);
-        if ctx.rolling {
-            let law = match ctx.single {
-                Some(l) => l,
-                None => ctx.laws.get(ctx.mat[i], ctx.mat[j]),
-            };
-            if law.rolling_friction > 0.0 {
-                let (ki, kj) = (&ctx.kin[i], &ctx.kin[j]);
-                let w_rel = ki.w - kj.w;
-                let inv = ki.inv_inertia + kj.inv_inertia;
-                let t_r = rolling_torque(law, batch.r_eff[c], batch.f_n[c], &w_rel, inv, ctx.dt);
-                t_i += t_r;
-                t_j -= t_r;
-            }
-        }
-        if i != cur {
-            if cur != usize::MAX {
-                f_out[cur - i0] = f_i;
-                t_out[cur - i0] = t_i_sum;
-            }
-            cur = i;
-            f_i = f_out[i - i0];
-            t_i_sum = t_out[i - i0];
-        }
-        f_i += force;
-        t_i_sum += t_i;
-        debug_assert!(k < ctx.slot.len());
-        // SAFETY: pair k was added by `pair_chunk` for this chunk: see the argument there.
-        unsafe {
-            *ctx.springs.0.add(k) = Vec3::new(batch.sx[c], batch.sy[c], batch.sz[c]);
-            *ctx.overlaps.0.add(k) = batch.delta[c];
-            *ctx.j_side.0.add(*ctx.slot.get_unchecked(k) as usize) = JSide { force, torque: t_j };
-        }
-    }
-    if cur != usize::MAX {
-        f_out[cur - i0] = f_i;
-        t_out[cur - i0] = t_i_sum;
-    }
-    batch.len = 0;
-}
 
 /// The scalars of a step's first half, and the positions at the last build (or empty: then a
 /// rebuild is due anyway).
@@ -881,174 +985,4 @@ impl Drift<'_> {
         half_dt: 0.0,
         dt: 0.0,
     };
-}
-
-/// The constant per-particle arrays of a member's range.
-struct Own<'a> {
-    inv_m: &'a [f64],
-    inv_i: &'a [f64],
-    r: &'a [f64],
-    m: &'a [f64],
-}
-
-impl<'a> Own<'a> {
-    fn new(p: &'a Particles, a: usize, len: usize) -> Self {
-        let range = a..a + len;
-        Own {
-            inv_m: &p.inv_mass[range.clone()],
-            inv_i: &p.inv_inertia[range.clone()],
-            r: &p.radius[range.clone()],
-            m: &p.mass[range],
-        }
-    }
-}
-
-/// Half kick of particle `a + k` with the prediction of the end-of-step velocity, drift and the
-/// packing of its pair-kernel inputs; whether it moved more than half the skin since the build.
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-fn kick_drift(
-    own: &Own,
-    d: &Drift,
-    a: usize,
-    k: usize,
-    force: Vec3,
-    torque: Vec3,
-    v: &mut Vec3,
-    w: &mut Vec3,
-    vp: &mut Vec3,
-    wp: &mut Vec3,
-    x: &mut Vec3,
-    kin: &mut Kin,
-    place: &mut Place,
-) -> bool {
-    let dv = force * (d.half_dt * own.inv_m[k]);
-    let dw = torque * (d.half_dt * own.inv_i[k]);
-    *v += dv;
-    *w += dw;
-    *vp = *v + dv;
-    *wp = *w + dw;
-    *x += *v * d.dt;
-    *place = Place { x: *x, r: own.r[k] };
-    *kin = Kin {
-        v: *vp,
-        m: own.m[k],
-        w: *wp,
-        inv_inertia: own.inv_i[k],
-    };
-    match d.reference.get(a + k) {
-        Some(r) => (*x - r).norm_squared() > d.limit,
-        None => false,
-    }
-}
-
-struct SumCtx<'a> {
-    mat: &'a [u16],
-    j_off: &'a [u32],
-    j_side: &'a [JSide],
-    candidates: &'a [u64],
-    walls: &'a [PlaneWall],
-    laws: &'a ContactTable,
-    dt: f64,
-    kick: Option<f64>,
-    nw: usize,
-}
-
-/// The member's own entries of the arrays the sums (and the next step's first half) write.
-struct SumOut<'a> {
-    f: &'a mut [Vec3],
-    t: &'a mut [Vec3],
-    v: &'a mut [Vec3],
-    w: &'a mut [Vec3],
-    hist: &'a mut [Vec3],
-    x: &'a mut [Vec3],
-    vp: &'a mut [Vec3],
-    wp: &'a mut [Vec3],
-    kin: &'a mut [Kin],
-    place: &'a mut [Place],
-}
-
-/// `DemWorld::sum_forces` for particles i0..i0 + len, each followed (NEXT) by its first half of
-/// the next step; whether one moved too far.
-#[inline(never)]
-fn sum_chunk<const NEXT: bool>(ctx: &SumCtx, own: &Own, drift: &Drift, i0: usize, o: SumOut) -> bool {
-    let len = o.f.len();
-    let i1 = i0 + len;
-    let nw = ctx.nw;
-    let SumOut {
-        f: f_out,
-        t: t_out,
-        v: v_out,
-        w: w_out,
-        hist,
-        x,
-        vp,
-        wp,
-        kin,
-        place,
-    } = o;
-    assert!(t_out.len() == len && v_out.len() == len && w_out.len() == len && hist.len() == len * nw);
-    assert!(x.len() == len && vp.len() == len && wp.len() == len && kin.len() == len && place.len() == len);
-    assert!(own.inv_m.len() == len && own.inv_i.len() == len && own.r.len() == len && own.m.len() == len);
-    let j_off = &ctx.j_off[i0..i1 + 1];
-    let cand = &ctx.candidates[i0..i1];
-    let j_side = ctx.j_side;
-    let mut moved = false;
-    for k in 0..len {
-        let mut f = f_out[k];
-        let mut t = t_out[k];
-        for res in &j_side[j_off[k] as usize..j_off[k + 1] as usize] {
-            f -= res.force;
-            t += res.torque;
-        }
-        let mut mask = cand[k];
-        if mask != 0 {
-            let i = i0 + k;
-            let (xk, r, m) = (x[k], own.r[k], own.m[k]);
-            let (v_i, w_i) = (vp[k], wp[k]);
-            let hist = &mut hist[k * nw..(k + 1) * nw];
-            while mask != 0 {
-                let w = mask.trailing_zeros() as usize;
-                mask &= mask - 1;
-                let (Some(wall), Some(spring)) = (ctx.walls.get(w), hist.get_mut(w)) else {
-                    break;
-                };
-                let delta = wall.overlap(&xk, r);
-                if delta <= 0.0 {
-                    *spring = Vec3::zeros();
-                    continue;
-                }
-                let n = wall.normal;
-                let v_rel = v_i - (w_i * r).cross(&n);
-                let law = ctx.laws.get(ctx.mat[i], wall.material);
-                let cf = contact_force(law, r, m, delta, &n, &v_rel, spring, ctx.dt);
-                f += n * cf.normal + cf.tangential;
-                t -= n.cross(&cf.tangential) * r;
-            }
-        }
-        f_out[k] = f;
-        t_out[k] = t;
-        if let Some(half_dt) = ctx.kick {
-            v_out[k] += f * (half_dt * own.inv_m[k]);
-            w_out[k] += t * (half_dt * own.inv_i[k]);
-        }
-        if NEXT {
-            moved |= kick_drift(
-                own,
-                drift,
-                i0,
-                k,
-                f,
-                t,
-                &mut v_out[k],
-                &mut w_out[k],
-                &mut vp[k],
-                &mut wp[k],
-                &mut x[k],
-                &mut kin[k],
-                &mut place[k],
-            );
-        }
-    }
-    moved
 }

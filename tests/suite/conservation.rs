@@ -2,7 +2,7 @@
 
 use crate::common;
 use cfddem::dem::diagnostics::diagnostics;
-use cfddem::dem::{ContactTable, DemWorld, Vec3};
+use cfddem::dem::{ContactTable, DemWorld, Particles, Vec3};
 use common::*;
 
 #[test]
@@ -95,10 +95,23 @@ fn boxed_bed(p: cfddem::dem::Particles, hi: Vec3, law: cfddem::dem::ContactLaw, 
     )
 }
 
-fn dense_bed(threads: usize, steps: usize) -> DemWorld {
+fn dense_bed(threads: usize, steps: usize, shuffled: bool) -> DemWorld {
     // 4,000 spheres (lattice spacing 1.05 d) collapsing under gravity with friction, damping and
     // rolling resistance in a closed box: a dense, sheared packing with many contacts.
-    let (p, hi) = lattice([20, 20, 10], 1.05e-3, 1.0e-3, 0.2, 3, 5);
+    let (mut p, hi) = lattice([20, 20, 10], 1.05e-3, 1.0e-3, 0.2, 3, 5);
+    if shuffled {
+        // Stored in random order, most particles have partners far away in index: with several
+        // threads most of them are summed after the barrier (the DEM's deferred path).
+        use rand::seq::SliceRandom;
+        use rand::SeedableRng;
+        let mut order: Vec<usize> = (0..p.len()).collect();
+        order.shuffle(&mut rand_pcg::Pcg64::seed_from_u64(11));
+        let mut q = Particles::default();
+        for &i in &order {
+            q.push(p.position[i], p.velocity[i], p.spin[i], p.radius[i], 2500.0, 0);
+        }
+        p = q;
+    }
     let mut law = soft_glass(0.5, 0.5);
     law.rolling_friction = 0.05;
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
@@ -111,34 +124,50 @@ fn dense_bed(threads: usize, steps: usize) -> DemWorld {
     })
 }
 
+/// Positions, velocities and spins, and the contact springs, as bits.
+fn state_bits(w: &DemWorld) -> (Vec<u64>, Vec<u64>) {
+    let p = &w.particles;
+    let state = (0..p.len())
+        .flat_map(|i| {
+            p.position[i]
+                .iter()
+                .chain(p.velocity[i].iter())
+                .chain(p.spin[i].iter())
+                .map(|x| x.to_bits())
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    let springs = w
+        .neighbours
+        .history
+        .iter()
+        .flat_map(|h| h.iter().map(|x| x.to_bits()).collect::<Vec<_>>())
+        .collect();
+    (state, springs)
+}
+
 #[test]
 fn one_and_two_threads_give_identical_bits() {
-    let a = dense_bed(1, 10_000);
-    let b = dense_bed(2, 10_000);
+    let a = dense_bed(1, 10_000, false);
     assert!(a.contact_count() > 4000, "must be dense");
     assert!(a.neighbours.builds > 1, "the list must have been rebuilt");
-    let bits = |w: &DemWorld| -> Vec<u64> {
-        let p = &w.particles;
-        (0..p.len())
-            .flat_map(|i| {
-                p.position[i]
-                    .iter()
-                    .chain(p.velocity[i].iter())
-                    .chain(p.spin[i].iter())
-                    .map(|x| x.to_bits())
-                    .collect::<Vec<_>>()
-            })
-            .collect()
-    };
-    assert!(bits(&a) == bits(&b), "1 and 2 threads differ");
-    let hist = |w: &DemWorld| -> Vec<u64> {
-        w.neighbours
-            .history
-            .iter()
-            .flat_map(|h| h.iter().map(|x| x.to_bits()).collect::<Vec<_>>())
-            .collect()
-    };
-    assert!(hist(&a) == hist(&b), "contact history differs");
+    let (bits_a, springs_a) = state_bits(&a);
+    // 3 threads: a member between two others, whose first particles wait for the one before.
+    for threads in [2, 3] {
+        let (bits, springs) = state_bits(&dense_bed(threads, 10_000, false));
+        assert!(bits == bits_a, "1 and {threads} threads differ");
+        assert!(
+            springs == springs_a,
+            "contact history differs between 1 and {threads} threads"
+        );
+    }
+    // The same in random storage order, where most particles take the deferred path.
+    let a = dense_bed(1, 3_000, true);
+    let b = dense_bed(2, 3_000, true);
+    assert!(
+        state_bits(&a) == state_bits(&b),
+        "1 and 2 threads differ in random storage order"
+    );
 }
 
 #[test]

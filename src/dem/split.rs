@@ -1,0 +1,114 @@
+//! Which particles each member of the step's team owns, and which of them wait for the others.
+//!
+//! The step is one sweep over the particles in index order (`world`): a particle's contacts are
+//! evaluated, its partners j > i get their share at once, and as soon as all of a particle's
+//! pairs are done its sum, kick and drift follow, while its data are still in cache. The sum of
+//! a particle runs over its contacts in list order (partners h < p first, then its own pairs),
+//! which fixes the bits whatever the thread count. A member can keep that order only for
+//! particles whose partners are all its own or later: a particle with a partner owned by an
+//! earlier member is *deferred*. Its contact results are kept per pair, and it is summed, in the
+//! same order, after a barrier. In a bed stored layer by layer that is about one layer per
+//! member; with one member, none.
+
+use super::neighbour::NeighbourList;
+use super::team;
+use std::ops::Range;
+
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Split {
+    /// The (list build, particles, members) the split was made for.
+    key: Option<(u64, usize, usize)>,
+    /// Member m owns particles `starts[m]..starts[m + 1]`.
+    starts: Vec<usize>,
+    /// Per particle: summed after the barrier.
+    deferred: Vec<bool>,
+    /// The deferred particles, in index order (so grouped by member: `by_member`).
+    list: Vec<u32>,
+    by_member: Vec<usize>,
+}
+
+impl Split {
+    /// Whether the split fits this list, particle count and team size.
+    pub fn is_for(&self, nl: &NeighbourList, n: usize, members: usize) -> bool {
+        self.key == Some((nl.builds, n, members)) && self.deferred.len() == n
+    }
+
+    /// Shares particles by their pairs plus `per_particle` (the work of a sum), and finds the
+    /// deferred ones.
+    pub fn plan(&mut self, nl: &NeighbourList, n: usize, members: usize, per_particle: u64) {
+        let members = members.max(1);
+        assert!(nl.offsets.len() == n + 1 && nl.j_offsets.len() == n + 1 && nl.j_pairs.len() == nl.pair_i.len());
+        self.starts.clear();
+        self.starts
+            .extend((0..=members).map(|m| team::weighted_cut(&nl.offsets, per_particle, m, members)));
+        self.deferred.clear();
+        self.deferred.resize(n, false);
+        self.list.clear();
+        self.by_member.clear();
+        self.by_member.push(0);
+        for m in 0..members {
+            let start = self.starts[m];
+            if m > 0 {
+                for p in start..self.starts[m + 1] {
+                    // Partners below p in increasing order: the first is the lowest.
+                    let (a, b) = (nl.j_offsets[p] as usize, nl.j_offsets[p + 1] as usize);
+                    if a < b && (nl.pair_i[nl.j_pairs[a] as usize] as usize) < start {
+                        self.deferred[p] = true;
+                        self.list.push(p as u32);
+                    }
+                }
+            }
+            self.by_member.push(self.list.len());
+        }
+        self.key = Some((nl.builds, n, members));
+    }
+
+    pub fn range(&self, member: usize) -> Range<usize> {
+        self.starts[member]..self.starts[member + 1]
+    }
+
+    pub fn deferred(&self) -> &[bool] {
+        &self.deferred
+    }
+
+    /// Member m's deferred particles, in index order.
+    pub fn deferred_of(&self, member: usize) -> &[u32] {
+        &self.list[self.by_member[member]..self.by_member[member + 1]]
+    }
+
+    pub fn any_deferred(&self) -> bool {
+        !self.list.is_empty()
+    }
+
+    pub fn deferred_count(&self) -> usize {
+        self.list.len()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dem::Vec3;
+
+    /// A row of touching spheres: each particle's only lower partner is the one before it.
+    #[test]
+    fn a_member_defers_exactly_the_particles_with_a_partner_below_its_start() {
+        let n = 100;
+        let x: Vec<Vec3> = (0..n).map(|i| Vec3::new(i as f64 * 0.9, 0.0, 0.0)).collect();
+        let r = vec![0.5; n];
+        let mut nl = NeighbourList::new(0.05);
+        nl.build(&x, &r, &Vec3::new(-1.0, -1.0, -1.0), &Vec3::new(n as f64, 1.0, 1.0));
+        let mut s = Split::default();
+        s.plan(&nl, n, 1, 2);
+        assert!(!s.any_deferred() && s.range(0) == (0..n));
+        s.plan(&nl, n, 3, 2);
+        assert!(s.is_for(&nl, n, 3) && !s.is_for(&nl, n, 2));
+        for m in 0..3 {
+            let r = s.range(m);
+            let expect: Vec<u32> = if m == 0 { vec![] } else { vec![r.start as u32] };
+            assert_eq!(s.deferred_of(m), &expect[..], "member {m}, range {r:?}");
+        }
+        assert_eq!(s.range(0).start, 0);
+        assert_eq!(s.range(2).end, n);
+    }
+}
