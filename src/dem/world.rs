@@ -247,7 +247,7 @@ impl DemWorld {
             let own = if lists_ok { split.range(m.index) } else { m.share(n) };
             // SAFETY: each member writes only its own particles' entries of the per-particle
             // arrays, and reads force/torque there, which only its own sums wrote.
-            let mut moved_here = unsafe { arrays.kick_drift_range(&ctx, own, &drift) };
+            let mut moved_here = unsafe { arrays.kick_drift_range(&ctx, own.clone(), &drift) };
             local.integrate += t0.elapsed().as_secs_f64();
             for s in 0..k {
                 if moved_here {
@@ -273,6 +273,10 @@ impl DemWorld {
                     local.sums += t2.elapsed().as_secs_f64();
                 }
             }
+            // SAFETY: the member's own particles; the last drift of theirs is done (a member
+            // leaves the loop only after its last sweep and finish, or at the barrier after
+            // the drift of the first half-step).
+            unsafe { arrays.sync_particles(own) };
             if m.index == 0 {
                 *times.lock().unwrap() = local;
             }
@@ -615,7 +619,7 @@ impl StepArrays {
         let mut moved = false;
         for q in own {
             let (f, t) = (*self.force.0.add(q), *self.torque.0.add(q));
-            moved |= self.kick_drift(c, drift, q, f, t);
+            moved |= self.kick_drift::<true>(c, drift, q, f, t);
         }
         moved | drift.reference.is_empty()
     }
@@ -677,9 +681,17 @@ impl StepArrays {
         // would wait for the store of the one before).
         let mut len = 0usize;
         let mut ended_len = 0usize;
+        let kin = self.kin.0 as *const Kin;
         for (k, (&i, &j)) in (a..b).zip(pi.iter().zip(pj)) {
             let (i, j) = (i as usize, j as usize);
             debug_assert!(own.start <= i && i < own.end && i < j && j < c.p.len());
+            // The partner of a pair a few ahead is mostly met for the first time this step (it
+            // lies a layer above): its inputs come from L3, which the hardware does not
+            // foresee in this pattern of jumps.
+            if let Some(&jn) = pj.get(k - a + PREFETCH_PAIRS_AHEAD) {
+                prefetch(place.add(jn as usize));
+                prefetch(kin.add(jn as usize));
+            }
             // SAFETY: list entries are particle indices < n (`pairs_ok`), and pair k belongs to
             // particle i of this member (pair_i), so its per-pair entries are the member's.
             let (pi_, pj_, overlap) = (&*place.add(i), &*place.add(j), *self.overlaps.0.add(k));
@@ -895,8 +907,11 @@ impl StepArrays {
         let p = c.p;
         let mut mask = c.candidates[q];
         if mask != 0 {
-            let (xq, r, m) = (*self.position.0.add(q), p.radius[q], p.mass[q]);
-            let (v_q, w_q) = (*self.velocity_predicted.0.add(q), *self.spin_predicted.0.add(q));
+            // The packed records hold this step's position and predicted velocities (and the
+            // sweep reads nothing of q's from `Particles` that a region changes).
+            let (place, kin) = (&*self.place.0.add(q), &*self.kin.0.add(q));
+            let (xq, r, m) = (place.x, place.r, kin.m);
+            let (v_q, w_q) = (kin.v, kin.w);
             let hist = self.wall_history.slice(q * self.nw, self.nw);
             while mask != 0 {
                 let w = mask.trailing_zeros() as usize;
@@ -922,7 +937,7 @@ impl StepArrays {
             *self.spin.0.add(q) += t * (half_dt * p.inv_inertia[q]);
         }
         if NEXT {
-            self.kick_drift(c, d, q, f, t)
+            self.kick_drift::<false>(c, d, q, f, t)
         } else {
             *self.force.0.add(q) = f;
             *self.torque.0.add(q) = t;
@@ -933,37 +948,72 @@ impl StepArrays {
     /// Half kick of particle q with its total force `f`, torque `t` and the prediction of the
     /// end-of-step velocity, drift, the packing of its pair-kernel inputs, and its sums set
     /// back to the start; whether it moved more than half the skin since the build.
+    ///
+    /// Inside a region the packed records are the state: position and predicted velocities
+    /// go only to `place` and `kin` (read back from there, and the constants with them, in the
+    /// lines the stores fetch anyway), and `sync_particles` copies them out when the region
+    /// ends. That is three streams written and one read fewer per particle and step. FIRST
+    /// (the region's first half-step) reads the `Particles` arrays, which hold the state then.
     #[inline(always)]
-    unsafe fn kick_drift(&self, c: &StepCtx, d: &Drift, q: usize, f: Vec3, t: Vec3) -> bool {
+    unsafe fn kick_drift<const FIRST: bool>(&self, c: &StepCtx, d: &Drift, q: usize, f: Vec3, t: Vec3) -> bool {
         let p = c.p;
-        let (inv_m, inv_i) = (p.inv_mass[q], p.inv_inertia[q]);
-        let dv = f * (d.half_dt * inv_m);
+        let (place, kin) = (&mut *self.place.0.add(q), &mut *self.kin.0.add(q));
+        let (x0, r, m, inv_i) = if FIRST {
+            (*self.position.0.add(q), p.radius[q], p.mass[q], p.inv_inertia[q])
+        } else {
+            (place.x, place.r, kin.m, kin.inv_inertia)
+        };
+        let dv = f * (d.half_dt * p.inv_mass[q]);
         let dw = t * (d.half_dt * inv_i);
         let v = &mut *self.velocity.0.add(q);
         let w = &mut *self.spin.0.add(q);
         *v += dv;
         *w += dw;
-        let vp = *v + dv;
-        let wp = *w + dw;
-        *self.velocity_predicted.0.add(q) = vp;
-        *self.spin_predicted.0.add(q) = wp;
-        let x = &mut *self.position.0.add(q);
-        *x += *v * d.dt;
-        *self.place.0.add(q) = Place { x: *x, r: p.radius[q] };
-        *self.kin.0.add(q) = Kin {
-            v: vp,
-            m: p.mass[q],
-            w: wp,
+        let x = x0 + *v * d.dt;
+        *place = Place { x, r };
+        *kin = Kin {
+            v: *v + dv,
+            m,
+            w: *w + dw,
             inv_inertia: inv_i,
         };
         let (f0, t0) = c.base(q);
         *self.force.0.add(q) = f0;
         *self.torque.0.add(q) = t0;
         match d.reference.get(q) {
-            Some(r) => (*x - r).norm_squared() > d.limit,
+            Some(r) => (x - r).norm_squared() > d.limit,
             None => false,
         }
     }
+
+    /// The state the region kept in `place` and `kin` back into `Particles` (see
+    /// `kick_drift`).
+    ///
+    /// # Safety
+    /// After the region's last drift, `range` the member's own particles.
+    unsafe fn sync_particles(&self, range: Range<usize>) {
+        for q in range {
+            let (place, kin) = (&*self.place.0.add(q), &*self.kin.0.add(q));
+            *self.position.0.add(q) = place.x;
+            *self.velocity_predicted.0.add(q) = kin.v;
+            *self.spin_predicted.0.add(q) = kin.w;
+        }
+    }
+}
+
+/// How far ahead in the list the sweep asks for a partner's inputs (`prefetch`).
+const PREFETCH_PAIRS_AHEAD: usize = 16;
+
+/// Asks the cache for the line at `p` (a hint: no fault, no effect on results).
+#[inline(always)]
+fn prefetch<T>(p: *const T) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: a prefetch never faults, whatever the address.
+    unsafe {
+        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(p as *const i8)
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = p;
 }
 
 /// The pair phase's balance: a particle's work is its list pairs plus this (its own sums).

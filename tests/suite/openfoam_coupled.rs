@@ -46,6 +46,23 @@ fn iox2_files() -> Vec<String> {
     v
 }
 
+/// Fails if iceoryx2 files that were not there `before` stay behind. Other tests of the suite
+/// run coupled cases at the same time, and their files come and go: a file new since `before`
+/// is a leak only if it outlives every run that may have made it. So the new files are watched
+/// until they are gone (immediately, when nothing else runs), for up to 10 minutes, longer than
+/// any coupled test of the suite runs.
+fn assert_no_iox2_left(before: &[String], what: &str) {
+    let t0 = Instant::now();
+    loop {
+        let left: Vec<String> = iox2_files().into_iter().filter(|f| !before.contains(f)).collect();
+        if left.is_empty() {
+            return;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(600), "{what}: {left:?}");
+        std::thread::sleep(Duration::from_secs(1));
+    }
+}
+
 fn ten_cate(e: u32) {
     let name = format!("sedimentation-E{e}");
     let of = run(&name, "openfoam", &[]);
@@ -132,7 +149,7 @@ fn openfoam_two_runs_at_once_do_not_interfere() {
     // The same case twice: crossed data would make them differ; OpenFOAM and the DEM are
     // deterministic, so they must agree to round-off.
     assert!((u[0] - u[1]).abs() <= 1e-12 * u[0].abs(), "{u:?}");
-    assert_eq!(iox2_files(), before, "shared memory left behind");
+    assert_no_iox2_left(&before, "shared memory left behind");
 }
 
 /// The pid of the cfddemFoam whose working directory is `dir`.
@@ -185,7 +202,7 @@ fn openfoam_killing_the_solver_stops_cfddem_with_a_message_within_5_s() {
         err.contains("solver") || err.contains("cfddemFoam"),
         "the message does not name the solver: {err}"
     );
-    assert_eq!(iox2_files(), before, "shared memory left behind");
+    assert_no_iox2_left(&before, "shared memory left behind");
     let _ = std::fs::remove_dir_all(&out);
 }
 
@@ -209,7 +226,7 @@ fn openfoam_killing_cfddem_makes_the_solver_exit() {
     assert!(log.contains("cfddem"), "the solver's log does not say why it stopped");
     // The killed cfddem could not clean up; the next run's start does (stale resources).
     let _ = run("sedimentation-E1", "openfoam", &[]);
-    assert_eq!(iox2_files(), before, "shared memory left behind after the rerun");
+    assert_no_iox2_left(&before, "shared memory left behind after the rerun");
     let _ = std::fs::remove_dir_all(&out);
 }
 
