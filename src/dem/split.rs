@@ -25,6 +25,10 @@ pub(crate) struct Split {
     /// The deferred particles, in index order (so grouped by member: `by_member`).
     list: Vec<u32>,
     by_member: Vec<usize>,
+    /// Each member's fraction of the work (pairs + `per_particle` per particle), learnt from
+    /// the time each took (`rebalance`): a member with deferred particles has more to do per
+    /// particle, and in a VM one core may be slower than the other.
+    fractions: Vec<f64>,
 }
 
 impl Split {
@@ -38,9 +42,20 @@ impl Split {
     pub fn plan(&mut self, nl: &NeighbourList, n: usize, members: usize, per_particle: u64) {
         let members = members.max(1);
         assert!(nl.offsets.len() == n + 1 && nl.j_offsets.len() == n + 1 && nl.j_pairs.len() == nl.pair_i.len());
+        if self.fractions.len() != members {
+            self.fractions = vec![1.0 / members as f64; members];
+        }
+        // Cut m at the cumulative fraction of the members before it, in millionths.
+        let mut cumulative = 0.0;
         self.starts.clear();
-        self.starts
-            .extend((0..=members).map(|m| team::weighted_cut(&nl.offsets, per_particle, m, members)));
+        self.starts.push(0);
+        for m in 1..members {
+            cumulative += self.fractions[m - 1];
+            let millionths = (cumulative * 1e6).round().clamp(0.0, 1e6) as usize;
+            let cut = team::weighted_cut(&nl.offsets, per_particle, millionths, 1_000_000);
+            self.starts.push(cut.max(self.starts[m - 1]));
+        }
+        self.starts.push(n);
         self.deferred.clear();
         self.deferred.resize(n, false);
         self.list.clear();
@@ -61,6 +76,23 @@ impl Split {
             self.by_member.push(self.list.len());
         }
         self.key = Some((nl.builds, n, members));
+    }
+
+    /// After a region in which member m was busy `busy[m]` seconds (its sweeps and deferred
+    /// sums, not its waits): moves the work towards equal times for the next plan, halfway, so
+    /// that one noisy region does not swing it. Where the work is cut changes no result.
+    pub fn rebalance(&mut self, busy: &[f64]) {
+        let m = self.fractions.len();
+        if m < 2 || busy.len() != m || busy.iter().any(|t| !(*t > 1e-4)) {
+            return;
+        }
+        let speed: Vec<f64> = self.fractions.iter().zip(busy).map(|(f, t)| f / t).collect();
+        let total: f64 = speed.iter().sum();
+        for (f, s) in self.fractions.iter_mut().zip(&speed) {
+            *f = (0.5 * *f + 0.5 * s / total).max(0.1 / m as f64);
+        }
+        let sum: f64 = self.fractions.iter().sum();
+        self.fractions.iter_mut().for_each(|f| *f /= sum);
     }
 
     pub fn range(&self, member: usize) -> Range<usize> {

@@ -241,8 +241,11 @@ impl DemWorld {
             dt,
         };
         let split = &self.split;
+        // Per member, the seconds of its sweeps and deferred sums (for `Split::rebalance`).
+        let busy: Vec<AtomicU64> = (0..rayon::current_num_threads()).map(|_| AtomicU64::new(0)).collect();
         team::run(|m| {
             let mut local = PhaseTimes::default();
+            let mut busy_here = 0.0;
             let t0 = Instant::now();
             let own = if lists_ok { split.range(m.index) } else { m.share(n) };
             // SAFETY: each member writes only its own particles' entries of the per-particle
@@ -266,12 +269,18 @@ impl DemWorld {
                 moved_here = unsafe { arrays.sweep_of_member(m, &ctx, Some(half_dt), next) };
                 let t2 = Instant::now();
                 local.pairs += (t2 - t1).as_secs_f64();
+                busy_here += (t2 - t1).as_secs_f64();
                 if split.any_deferred() {
                     m.sync();
+                    let t3 = Instant::now();
                     // SAFETY: every sweep is done (the barrier above).
                     moved_here |= unsafe { arrays.finish_deferred(m, &ctx, Some(half_dt), next) };
                     local.sums += t2.elapsed().as_secs_f64();
+                    busy_here += t3.elapsed().as_secs_f64();
                 }
+            }
+            if let Some(b) = busy.get(m.index) {
+                b.store(busy_here.to_bits(), Ordering::Relaxed);
             }
             // SAFETY: the member's own particles; the last drift of theirs is done (a member
             // leaves the loop only after its last sweep and finish, or at the barrier after
@@ -285,6 +294,10 @@ impl DemWorld {
         self.phase_times.integrate += t.integrate;
         self.phase_times.pairs += t.pairs;
         self.phase_times.sums += t.sums;
+        if lists_ok {
+            let busy: Vec<f64> = busy.iter().map(|b| f64::from_bits(b.load(Ordering::Relaxed))).collect();
+            self.split.rebalance(&busy);
+        }
         let moved = moved.into_inner();
         if moved < k {
             self.kin_fresh = true;
