@@ -573,7 +573,7 @@ impl<'a> StepCtx<'a> {
 }
 
 impl StepArrays {
-    /// Checks every length the phases rely on, once (the pair phases assert `pairs_ok`).
+    /// Checks every length the sweeps rely on, once (they assert `pairs_ok`).
     fn new(w: &mut DemWorld) -> Self {
         let p = &mut w.particles;
         let nl = &mut w.neighbours;
@@ -1029,7 +1029,7 @@ fn prefetch<T>(p: *const T) {
     let _ = p;
 }
 
-/// The pair phase's balance: a particle's work is its list pairs plus this (its own sums).
+/// The split's balance at first: a particle's work is its list pairs plus this (its own sum).
 const PAIR_WORK_PER_PARTICLE: u64 = 2;
 
 /// The scalars of a step's first half, and the positions at the last build (or empty: then a
