@@ -8,9 +8,11 @@ pub mod hertz_mindlin;
 pub mod integrator;
 pub mod neighbour;
 mod pair_kernel;
+mod pair_test;
 pub mod particles;
 pub mod restitution;
 pub mod setup;
+pub mod simd;
 mod split;
 mod team;
 pub mod time_step;
@@ -19,6 +21,7 @@ pub mod world;
 
 pub use contact_law::{ContactLaw, ContactTable};
 pub use particles::Particles;
+pub use simd::SimdLevel;
 pub use walls::PlaneWall;
 pub use world::{DemWorld, StepFault};
 

@@ -1,16 +1,17 @@
 //! The Hertz-Mindlin law of `hertz_mindlin::contact_force` for a batch of particle-particle
 //! contacts at once, in struct-of-arrays form and without branches, so that the compiler can
-//! evaluate four contacts per instruction (AVX2, chosen at run time) or two (SSE2).
+//! evaluate eight contacts per instruction (AVX-512), four (AVX2) or two (SSE2), as the
+//! world's `SimdLevel` says.
 //!
 //! Every lane performs exactly the operations of `contact_force`, in the same order (the
 //! branches become selects between values computed both ways), so the results are the same bits
 //! as the scalar law whatever the batch size, the lane a contact falls in or the instruction set.
 
-use super::ContactLaw;
+use super::{ContactLaw, SimdLevel};
 
-/// Contacts per batch (a multiple of the widest vector, 4 doubles).
+/// Contacts per batch (a multiple of the widest vector, 8 doubles).
 pub(crate) const CAP: usize = 32;
-const _: () = assert!(CAP.is_power_of_two() && CAP % 4 == 0);
+const _: () = assert!(CAP.is_power_of_two() && CAP % 8 == 0);
 
 /// The per-material-pair constants of one lane.
 #[derive(Clone, Copy, Debug, Default)]
@@ -150,26 +151,32 @@ impl Batch {
         }
     }
 
-    /// Evaluates the contacts `0..len` (`uniform`: every lane uses that law, else `law[c]`).
-    /// Lanes past `len` up to the next multiple of 4 are computed on stale data and ignored.
-    pub fn compute(&mut self, dt: f64, uniform: Option<&LawLane>) {
+    /// Evaluates the contacts `0..len` (`uniform`: every lane uses that law, else `law[c]`)
+    /// with the instructions of `simd` (the same bits at every level). Lanes past `len` up to
+    /// the next multiple of the vector width are computed on stale data and ignored.
+    pub fn compute(&mut self, dt: f64, uniform: Option<&LawLane>, simd: SimdLevel) {
+        let none = LawLane::default();
         #[cfg(target_arch = "x86_64")]
         {
-            if std::is_x86_feature_detected!("avx2") {
-                // SAFETY: the CPU supports AVX2 (checked just above).
-                unsafe {
-                    match uniform {
-                        Some(l) => compute_avx2::<true>(self, dt, l),
-                        None => compute_avx2::<false>(self, dt, &LawLane::default()),
-                    }
+            // SAFETY: the world runs a level only if the CPU has it (`SimdLevel::available`).
+            unsafe {
+                match (simd, uniform) {
+                    (SimdLevel::Avx512, Some(l)) => compute_avx512::<true>(self, dt, l),
+                    (SimdLevel::Avx512, None) => compute_avx512::<false>(self, dt, &none),
+                    (SimdLevel::Avx2, Some(l)) => compute_avx2::<true>(self, dt, l),
+                    (SimdLevel::Avx2, None) => compute_avx2::<false>(self, dt, &none),
+                    (SimdLevel::Baseline, Some(l)) => compute_impl::<true, 2>(self, dt, l),
+                    (SimdLevel::Baseline, None) => compute_impl::<false, 2>(self, dt, &none),
                 }
-                self.fix_rare();
-                return;
             }
         }
-        match uniform {
-            Some(l) => compute_impl::<true>(self, dt, l),
-            None => compute_impl::<false>(self, dt, &LawLane::default()),
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let _ = simd;
+            match uniform {
+                Some(l) => compute_impl::<true, 2>(self, dt, l),
+                None => compute_impl::<false, 2>(self, dt, &none),
+            }
         }
         self.fix_rare();
     }
@@ -224,7 +231,13 @@ impl Batch {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn compute_avx2<const UNIFORM: bool>(b: &mut Batch, dt: f64, uniform: &LawLane) {
-    compute_impl::<UNIFORM>(b, dt, uniform)
+    compute_impl::<UNIFORM, 4>(b, dt, uniform)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn compute_avx512<const UNIFORM: bool>(b: &mut Batch, dt: f64, uniform: &LawLane) {
+    compute_impl::<UNIFORM, 8>(b, dt, uniform)
 }
 
 #[inline(always)]
@@ -238,8 +251,9 @@ fn sel(c: bool, a: f64, b: f64) -> f64 {
 
 /// The body of `contact_force` (and of the pair loop around it) per lane; see the comments there.
 #[inline(always)]
-fn compute_impl<const UNIFORM: bool>(b: &mut Batch, dt: f64, uniform: &LawLane) {
-    let n = b.len.div_ceil(4) * 4;
+fn compute_impl<const UNIFORM: bool, const LANES: usize>(b: &mut Batch, dt: f64, uniform: &LawLane) {
+    // Whole vectors only: the compiler then needs no scalar remainder loop.
+    let n = b.len.div_ceil(LANES) * LANES;
     assert!(n <= CAP);
     for c in 0..n {
         let law = if UNIFORM { *uniform } else { b.law[c] };

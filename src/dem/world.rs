@@ -12,9 +12,10 @@
 use super::hertz_mindlin::{contact_force, rolling_torque};
 use super::neighbour::{NeighbourList, SharedMut};
 use super::pair_kernel::{Batch, LawLane, CAP};
+use super::pair_test::{test_pairs, PairInputs, Place, MAX_PARTICLES};
 use super::split::Split;
 use super::team;
-use super::{ContactLaw, ContactTable, Particles, PlaneWall, Vec3};
+use super::{ContactLaw, ContactTable, Particles, PlaneWall, SimdLevel, Vec3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::ops::Range;
@@ -32,15 +33,8 @@ struct PairResult {
 
 /// The per-particle inputs of the pair kernel, packed (refreshed each step) so that a partner
 /// costs one cache line per record instead of one per array, and split in two: the contact
-/// test of every list pair reads only `Place` (half a line), the contacts found read `Kin`
+/// test of every list pair reads only `Place` (`pair_test`, half a line), the contacts found read `Kin`
 /// (one line). Whole, the record was 96 bytes: the test touched a third of what it loaded.
-#[derive(Clone, Copy, Debug, Default)]
-#[repr(C, align(32))]
-struct Place {
-    x: Vec3,
-    r: f64,
-}
-
 #[derive(Clone, Copy, Debug, Default)]
 #[repr(C, align(64))]
 struct Kin {
@@ -112,6 +106,9 @@ pub struct DemWorld {
     #[serde(skip)]
     pub phase_times: PhaseTimes,
     forces_ready: bool,
+    /// The instruction set of the hot loops (the same bits at every level).
+    #[serde(skip)]
+    simd: SimdLevel,
 }
 
 impl DemWorld {
@@ -150,7 +147,22 @@ impl DemWorld {
             max_overlap_fraction: 0.1,
             phase_times: PhaseTimes::default(),
             forces_ready: false,
+            simd: SimdLevel::best(),
         }
+    }
+
+    /// Runs the hot loops at `level` instead of the widest this CPU has (to compare levels:
+    /// the results are the same bits). An error names the level this CPU lacks.
+    pub fn set_simd(&mut self, level: SimdLevel) -> Result<(), String> {
+        if !level.available() {
+            return Err(format!("this CPU cannot run the DEM's {level} kernels"));
+        }
+        self.simd = level;
+        Ok(())
+    }
+
+    pub fn simd(&self) -> SimdLevel {
+        self.simd
     }
 
     /// One velocity-Verlet step. The external force/torque in `particles` apply throughout it.
@@ -542,6 +554,9 @@ struct StepCtx<'a> {
     rolling: bool,
     g: Vec3,
     dt: f64,
+    simd: SimdLevel,
+    /// The contact test eight pairs at a time (`pair_test`).
+    vector: bool,
 }
 
 impl<'a> StepCtx<'a> {
@@ -559,6 +574,8 @@ impl<'a> StepCtx<'a> {
             rolling: w.laws.any_rolling_friction(),
             g: w.gravity,
             dt: w.dt,
+            simd: w.simd,
+            vector: w.simd == SimdLevel::Avx512,
         }
     }
 
@@ -591,6 +608,7 @@ impl StepArrays {
         assert!(p.position.len() == n && p.material.len() == n && p.external_force.len() == n);
         assert!(p.external_torque.len() == n && w.wall_history.len() == n * nw);
         assert!(p.mass.len() == n && p.inv_mass.len() == n && p.inv_inertia.len() == n && p.radius.len() == n);
+        assert!(n <= MAX_PARTICLES);
         let pairs_ok = w.pair_overlap.len() == np
             && nl.history.len() == np
             && nl.pair_i.len() == np
@@ -671,10 +689,10 @@ impl StepArrays {
         }
     }
 
-    /// The pairs of `own`'s particles as one flat loop: each pair is written into the batch's
-    /// next slot (with the distance and radii the contact test computed) and the slot kept
-    /// only if the two touch (no branch on the contact test). After each flush, the particles
-    /// below the current pair's i have all their pairs done and are completed.
+    /// The pairs of `own`'s particles in list order, tested a batch at a time (`pair_test`);
+    /// after each flush, the particles below the next pair's i have all their pairs done (the
+    /// list is sorted by i, and a partner's pairs with lower particles come before) and are
+    /// completed.
     #[inline(never)]
     unsafe fn sweep<const NEXT: bool>(
         &self,
@@ -686,64 +704,25 @@ impl StepArrays {
     ) -> bool {
         let nl = c.nl;
         let (a, b) = (nl.offsets[own.start] as usize, nl.offsets[own.end] as usize);
-        let (pi, pj) = (&nl.pair_i[a..b], &nl.pair_j[a..b]);
-        let place = self.place.0 as *const Place;
+        let inp = PairInputs {
+            place: self.place.0 as *const Place,
+            overlaps: self.overlaps.0 as *const f64,
+            pair_i: nl.pair_i.as_ptr(),
+            pair_j: nl.pair_j.as_ptr(),
+            kin: self.kin.0 as *const u8,
+            kin_size: std::mem::size_of::<Kin>(),
+        };
         let mut done = own.start;
         let mut moved = false;
-        // The batch's counts live in registers through the loop (kept in the struct, each step
-        // would wait for the store of the one before).
-        let mut len = 0usize;
-        let mut ended_len = 0usize;
-        let kin = self.kin.0 as *const Kin;
-        for (k, (&i, &j)) in (a..b).zip(pi.iter().zip(pj)) {
-            let (i, j) = (i as usize, j as usize);
-            debug_assert!(own.start <= i && i < own.end && i < j && j < c.p.len());
-            // The partner of a pair a few ahead is mostly met for the first time this step (it
-            // lies a layer above): its inputs come from L3, which the hardware does not
-            // foresee in this pattern of jumps.
-            if let Some(&jn) = pj.get(k - a + PREFETCH_PAIRS_AHEAD) {
-                prefetch(place.add(jn as usize));
-                prefetch(kin.add(jn as usize));
-            }
-            // SAFETY: list entries are particle indices < n (`pairs_ok`), and pair k belongs to
-            // particle i of this member (pair_i), so its per-pair entries are the member's.
-            let (pi_, pj_, overlap) = (&*place.add(i), &*place.add(j), *self.overlaps.0.add(k));
-            let dx = pi_.x - pj_.x;
-            let dist2 = dx.norm_squared();
-            let sum_r = pi_.r + pj_.r;
-            let apart = dist2 >= sum_r * sum_r;
-            // len < CAP here (flushed when it reaches CAP), so the mask changes nothing.
-            let s = len & (CAP - 1);
-            batch.pair[s] = k as u32;
-            batch.i[s] = i as u32;
-            batch.j[s] = j as u32;
-            batch.dx[s] = dx.x;
-            batch.dy[s] = dx.y;
-            batch.dz[s] = dx.z;
-            batch.dist2[s] = dist2;
-            batch.ri[s] = pi_.r;
-            batch.rj[s] = pj_.r;
-            len = s + (!apart) as usize;
-            // A contact that ended is queued for `flush` (its spring goes back to zero) the same
-            // branch-free way: a branch on `apart` would mispredict half the time.
-            let ended = apart & (overlap > 0.0);
-            let e = ended_len & (CAP - 1);
-            batch.ended[e] = k as u32;
-            ended_len = e + ended as usize;
-            if (len == CAP) | (ended_len == CAP) {
-                batch.len = len;
-                batch.ended_len = ended_len;
-                self.flush(c, batch);
-                len = 0;
-                ended_len = 0;
-                moved |= self.complete::<NEXT>(c, d, kick, done..i);
-                done = i;
-            }
-        }
-        if (len > 0) | (ended_len > 0) {
-            batch.len = len;
-            batch.ended_len = ended_len;
+        let mut k = a;
+        while k < b {
+            // SAFETY: pairs a..b are this member's and hold particle indices < n (`pairs_ok`,
+            // which also bounds n by MAX_PARTICLES); the batch is empty after each flush.
+            k = test_pairs(&inp, k, b, batch, c.vector);
             self.flush(c, batch);
+            let next_i = if k < b { nl.pair_i[k] as usize } else { own.end };
+            moved |= self.complete::<NEXT>(c, d, kick, done..next_i);
+            done = next_i;
         }
         moved | self.complete::<NEXT>(c, d, kick, done..own.end)
     }
@@ -783,7 +762,7 @@ impl StepArrays {
                 batch.law[s] = LawLane::new(c.laws.get(c.p.material[i], c.p.material[j]));
             }
         }
-        batch.compute(c.dt, c.uniform.as_ref());
+        batch.compute(c.dt, c.uniform.as_ref(), c.simd);
         let keep = c.split.any_deferred();
         let deferred = c.split.deferred();
         // i's share is summed in registers over a run of the same i (the batch is in list order,
@@ -1012,21 +991,6 @@ impl StepArrays {
             *self.spin_predicted.0.add(q) = kin.w;
         }
     }
-}
-
-/// How far ahead in the list the sweep asks for a partner's inputs (`prefetch`).
-const PREFETCH_PAIRS_AHEAD: usize = 16;
-
-/// Asks the cache for the line at `p` (a hint: no fault, no effect on results).
-#[inline(always)]
-fn prefetch<T>(p: *const T) {
-    #[cfg(target_arch = "x86_64")]
-    // SAFETY: a prefetch never faults, whatever the address.
-    unsafe {
-        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(p as *const i8)
-    };
-    #[cfg(not(target_arch = "x86_64"))]
-    let _ = p;
 }
 
 /// The split's balance at first: a particle's work is its list pairs plus this (its own sum).

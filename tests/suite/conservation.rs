@@ -2,7 +2,7 @@
 
 use crate::common;
 use cfddem::dem::diagnostics::diagnostics;
-use cfddem::dem::{ContactTable, DemWorld, Particles, Vec3};
+use cfddem::dem::{ContactTable, DemWorld, Particles, SimdLevel, Vec3};
 use common::*;
 
 #[test]
@@ -96,6 +96,10 @@ fn boxed_bed(p: cfddem::dem::Particles, hi: Vec3, law: cfddem::dem::ContactLaw, 
 }
 
 fn dense_bed(threads: usize, steps: usize, shuffled: bool) -> DemWorld {
+    dense_bed_at(threads, steps, shuffled, None)
+}
+
+fn dense_bed_at(threads: usize, steps: usize, shuffled: bool, simd: Option<SimdLevel>) -> DemWorld {
     // 4,000 spheres (lattice spacing 1.05 d) collapsing under gravity with friction, damping and
     // rolling resistance in a closed box: a dense, sheared packing with many contacts.
     let (mut p, hi) = lattice([20, 20, 10], 1.05e-3, 1.0e-3, 0.2, 3, 5);
@@ -117,6 +121,9 @@ fn dense_bed(threads: usize, steps: usize, shuffled: bool) -> DemWorld {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     pool.install(|| {
         let mut w = boxed_bed(p, hi, law, 2.0e-4);
+        if let Some(level) = simd {
+            w.set_simd(level).unwrap();
+        }
         for _ in 0..steps {
             w.step();
         }
@@ -168,6 +175,26 @@ fn one_and_two_threads_give_identical_bits() {
         state_bits(&a) == state_bits(&b),
         "1 and 2 threads differ in random storage order"
     );
+}
+
+#[test]
+fn every_simd_level_gives_identical_bits() {
+    // The contact test and the contact law exist as plain, AVX2 and AVX-512 code (chosen at run
+    // time): each must perform the same IEEE operations in the same order. Levels this CPU
+    // lacks are skipped, and said so.
+    let levels: Vec<SimdLevel> = SimdLevel::ALL.into_iter().filter(|l| l.available()).collect();
+    for l in SimdLevel::ALL.into_iter().filter(|l| !l.available()) {
+        eprintln!("this CPU has no {l}: not compared");
+    }
+    let reference = dense_bed_at(2, 3_000, false, Some(SimdLevel::Baseline));
+    assert!(reference.contact_count() > 4000, "must be dense");
+    let bits = state_bits(&reference);
+    for &level in &levels[1..] {
+        assert!(
+            state_bits(&dense_bed_at(2, 3_000, false, Some(level))) == bits,
+            "{level} differs from the baseline code"
+        );
+    }
 }
 
 #[test]

@@ -1,0 +1,191 @@
+//! The contact test of the neighbour list's pairs: which pairs touch this step (their distance
+//! vector, squared distance and radii go into the batch for `pair_kernel`) and which contacts
+//! ended (their springs are reset). It runs over every list pair of every step, so it is the
+//! hottest loop of a dense bed, and it is written twice with the same IEEE operations in the
+//! same order: eight pairs per instruction with AVX-512 (gathers and compressing stores), and
+//! one pair at a time elsewhere. Both give the same batch contents, in the same order.
+//!
+//! Each call consumes pairs from `from` until the end of the range or until the batch could
+//! not take one more block of eight (`ROOM`), and returns where it stopped; the caller then
+//! flushes the batch. Where the batch is cut changes no result (see `Batch`).
+
+use super::pair_kernel::{Batch, CAP};
+use super::Vec3;
+
+/// What the test reads of a particle: position and radius, packed in one half cache line.
+#[derive(Clone, Copy, Debug, Default)]
+#[repr(C, align(32))]
+pub(crate) struct Place {
+    pub x: Vec3,
+    pub r: f64,
+}
+
+// The AVX-512 test gathers the four words of a record at offsets 0, 1, 2, 3 from its start.
+const _: () = assert!(std::mem::size_of::<Place>() == 32 && std::mem::size_of::<Vec3>() == 24);
+
+/// The batch is flushed once fewer than this many slots are free: one block of the vector test.
+pub(crate) const ROOM: usize = 8;
+const _: () = assert!(CAP >= 2 * ROOM);
+
+/// The largest particle count the gathers can index (32-bit offsets in units of f64).
+pub(crate) const MAX_PARTICLES: usize = (i32::MAX as usize) / 4;
+
+/// The list's pairs and what the test reads of them.
+#[derive(Clone, Copy)]
+pub(crate) struct PairInputs {
+    pub place: *const Place,
+    /// Each pair's overlap at the last step (> 0: the pair was in contact).
+    pub overlaps: *const f64,
+    pub pair_i: *const u32,
+    pub pair_j: *const u32,
+    /// Prefetched for the partners a little ahead (their `Kin`, read when the batch is
+    /// flushed). Their force and torque sums, which take their share then, are not: four
+    /// prefetches per pair cost more than the misses they saved (measured).
+    pub kin: *const u8,
+    pub kin_size: usize,
+}
+
+impl PairInputs {
+    #[inline(always)]
+    unsafe fn prefetch_partner(&self, j: usize) {
+        prefetch(self.place.add(j) as *const u8);
+        prefetch(self.kin.add(j * self.kin_size));
+    }
+}
+
+/// How far ahead in the list the test asks for a partner's records: the partner of a pair a
+/// few ahead is mostly met for the first time this step (it lies a layer above), its records
+/// come from L2 or L3, and the hardware does not foresee this pattern of jumps.
+const PREFETCH_PAIRS_AHEAD: usize = 16;
+
+/// Tests pairs `from..to` (see the module doc), with the widest instructions the CPU has
+/// unless `vector` is false. Returns the first pair not tested.
+///
+/// # Safety
+/// The pointers of `inp` are valid for every pair of `from..to` and every particle index they
+/// hold; the particle count is at most `MAX_PARTICLES`; `batch.len` and `batch.ended_len` are
+/// at most `CAP - ROOM`.
+#[inline(always)]
+pub(crate) unsafe fn test_pairs(inp: &PairInputs, from: usize, to: usize, batch: &mut Batch, vector: bool) -> usize {
+    debug_assert!(batch.len <= CAP - ROOM && batch.ended_len <= CAP - ROOM);
+    #[cfg(target_arch = "x86_64")]
+    {
+        if vector {
+            return test_pairs_avx512(inp, from, to, batch);
+        }
+    }
+    let _ = vector;
+    test_pairs_scalar(inp, from, to, batch)
+}
+
+/// Asks the cache for the line at `p` (a hint: no fault, no effect on results).
+#[inline(always)]
+fn prefetch(p: *const u8) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: a prefetch never faults, whatever the address.
+    unsafe {
+        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(p as *const i8)
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = p;
+}
+
+/// One pair at a time. Each pair is written into the batch's next slot and the slot kept only
+/// if the two touch (no branch on the contact test, which would mispredict half the time);
+/// the counts stay in registers (kept in the struct, each pair would wait for the store of
+/// the one before).
+#[inline(never)]
+unsafe fn test_pairs_scalar(inp: &PairInputs, from: usize, to: usize, batch: &mut Batch) -> usize {
+    let (mut len, mut ended_len) = (batch.len, batch.ended_len);
+    let mut k = from;
+    while k < to && len <= CAP - ROOM && ended_len <= CAP - ROOM {
+        let (i, j) = (*inp.pair_i.add(k) as usize, *inp.pair_j.add(k) as usize);
+        if k + PREFETCH_PAIRS_AHEAD < to {
+            inp.prefetch_partner(*inp.pair_j.add(k + PREFETCH_PAIRS_AHEAD) as usize);
+        }
+        let (pi, pj, overlap) = (&*inp.place.add(i), &*inp.place.add(j), *inp.overlaps.add(k));
+        let (dx, dy, dz) = (pi.x.x - pj.x.x, pi.x.y - pj.x.y, pi.x.z - pj.x.z);
+        let dist2 = dx * dx + dy * dy + dz * dz;
+        let sum_r = pi.r + pj.r;
+        let apart = dist2 >= sum_r * sum_r;
+        let s = len & (CAP - 1);
+        batch.pair[s] = k as u32;
+        batch.i[s] = i as u32;
+        batch.j[s] = j as u32;
+        batch.dx[s] = dx;
+        batch.dy[s] = dy;
+        batch.dz[s] = dz;
+        batch.dist2[s] = dist2;
+        batch.ri[s] = pi.r;
+        batch.rj[s] = pj.r;
+        len = s + (!apart) as usize;
+        let ended = apart & (overlap > 0.0);
+        let e = ended_len & (CAP - 1);
+        batch.ended[e] = k as u32;
+        ended_len = e + ended as usize;
+        k += 1;
+    }
+    batch.len = len;
+    batch.ended_len = ended_len;
+    k
+}
+
+/// Eight pairs per block: the records of both sides gathered, the test as eight lanes, and
+/// the touching lanes' values compressed into the batch's next slots (in list order, as the
+/// scalar test writes them). The comparisons are the ordered ones of Rust's `>=` and `>`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512vl")]
+unsafe fn test_pairs_avx512(inp: &PairInputs, from: usize, to: usize, batch: &mut Batch) -> usize {
+    use std::arch::x86_64::*;
+    let (mut len, mut ended_len) = (batch.len, batch.ended_len);
+    let base = inp.place as *const f64;
+    let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    let zero = _mm512_setzero_pd();
+    let mut k = from;
+    while k < to && len <= CAP - ROOM && ended_len <= CAP - ROOM {
+        let n = (to - k).min(8);
+        let m: __mmask8 = (0xffu32 >> (8 - n)) as u8;
+        for p in k + PREFETCH_PAIRS_AHEAD..(k + PREFETCH_PAIRS_AHEAD + n).min(to) {
+            inp.prefetch_partner(*inp.pair_j.add(p) as usize);
+        }
+        let vi = _mm256_maskz_loadu_epi32(m, inp.pair_i.add(k) as *const i32);
+        let vj = _mm256_maskz_loadu_epi32(m, inp.pair_j.add(k) as *const i32);
+        // Offsets in f64 words: a record is four (MAX_PARTICLES keeps them in i32).
+        let (oi, oj) = (_mm256_slli_epi32::<2>(vi), _mm256_slli_epi32::<2>(vj));
+        let xi = _mm512_mask_i32gather_pd::<8>(zero, m, oi, base);
+        let yi = _mm512_mask_i32gather_pd::<8>(zero, m, oi, base.add(1));
+        let zi = _mm512_mask_i32gather_pd::<8>(zero, m, oi, base.add(2));
+        let ri = _mm512_mask_i32gather_pd::<8>(zero, m, oi, base.add(3));
+        let xj = _mm512_mask_i32gather_pd::<8>(zero, m, oj, base);
+        let yj = _mm512_mask_i32gather_pd::<8>(zero, m, oj, base.add(1));
+        let zj = _mm512_mask_i32gather_pd::<8>(zero, m, oj, base.add(2));
+        let rj = _mm512_mask_i32gather_pd::<8>(zero, m, oj, base.add(3));
+        let overlap = _mm512_maskz_loadu_pd(m, inp.overlaps.add(k));
+        let (dx, dy, dz) = (_mm512_sub_pd(xi, xj), _mm512_sub_pd(yi, yj), _mm512_sub_pd(zi, zj));
+        let dist2 = _mm512_add_pd(
+            _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)),
+            _mm512_mul_pd(dz, dz),
+        );
+        let sum_r = _mm512_add_pd(ri, rj);
+        let apart = _mm512_mask_cmp_pd_mask::<_CMP_GE_OQ>(m, dist2, _mm512_mul_pd(sum_r, sum_r));
+        let touch = m & !apart;
+        let ended = apart & _mm512_cmp_pd_mask::<_CMP_GT_OQ>(overlap, zero);
+        let ks = _mm256_add_epi32(_mm256_set1_epi32(k as i32), lane);
+        _mm256_mask_compressstoreu_epi32(batch.pair.as_mut_ptr().add(len) as *mut i32, touch, ks);
+        _mm256_mask_compressstoreu_epi32(batch.i.as_mut_ptr().add(len) as *mut i32, touch, vi);
+        _mm256_mask_compressstoreu_epi32(batch.j.as_mut_ptr().add(len) as *mut i32, touch, vj);
+        _mm512_mask_compressstoreu_pd(batch.dx.as_mut_ptr().add(len), touch, dx);
+        _mm512_mask_compressstoreu_pd(batch.dy.as_mut_ptr().add(len), touch, dy);
+        _mm512_mask_compressstoreu_pd(batch.dz.as_mut_ptr().add(len), touch, dz);
+        _mm512_mask_compressstoreu_pd(batch.dist2.as_mut_ptr().add(len), touch, dist2);
+        _mm512_mask_compressstoreu_pd(batch.ri.as_mut_ptr().add(len), touch, ri);
+        _mm512_mask_compressstoreu_pd(batch.rj.as_mut_ptr().add(len), touch, rj);
+        _mm256_mask_compressstoreu_epi32(batch.ended.as_mut_ptr().add(ended_len) as *mut i32, ended, ks);
+        len += touch.count_ones() as usize;
+        ended_len += ended.count_ones() as usize;
+        k += n;
+    }
+    batch.len = len;
+    batch.ended_len = ended_len;
+    k
+}
