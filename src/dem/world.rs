@@ -557,6 +557,9 @@ struct StepCtx<'a> {
     simd: SimdLevel,
     /// The contact test eight pairs at a time (`pair_test`).
     vector: bool,
+    /// Whether some external force or torque is not +0.0 (else a dry run's sums need not
+    /// read those two arrays, a tenth of a step's memory traffic).
+    external: bool,
 }
 
 impl<'a> StepCtx<'a> {
@@ -576,16 +579,28 @@ impl<'a> StepCtx<'a> {
             dt: w.dt,
             simd: w.simd,
             vector: w.simd == SimdLevel::Avx512,
+            // Once per region (the external arrays change only between calls).
+            external: [&w.particles.external_force, &w.particles.external_torque]
+                .iter()
+                .any(|a| a.iter().any(|v| v.iter().any(|c| c.to_bits() != 0))),
         }
     }
 
     /// What particle q's sum starts from: gravity and the external force and torque.
     #[inline(always)]
     fn base(&self, q: usize) -> (Vec3, Vec3) {
-        (
-            self.g * self.p.mass[q] + self.p.external_force[q],
-            self.p.external_torque[q],
-        )
+        self.base_with_mass(q, self.p.mass[q])
+    }
+
+    /// As `base`, with q's mass `m` from where the caller has it. Without external forces the
+    /// same +0.0 is added as from the arrays (the same bits: x + 0.0 is not x for x = −0.0).
+    #[inline(always)]
+    fn base_with_mass(&self, q: usize, m: f64) -> (Vec3, Vec3) {
+        if self.external {
+            (self.g * m + self.p.external_force[q], self.p.external_torque[q])
+        } else {
+            (self.g * m + Vec3::zeros(), Vec3::zeros())
+        }
     }
 }
 
@@ -969,7 +984,7 @@ impl StepArrays {
             w: *w + dw,
             inv_inertia: inv_i,
         };
-        let (f0, t0) = c.base(q);
+        let (f0, t0) = c.base_with_mass(q, m);
         *self.force.0.add(q) = f0;
         *self.torque.0.add(q) = t0;
         match d.reference.get(q) {
