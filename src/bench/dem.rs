@@ -243,11 +243,12 @@ pub fn run(
     let n = lattice_for(particles);
     let cpu = super::cpu_model();
     println!(
-        "cfddem bench dem: {} x {} x {} = {} particles, settle {settle} steps, time {steps} steps; {cpu}",
+        "cfddem bench dem: {} x {} x {} = {} particles, settle {settle} steps, time {steps} steps; {cpu}; DEM kernels {}",
         n[0],
         n[1],
         n[2],
-        n[0] * n[1] * n[2]
+        n[0] * n[1] * n[2],
+        crate::dem::SimdLevel::best()
     );
     let repeats = repeats.max(1);
     for &t in threads {

@@ -42,9 +42,22 @@ impl SimdLevel {
                 .rev()
                 .find(|l| l.available())
                 .unwrap_or(SimdLevel::Baseline);
-            match std::env::var("CFDDEM_DEM_SIMD").ok().and_then(|v| Self::parse(&v)) {
+            let Ok(text) = std::env::var("CFDDEM_DEM_SIMD") else {
+                return widest;
+            };
+            match Self::parse(&text) {
                 Some(asked) if asked.available() => asked,
-                _ => widest,
+                // A typo in a measurement must not pass for the level asked for.
+                Some(asked) => {
+                    eprintln!("warning: CFDDEM_DEM_SIMD={text}: this CPU cannot run {asked}; the DEM uses {widest}");
+                    widest
+                }
+                None => {
+                    eprintln!(
+                        "warning: CFDDEM_DEM_SIMD={text} is not a level (baseline, avx2, avx512); the DEM uses {widest}"
+                    );
+                    widest
+                }
             }
         })
     }
