@@ -10,7 +10,7 @@
 //! flushes the batch. Where the batch is cut changes no result (see `Batch`).
 
 use super::pair_kernel::{Batch, CAP};
-use super::Vec3;
+use super::{SimdLevel, Vec3};
 
 /// What the test reads of a particle: position and radius, packed in one half cache line.
 #[derive(Clone, Copy, Debug, Default)]
@@ -58,23 +58,23 @@ impl PairInputs {
 /// come from L2 or L3, and the hardware does not foresee this pattern of jumps.
 const PREFETCH_PAIRS_AHEAD: usize = 16;
 
-/// Tests pairs `from..to` (see the module doc), with the widest instructions the CPU has
-/// unless `vector` is false. Returns the first pair not tested.
+/// Tests pairs `from..to` (see the module doc), eight at a time at `SimdLevel::Avx512`, one
+/// at a time below. Returns the first pair not tested.
 ///
 /// # Safety
 /// The pointers of `inp` are valid for every pair of `from..to` and every particle index they
 /// hold; the particle count is at most `MAX_PARTICLES`; `batch.len` and `batch.ended_len` are
-/// at most `CAP - ROOM`.
+/// at most `CAP - ROOM`; `simd` is available on this CPU.
 #[inline(always)]
-pub(crate) unsafe fn test_pairs(inp: &PairInputs, from: usize, to: usize, batch: &mut Batch, vector: bool) -> usize {
+pub(crate) unsafe fn test_pairs(inp: &PairInputs, from: usize, to: usize, batch: &mut Batch, simd: SimdLevel) -> usize {
     debug_assert!(batch.len <= CAP - ROOM && batch.ended_len <= CAP - ROOM);
     #[cfg(target_arch = "x86_64")]
     {
-        if vector {
+        if simd == SimdLevel::Avx512 {
             return test_pairs_avx512(inp, from, to, batch);
         }
     }
-    let _ = vector;
+    let _ = simd;
     test_pairs_scalar(inp, from, to, batch)
 }
 
@@ -100,6 +100,7 @@ unsafe fn test_pairs_scalar(inp: &PairInputs, from: usize, to: usize, batch: &mu
     let mut k = from;
     while k < to && len <= CAP - ROOM && ended_len <= CAP - ROOM {
         let (i, j) = (*inp.pair_i.add(k) as usize, *inp.pair_j.add(k) as usize);
+        debug_assert!(i < j, "the list holds each pair once, i < j");
         if k + PREFETCH_PAIRS_AHEAD < to {
             inp.prefetch_partner(*inp.pair_j.add(k + PREFETCH_PAIRS_AHEAD) as usize);
         }

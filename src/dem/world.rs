@@ -161,10 +161,6 @@ impl DemWorld {
         Ok(())
     }
 
-    pub fn simd(&self) -> SimdLevel {
-        self.simd
-    }
-
     /// One velocity-Verlet step. The external force/torque in `particles` apply throughout it.
     pub fn step(&mut self) {
         self.run_steps(1);
@@ -555,8 +551,6 @@ struct StepCtx<'a> {
     g: Vec3,
     dt: f64,
     simd: SimdLevel,
-    /// The contact test eight pairs at a time (`pair_test`).
-    vector: bool,
     /// Whether some external force or torque is not +0.0 (else a dry run's sums need not
     /// read those two arrays, a tenth of a step's memory traffic).
     external: bool,
@@ -578,7 +572,6 @@ impl<'a> StepCtx<'a> {
             g: w.gravity,
             dt: w.dt,
             simd: w.simd,
-            vector: w.simd == SimdLevel::Avx512,
             // Once per region (the external arrays change only between calls).
             external: [&w.particles.external_force, &w.particles.external_torque]
                 .iter()
@@ -733,7 +726,7 @@ impl StepArrays {
         while k < b {
             // SAFETY: pairs a..b are this member's and hold particle indices < n (`pairs_ok`,
             // which also bounds n by MAX_PARTICLES); the batch is empty after each flush.
-            k = test_pairs(&inp, k, b, batch, c.vector);
+            k = test_pairs(&inp, k, b, batch, c.simd);
             self.flush(c, batch);
             let next_i = if k < b { nl.pair_i[k] as usize } else { own.end };
             moved |= self.complete::<NEXT>(c, d, kick, done..next_i);
