@@ -35,6 +35,17 @@ struct PairResult {
 /// costs one cache line per record instead of one per array, and split in two: the contact
 /// test of every list pair reads only `Place` (`pair_test`, half a line), the contacts found read `Kin`
 /// (one line). Whole, the record was 96 bytes: the test touched a third of what it loaded.
+/// A particle's running force and torque sums inside a region, side by side. As two arrays
+/// (`Particles::force`, `torque`), allocated alike, torque[j] sat 4096·k bytes past force[j]'s
+/// last component: the load of the one after the store of the other in a partner's share
+/// waited on a false dependency (4K aliasing). `sync_particles` copies them out.
+#[derive(Clone, Copy, Debug, Default)]
+#[repr(C)]
+struct Sums {
+    f: Vec3,
+    t: Vec3,
+}
+
 #[derive(Clone, Copy, Debug, Default)]
 #[repr(C, align(64))]
 struct Kin {
@@ -90,6 +101,8 @@ pub struct DemWorld {
     kin: Vec<Kin>,
     #[serde(skip)]
     place: Vec<Place>,
+    #[serde(skip)]
+    sums: Vec<Sums>,
     /// Whether `kin` holds the current state (set by the step's first pass).
     #[serde(skip)]
     kin_fresh: bool,
@@ -139,6 +152,7 @@ impl DemWorld {
             split: Split::default(),
             kin: Vec::new(),
             place: Vec::new(),
+            sums: Vec::new(),
             kin_fresh: false,
             pair_overlap: Vec::new(),
             wall_candidates: Vec::new(),
@@ -225,6 +239,7 @@ impl DemWorld {
         let n = self.particles.len();
         self.kin.resize(n, Kin::default());
         self.place.resize(n, Place::default());
+        self.sums.resize(n, Sums::default());
         let have_ref = self.neighbours.reference().len() == n && self.neighbours.offsets.len() == n + 1;
         if have_ref {
             // After a restart or a change of team size: the split and kept results are not stored.
@@ -379,6 +394,7 @@ impl DemWorld {
             self.update_wall_candidates();
         }
         self.prepare_pair_arrays();
+        self.sums.resize(self.particles.len(), Sums::default());
         let t1 = Instant::now();
         self.phase_times.neighbours += (t1 - t0).as_secs_f64();
         let arrays = StepArrays::new(self);
@@ -400,6 +416,8 @@ impl DemWorld {
                 // SAFETY: every sweep is done (the barrier above).
                 unsafe { arrays.finish_deferred(m, &ctx, kick, None) };
             }
+            // SAFETY: the member's own particles (its deferred ones among them), all summed.
+            unsafe { arrays.sync_sums(split.range(m.index)) };
             if m.index == 0 {
                 let mut t = times.lock().unwrap();
                 t.pairs += (t2 - t1).as_secs_f64();
@@ -524,6 +542,7 @@ struct StepArrays {
     nw: usize,
     force: SharedMut<Vec3>,
     torque: SharedMut<Vec3>,
+    sums: SharedMut<Sums>,
     velocity: SharedMut<Vec3>,
     spin: SharedMut<Vec3>,
     velocity_predicted: SharedMut<Vec3>,
@@ -608,6 +627,7 @@ impl StepArrays {
         assert!(
             w.kin.len() == n
                 && w.place.len() == n
+                && w.sums.len() == n
                 && p.force.len() == n
                 && p.torque.len() == n
                 && p.velocity.len() == n
@@ -633,6 +653,7 @@ impl StepArrays {
             nw,
             force: SharedMut(p.force.as_mut_ptr()),
             torque: SharedMut(p.torque.as_mut_ptr()),
+            sums: SharedMut(w.sums.as_mut_ptr()),
             velocity: SharedMut(p.velocity.as_mut_ptr()),
             spin: SharedMut(p.spin.as_mut_ptr()),
             velocity_predicted: SharedMut(p.velocity_predicted.as_mut_ptr()),
@@ -670,8 +691,7 @@ impl StepArrays {
     unsafe fn reset_sums(&self, c: &StepCtx, own: Range<usize>) {
         for q in own {
             let (f, t) = c.base(q);
-            *self.force.0.add(q) = f;
-            *self.torque.0.add(q) = t;
+            *self.sums.0.add(q) = Sums { f, t };
         }
     }
 
@@ -800,12 +820,11 @@ impl StepArrays {
             }
             if i != cur {
                 if cur != usize::MAX {
-                    *self.force.0.add(cur) = f_i;
-                    *self.torque.0.add(cur) = t_i_sum;
+                    *self.sums.0.add(cur) = Sums { f: f_i, t: t_i_sum };
                 }
                 cur = i;
-                f_i = *self.force.0.add(i);
-                t_i_sum = *self.torque.0.add(i);
+                let sum = &*self.sums.0.add(i);
+                (f_i, t_i_sum) = (sum.f, sum.t);
             }
             f_i += force;
             t_i_sum += t_i;
@@ -822,13 +841,13 @@ impl StepArrays {
                 };
             }
             if !j_deferred {
-                *self.force.0.add(j) -= force;
-                *self.torque.0.add(j) += t_j;
+                let sum = &mut *self.sums.0.add(j);
+                sum.f -= force;
+                sum.t += t_j;
             }
         }
         if cur != usize::MAX {
-            *self.force.0.add(cur) = f_i;
-            *self.torque.0.add(cur) = t_i_sum;
+            *self.sums.0.add(cur) = Sums { f: f_i, t: t_i_sum };
         }
         batch.len = 0;
     }
@@ -849,8 +868,8 @@ impl StepArrays {
             if keep && deferred[q] {
                 continue;
             }
-            let (f, t) = (*self.force.0.add(q), *self.torque.0.add(q));
-            moved |= self.finish::<NEXT>(c, d, kick, q, f, t);
+            let sum = *self.sums.0.add(q);
+            moved |= self.finish::<NEXT>(c, d, kick, q, sum.f, sum.t);
         }
         moved
     }
@@ -939,8 +958,7 @@ impl StepArrays {
         if NEXT {
             self.kick_drift::<false>(c, d, q, f, t)
         } else {
-            *self.force.0.add(q) = f;
-            *self.torque.0.add(q) = t;
+            *self.sums.0.add(q) = Sums { f, t };
             false
         }
     }
@@ -978,8 +996,7 @@ impl StepArrays {
             inv_inertia: inv_i,
         };
         let (f0, t0) = c.base_with_mass(q, m);
-        *self.force.0.add(q) = f0;
-        *self.torque.0.add(q) = t0;
+        *self.sums.0.add(q) = Sums { f: f0, t: t0 };
         match d.reference.get(q) {
             Some(r) => (x - r).norm_squared() > d.limit,
             None => false,
@@ -992,11 +1009,24 @@ impl StepArrays {
     /// # Safety
     /// After the region's last drift, `range` the member's own particles.
     unsafe fn sync_particles(&self, range: Range<usize>) {
-        for q in range {
+        for q in range.clone() {
             let (place, kin) = (&*self.place.0.add(q), &*self.kin.0.add(q));
             *self.position.0.add(q) = place.x;
             *self.velocity_predicted.0.add(q) = kin.v;
             *self.spin_predicted.0.add(q) = kin.w;
+        }
+        self.sync_sums(range);
+    }
+
+    /// The totals of `range` from the region's sums into `Particles::force`, `torque`.
+    ///
+    /// # Safety
+    /// After their last sums of the region (or evaluation), `range` the member's own particles.
+    unsafe fn sync_sums(&self, range: Range<usize>) {
+        for q in range {
+            let sum = &*self.sums.0.add(q);
+            *self.force.0.add(q) = sum.f;
+            *self.torque.0.add(q) = sum.t;
         }
     }
 }
