@@ -259,9 +259,9 @@ impl DemWorld {
         let times = std::sync::Mutex::new(PhaseTimes::default());
         let drift = Drift {
             reference,
-            limit,
             half_dt,
             dt,
+            exact: true,
         };
         let split = &self.split;
         // Per member, the seconds of its sweeps and deferred sums (for `Split::rebalance`).
@@ -273,7 +273,9 @@ impl DemWorld {
             let own = if lists_ok { split.range(m.index) } else { m.share(n) };
             // SAFETY: each member writes only its own particles' entries of the per-particle
             // arrays, and reads force/torque there, which only its own sums wrote.
-            let mut moved_here = unsafe { arrays.kick_drift_range(&ctx, own.clone(), &drift) };
+            let d2 = unsafe { arrays.kick_drift_range(&ctx, own.clone(), &drift) };
+            let mut moved_here = d2 > limit || reference.is_empty();
+            let mut bound = DriftBound::new(d2, half);
             local.integrate += t0.elapsed().as_secs_f64();
             for s in 0..k {
                 if moved_here {
@@ -286,10 +288,14 @@ impl DemWorld {
                 if moved.load(Ordering::Relaxed) <= s {
                     break;
                 }
-                let next = (s + 1 < k).then_some(&drift);
+                let this = Drift {
+                    exact: bound.exact,
+                    ..drift
+                };
+                let next = (s + 1 < k).then_some(&this);
                 // SAFETY: every member's drift is done (the barrier above), and the split is
                 // this list's (`lists_ok`): see `sweep_of_member`.
-                moved_here = unsafe { arrays.sweep_of_member(m, &ctx, Some(half_dt), next) };
+                let mut motion = unsafe { arrays.sweep_of_member(m, &ctx, Some(half_dt), next) };
                 let t2 = Instant::now();
                 local.pairs += (t2 - t1).as_secs_f64();
                 busy_here += (t2 - t1).as_secs_f64();
@@ -297,9 +303,13 @@ impl DemWorld {
                     m.sync();
                     let t3 = Instant::now();
                     // SAFETY: every sweep is done (the barrier above).
-                    moved_here |= unsafe { arrays.finish_deferred(m, &ctx, Some(half_dt), next) };
+                    motion = motion.max(unsafe { arrays.finish_deferred(m, &ctx, Some(half_dt), next) });
                     local.sums += t2.elapsed().as_secs_f64();
                     busy_here += t3.elapsed().as_secs_f64();
+                }
+                if next.is_some() {
+                    // SAFETY: the member's own particles, all drifted (sweep and finish above).
+                    moved_here = bound.moved(motion, dt, limit, || unsafe { arrays.distance2(own.clone(), reference) });
                 }
             }
             if let Some(b) = busy.get(m.index) {
@@ -670,18 +680,18 @@ impl StepArrays {
 
     /// The first half of a step for the particles of `own`: half kick with the prediction of
     /// the end-of-step velocity, drift, the packing of the pair kernel's inputs, and the sums
-    /// set back to their start (`StepCtx::base`). Whether one moved more than half the skin
-    /// from where the list was built.
+    /// set back to their start (`StepCtx::base`). The largest of what `drift` measures (see
+    /// `kick_drift`).
     ///
     /// # Safety
     /// `c` is of the world the arrays were taken from; no other member touches these particles.
-    unsafe fn kick_drift_range(&self, c: &StepCtx, own: Range<usize>, drift: &Drift) -> bool {
-        let mut moved = false;
+    unsafe fn kick_drift_range(&self, c: &StepCtx, own: Range<usize>, drift: &Drift) -> f64 {
+        let mut motion: f64 = 0.0;
         for q in own {
             let (f, t) = (*self.force.0.add(q), *self.torque.0.add(q));
-            moved |= self.kick_drift::<true>(c, drift, q, f, t);
+            motion = motion.max(self.kick_drift::<true>(c, drift, q, f, t));
         }
-        moved | drift.reference.is_empty()
+        motion
     }
 
     /// Sets the sums of `own` to their start (before a sweep that follows no drift).
@@ -698,7 +708,7 @@ impl StepArrays {
     /// The member's sweep (module doc): its particles' pairs in list order, each partner's
     /// share added to its sum, and each particle not deferred completed as soon as its pairs
     /// are (`complete`). With `kick`, the final half kick; with `next`, then the next step's
-    /// first half; whether a particle moved too far.
+    /// first half, and the largest of what its drift measures (`kick_drift`; else 0).
     ///
     /// # Safety
     /// `c` is of the world the arrays were taken from, with its split for this team; every
@@ -707,7 +717,7 @@ impl StepArrays {
     /// entries, and the sums of its own not deferred partners (a later member's partner is
     /// deferred); it reads the kernel inputs of partners, which no one writes until they are
     /// completed, after all their pairs.
-    unsafe fn sweep_of_member(&self, m: &team::Member, c: &StepCtx, kick: Option<f64>, next: Option<&Drift>) -> bool {
+    unsafe fn sweep_of_member(&self, m: &team::Member, c: &StepCtx, kick: Option<f64>, next: Option<&Drift>) -> f64 {
         assert!(self.pairs_ok);
         let own = c.split.range(m.index);
         let mut batch = Batch::new();
@@ -729,7 +739,7 @@ impl StepArrays {
         kick: Option<f64>,
         own: Range<usize>,
         batch: &mut Batch,
-    ) -> bool {
+    ) -> f64 {
         let nl = c.nl;
         let (a, b) = (nl.offsets[own.start] as usize, nl.offsets[own.end] as usize);
         let inp = PairInputs {
@@ -741,7 +751,7 @@ impl StepArrays {
             kin_size: std::mem::size_of::<Kin>(),
         };
         let mut done = own.start;
-        let mut moved = false;
+        let mut motion: f64 = 0.0;
         let mut k = a;
         while k < b {
             // SAFETY: pairs a..b are this member's and hold particle indices < n (`pairs_ok`,
@@ -749,10 +759,10 @@ impl StepArrays {
             k = test_pairs(&inp, k, b, batch, c.simd);
             self.flush(c, batch);
             let next_i = if k < b { nl.pair_i[k] as usize } else { own.end };
-            moved |= self.complete::<NEXT>(c, d, kick, done..next_i);
+            motion = motion.max(self.complete::<NEXT>(c, d, kick, done..next_i));
             done = next_i;
         }
-        moved | self.complete::<NEXT>(c, d, kick, done..own.end)
+        motion.max(self.complete::<NEXT>(c, d, kick, done..own.end))
     }
 
     /// Gathers the rest of the inputs of the batch's contacts, evaluates them and adds the
@@ -860,18 +870,18 @@ impl StepArrays {
         d: &Drift,
         kick: Option<f64>,
         range: Range<usize>,
-    ) -> bool {
+    ) -> f64 {
         let keep = c.split.any_deferred();
         let deferred = c.split.deferred();
-        let mut moved = false;
+        let mut motion: f64 = 0.0;
         for q in range {
             if keep && deferred[q] {
                 continue;
             }
             let sum = *self.sums.0.add(q);
-            moved |= self.finish::<NEXT>(c, d, kick, q, sum.f, sum.t);
+            motion = motion.max(self.finish::<NEXT>(c, d, kick, q, sum.f, sum.t));
         }
-        moved
+        motion
     }
 
     /// The member's deferred particles, after every sweep: the sum of the kept results of
@@ -880,10 +890,10 @@ impl StepArrays {
     ///
     /// # Safety
     /// As `sweep_of_member`, and every member's sweep of the step is done.
-    unsafe fn finish_deferred(&self, m: &team::Member, c: &StepCtx, kick: Option<f64>, next: Option<&Drift>) -> bool {
+    unsafe fn finish_deferred(&self, m: &team::Member, c: &StepCtx, kick: Option<f64>, next: Option<&Drift>) -> f64 {
         assert!(self.pairs_ok);
         let nl = c.nl;
-        let mut moved = false;
+        let mut motion: f64 = 0.0;
         for &q in c.split.deferred_of(m.index) {
             let q = q as usize;
             let (mut f, mut t) = c.base(q);
@@ -902,12 +912,12 @@ impl StepArrays {
                     t += r.torque_i;
                 }
             }
-            moved |= match next {
+            motion = motion.max(match next {
                 Some(d) => self.finish::<true>(c, d, kick, q, f, t),
                 None => self.finish::<false>(c, &Drift::NONE, kick, q, f, t),
-            };
+            });
         }
-        moved
+        motion
     }
 
     /// Particle q with the sum of its pairs `f`, `t`: the walls, then with `kick` the final
@@ -922,7 +932,7 @@ impl StepArrays {
         q: usize,
         mut f: Vec3,
         mut t: Vec3,
-    ) -> bool {
+    ) -> f64 {
         let p = c.p;
         let mut mask = c.candidates[q];
         if mask != 0 {
@@ -959,13 +969,14 @@ impl StepArrays {
             self.kick_drift::<false>(c, d, q, f, t)
         } else {
             *self.sums.0.add(q) = Sums { f, t };
-            false
+            0.0
         }
     }
 
     /// Half kick of particle q with its total force `f`, torque `t` and the prediction of the
     /// end-of-step velocity, drift, the packing of its pair-kernel inputs, and its sums set
-    /// back to the start; whether it moved more than half the skin since the build.
+    /// back to the start. Returns, as `d.exact`, its distance² from where the list was built
+    /// (0 without a list) or the square of the speed it drifted with (for `DriftBound`).
     ///
     /// Inside a region the packed records are the state: position and predicted velocities
     /// go only to `place` and `kin` (read back from there, and the constants with them, in the
@@ -973,7 +984,7 @@ impl StepArrays {
     /// ends. That is three streams written and one read fewer per particle and step. FIRST
     /// (the region's first half-step) reads the `Particles` arrays, which hold the state then.
     #[inline(always)]
-    unsafe fn kick_drift<const FIRST: bool>(&self, c: &StepCtx, d: &Drift, q: usize, f: Vec3, t: Vec3) -> bool {
+    unsafe fn kick_drift<const FIRST: bool>(&self, c: &StepCtx, d: &Drift, q: usize, f: Vec3, t: Vec3) -> f64 {
         let p = c.p;
         let (place, kin) = (&mut *self.place.0.add(q), &mut *self.kin.0.add(q));
         let (x0, r, m, inv_i) = if FIRST {
@@ -997,10 +1008,22 @@ impl StepArrays {
         };
         let (f0, t0) = c.base_with_mass(q, m);
         *self.sums.0.add(q) = Sums { f: f0, t: t0 };
-        match d.reference.get(q) {
-            Some(r) => (x - r).norm_squared() > d.limit,
-            None => false,
+        if d.exact {
+            d.reference.get(q).map_or(0.0, |r| (x - r).norm_squared())
+        } else {
+            v.norm_squared()
         }
+    }
+
+    /// The largest distance² of `range`'s particles from where the list was built.
+    ///
+    /// # Safety
+    /// After their drift, before anyone's next; `range` the member's own particles.
+    unsafe fn distance2(&self, range: Range<usize>, reference: &[Vec3]) -> f64 {
+        range.fold(0.0, |d2: f64, q| match reference.get(q) {
+            Some(r) => d2.max(((*self.place.0.add(q)).x - r).norm_squared()),
+            None => d2,
+        })
     }
 
     /// The state the region kept in `place` and `kin` back into `Particles` (see
@@ -1036,18 +1059,74 @@ const PAIR_WORK_PER_PARTICLE: u64 = 2;
 
 /// The scalars of a step's first half, and the positions at the last build (or empty: then a
 /// rebuild is due anyway).
+#[derive(Clone, Copy)]
 struct Drift<'a> {
     reference: &'a [Vec3],
-    limit: f64,
     half_dt: f64,
     dt: f64,
+    /// Whether each particle's distance from `reference` is measured (else its speed: see
+    /// `DriftBound`).
+    exact: bool,
 }
 
 impl Drift<'_> {
     const NONE: Drift<'static> = Drift {
         reference: &[],
-        limit: 0.0,
         half_dt: 0.0,
         dt: 0.0,
+        exact: false,
     };
+}
+
+/// A member's bound on how far any of its particles is from where the list was built, so that
+/// a step need not read every particle's reference position (a twentieth of a step's memory
+/// traffic): the largest distance when last measured plus the largest speed times Δt of each
+/// step since. While it stays below `SAFE` × half the skin, no particle can be half the skin
+/// away; when it reaches that, the distances are measured again. The verdict is the measured
+/// one at every step (the same rebuilds, so the same bits): the margin of 1 − `SAFE` is far
+/// above the rounding of the drifts (a few ulp of the position per step).
+struct DriftBound {
+    bound: f64,
+    /// Measure every step (a measurement left less than `HEADROOM` of the way to `SAFE` free:
+    /// the bound would reach it again within a few steps).
+    exact: bool,
+    safe: f64,
+}
+
+impl DriftBound {
+    const SAFE: f64 = 0.9;
+    const HEADROOM: f64 = 0.25;
+
+    /// From the measured largest distance² `d2` and half the skin.
+    fn new(d2: f64, half_skin: f64) -> Self {
+        let mut b = DriftBound {
+            bound: 0.0,
+            exact: false,
+            safe: Self::SAFE * half_skin,
+        };
+        b.measured(d2);
+        b
+    }
+
+    fn measured(&mut self, d2: f64) {
+        self.bound = d2.sqrt();
+        // Also when the distance is NaN: then measure (and so fault) as before.
+        self.exact = !(self.bound < (1.0 - Self::HEADROOM) * self.safe);
+    }
+
+    /// After a step's drift whose largest measure was `motion` (distance² if `exact`, else
+    /// speed²): whether a particle is more than half the skin away (`limit` its square).
+    /// `measure` gives the largest distance² of the member's particles.
+    fn moved(&mut self, motion: f64, dt: f64, limit: f64, measure: impl FnOnce() -> f64) -> bool {
+        if self.exact {
+            return motion > limit;
+        }
+        self.bound += motion.sqrt() * dt;
+        if self.bound < self.safe {
+            return false;
+        }
+        let d2 = measure();
+        self.measured(d2);
+        d2 > limit
+    }
 }
