@@ -303,7 +303,7 @@ impl DemWorld {
                     m.sync();
                     let t3 = Instant::now();
                     // SAFETY: every sweep is done (the barrier above).
-                    motion = motion.max(unsafe { arrays.finish_deferred(m, &ctx, Some(half_dt), next) });
+                    motion = larger(motion, unsafe { arrays.finish_deferred(m, &ctx, Some(half_dt), next) });
                     local.sums += t2.elapsed().as_secs_f64();
                     busy_here += t3.elapsed().as_secs_f64();
                 }
@@ -689,7 +689,7 @@ impl StepArrays {
         let mut motion: f64 = 0.0;
         for q in own {
             let (f, t) = (*self.force.0.add(q), *self.torque.0.add(q));
-            motion = motion.max(self.kick_drift::<true>(c, drift, q, f, t));
+            motion = larger(motion, self.kick_drift::<true>(c, drift, q, f, t));
         }
         motion
     }
@@ -759,10 +759,10 @@ impl StepArrays {
             k = test_pairs(&inp, k, b, batch, c.simd);
             self.flush(c, batch);
             let next_i = if k < b { nl.pair_i[k] as usize } else { own.end };
-            motion = motion.max(self.complete::<NEXT>(c, d, kick, done..next_i));
+            motion = larger(motion, self.complete::<NEXT>(c, d, kick, done..next_i));
             done = next_i;
         }
-        motion.max(self.complete::<NEXT>(c, d, kick, done..own.end))
+        larger(motion, self.complete::<NEXT>(c, d, kick, done..own.end))
     }
 
     /// Gathers the rest of the inputs of the batch's contacts, evaluates them and adds the
@@ -879,7 +879,7 @@ impl StepArrays {
                 continue;
             }
             let sum = *self.sums.0.add(q);
-            motion = motion.max(self.finish::<NEXT>(c, d, kick, q, sum.f, sum.t));
+            motion = larger(motion, self.finish::<NEXT>(c, d, kick, q, sum.f, sum.t));
         }
         motion
     }
@@ -912,7 +912,7 @@ impl StepArrays {
                     t += r.torque_i;
                 }
             }
-            motion = motion.max(match next {
+            motion = larger(motion, match next {
                 Some(d) => self.finish::<true>(c, d, kick, q, f, t),
                 None => self.finish::<false>(c, &Drift::NONE, kick, q, f, t),
             });
@@ -994,16 +994,18 @@ impl StepArrays {
         };
         let dv = f * (d.half_dt * p.inv_mass[q]);
         let dw = t * (d.half_dt * inv_i);
-        let v = &mut *self.velocity.0.add(q);
-        let w = &mut *self.spin.0.add(q);
-        *v += dv;
-        *w += dw;
-        let x = x0 + *v * d.dt;
+        // In registers from here: read back after the stores below (which the compiler must
+        // assume may alias), v missed the store forwarding (loaded across two stores).
+        let v = *self.velocity.0.add(q) + dv;
+        let w = *self.spin.0.add(q) + dw;
+        *self.velocity.0.add(q) = v;
+        *self.spin.0.add(q) = w;
+        let x = x0 + v * d.dt;
         *place = Place { x, r };
         *kin = Kin {
-            v: *v + dv,
+            v: v + dv,
             m,
-            w: *w + dw,
+            w: w + dw,
             inv_inertia: inv_i,
         };
         let (f0, t0) = c.base_with_mass(q, m);
@@ -1021,7 +1023,7 @@ impl StepArrays {
     /// After their drift, before anyone's next; `range` the member's own particles.
     unsafe fn distance2(&self, range: Range<usize>, reference: &[Vec3]) -> f64 {
         range.fold(0.0, |d2: f64, q| match reference.get(q) {
-            Some(r) => d2.max(((*self.place.0.add(q)).x - r).norm_squared()),
+            Some(r) => larger(d2, ((*self.place.0.add(q)).x - r).norm_squared()),
             None => d2,
         })
     }
@@ -1056,6 +1058,17 @@ impl StepArrays {
 
 /// The split's balance at first: a particle's work is its list pairs plus this (its own sum).
 const PAIR_WORK_PER_PARTICLE: u64 = 2;
+
+/// The larger of `a` and `b`, a NaN `b` ignored (as `f64::max`, in one instruction: the folds
+/// of `motion` run once per particle and step).
+#[inline(always)]
+fn larger(a: f64, b: f64) -> f64 {
+    if b > a {
+        b
+    } else {
+        a
+    }
+}
 
 /// The scalars of a step's first half, and the positions at the last build (or empty: then a
 /// rebuild is due anyway).
