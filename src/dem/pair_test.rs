@@ -2,7 +2,7 @@
 //! vector, squared distance and radii go into the batch for `pair_kernel`) and which contacts
 //! ended (their springs are reset). It runs over every list pair of every step, so it is the
 //! hottest loop of a dense bed, and it is written twice with the same IEEE operations in the
-//! same order: eight pairs per instruction with AVX-512 (gathers and compressing stores), and
+//! same order: eight pairs per instruction with AVX-512 (gathers and compressed stores), and
 //! one pair at a time elsewhere. Both give the same batch contents, in the same order.
 //!
 //! Each call consumes pairs from `from` until the end of the range or until the batch could
@@ -172,16 +172,22 @@ unsafe fn test_pairs_avx512(inp: &PairInputs, from: usize, to: usize, batch: &mu
         let touch = m & !apart;
         let ended = apart & _mm512_cmp_pd_mask::<_CMP_GT_OQ>(overlap, zero);
         let ks = _mm256_add_epi32(_mm256_set1_epi32(k as i32), lane);
-        _mm256_mask_compressstoreu_epi32(batch.pair.as_mut_ptr().add(len) as *mut i32, touch, ks);
-        _mm256_mask_compressstoreu_epi32(batch.i.as_mut_ptr().add(len) as *mut i32, touch, vi);
-        _mm256_mask_compressstoreu_epi32(batch.j.as_mut_ptr().add(len) as *mut i32, touch, vj);
-        _mm512_mask_compressstoreu_pd(batch.dx.as_mut_ptr().add(len), touch, dx);
-        _mm512_mask_compressstoreu_pd(batch.dy.as_mut_ptr().add(len), touch, dy);
-        _mm512_mask_compressstoreu_pd(batch.dz.as_mut_ptr().add(len), touch, dz);
-        _mm512_mask_compressstoreu_pd(batch.dist2.as_mut_ptr().add(len), touch, dist2);
-        _mm512_mask_compressstoreu_pd(batch.ri.as_mut_ptr().add(len), touch, ri);
-        _mm512_mask_compressstoreu_pd(batch.rj.as_mut_ptr().add(len), touch, rj);
-        _mm256_mask_compressstoreu_epi32(batch.ended.as_mut_ptr().add(ended_len) as *mut i32, ended, ks);
+        // Compressed in registers and stored whole (ROOM slots are free past `len`): the
+        // compressing stores to memory are microcoded, several times slower.
+        let put_u32 = |dst: *mut u32, mask: __mmask8, v: __m256i| {
+            _mm256_storeu_si256(dst as *mut __m256i, _mm256_maskz_compress_epi32(mask, v))
+        };
+        let put_f64 = |dst: *mut f64, v: __m512d| _mm512_storeu_pd(dst, _mm512_maskz_compress_pd(touch, v));
+        put_u32(batch.pair.as_mut_ptr().add(len), touch, ks);
+        put_u32(batch.i.as_mut_ptr().add(len), touch, vi);
+        put_u32(batch.j.as_mut_ptr().add(len), touch, vj);
+        put_f64(batch.dx.as_mut_ptr().add(len), dx);
+        put_f64(batch.dy.as_mut_ptr().add(len), dy);
+        put_f64(batch.dz.as_mut_ptr().add(len), dz);
+        put_f64(batch.dist2.as_mut_ptr().add(len), dist2);
+        put_f64(batch.ri.as_mut_ptr().add(len), ri);
+        put_f64(batch.rj.as_mut_ptr().add(len), rj);
+        put_u32(batch.ended.as_mut_ptr().add(ended_len), ended, ks);
         len += touch.count_ones() as usize;
         ended_len += ended.count_ones() as usize;
         k += n;
