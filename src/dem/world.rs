@@ -11,7 +11,9 @@
 
 use super::hertz_mindlin::{contact_force, rolling_torque};
 use super::neighbour::{NeighbourList, SharedMut};
-use super::pair_kernel::{Batch, LawLane, CAP};
+#[cfg(target_arch = "x86_64")]
+use super::pair_kernel::gather_avx512;
+use super::pair_kernel::{Batch, LawLane, CAP, KIN_WORDS};
 use super::pair_test::{test_pairs, PairInputs, Place, MAX_PARTICLES};
 use super::split::Split;
 use super::team;
@@ -54,6 +56,15 @@ struct Kin {
     w: Vec3,
     inv_inertia: f64,
 }
+
+// The layout `gather_avx512` reads.
+const _: () = assert!(
+    std::mem::size_of::<Kin>() == 8 * KIN_WORDS
+        && std::mem::offset_of!(Kin, v) == 0
+        && std::mem::offset_of!(Kin, m) == 24
+        && std::mem::offset_of!(Kin, w) == 32
+        && std::mem::size_of::<Vec3>() == 24
+);
 
 /// Wall-clock seconds spent in each stage of the step (for benchmarks and cost reports).
 #[derive(Clone, Copy, Debug, Default, Serialize, Deserialize)]
@@ -765,21 +776,15 @@ impl StepArrays {
         larger(motion, self.complete::<NEXT>(c, d, kick, done..own.end))
     }
 
-    /// Gathers the rest of the inputs of the batch's contacts, evaluates them and adds the
-    /// results to the sums of both particles (or keeps them, for a deferred one), in contact
-    /// order: the list's order.
-    #[inline(never)]
-    unsafe fn flush(&self, c: &StepCtx, batch: &mut Batch) {
-        for &k in &batch.ended[..batch.ended_len.min(CAP)] {
-            let k = k as usize;
-            // SAFETY: pair k was queued by `sweep` for this member: see the argument there.
-            *self.overlaps.0.add(k) = 0.0;
-            *self.springs.0.add(k) = Vec3::zeros();
-        }
-        batch.ended_len = 0;
-        let len = batch.len.min(CAP);
+    /// The kinematic inputs of the batch's contacts, one at a time (`gather_avx512` is the
+    /// vector form, the same bits).
+    ///
+    /// # Safety
+    /// As `flush`.
+    #[inline(always)]
+    unsafe fn gather(&self, c: &StepCtx, batch: &mut Batch) {
         let kin = self.kin.0 as *const Kin;
-        for s in 0..len {
+        for s in 0..batch.len.min(CAP) {
             let (k, i, j) = (batch.pair[s] as usize, batch.i[s] as usize, batch.j[s] as usize);
             let (ki, kj) = (&*kin.add(i), &*kin.add(j));
             let dv = ki.v - kj.v;
@@ -800,6 +805,38 @@ impl StepArrays {
                 batch.law[s] = LawLane::new(c.laws.get(c.p.material[i], c.p.material[j]));
             }
         }
+    }
+
+    /// Gathers the rest of the inputs of the batch's contacts, evaluates them and adds the
+    /// results to the sums of both particles (or keeps them, for a deferred one), in contact
+    /// order: the list's order.
+    #[inline(never)]
+    unsafe fn flush(&self, c: &StepCtx, batch: &mut Batch) {
+        for &k in &batch.ended[..batch.ended_len.min(CAP)] {
+            let k = k as usize;
+            // SAFETY: pair k was queued by `sweep` for this member: see the argument there.
+            *self.overlaps.0.add(k) = 0.0;
+            *self.springs.0.add(k) = Vec3::zeros();
+        }
+        batch.ended_len = 0;
+        let len = batch.len.min(CAP);
+        let kin = self.kin.0 as *const Kin;
+        #[cfg(target_arch = "x86_64")]
+        if c.simd == SimdLevel::Avx512 {
+            // SAFETY: the CPU has AVX-512 (the world's level); the batch's lanes hold this
+            // member's pairs and their particles (see `sweep`).
+            gather_avx512(batch, kin as *const f64, self.springs.0 as *const f64);
+            if c.uniform.is_none() {
+                for s in 0..len {
+                    let (i, j) = (batch.i[s] as usize, batch.j[s] as usize);
+                    batch.law[s] = LawLane::new(c.laws.get(c.p.material[i], c.p.material[j]));
+                }
+            }
+        } else {
+            self.gather(c, batch);
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        self.gather(c, batch);
         batch.compute(c.dt, c.uniform.as_ref(), c.simd);
         let keep = c.split.any_deferred();
         let deferred = c.split.deferred();
