@@ -840,12 +840,11 @@ impl StepArrays {
         batch.compute(c.dt, c.uniform.as_ref(), c.simd);
         let keep = c.split.any_deferred();
         let deferred = c.split.deferred();
-        // i's share is summed in registers over a run of the same i (the batch is in list order,
-        // grouped by i), in the same order as adding each to its sum: the same bits. A j share
-        // never goes to the i of the run (j > i), and the next run's i loads its sum after the
-        // j shares it got earlier in the batch.
-        let mut cur = usize::MAX;
-        let (mut f_i, mut t_i_sum) = (Vec3::zeros(), Vec3::zeros());
+        // Two passes, so that no branch depends on where a run of the same i ends (it
+        // mispredicted on four contacts in ten). The batch is in list order, grouped by i, and
+        // a particle's shares as partner j (pairs (h, q), h < q) all come before its own pairs
+        // (q, j) in the list: the j shares of the batch first, then its i shares, add to each
+        // sum in list order, as one pass would: the same bits.
         for s in 0..len {
             let (k, i, j) = (batch.pair[s] as usize, batch.i[s] as usize, batch.j[s] as usize);
             let force = Vec3::new(batch.fx[s], batch.fy[s], batch.fz[s]);
@@ -863,18 +862,9 @@ impl StepArrays {
                     let t_r = rolling_torque(law, batch.r_eff[s], batch.f_n[s], &w_rel, inv, c.dt);
                     t_i += t_r;
                     t_j -= t_r;
+                    (batch.tix[s], batch.tiy[s], batch.tiz[s]) = (t_i.x, t_i.y, t_i.z);
                 }
             }
-            if i != cur {
-                if cur != usize::MAX {
-                    *self.sums.0.add(cur) = Sums { f: f_i, t: t_i_sum };
-                }
-                cur = i;
-                let sum = &*self.sums.0.add(i);
-                (f_i, t_i_sum) = (sum.f, sum.t);
-            }
-            f_i += force;
-            t_i_sum += t_i;
             // SAFETY: pair k and particle i are this member's (see `sweep`); j, if not deferred,
             // is too (a partner of a later member is deferred there).
             *self.springs.0.add(k) = Vec3::new(batch.sx[s], batch.sy[s], batch.sz[s]);
@@ -893,8 +883,10 @@ impl StepArrays {
                 sum.t += t_j;
             }
         }
-        if cur != usize::MAX {
-            *self.sums.0.add(cur) = Sums { f: f_i, t: t_i_sum };
+        for s in 0..len {
+            let sum = &mut *self.sums.0.add(batch.i[s] as usize);
+            sum.f += Vec3::new(batch.fx[s], batch.fy[s], batch.fz[s]);
+            sum.t += Vec3::new(batch.tix[s], batch.tiy[s], batch.tiz[s]);
         }
         batch.len = 0;
     }
