@@ -11,7 +11,7 @@ use super::{ContactLaw, SimdLevel};
 
 /// Contacts per batch (a multiple of the widest vector, 8 doubles).
 pub(crate) const CAP: usize = 32;
-const _: () = assert!(CAP.is_power_of_two() && CAP % 8 == 0);
+const _: () = assert!(CAP.is_power_of_two() && CAP % 8 == 0 && CAP <= 64);
 
 /// The per-material-pair constants of one lane.
 #[derive(Clone, Copy, Debug, Default)]
@@ -186,10 +186,12 @@ impl Batch {
     /// with the remaining operations of `contact_force`.
     fn fix_rare(&mut self) {
         let len = self.len.min(CAP);
-        for c in 0..len {
-            if self.rare[c] == 0.0 {
-                continue;
-            }
+        // The rare lanes as bits, visited in lane order: a test per lane mispredicted on about
+        // one contact in twelve.
+        let mut rare = (0..len).fold(0u64, |m, c| m | (((self.rare[c] != 0.0) as u64) << c));
+        while rare != 0 {
+            let c = rare.trailing_zeros() as usize;
+            rare &= rare - 1;
             let (s_t, limit) = (self.s_t[c], self.limit[c]);
             let lim2 = limit * limit;
             let (xx, xy, xz) = (self.sx[c], self.sy[c], self.sz[c]);
