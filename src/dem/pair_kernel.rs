@@ -9,8 +9,10 @@
 
 use super::{ContactLaw, SimdLevel};
 
-/// Contacts per batch (a multiple of the widest vector, 8 doubles).
-pub(crate) const CAP: usize = 32;
+/// Contacts per batch: a multiple of the widest vector (8 doubles), at most 64 (the rare lanes
+/// are bits of a u64). 64 rather than 32 halves the loop ends per contact, each a mispredicted
+/// exit (measured: +5 % at 10,000 particles, 1 and 2 threads).
+pub(crate) const CAP: usize = 64;
 const _: () = assert!(CAP.is_power_of_two() && CAP % 8 == 0 && CAP <= 64);
 
 /// The per-material-pair constants of one lane.
