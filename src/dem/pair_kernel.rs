@@ -232,56 +232,6 @@ impl Batch {
     }
 }
 
-/// Where the gather finds a particle's kinematics: records of `KIN_WORDS` f64 each, with the
-/// (predicted) velocity at words 0..3, the mass at 3 and the (predicted) spin at 4..7.
-pub(crate) const KIN_WORDS: usize = 8;
-
-/// Fills the batch's kinematic inputs of contacts `0..len` (v_i − v_j, ω_i r_i + ω_j r_j, the
-/// masses, the spring) eight lanes at a time, with gathers from the particles' records and the
-/// pairs' springs (three f64 per pair): the same operations, in the same order, as the scalar
-/// loop of the caller, so the same bits. Written by vector stores, the inputs reach the law
-/// by store forwarding; written one by one, each vector load of the law waited for eight
-/// scalar stores to leave the store buffer.
-///
-/// # Safety
-/// AVX-512F/VL available; `kin` and `springs` valid for every particle and pair index of the
-/// batch's first `len` lanes.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512vl")]
-pub(crate) unsafe fn gather_avx512(b: &mut Batch, kin: *const f64, springs: *const f64) {
-    use std::arch::x86_64::*;
-    let len = b.len.min(CAP);
-    let zero = _mm512_setzero_pd();
-    let mut c = 0;
-    while c < len {
-        let m: __mmask8 = (0xffu32 >> (8 - (len - c).min(8))) as u8;
-        let load = |a: &[u32; CAP]| _mm512_cvtepu32_epi64(_mm256_loadu_si256(a.as_ptr().add(c) as *const __m256i));
-        // 64-bit offsets in f64 words: no overflow whatever the particle or pair count.
-        let oi = _mm512_slli_epi64::<3>(load(&b.i));
-        let oj = _mm512_slli_epi64::<3>(load(&b.j));
-        let ok = {
-            let k = load(&b.pair);
-            _mm512_add_epi64(_mm512_slli_epi64::<1>(k), k)
-        };
-        let g = |o: __m512i, base: *const f64| _mm512_mask_i64gather_pd::<8>(zero, m, o, base);
-        let (ri, rj) = (_mm512_loadu_pd(b.ri.as_ptr().add(c)), _mm512_loadu_pd(b.rj.as_ptr().add(c)));
-        let put = |dst: &mut [f64; CAP], v: __m512d| _mm512_storeu_pd(dst.as_mut_ptr().add(c), v);
-        put(&mut b.dvx, _mm512_sub_pd(g(oi, kin), g(oj, kin)));
-        put(&mut b.dvy, _mm512_sub_pd(g(oi, kin.add(1)), g(oj, kin.add(1))));
-        put(&mut b.dvz, _mm512_sub_pd(g(oi, kin.add(2)), g(oj, kin.add(2))));
-        put(&mut b.mi, g(oi, kin.add(3)));
-        put(&mut b.mj, g(oj, kin.add(3)));
-        let ws = |w: usize| _mm512_add_pd(_mm512_mul_pd(g(oi, kin.add(w)), ri), _mm512_mul_pd(g(oj, kin.add(w)), rj));
-        put(&mut b.wsx, ws(4));
-        put(&mut b.wsy, ws(5));
-        put(&mut b.wsz, ws(6));
-        put(&mut b.sx, g(ok, springs));
-        put(&mut b.sy, g(ok, springs.add(1)));
-        put(&mut b.sz, g(ok, springs.add(2)));
-        c += 8;
-    }
-}
-
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn compute_avx2<const UNIFORM: bool>(b: &mut Batch, dt: f64, uniform: &LawLane) {

@@ -11,9 +11,7 @@
 
 use super::hertz_mindlin::{contact_force, rolling_torque};
 use super::neighbour::{NeighbourList, SharedMut};
-#[cfg(target_arch = "x86_64")]
-use super::pair_kernel::gather_avx512;
-use super::pair_kernel::{Batch, LawLane, CAP, KIN_WORDS};
+use super::pair_kernel::{Batch, LawLane, CAP};
 use super::pair_test::{test_pairs, PairInputs, Place, MAX_PARTICLES};
 use super::split::Split;
 use super::team;
@@ -37,10 +35,12 @@ struct PairResult {
 /// costs one cache line per record instead of one per array, and split in two: the contact
 /// test of every list pair reads only `Place` (`pair_test`, half a line), the contacts found read `Kin`
 /// (one line). Whole, the record was 96 bytes: the test touched a third of what it loaded.
-/// A particle's running force and torque sums inside a region, side by side. As two arrays
-/// (`Particles::force`, `torque`), allocated alike, torque[j] sat 4096·k bytes past force[j]'s
-/// last component: the load of the one after the store of the other in a partner's share
-/// waited on a false dependency (4K aliasing). `sync_particles` copies them out.
+/// A particle's running force and torque sums inside a region, side by side in one line pair.
+/// As two arrays (`Particles::force`, `torque`), allocated alike, torque[j] sat 4096·k bytes
+/// past force[j]'s last component (seen: 16 bytes apart modulo 4096), so that loading the one
+/// after storing the other in a partner's share can wait on a false dependency (4K aliasing);
+/// the gain was within this host's noise, the layout is kept as the one without the hazard.
+/// `sync_particles` copies them out.
 #[derive(Clone, Copy, Debug, Default)]
 #[repr(C)]
 struct Sums {
@@ -56,15 +56,6 @@ struct Kin {
     w: Vec3,
     inv_inertia: f64,
 }
-
-// The layout `gather_avx512` reads.
-const _: () = assert!(
-    std::mem::size_of::<Kin>() == 8 * KIN_WORDS
-        && std::mem::offset_of!(Kin, v) == 0
-        && std::mem::offset_of!(Kin, m) == 24
-        && std::mem::offset_of!(Kin, w) == 32
-        && std::mem::size_of::<Vec3>() == 24
-);
 
 /// Wall-clock seconds spent in each stage of the step (for benchmarks and cost reports).
 #[derive(Clone, Copy, Debug, Default, Serialize, Deserialize)]
@@ -776,15 +767,21 @@ impl StepArrays {
         larger(motion, self.complete::<NEXT>(c, d, kick, done..own.end))
     }
 
-    /// The kinematic inputs of the batch's contacts, one at a time (`gather_avx512` is the
-    /// vector form, the same bits).
-    ///
-    /// # Safety
-    /// As `flush`.
-    #[inline(always)]
-    unsafe fn gather(&self, c: &StepCtx, batch: &mut Batch) {
+    /// Gathers the rest of the inputs of the batch's contacts, evaluates them and adds the
+    /// results to the sums of both particles (or keeps them, for a deferred one), in contact
+    /// order: the list's order.
+    #[inline(never)]
+    unsafe fn flush(&self, c: &StepCtx, batch: &mut Batch) {
+        for &k in &batch.ended[..batch.ended_len.min(CAP)] {
+            let k = k as usize;
+            // SAFETY: pair k was queued by `sweep` for this member: see the argument there.
+            *self.overlaps.0.add(k) = 0.0;
+            *self.springs.0.add(k) = Vec3::zeros();
+        }
+        batch.ended_len = 0;
+        let len = batch.len.min(CAP);
         let kin = self.kin.0 as *const Kin;
-        for s in 0..batch.len.min(CAP) {
+        for s in 0..len {
             let (k, i, j) = (batch.pair[s] as usize, batch.i[s] as usize, batch.j[s] as usize);
             let (ki, kj) = (&*kin.add(i), &*kin.add(j));
             let dv = ki.v - kj.v;
@@ -805,38 +802,6 @@ impl StepArrays {
                 batch.law[s] = LawLane::new(c.laws.get(c.p.material[i], c.p.material[j]));
             }
         }
-    }
-
-    /// Gathers the rest of the inputs of the batch's contacts, evaluates them and adds the
-    /// results to the sums of both particles (or keeps them, for a deferred one), in contact
-    /// order: the list's order.
-    #[inline(never)]
-    unsafe fn flush(&self, c: &StepCtx, batch: &mut Batch) {
-        for &k in &batch.ended[..batch.ended_len.min(CAP)] {
-            let k = k as usize;
-            // SAFETY: pair k was queued by `sweep` for this member: see the argument there.
-            *self.overlaps.0.add(k) = 0.0;
-            *self.springs.0.add(k) = Vec3::zeros();
-        }
-        batch.ended_len = 0;
-        let len = batch.len.min(CAP);
-        let kin = self.kin.0 as *const Kin;
-        #[cfg(target_arch = "x86_64")]
-        if c.simd == SimdLevel::Avx512 {
-            // SAFETY: the CPU has AVX-512 (the world's level); the batch's lanes hold this
-            // member's pairs and their particles (see `sweep`).
-            gather_avx512(batch, kin as *const f64, self.springs.0 as *const f64);
-            if c.uniform.is_none() {
-                for s in 0..len {
-                    let (i, j) = (batch.i[s] as usize, batch.j[s] as usize);
-                    batch.law[s] = LawLane::new(c.laws.get(c.p.material[i], c.p.material[j]));
-                }
-            }
-        } else {
-            self.gather(c, batch);
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        self.gather(c, batch);
         batch.compute(c.dt, c.uniform.as_ref(), c.simd);
         let keep = c.split.any_deferred();
         let deferred = c.split.deferred();
