@@ -31,11 +31,7 @@ struct PairResult {
     torque_j: Vec3,
 }
 
-/// The per-particle inputs of the pair kernel, packed (refreshed each step) so that a partner
-/// costs one cache line per record instead of one per array, and split in two: the contact
-/// test of every list pair reads only `Place` (`pair_test`, half a line), the contacts found read `Kin`
-/// (one line). Whole, the record was 96 bytes: the test touched a third of what it loaded.
-/// A particle's running force and torque sums inside a region, side by side in one line pair.
+/// A particle's running force and torque sums inside a region, side by side (48 bytes).
 /// As two arrays (`Particles::force`, `torque`), allocated alike, torque[j] sat 4096·k bytes
 /// past force[j]'s last component (seen: 16 bytes apart modulo 4096), so that loading the one
 /// after storing the other in a partner's share can wait on a false dependency (4K aliasing);
@@ -48,6 +44,10 @@ struct Sums {
     t: Vec3,
 }
 
+/// The per-particle inputs of the pair kernel, packed (refreshed each step) so that a partner
+/// costs one cache line per record instead of one per array, and split in two: the contact
+/// test of every list pair reads only `Place` (`pair_test`, half a line), the contacts found read `Kin`
+/// (one line). Whole, the record was 96 bytes: the test touched a third of what it loaded.
 #[derive(Clone, Copy, Debug, Default)]
 #[repr(C, align(64))]
 struct Kin {
@@ -1135,5 +1135,55 @@ impl DriftBound {
         let d2 = measure();
         self.measured(d2);
         d2 > limit
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The bound's verdict equals measuring every particle every step, at every step: 40
+    /// particles oscillating (which the bound, summing speeds, overestimates without limit) and
+    /// one drifting off at 1 mm/s, with Δt = 10 µs and half a skin of 0.1 mm, drifted as the
+    /// step drifts them (x + v Δt) until the drifting one is half the skin away.
+    #[test]
+    fn drift_bound_gives_the_measured_verdict_every_step() {
+        let (half, dt) = (1e-4, 1e-5);
+        let limit = half * half;
+        let n = 41;
+        let reference: Vec<Vec3> = (0..n).map(|q| Vec3::new(q as f64 * 1e-3, 0.5e-3, 0.25e-3)).collect();
+        let mut x = reference.clone();
+        let mut bound = DriftBound::new(0.0, half);
+        let (mut measures, mut steps) = (0usize, 0usize);
+        let mut found = false;
+        for s in 0..100_000 {
+            let t = s as f64 * dt;
+            let (mut v2, mut d2) = (0.0f64, 0.0f64);
+            for (q, xq) in x.iter_mut().enumerate() {
+                let w = 20.0 * (q + 1) as f64;
+                let v = if q == 7 {
+                    Vec3::new(0.0, 0.0, 1e-3)
+                } else {
+                    Vec3::new(1e-3 * (w * t).cos(), -0.5e-3 * (w * t).sin(), 0.7e-3 * (1.3 * w * t).cos())
+                };
+                *xq += v * dt;
+                v2 = larger(v2, v.norm_squared());
+                d2 = larger(d2, (*xq - reference[q]).norm_squared());
+            }
+            let motion = if bound.exact { d2 } else { v2 };
+            let verdict = bound.moved(motion, dt, limit, || {
+                measures += 1;
+                d2
+            });
+            assert_eq!(verdict, d2 > limit, "step {s}: bound {} against distance {}", bound.bound, d2.sqrt());
+            steps += 1;
+            if verdict {
+                found = true;
+                break;
+            }
+        }
+        // 0.1 mm at 1 mm/s: after 10,000 steps.
+        assert!(found && (9_990..10_010).contains(&steps), "moved after {steps} steps");
+        assert!(measures * 20 < steps, "{measures} measurements in {steps} steps");
     }
 }
