@@ -311,7 +311,9 @@ impl DemWorld {
                 }
                 if next.is_some() {
                     // SAFETY: the member's own particles, all drifted (sweep and finish above).
-                    moved_here = bound.moved(motion, dt, limit, || unsafe { arrays.distance2(own.clone(), reference) });
+                    moved_here = bound.moved(motion, dt, limit, || unsafe {
+                        arrays.distance2(own.clone(), reference)
+                    });
                 }
             }
             if let Some(b) = busy.get(m.index) {
@@ -858,13 +860,7 @@ impl StepArrays {
 
     /// Completes the particles of `range` that are not deferred: their sums hold every pair.
     #[inline(always)]
-    unsafe fn complete<const NEXT: bool>(
-        &self,
-        c: &StepCtx,
-        d: &Drift,
-        kick: Option<f64>,
-        range: Range<usize>,
-    ) -> f64 {
+    unsafe fn complete<const NEXT: bool>(&self, c: &StepCtx, d: &Drift, kick: Option<f64>, range: Range<usize>) -> f64 {
         let keep = c.split.any_deferred();
         let deferred = c.split.deferred();
         let mut motion: f64 = 0.0;
@@ -906,10 +902,13 @@ impl StepArrays {
                     t += r.torque_i;
                 }
             }
-            motion = larger(motion, match next {
-                Some(d) => self.finish::<true>(c, d, kick, q, f, t),
-                None => self.finish::<false>(c, &Drift::NONE, kick, q, f, t),
-            });
+            motion = larger(
+                motion,
+                match next {
+                    Some(d) => self.finish::<true>(c, d, kick, q, f, t),
+                    None => self.finish::<false>(c, &Drift::NONE, kick, q, f, t),
+                },
+            );
         }
         motion
     }
@@ -1164,7 +1163,11 @@ mod tests {
                 let v = if q == 7 {
                     Vec3::new(0.0, 0.0, 1e-3)
                 } else {
-                    Vec3::new(1e-3 * (w * t).cos(), -0.5e-3 * (w * t).sin(), 0.7e-3 * (1.3 * w * t).cos())
+                    Vec3::new(
+                        1e-3 * (w * t).cos(),
+                        -0.5e-3 * (w * t).sin(),
+                        0.7e-3 * (1.3 * w * t).cos(),
+                    )
                 };
                 *xq += v * dt;
                 v2 = larger(v2, v.norm_squared());
@@ -1175,7 +1178,13 @@ mod tests {
                 measures += 1;
                 d2
             });
-            assert_eq!(verdict, d2 > limit, "step {s}: bound {} against distance {}", bound.bound, d2.sqrt());
+            assert_eq!(
+                verdict,
+                d2 > limit,
+                "step {s}: bound {} against distance {}",
+                bound.bound,
+                d2.sqrt()
+            );
             steps += 1;
             if verdict {
                 found = true;
