@@ -13,7 +13,7 @@ use super::{ContactLaw, SimdLevel};
 /// are bits of a u64). 64 rather than 32 halves the loop ends per contact, each a mispredicted
 /// exit (measured: +5 % at 10,000 particles, 1 and 2 threads).
 pub(crate) const CAP: usize = 64;
-const _: () = assert!(CAP.is_power_of_two() && CAP % 8 == 0 && CAP <= 64);
+const _: () = assert!(CAP.is_power_of_two() && CAP.is_multiple_of(8) && CAP <= 64);
 
 /// The per-material-pair constants of one lane.
 #[derive(Clone, Copy, Debug, Default)]

@@ -172,8 +172,8 @@ unsafe fn test_pairs_avx512(inp: &PairInputs, from: usize, to: usize, batch: &mu
         let touch = m & !apart;
         let ended = apart & _mm512_cmp_pd_mask::<_CMP_GT_OQ>(overlap, zero);
         let ks = _mm256_add_epi32(_mm256_set1_epi32(k as i32), lane);
-        // Compressed in registers and stored whole (ROOM slots are free past `len`): the
-        // compressing stores to memory are microcoded, several times slower.
+        // Compressed in registers and stored whole (ROOM slots are free past `len`), instead
+        // of compressing stores to memory: 1-2 % faster on this host (BENCHMARKS.md).
         let put_u32 = |dst: *mut u32, mask: __mmask8, v: __m256i| {
             _mm256_storeu_si256(dst as *mut __m256i, _mm256_maskz_compress_epi32(mask, v))
         };

@@ -239,9 +239,7 @@ impl DemWorld {
     fn steps_in_one_region(&mut self, k: u64, half_dt: f64) -> (u64, bool) {
         let dt = self.dt;
         let n = self.particles.len();
-        self.kin.resize(n, Kin::default());
-        self.place.resize(n, Place::default());
-        self.sums.resize(n, Sums::default());
+        self.fit_packed();
         let have_ref = self.neighbours.reference().len() == n && self.neighbours.offsets.len() == n + 1;
         if have_ref {
             // After a restart or a change of team size: the split and kept results are not stored.
@@ -274,7 +272,7 @@ impl DemWorld {
             let t0 = Instant::now();
             let own = if lists_ok { split.range(m.index) } else { m.share(n) };
             // SAFETY: each member writes only its own particles' entries of the per-particle
-            // arrays, and reads force/torque there, which only its own sums wrote.
+            // arrays, and reads force/torque there, which only its own `sync_sums` wrote.
             let d2 = unsafe { arrays.kick_drift_range(&ctx, own.clone(), &drift) };
             let mut moved_here = d2 > limit || reference.is_empty();
             let mut bound = DriftBound::new(d2, half);
@@ -345,10 +343,17 @@ impl DemWorld {
         (k, false)
     }
 
+    /// The world's packed per-particle arrays (`kin`, `place`, `sums`) at the particle count.
+    fn fit_packed(&mut self) {
+        let n = self.particles.len();
+        self.kin.resize(n, Kin::default());
+        self.place.resize(n, Place::default());
+        self.sums.resize(n, Sums::default());
+    }
+
     fn pack(&mut self) {
+        self.fit_packed();
         let p = &self.particles;
-        self.kin.resize(p.len(), Kin::default());
-        self.place.resize(p.len(), Place::default());
         self.kin
             .par_iter_mut()
             .zip(self.place.par_iter_mut())
@@ -408,7 +413,7 @@ impl DemWorld {
             self.update_wall_candidates();
         }
         self.prepare_pair_arrays();
-        self.sums.resize(self.particles.len(), Sums::default());
+        self.fit_packed();
         let t1 = Instant::now();
         self.phase_times.neighbours += (t1 - t0).as_secs_f64();
         let arrays = StepArrays::new(self);
@@ -915,7 +920,8 @@ impl StepArrays {
 
     /// Particle q with the sum of its pairs `f`, `t`: the walls, then with `kick` the final
     /// half kick (as `integrator::kick`), then with NEXT the next step's first half, which sets
-    /// its sums back to the start; without, `force`/`torque` keep the totals.
+    /// its sums back to the start; without, its `Sums` keep the totals (`sync_sums` copies
+    /// them to `Particles`).
     #[inline(always)]
     unsafe fn finish<const NEXT: bool>(
         &self,
@@ -1117,7 +1123,7 @@ impl DriftBound {
     fn measured(&mut self, d2: f64) {
         self.bound = d2.sqrt();
         // Also when the distance is NaN: then measure (and so fault) as before.
-        self.exact = !(self.bound < (1.0 - Self::HEADROOM) * self.safe);
+        self.exact = self.bound.is_nan() || self.bound >= (1.0 - Self::HEADROOM) * self.safe;
     }
 
     /// After a step's drift whose largest measure was `motion` (distance² if `exact`, else
