@@ -139,8 +139,9 @@ pub fn measure(
             let contacts = world.contact_count();
             let np = world.particles.len();
             let pt = world.phase_times;
+            let near = world.near_list_report();
             eprintln!(
-                "  split (thread 0): sweep {:.0} %, deferred sums {:.0} % ({} particles), neighbour check/build {:.0} % ({} builds), first half-steps and waits {:.0} %; {:.2} list pairs and {:.2} contacts per particle",
+                "  split (thread 0): sweep {:.0} %, deferred sums {:.0} % ({} particles), neighbour check/build {:.0} % ({} builds), first half-steps and waits {:.0} %; {:.2} list pairs, {:.2} near pairs ({} near-list builds) and {:.2} contacts per particle",
                 100.0 * pt.pairs / seconds,
                 100.0 * pt.sums / seconds,
                 world.deferred_particles(),
@@ -148,6 +149,8 @@ pub fn measure(
                 world.neighbours.builds,
                 100.0 * pt.integrate / seconds,
                 world.neighbours.pair_count() as f64 / np as f64,
+                near.1 as f64 / np as f64,
+                near.0,
                 contacts as f64 / np as f64
             );
             let r = DemBenchResult { particles: np, threads, steps, seconds, particle_steps_per_second: np as f64 * steps as f64 / seconds, contacts };

@@ -6,6 +6,7 @@ pub mod contact_law;
 pub mod diagnostics;
 pub mod hertz_mindlin;
 pub mod integrator;
+mod near_list;
 pub mod neighbour;
 mod pair_kernel;
 mod pair_test;

@@ -30,19 +30,43 @@ const _: () = assert!(CAP >= 2 * ROOM);
 /// The largest particle count the gathers can index (32-bit offsets in units of f64).
 pub(crate) const MAX_PARTICLES: usize = (i32::MAX as usize) / 4;
 
-/// The list's pairs and what the test reads of them.
+/// Which list a test walks, and what it writes besides the batch (`test_pairs::<MODE>`).
+pub(crate) mod mode {
+    /// The Verlet list: entry e is list pair e.
+    pub const LIST: u8 = 0;
+    /// As `LIST`, and the pairs nearer than the near gap written to the near list (`NearOut`).
+    pub const LIST_AND_NEAR: u8 = 1;
+    /// The near list: entry e is list pair `pair_k[e]`.
+    pub const NEAR: u8 = 2;
+}
+
+/// The pairs a test walks and what it reads of them.
 #[derive(Clone, Copy)]
 pub(crate) struct PairInputs {
     pub place: *const Place,
-    /// Each pair's overlap at the last step (> 0: the pair was in contact).
+    /// Each list pair's overlap at the last step (> 0: the pair was in contact).
     pub overlaps: *const f64,
+    /// Entry e is pair (pair_i[e], pair_j[e]): list pair e, or in `mode::NEAR` list pair
+    /// `pair_k[e]` (null otherwise).
     pub pair_i: *const u32,
     pub pair_j: *const u32,
+    pub pair_k: *const u32,
     /// Prefetched for the partners a little ahead (their `Kin`, read when the batch is
     /// flushed). Their force and torque sums, which take their share then, are not: four
     /// prefetches per pair cost more than the misses they saved (measured).
     pub kin: *const u8,
     pub kin_size: usize,
+}
+
+/// Where `mode::LIST_AND_NEAR` writes the near list: entry `len` onwards, one per list pair
+/// whose gap is below `gap` (the arrays hold at least as many entries past `len` as pairs
+/// are tested).
+pub(crate) struct NearOut {
+    pub k: *mut u32,
+    pub i: *mut u32,
+    pub j: *mut u32,
+    pub len: usize,
+    pub gap: f64,
 }
 
 impl PairInputs {
@@ -58,24 +82,32 @@ impl PairInputs {
 /// come from L2 or L3, and the hardware does not foresee this pattern of jumps.
 const PREFETCH_PAIRS_AHEAD: usize = 16;
 
-/// Tests pairs `from..to` (see the module doc), eight at a time at `SimdLevel::Avx512`, one
-/// at a time below. Returns the first pair not tested.
+/// Tests entries `from..to` (see the module doc) of the list `MODE` says, eight at a time at
+/// `SimdLevel::Avx512`, one at a time below. Returns the first entry not tested.
 ///
 /// # Safety
-/// The pointers of `inp` are valid for every pair of `from..to` and every particle index they
-/// hold; the particle count is at most `MAX_PARTICLES`; `batch.len` and `batch.ended_len` are
-/// at most `CAP - ROOM`; `simd` is available on this CPU.
+/// The pointers of `inp` are valid for every entry of `from..to` and every pair and particle
+/// index they hold; with `mode::LIST_AND_NEAR`, those of `near` too (see `NearOut`); the
+/// particle count and the list's pair count are at most `MAX_PARTICLES` and `i32::MAX`;
+/// `batch.len` and `batch.ended_len` are at most `CAP - ROOM`; `simd` is available on this CPU.
 #[inline(always)]
-pub(crate) unsafe fn test_pairs(inp: &PairInputs, from: usize, to: usize, batch: &mut Batch, simd: SimdLevel) -> usize {
+pub(crate) unsafe fn test_pairs<const MODE: u8>(
+    inp: &PairInputs,
+    from: usize,
+    to: usize,
+    batch: &mut Batch,
+    near: &mut NearOut,
+    simd: SimdLevel,
+) -> usize {
     debug_assert!(batch.len <= CAP - ROOM && batch.ended_len <= CAP - ROOM);
     #[cfg(target_arch = "x86_64")]
     {
         if simd == SimdLevel::Avx512 {
-            return test_pairs_avx512(inp, from, to, batch);
+            return test_pairs_avx512::<MODE>(inp, from, to, batch, near);
         }
     }
     let _ = simd;
-    test_pairs_scalar(inp, from, to, batch)
+    test_pairs_scalar::<MODE>(inp, from, to, batch, near)
 }
 
 /// Asks the cache for the line at `p` (a hint: no fault, no effect on results).
@@ -95,14 +127,25 @@ fn prefetch(p: *const u8) {
 /// the counts stay in registers (kept in the struct, each pair would wait for the store of
 /// the one before).
 #[inline(never)]
-unsafe fn test_pairs_scalar(inp: &PairInputs, from: usize, to: usize, batch: &mut Batch) -> usize {
-    let (mut len, mut ended_len) = (batch.len, batch.ended_len);
-    let mut k = from;
-    while k < to && len <= CAP - ROOM && ended_len <= CAP - ROOM {
-        let (i, j) = (*inp.pair_i.add(k) as usize, *inp.pair_j.add(k) as usize);
+unsafe fn test_pairs_scalar<const MODE: u8>(
+    inp: &PairInputs,
+    from: usize,
+    to: usize,
+    batch: &mut Batch,
+    near: &mut NearOut,
+) -> usize {
+    let (mut len, mut ended_len, mut near_len) = (batch.len, batch.ended_len, near.len);
+    let mut e = from;
+    while e < to && len <= CAP - ROOM && ended_len <= CAP - ROOM {
+        let (i, j) = (*inp.pair_i.add(e) as usize, *inp.pair_j.add(e) as usize);
+        let k = if MODE == mode::NEAR {
+            *inp.pair_k.add(e) as usize
+        } else {
+            e
+        };
         debug_assert!(i < j, "the list holds each pair once, i < j");
-        if k + PREFETCH_PAIRS_AHEAD < to {
-            inp.prefetch_partner(*inp.pair_j.add(k + PREFETCH_PAIRS_AHEAD) as usize);
+        if e + PREFETCH_PAIRS_AHEAD < to {
+            inp.prefetch_partner(*inp.pair_j.add(e + PREFETCH_PAIRS_AHEAD) as usize);
         }
         let (pi, pj, overlap) = (&*inp.place.add(i), &*inp.place.add(j), *inp.overlaps.add(k));
         let (dx, dy, dz) = (pi.x.x - pj.x.x, pi.x.y - pj.x.y, pi.x.z - pj.x.z);
@@ -121,14 +164,22 @@ unsafe fn test_pairs_scalar(inp: &PairInputs, from: usize, to: usize, batch: &mu
         batch.rj[s] = pj.r;
         len = s + (!apart) as usize;
         let ended = apart & (overlap > 0.0);
-        let e = ended_len & (CAP - 1);
-        batch.ended[e] = k as u32;
-        ended_len = e + ended as usize;
-        k += 1;
+        let x = ended_len & (CAP - 1);
+        batch.ended[x] = k as u32;
+        ended_len = x + ended as usize;
+        if MODE == mode::LIST_AND_NEAR {
+            let reach = sum_r + near.gap;
+            *near.k.add(near_len) = k as u32;
+            *near.i.add(near_len) = i as u32;
+            *near.j.add(near_len) = j as u32;
+            near_len += (dist2 < reach * reach) as usize;
+        }
+        e += 1;
     }
     batch.len = len;
     batch.ended_len = ended_len;
-    k
+    near.len = near_len;
+    e
 }
 
 /// Eight pairs per block: the records of both sides gathered, the test as eight lanes, and
@@ -136,21 +187,33 @@ unsafe fn test_pairs_scalar(inp: &PairInputs, from: usize, to: usize, batch: &mu
 /// scalar test writes them). The comparisons are the ordered ones of Rust's `>=` and `>`.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512vl")]
-unsafe fn test_pairs_avx512(inp: &PairInputs, from: usize, to: usize, batch: &mut Batch) -> usize {
+unsafe fn test_pairs_avx512<const MODE: u8>(
+    inp: &PairInputs,
+    from: usize,
+    to: usize,
+    batch: &mut Batch,
+    near: &mut NearOut,
+) -> usize {
     use std::arch::x86_64::*;
     let (mut len, mut ended_len) = (batch.len, batch.ended_len);
     let base = inp.place as *const f64;
     let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
     let zero = _mm512_setzero_pd();
-    let mut k = from;
-    while k < to && len <= CAP - ROOM && ended_len <= CAP - ROOM {
-        let n = (to - k).min(8);
+    let mut e = from;
+    while e < to && len <= CAP - ROOM && ended_len <= CAP - ROOM {
+        let n = (to - e).min(8);
         let m: __mmask8 = (0xffu32 >> (8 - n)) as u8;
-        for p in k + PREFETCH_PAIRS_AHEAD..(k + PREFETCH_PAIRS_AHEAD + n).min(to) {
+        for p in e + PREFETCH_PAIRS_AHEAD..(e + PREFETCH_PAIRS_AHEAD + n).min(to) {
             inp.prefetch_partner(*inp.pair_j.add(p) as usize);
         }
-        let vi = _mm256_maskz_loadu_epi32(m, inp.pair_i.add(k) as *const i32);
-        let vj = _mm256_maskz_loadu_epi32(m, inp.pair_j.add(k) as *const i32);
+        let vi = _mm256_maskz_loadu_epi32(m, inp.pair_i.add(e) as *const i32);
+        let vj = _mm256_maskz_loadu_epi32(m, inp.pair_j.add(e) as *const i32);
+        // The list pairs: their index, for the overlap and the batch (the pair count fits i32).
+        let ks = if MODE == mode::NEAR {
+            _mm256_maskz_loadu_epi32(m, inp.pair_k.add(e) as *const i32)
+        } else {
+            _mm256_add_epi32(_mm256_set1_epi32(e as i32), lane)
+        };
         // Offsets in f64 words: a record is four (MAX_PARTICLES keeps them in i32).
         let (oi, oj) = (_mm256_slli_epi32::<2>(vi), _mm256_slli_epi32::<2>(vj));
         let xi = _mm512_mask_i32gather_pd::<8>(zero, m, oi, base);
@@ -161,7 +224,11 @@ unsafe fn test_pairs_avx512(inp: &PairInputs, from: usize, to: usize, batch: &mu
         let yj = _mm512_mask_i32gather_pd::<8>(zero, m, oj, base.add(1));
         let zj = _mm512_mask_i32gather_pd::<8>(zero, m, oj, base.add(2));
         let rj = _mm512_mask_i32gather_pd::<8>(zero, m, oj, base.add(3));
-        let overlap = _mm512_maskz_loadu_pd(m, inp.overlaps.add(k));
+        let overlap = if MODE == mode::NEAR {
+            _mm512_mask_i32gather_pd::<8>(zero, m, ks, inp.overlaps)
+        } else {
+            _mm512_maskz_loadu_pd(m, inp.overlaps.add(e))
+        };
         let (dx, dy, dz) = (_mm512_sub_pd(xi, xj), _mm512_sub_pd(yi, yj), _mm512_sub_pd(zi, zj));
         let dist2 = _mm512_add_pd(
             _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)),
@@ -171,7 +238,16 @@ unsafe fn test_pairs_avx512(inp: &PairInputs, from: usize, to: usize, batch: &mu
         let apart = _mm512_mask_cmp_pd_mask::<_CMP_GE_OQ>(m, dist2, _mm512_mul_pd(sum_r, sum_r));
         let touch = m & !apart;
         let ended = apart & _mm512_cmp_pd_mask::<_CMP_GT_OQ>(overlap, zero);
-        let ks = _mm256_add_epi32(_mm256_set1_epi32(k as i32), lane);
+        if MODE == mode::LIST_AND_NEAR {
+            // Compressing stores to memory: a full store could reach past the member's part of
+            // the near list (a build step is one in many, so their cost does not matter).
+            let reach = _mm512_add_pd(sum_r, _mm512_set1_pd(near.gap));
+            let is_near = _mm512_mask_cmp_pd_mask::<_CMP_LT_OQ>(m, dist2, _mm512_mul_pd(reach, reach));
+            _mm256_mask_compressstoreu_epi32(near.k.add(near.len) as *mut i32, is_near, ks);
+            _mm256_mask_compressstoreu_epi32(near.i.add(near.len) as *mut i32, is_near, vi);
+            _mm256_mask_compressstoreu_epi32(near.j.add(near.len) as *mut i32, is_near, vj);
+            near.len += is_near.count_ones() as usize;
+        }
         // Compressed in registers and stored whole (ROOM slots are free past `len`), instead
         // of compressing stores to memory: 1-2 % faster on this host (BENCHMARKS.md).
         let put_u32 = |dst: *mut u32, mask: __mmask8, v: __m256i| {
@@ -190,9 +266,9 @@ unsafe fn test_pairs_avx512(inp: &PairInputs, from: usize, to: usize, batch: &mu
         put_u32(batch.ended.as_mut_ptr().add(ended_len), ended, ks);
         len += touch.count_ones() as usize;
         ended_len += ended.count_ones() as usize;
-        k += n;
+        e += n;
     }
     batch.len = len;
     batch.ended_len = ended_len;
-    k
+    e
 }

@@ -10,9 +10,10 @@
 //! an add to j's running sum (see `split` for what that means with several threads).
 
 use super::hertz_mindlin::{contact_force, rolling_torque};
+use super::near_list::{NearList, NearState, NearStep};
 use super::neighbour::{NeighbourList, SharedMut};
 use super::pair_kernel::{Batch, LawLane, CAP};
-use super::pair_test::{test_pairs, PairInputs, Place, MAX_PARTICLES};
+use super::pair_test::{mode, test_pairs, NearOut, PairInputs, Place, MAX_PARTICLES};
 use super::split::Split;
 use super::team;
 use super::{ContactLaw, ContactTable, Particles, PlaneWall, SimdLevel, Vec3};
@@ -99,6 +100,13 @@ pub struct DemWorld {
     /// Who sweeps which particles, made for the list and the team size.
     #[serde(skip)]
     split: Split,
+    /// The pairs of the list near contact (see `near_list`).
+    #[serde(skip)]
+    near: NearList,
+    /// Whether steps may test the near list instead of the whole list (the same bits either
+    /// way; off, to check that or to compare the cost).
+    #[serde(skip, default = "yes")]
+    pub near_list: bool,
     #[serde(skip)]
     kin: Vec<Kin>,
     #[serde(skip)]
@@ -152,6 +160,8 @@ impl DemWorld {
             wall_history: vec![Vec3::zeros(); n * nw.max(1)],
             kept: Vec::new(),
             split: Split::default(),
+            near: NearList::default(),
+            near_list: true,
             kin: Vec::new(),
             place: Vec::new(),
             sums: Vec::new(),
@@ -249,6 +259,7 @@ impl DemWorld {
         let lists_ok = have_ref && self.pair_arrays_match();
         let half = 0.5 * self.neighbours.skin;
         let limit = half * half;
+        let near_start = self.near_state();
         let arrays = StepArrays::new(self);
         let ctx = StepCtx::new(self);
         let reference = self.neighbours.reference();
@@ -264,8 +275,14 @@ impl DemWorld {
             exact: true,
         };
         let split = &self.split;
+        let members = rayon::current_num_threads();
         // Per member, the seconds of its sweeps and deferred sums (for `Split::rebalance`).
-        let busy: Vec<AtomicU64> = (0..rayon::current_num_threads()).map(|_| AtomicU64::new(0)).collect();
+        let busy: Vec<AtomicU64> = (0..members).map(|_| AtomicU64::new(0)).collect();
+        let near_end = std::sync::Mutex::new(near_start);
+        // Per member and step parity, the largest displacement of its particles in the drift
+        // into the step (f64 bits): written before the barrier of step s, in slot s % 2, read
+        // after it by every member; slot s % 2 is written again only after the barrier of s + 1.
+        let step_max: Vec<[AtomicU64; 2]> = (0..members).map(|_| Default::default()).collect();
         team::run(|m| {
             let mut local = PhaseTimes::default();
             let mut busy_here = 0.0;
@@ -273,9 +290,17 @@ impl DemWorld {
             let own = if lists_ok { split.range(m.index) } else { m.share(n) };
             // SAFETY: each member writes only its own particles' entries of the per-particle
             // arrays, and reads force/torque there, which only its own `sync_sums` wrote.
-            let d2 = unsafe { arrays.kick_drift_range(&ctx, own.clone(), &drift) };
+            let first = unsafe { arrays.kick_drift_range(&ctx, own.clone(), &drift) };
+            let d2 = first.measure;
             let mut moved_here = d2 > limit || reference.is_empty();
             let mut bound = DriftBound::new(d2, half);
+            let mut near = near_start;
+            let publish = |s: u64, motion: &Motion| {
+                if let Some(slots) = step_max.get(m.index) {
+                    slots[(s % 2) as usize].store((motion.speed2.sqrt() * dt).to_bits(), Ordering::Relaxed);
+                }
+            };
+            publish(0, &first);
             local.integrate += t0.elapsed().as_secs_f64();
             for s in 0..k {
                 if moved_here {
@@ -293,9 +318,14 @@ impl DemWorld {
                     ..drift
                 };
                 let next = (s + 1 < k).then_some(&this);
+                let largest = step_max
+                    .iter()
+                    .map(|slots| f64::from_bits(slots[(s % 2) as usize].load(Ordering::Relaxed)))
+                    .fold(0.0, larger);
+                let near_step = near.step(largest);
                 // SAFETY: every member's drift is done (the barrier above), and the split is
                 // this list's (`lists_ok`): see `sweep_of_member`.
-                let mut motion = unsafe { arrays.sweep_of_member(m, &ctx, Some(half_dt), next) };
+                let mut motion = unsafe { arrays.sweep_of_member(m, &ctx, Some(half_dt), next, near_step) };
                 let t2 = Instant::now();
                 local.pairs += (t2 - t1).as_secs_f64();
                 busy_here += (t2 - t1).as_secs_f64();
@@ -303,13 +333,14 @@ impl DemWorld {
                     m.sync();
                     let t3 = Instant::now();
                     // SAFETY: every sweep is done (the barrier above).
-                    motion = larger(motion, unsafe { arrays.finish_deferred(m, &ctx, Some(half_dt), next) });
+                    motion = motion.max(unsafe { arrays.finish_deferred(m, &ctx, Some(half_dt), next) });
                     local.sums += t2.elapsed().as_secs_f64();
                     busy_here += t3.elapsed().as_secs_f64();
                 }
                 if next.is_some() {
+                    publish(s + 1, &motion);
                     // SAFETY: the member's own particles, all drifted (sweep and finish above).
-                    moved_here = bound.moved(motion, dt, limit, || unsafe {
+                    moved_here = bound.moved(motion.measure, dt, limit, || unsafe {
                         arrays.distance2(own.clone(), reference)
                     });
                 }
@@ -323,8 +354,10 @@ impl DemWorld {
             unsafe { arrays.sync_particles(own) };
             if m.index == 0 {
                 *times.lock().unwrap() = local;
+                *near_end.lock().unwrap() = near;
             }
         });
+        self.near.keep(near_end.into_inner().unwrap());
         let t = times.into_inner().unwrap();
         self.phase_times.integrate += t.integrate;
         self.phase_times.pairs += t.pairs;
@@ -416,6 +449,10 @@ impl DemWorld {
         self.fit_packed();
         let t1 = Instant::now();
         self.phase_times.neighbours += (t1 - t0).as_secs_f64();
+        // The whole list is tested: the near list is built at these positions.
+        let mut near = self.near_state();
+        let near_step = near.rebuild();
+        self.near.keep(near);
         let arrays = StepArrays::new(self);
         let ctx = StepCtx::new(self);
         let split = &self.split;
@@ -427,7 +464,7 @@ impl DemWorld {
             // sweeps, which follow as in a step.
             unsafe {
                 arrays.reset_sums(&ctx, split.range(m.index));
-                arrays.sweep_of_member(m, &ctx, kick, None);
+                arrays.sweep_of_member(m, &ctx, kick, None, near_step);
             }
             let t2 = Instant::now();
             if split.any_deferred() {
@@ -448,6 +485,22 @@ impl DemWorld {
         self.phase_times.sums += t.sums;
         self.kin_fresh = false;
         self.forces_ready = true;
+    }
+
+    /// The near list's state for this list, split and team (sized for the list).
+    fn near_state(&mut self) -> NearState {
+        let key = (
+            self.neighbours.builds,
+            self.particles.len(),
+            rayon::current_num_threads(),
+        );
+        let pairs = self.neighbours.pair_count();
+        self.near.start(key, pairs, self.neighbours.skin, self.near_list)
+    }
+
+    /// Near lists built so far, and the pairs of the one in use (0: none; see `near_list`).
+    pub fn near_list_report(&self) -> (u64, usize) {
+        self.near.report()
     }
 
     /// Particles summed after the barrier in the last step (see `split`); 0 with one thread.
@@ -573,6 +626,13 @@ struct StepArrays {
     kept: SharedMut<PairResult>,
     overlaps: SharedMut<f64>,
     springs: SharedMut<Vec3>,
+    /// The near list (`near_list`): entries and each member's count.
+    near_k: SharedMut<u32>,
+    near_i: SharedMut<u32>,
+    near_j: SharedMut<u32>,
+    near_len: SharedMut<usize>,
+    /// Whether the near arrays hold an entry per list pair and a count per member.
+    near_ok: bool,
 }
 
 /// What a step reads and no one writes during it.
@@ -684,6 +744,14 @@ impl StepArrays {
             kept: SharedMut(w.kept.as_mut_ptr()),
             overlaps: SharedMut(w.pair_overlap.as_mut_ptr()),
             springs: SharedMut(nl.history.as_mut_ptr()),
+            near_ok: w.near.k.len() == np
+                && w.near.i.len() == np
+                && w.near.j.len() == np
+                && w.near.len.len() == rayon::current_num_threads(),
+            near_k: SharedMut(w.near.k.as_mut_ptr()),
+            near_i: SharedMut(w.near.i.as_mut_ptr()),
+            near_j: SharedMut(w.near.j.as_mut_ptr()),
+            near_len: SharedMut(w.near.len.as_mut_ptr()),
         }
     }
 
@@ -694,11 +762,11 @@ impl StepArrays {
     ///
     /// # Safety
     /// `c` is of the world the arrays were taken from; no other member touches these particles.
-    unsafe fn kick_drift_range(&self, c: &StepCtx, own: Range<usize>, drift: &Drift) -> f64 {
-        let mut motion: f64 = 0.0;
+    unsafe fn kick_drift_range(&self, c: &StepCtx, own: Range<usize>, drift: &Drift) -> Motion {
+        let mut motion = Motion::default();
         for q in own {
             let (f, t) = (*self.force.0.add(q), *self.torque.0.add(q));
-            motion = larger(motion, self.kick_drift::<true>(c, drift, q, f, t));
+            motion = motion.max(self.kick_drift::<true>(c, drift, q, f, t));
         }
         motion
     }
@@ -717,7 +785,8 @@ impl StepArrays {
     /// The member's sweep (module doc): its particles' pairs in list order, each partner's
     /// share added to its sum, and each particle not deferred completed as soon as its pairs
     /// are (`complete`). With `kick`, the final half kick; with `next`, then the next step's
-    /// first half, and the largest of what its drift measures (`kick_drift`; else 0).
+    /// first half, and the largest of what its drift measures (`kick_drift`; else 0). `near`
+    /// says which list the contact test walks (the same contacts either way).
     ///
     /// # Safety
     /// `c` is of the world the arrays were taken from, with its split for this team; every
@@ -726,52 +795,109 @@ impl StepArrays {
     /// entries, and the sums of its own not deferred partners (a later member's partner is
     /// deferred); it reads the kernel inputs of partners, which no one writes until they are
     /// completed, after all their pairs.
-    unsafe fn sweep_of_member(&self, m: &team::Member, c: &StepCtx, kick: Option<f64>, next: Option<&Drift>) -> f64 {
+    unsafe fn sweep_of_member(
+        &self,
+        m: &team::Member,
+        c: &StepCtx,
+        kick: Option<f64>,
+        next: Option<&Drift>,
+        near: NearStep,
+    ) -> Motion {
         assert!(self.pairs_ok);
         let own = c.split.range(m.index);
         let mut batch = Batch::new();
-        match next {
-            Some(d) => self.sweep::<true>(c, d, kick, own, &mut batch),
-            None => self.sweep::<false>(c, &Drift::NONE, kick, own, &mut batch),
+        let (d, with_next) = match next {
+            Some(d) => (d, true),
+            None => (&Drift::NONE, false),
+        };
+        let near = if self.near_ok { near } else { NearStep::List };
+        // Member m's entries of the near list start at its first pair of the list.
+        let start = c.nl.offsets[own.start] as usize;
+        let len = self.near_len.0.add(m.index);
+        let mut out = NearOut {
+            k: self.near_k.0.add(start),
+            i: self.near_i.0.add(start),
+            j: self.near_j.0.add(start),
+            len: 0,
+            gap: 0.0,
+        };
+        match (near, with_next) {
+            (NearStep::Use, true) => self.sweep::<true, { mode::NEAR }>(c, d, kick, own, &mut batch, &mut out, *len),
+            (NearStep::Use, false) => self.sweep::<false, { mode::NEAR }>(c, d, kick, own, &mut batch, &mut out, *len),
+            (NearStep::Build(gap), with_next) => {
+                out.gap = gap;
+                let motion = if with_next {
+                    self.sweep::<true, { mode::LIST_AND_NEAR }>(c, d, kick, own, &mut batch, &mut out, 0)
+                } else {
+                    self.sweep::<false, { mode::LIST_AND_NEAR }>(c, d, kick, own, &mut batch, &mut out, 0)
+                };
+                *len = out.len;
+                motion
+            }
+            (NearStep::List, true) => self.sweep::<true, { mode::LIST }>(c, d, kick, own, &mut batch, &mut out, 0),
+            (NearStep::List, false) => self.sweep::<false, { mode::LIST }>(c, d, kick, own, &mut batch, &mut out, 0),
         }
     }
 
     /// The pairs of `own`'s particles in list order, tested a batch at a time (`pair_test`);
     /// after each flush, the particles below the next pair's i have all their pairs done (the
     /// list is sorted by i, and a partner's pairs with lower particles come before) and are
-    /// completed.
+    /// completed. MODE says which list the test walks: the list's pairs of `own`, or the
+    /// member's `near_len` entries of the near list (a subset in the same order), or the list
+    /// while writing the near list to `near`.
     #[inline(never)]
-    unsafe fn sweep<const NEXT: bool>(
+    #[allow(clippy::too_many_arguments)]
+    unsafe fn sweep<const NEXT: bool, const MODE: u8>(
         &self,
         c: &StepCtx,
         d: &Drift,
         kick: Option<f64>,
         own: Range<usize>,
         batch: &mut Batch,
-    ) -> f64 {
+        near: &mut NearOut,
+        near_len: usize,
+    ) -> Motion {
         let nl = c.nl;
         let (a, b) = (nl.offsets[own.start] as usize, nl.offsets[own.end] as usize);
-        let inp = PairInputs {
-            place: self.place.0 as *const Place,
-            overlaps: self.overlaps.0 as *const f64,
-            pair_i: nl.pair_i.as_ptr(),
-            pair_j: nl.pair_j.as_ptr(),
-            kin: self.kin.0 as *const u8,
-            kin_size: std::mem::size_of::<Kin>(),
+        let (inp, (a, b)) = if MODE == mode::NEAR {
+            let inp = PairInputs {
+                place: self.place.0 as *const Place,
+                overlaps: self.overlaps.0 as *const f64,
+                pair_i: near.i as *const u32,
+                pair_j: near.j as *const u32,
+                pair_k: near.k as *const u32,
+                kin: self.kin.0 as *const u8,
+                kin_size: std::mem::size_of::<Kin>(),
+            };
+            // Entries 0..near_len from the member's start (at most its b − a list pairs).
+            (inp, (0, near_len.min(b - a)))
+        } else {
+            let inp = PairInputs {
+                place: self.place.0 as *const Place,
+                overlaps: self.overlaps.0 as *const f64,
+                pair_i: nl.pair_i.as_ptr(),
+                pair_j: nl.pair_j.as_ptr(),
+                pair_k: std::ptr::null(),
+                kin: self.kin.0 as *const u8,
+                kin_size: std::mem::size_of::<Kin>(),
+            };
+            (inp, (a, b))
         };
         let mut done = own.start;
-        let mut motion: f64 = 0.0;
-        let mut k = a;
-        while k < b {
-            // SAFETY: pairs a..b are this member's and hold particle indices < n (`pairs_ok`,
-            // which also bounds n by MAX_PARTICLES); the batch is empty after each flush.
-            k = test_pairs(&inp, k, b, batch, c.simd);
+        let mut motion = Motion::default();
+        let mut e = a;
+        while e < b {
+            // SAFETY: entries a..b are this member's and hold pair indices of its pairs and
+            // particle indices < n (`pairs_ok`, which also bounds n by MAX_PARTICLES; the near
+            // list was written by this member's last build for this list and split); the
+            // batch is empty after each flush; `near` has room for the member's pairs.
+            e = test_pairs::<MODE>(&inp, e, b, batch, near, c.simd);
             self.flush(c, batch);
-            let next_i = if k < b { nl.pair_i[k] as usize } else { own.end };
-            motion = larger(motion, self.complete::<NEXT>(c, d, kick, done..next_i));
+            let next_i = if e < b { *inp.pair_i.add(e) as usize } else { own.end };
+            motion = motion.max(self.complete::<NEXT>(c, d, kick, done..next_i));
             done = next_i;
         }
-        larger(motion, self.complete::<NEXT>(c, d, kick, done..own.end))
+        motion.max(self.complete::<NEXT>(c, d, kick, done..own.end))
     }
 
     /// Gathers the rest of the inputs of the batch's contacts, evaluates them and adds the
@@ -865,16 +991,22 @@ impl StepArrays {
 
     /// Completes the particles of `range` that are not deferred: their sums hold every pair.
     #[inline(always)]
-    unsafe fn complete<const NEXT: bool>(&self, c: &StepCtx, d: &Drift, kick: Option<f64>, range: Range<usize>) -> f64 {
+    unsafe fn complete<const NEXT: bool>(
+        &self,
+        c: &StepCtx,
+        d: &Drift,
+        kick: Option<f64>,
+        range: Range<usize>,
+    ) -> Motion {
         let keep = c.split.any_deferred();
         let deferred = c.split.deferred();
-        let mut motion: f64 = 0.0;
+        let mut motion = Motion::default();
         for q in range {
             if keep && deferred[q] {
                 continue;
             }
             let sum = *self.sums.0.add(q);
-            motion = larger(motion, self.finish::<NEXT>(c, d, kick, q, sum.f, sum.t));
+            motion = motion.max(self.finish::<NEXT>(c, d, kick, q, sum.f, sum.t));
         }
         motion
     }
@@ -885,10 +1017,10 @@ impl StepArrays {
     ///
     /// # Safety
     /// As `sweep_of_member`, and every member's sweep of the step is done.
-    unsafe fn finish_deferred(&self, m: &team::Member, c: &StepCtx, kick: Option<f64>, next: Option<&Drift>) -> f64 {
+    unsafe fn finish_deferred(&self, m: &team::Member, c: &StepCtx, kick: Option<f64>, next: Option<&Drift>) -> Motion {
         assert!(self.pairs_ok);
         let nl = c.nl;
-        let mut motion: f64 = 0.0;
+        let mut motion = Motion::default();
         for &q in c.split.deferred_of(m.index) {
             let q = q as usize;
             let (mut f, mut t) = c.base(q);
@@ -907,13 +1039,10 @@ impl StepArrays {
                     t += r.torque_i;
                 }
             }
-            motion = larger(
-                motion,
-                match next {
-                    Some(d) => self.finish::<true>(c, d, kick, q, f, t),
-                    None => self.finish::<false>(c, &Drift::NONE, kick, q, f, t),
-                },
-            );
+            motion = motion.max(match next {
+                Some(d) => self.finish::<true>(c, d, kick, q, f, t),
+                None => self.finish::<false>(c, &Drift::NONE, kick, q, f, t),
+            });
         }
         motion
     }
@@ -931,7 +1060,7 @@ impl StepArrays {
         q: usize,
         mut f: Vec3,
         mut t: Vec3,
-    ) -> f64 {
+    ) -> Motion {
         let p = c.p;
         let mut mask = c.candidates[q];
         if mask != 0 {
@@ -968,14 +1097,15 @@ impl StepArrays {
             self.kick_drift::<false>(c, d, q, f, t)
         } else {
             *self.sums.0.add(q) = Sums { f, t };
-            0.0
+            Motion::default()
         }
     }
 
     /// Half kick of particle q with its total force `f`, torque `t` and the prediction of the
     /// end-of-step velocity, drift, the packing of its pair-kernel inputs, and its sums set
-    /// back to the start. Returns, as `d.exact`, its distance² from where the list was built
-    /// (0 without a list) or the square of the speed it drifted with (for `DriftBound`).
+    /// back to the start. Returns the square of the speed it drifted with (for the near list)
+    /// and, as `d.exact`, its distance² from where the list was built (0 without a list) or
+    /// again that speed² (for `DriftBound`).
     ///
     /// Inside a region the packed records are the state: position and predicted velocities
     /// go only to `place` and `kin` (read back from there, and the constants with them, in the
@@ -983,7 +1113,7 @@ impl StepArrays {
     /// ends. That is three streams written and one read fewer per particle and step. FIRST
     /// (the region's first half-step) reads the `Particles` arrays, which hold the state then.
     #[inline(always)]
-    unsafe fn kick_drift<const FIRST: bool>(&self, c: &StepCtx, d: &Drift, q: usize, f: Vec3, t: Vec3) -> f64 {
+    unsafe fn kick_drift<const FIRST: bool>(&self, c: &StepCtx, d: &Drift, q: usize, f: Vec3, t: Vec3) -> Motion {
         let p = c.p;
         let (place, kin) = (&mut *self.place.0.add(q), &mut *self.kin.0.add(q));
         let (x0, r, m, inv_i) = if FIRST {
@@ -1009,11 +1139,13 @@ impl StepArrays {
         };
         let (f0, t0) = c.base_with_mass(q, m);
         *self.sums.0.add(q) = Sums { f: f0, t: t0 };
-        if d.exact {
+        let speed2 = v.norm_squared();
+        let measure = if d.exact {
             d.reference.get(q).map_or(0.0, |r| (x - r).norm_squared())
         } else {
-            v.norm_squared()
-        }
+            speed2
+        };
+        Motion { measure, speed2 }
     }
 
     /// The largest distance² of `range`'s particles from where the list was built.
@@ -1055,6 +1187,10 @@ impl StepArrays {
     }
 }
 
+fn yes() -> bool {
+    true
+}
+
 /// The split's balance at first: a particle's work is its list pairs plus this (its own sum).
 const PAIR_WORK_PER_PARTICLE: u64 = 2;
 
@@ -1066,6 +1202,25 @@ fn larger(a: f64, b: f64) -> f64 {
         b
     } else {
         a
+    }
+}
+
+/// What the drifts of a step measured, the largest over particles: `measure` for the list's
+/// rebuild test (distance² from the reference, or speed², as `Drift::exact`), `speed2` the
+/// largest speed² (for the near list).
+#[derive(Clone, Copy, Debug, Default)]
+struct Motion {
+    measure: f64,
+    speed2: f64,
+}
+
+impl Motion {
+    #[inline(always)]
+    fn max(self, other: Motion) -> Motion {
+        Motion {
+            measure: larger(self.measure, other.measure),
+            speed2: larger(self.speed2, other.speed2),
+        }
     }
 }
 

@@ -177,6 +177,60 @@ fn one_and_two_threads_give_identical_bits() {
     );
 }
 
+/// The near list (pairs close to contact, tested instead of the whole Verlet list while no
+/// particle can have crossed half its gap) must change no bit: the collapsing frictional bed,
+/// fast at first (no near list), then slowing (near lists built, lasting a few steps and then
+/// many), stepped in blocks as a coupled run steps it, with 1 and 2 threads.
+#[test]
+fn the_near_list_changes_no_bit() {
+    let run = |threads: usize, near: bool| {
+        let (p, hi) = lattice([20, 20, 10], 1.05e-3, 1.0e-3, 0.02, 3, 5);
+        let mut law = soft_glass(0.5, 0.5);
+        law.rolling_friction = 0.05;
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            let mut w = boxed_bed(p, hi, law, 2.0e-4);
+            w.near_list = near;
+            let mut used_at = Vec::new();
+            for block in 0..80 {
+                w.run_steps(if block % 2 == 0 { 97 } else { 1 });
+                used_at.push(w.near_list_report());
+            }
+            (w, used_at)
+        })
+    };
+    for threads in [1, 2] {
+        let (with, report) = run(threads, true);
+        let (without, off) = run(threads, false);
+        assert!(
+            off.iter().all(|r| *r == (0, 0)),
+            "a near list was built while switched off"
+        );
+        let (builds, _) = report[report.len() - 1];
+        let in_use = report.iter().filter(|r| r.1 > 0).count();
+        eprintln!(
+            "{threads} thread(s): {builds} near-list builds in {} steps, in use after {in_use} of {} blocks",
+            with.steps,
+            report.len()
+        );
+        assert!(
+            builds >= 10 && builds * 4 < with.steps,
+            "{builds} builds in {} steps: the near list must be built and used",
+            with.steps
+        );
+        assert!(
+            in_use >= 10 && in_use < report.len(),
+            "the near list in use after {in_use} of {} blocks",
+            report.len()
+        );
+        assert!(with.contact_count() > 4000, "must be dense");
+        assert!(
+            state_bits(&with) == state_bits(&without),
+            "the near list changed the result ({threads} thread(s))"
+        );
+    }
+}
+
 #[test]
 fn every_simd_level_gives_identical_bits() {
     // The contact test and the contact law exist as plain, AVX2 and AVX-512 code (chosen at run
