@@ -31,7 +31,7 @@ const MAX_GAP: f64 = 0.5;
 /// restart the first step builds it).
 #[derive(Clone, Debug, Default)]
 pub(crate) struct NearList {
-    /// (list build, particles, members) it was built for; `None`: none built.
+    /// (split generation, particles, members) it was built for; `None`: none built.
     key: Option<(u64, usize, usize)>,
     /// Entry e is list pair `k[e]` of particles `i[e] < j[e]`. Member m's entries start at the
     /// list offset of its first particle (its part of the list is never shorter), `len[m]`.
@@ -104,8 +104,8 @@ impl NearState {
 }
 
 impl NearList {
-    /// The state a region or force evaluation starts from, for the list build, particles and
-    /// members of `key` (a near list built for another is not used), a list of `pairs` and
+    /// The state a region or force evaluation starts from, for the split (so the list),
+    /// particles and members of `key` (a near list built for another is not used), a list of `pairs` and
     /// the skin.
     pub fn start(&mut self, key: (u64, usize, usize), pairs: usize, skin: f64, enabled: bool) -> NearState {
         if self.key != Some(key) || self.k.len() != pairs || self.len.len() != key.2 {

@@ -26,9 +26,13 @@ pub(crate) struct Split {
     list: Vec<u32>,
     by_member: Vec<usize>,
     /// Each member's fraction of the work (pairs + `per_particle` per particle), learnt from
-    /// the time each took (`rebalance`): a member with deferred particles has more to do per
-    /// particle, and in a VM one core may be slower than the other.
+    /// the time each sweep took (`rebalance`): the pairs of the list are not the pairs tested
+    /// (`near_list`), and in a VM one core may be slower than the other.
     fractions: Vec<f64>,
+    /// The fractions the current plan was cut at.
+    planned: Vec<f64>,
+    /// Plans made so far: what is derived from a plan (the near list) is for one generation.
+    generation: u64,
 }
 
 impl Split {
@@ -76,11 +80,37 @@ impl Split {
             self.by_member.push(self.list.len());
         }
         self.key = Some((nl.builds, n, members));
+        self.planned.clone_from(&self.fractions);
+        self.generation += 1;
     }
 
-    /// After a region in which member m was busy `busy[m]` seconds (its sweeps and deferred
-    /// sums, not its waits): moves the work towards equal times for the next plan, halfway, so
-    /// that one noisy region does not swing it. Where the work is cut changes no result.
+    /// Counts the plans made (see `generation` above).
+    pub fn generation(&self) -> u64 {
+        self.generation
+    }
+
+    /// Whether the learnt fractions moved more than 1 % of the work from those of the plan:
+    /// then a new plan is worth its cost (a near-list build).
+    pub fn wants_new_plan(&self) -> bool {
+        self.planned.len() == self.fractions.len()
+            && self
+                .fractions
+                .iter()
+                .zip(&self.planned)
+                .any(|(f, p)| (f - p).abs() > 0.01)
+    }
+
+    /// Makes `is_for` false, so that the next region plans again.
+    pub fn expire(&mut self) {
+        self.key = None;
+    }
+
+    /// After a region in which member m swept for `busy[m]` seconds: moves the work towards
+    /// equal sweep times for the next plan, halfway, so that one noisy region does not swing
+    /// it. Equal sweeps, not equal busy times: the deferred sums come after a barrier, so a
+    /// member that has them finishes its sweep as early as the others, then sums while they
+    /// wait; balancing busy times made the others wait twice (for its sweep end and for its
+    /// sums). Where the work is cut changes no result.
     pub fn rebalance(&mut self, busy: &[f64]) {
         let m = self.fractions.len();
         if m < 2 || busy.len() != m || busy.iter().any(|t| !(*t > 1e-4)) {

@@ -202,7 +202,7 @@ impl DemWorld {
             if !self.forces_ready {
                 self.compute_forces();
             }
-            let (mut done, kicked) = self.steps_in_one_region(left, half);
+            let (mut done, kicked) = self.steps_in_one_region(left.min(REGION_STEPS), half);
             if kicked {
                 // The drift left some particle more than half the skin from where the list was
                 // built (or the pair arrays are to be set up after a restart): rebuild, then
@@ -276,7 +276,7 @@ impl DemWorld {
         };
         let split = &self.split;
         let members = rayon::current_num_threads();
-        // Per member, the seconds of its sweeps and deferred sums (for `Split::rebalance`).
+        // Per member, the seconds of its sweeps (for `Split::rebalance`).
         let busy: Vec<AtomicU64> = (0..members).map(|_| AtomicU64::new(0)).collect();
         let near_end = std::sync::Mutex::new(near_start);
         // Per member and step parity, the largest displacement of its particles in the drift
@@ -331,11 +331,9 @@ impl DemWorld {
                 busy_here += (t2 - t1).as_secs_f64();
                 if split.any_deferred() {
                     m.sync();
-                    let t3 = Instant::now();
                     // SAFETY: every sweep is done (the barrier above).
                     motion = motion.max(unsafe { arrays.finish_deferred(m, &ctx, Some(half_dt), next) });
                     local.sums += t2.elapsed().as_secs_f64();
-                    busy_here += t3.elapsed().as_secs_f64();
                 }
                 if next.is_some() {
                     publish(s + 1, &motion);
@@ -365,6 +363,9 @@ impl DemWorld {
         if lists_ok {
             let busy: Vec<f64> = busy.iter().map(|b| f64::from_bits(b.load(Ordering::Relaxed))).collect();
             self.split.rebalance(&busy);
+            if self.split.wants_new_plan() {
+                self.split.expire();
+            }
         }
         let moved = moved.into_inner();
         if moved < k {
@@ -487,10 +488,10 @@ impl DemWorld {
         self.forces_ready = true;
     }
 
-    /// The near list's state for this list, split and team (sized for the list).
+    /// The near list's state for this split (so this list) and team (sized for the list).
     fn near_state(&mut self) -> NearState {
         let key = (
-            self.neighbours.builds,
+            self.split.generation(),
             self.particles.len(),
             rayon::current_num_threads(),
         );
@@ -1024,20 +1025,21 @@ impl StepArrays {
         for &q in c.split.deferred_of(m.index) {
             let q = q as usize;
             let (mut f, mut t) = c.base(q);
+            // Every list pair's kept result is read and taken where the pair touches, without
+            // a branch (a test per pair mispredicted on about every other one); the others are
+            // stale or default, never used.
             for &k in &nl.j_pairs[nl.j_offsets[q] as usize..nl.j_offsets[q + 1] as usize] {
                 let k = k as usize;
-                if *self.overlaps.0.add(k) > 0.0 {
-                    let r = &*self.kept.0.add(k);
-                    f -= r.force;
-                    t += r.torque_j;
-                }
+                let on = *self.overlaps.0.add(k) > 0.0;
+                let r = &*self.kept.0.add(k);
+                f = pick(on, f - r.force, f);
+                t = pick(on, t + r.torque_j, t);
             }
             for k in nl.offsets[q] as usize..nl.offsets[q + 1] as usize {
-                if *self.overlaps.0.add(k) > 0.0 {
-                    let r = &*self.kept.0.add(k);
-                    f += r.force;
-                    t += r.torque_i;
-                }
+                let on = *self.overlaps.0.add(k) > 0.0;
+                let r = &*self.kept.0.add(k);
+                f = pick(on, f + r.force, f);
+                t = pick(on, t + r.torque_i, t);
             }
             motion = motion.max(match next {
                 Some(d) => self.finish::<true>(c, d, kick, q, f, t),
@@ -1187,9 +1189,23 @@ impl StepArrays {
     }
 }
 
+/// `a` if `on`, else `b`, per component as selects (no branch).
+#[inline(always)]
+fn pick(on: bool, a: Vec3, b: Vec3) -> Vec3 {
+    let mask = if on { u64::MAX } else { 0 };
+    let one = |x: f64, y: f64| f64::from_bits((x.to_bits() & mask) | (y.to_bits() & !mask));
+    Vec3::new(one(a.x, b.x), one(a.y, b.y), one(a.z, b.z))
+}
+
 fn yes() -> bool {
     true
 }
+
+/// The most steps in one region: the split learns from each region's sweep times
+/// (`Split::rebalance`) and is cut again only between regions, and in a settled bed a region
+/// would otherwise last until the next list build (thousands of steps). Ending one costs a
+/// wake-up of the team and a pass over the particles, a thousandth of this many steps.
+const REGION_STEPS: u64 = 1000;
 
 /// The split's balance at first: a particle's work is its list pairs plus this (its own sum).
 const PAIR_WORK_PER_PARTICLE: u64 = 2;
