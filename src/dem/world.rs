@@ -767,7 +767,8 @@ impl StepArrays {
         let mut motion = Motion::default();
         for q in own {
             let (f, t) = (*self.force.0.add(q), *self.torque.0.add(q));
-            motion = motion.max(self.kick_drift::<true>(c, drift, q, f, t));
+            let (v, w) = (*self.velocity.0.add(q), *self.spin.0.add(q));
+            motion = motion.max(self.kick_drift::<true>(c, drift, q, f, t, v, w));
         }
         motion
     }
@@ -1091,23 +1092,27 @@ impl StepArrays {
                 t -= n.cross(&cf.tangential) * r;
             }
         }
+        // The kicked velocities stay in registers for the next first half (stored once).
+        let (mut v, mut w) = (*self.velocity.0.add(q), *self.spin.0.add(q));
         if let Some(half_dt) = kick {
-            *self.velocity.0.add(q) += f * (half_dt * p.inv_mass[q]);
-            *self.spin.0.add(q) += t * (half_dt * p.inv_inertia[q]);
+            v += f * (half_dt * p.inv_mass[q]);
+            w += t * (half_dt * p.inv_inertia[q]);
         }
         if NEXT {
-            self.kick_drift::<false>(c, d, q, f, t)
+            self.kick_drift::<false>(c, d, q, f, t, v, w)
         } else {
+            *self.velocity.0.add(q) = v;
+            *self.spin.0.add(q) = w;
             *self.sums.0.add(q) = Sums { f, t };
             Motion::default()
         }
     }
 
-    /// Half kick of particle q with its total force `f`, torque `t` and the prediction of the
-    /// end-of-step velocity, drift, the packing of its pair-kernel inputs, and its sums set
-    /// back to the start. Returns the square of the speed it drifted with (for the near list)
-    /// and, as `d.exact`, its distance² from where the list was built (0 without a list) or
-    /// again that speed² (for `DriftBound`).
+    /// Half kick of particle q, whose velocity and spin are `v0`, `w0`, with its total force `f`,
+    /// torque `t` and the prediction of the end-of-step velocity, drift, the packing of its
+    /// pair-kernel inputs, and its sums set back to the start. Returns the square of the speed it
+    /// drifted with (for the near list) and, as `d.exact`, its distance² from where the list
+    /// was built (0 without a list) or again that speed² (for `DriftBound`).
     ///
     /// Inside a region the packed records are the state: position and predicted velocities
     /// go only to `place` and `kin` (read back from there, and the constants with them, in the
@@ -1115,7 +1120,17 @@ impl StepArrays {
     /// ends. That is three streams written and one read fewer per particle and step. FIRST
     /// (the region's first half-step) reads the `Particles` arrays, which hold the state then.
     #[inline(always)]
-    unsafe fn kick_drift<const FIRST: bool>(&self, c: &StepCtx, d: &Drift, q: usize, f: Vec3, t: Vec3) -> Motion {
+    #[allow(clippy::too_many_arguments)]
+    unsafe fn kick_drift<const FIRST: bool>(
+        &self,
+        c: &StepCtx,
+        d: &Drift,
+        q: usize,
+        f: Vec3,
+        t: Vec3,
+        v0: Vec3,
+        w0: Vec3,
+    ) -> Motion {
         let p = c.p;
         let (place, kin) = (&mut *self.place.0.add(q), &mut *self.kin.0.add(q));
         let (x0, r, m, inv_i) = if FIRST {
@@ -1127,8 +1142,8 @@ impl StepArrays {
         let dw = t * (d.half_dt * inv_i);
         // In registers from here: read back after the stores below (which the compiler must
         // assume may alias), v missed the store forwarding (loaded across two stores).
-        let v = *self.velocity.0.add(q) + dv;
-        let w = *self.spin.0.add(q) + dw;
+        let v = v0 + dv;
+        let w = w0 + dw;
         *self.velocity.0.add(q) = v;
         *self.spin.0.add(q) = w;
         let x = x0 + v * d.dt;
