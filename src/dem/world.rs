@@ -812,8 +812,21 @@ impl StepArrays {
             Some(d) => (d, true),
             None => (&Drift::NONE, false),
         };
-        let near = if self.near_ok { near } else { NearStep::List };
-        // Member m's entries of the near list start at its first pair of the list.
+        if !self.near_ok {
+            let mut none = NearOut {
+                k: std::ptr::null_mut(),
+                i: std::ptr::null_mut(),
+                j: std::ptr::null_mut(),
+                len: 0,
+                gap: 0.0,
+            };
+            return match with_next {
+                true => self.sweep::<true, { mode::LIST }>(c, d, kick, own, &mut batch, &mut none, 0),
+                false => self.sweep::<false, { mode::LIST }>(c, d, kick, own, &mut batch, &mut none, 0),
+            };
+        }
+        // Member m's entries of the near list start at its first pair of the list (the arrays
+        // hold one per list pair and a count per member: `near_ok`).
         let start = c.nl.offsets[own.start] as usize;
         let len = self.near_len.0.add(m.index);
         let mut out = NearOut {
@@ -861,29 +874,21 @@ impl StepArrays {
     ) -> Motion {
         let nl = c.nl;
         let (a, b) = (nl.offsets[own.start] as usize, nl.offsets[own.end] as usize);
-        let (inp, (a, b)) = if MODE == mode::NEAR {
-            let inp = PairInputs {
-                place: self.place.0 as *const Place,
-                overlaps: self.overlaps.0 as *const f64,
-                pair_i: near.i as *const u32,
-                pair_j: near.j as *const u32,
-                pair_k: near.k as *const u32,
-                kin: self.kin.0 as *const u8,
-                kin_size: std::mem::size_of::<Kin>(),
-            };
+        let mut inp = PairInputs {
+            place: self.place.0 as *const Place,
+            overlaps: self.overlaps.0 as *const f64,
+            pair_i: nl.pair_i.as_ptr(),
+            pair_j: nl.pair_j.as_ptr(),
+            pair_k: std::ptr::null(),
+            kin: self.kin.0 as *const u8,
+            kin_size: std::mem::size_of::<Kin>(),
+        };
+        let (a, b) = if MODE == mode::NEAR {
+            (inp.pair_i, inp.pair_j, inp.pair_k) = (near.i as *const u32, near.j as *const u32, near.k as *const u32);
             // Entries 0..near_len from the member's start (at most its b − a list pairs).
-            (inp, (0, near_len.min(b - a)))
+            (0, near_len.min(b - a))
         } else {
-            let inp = PairInputs {
-                place: self.place.0 as *const Place,
-                overlaps: self.overlaps.0 as *const f64,
-                pair_i: nl.pair_i.as_ptr(),
-                pair_j: nl.pair_j.as_ptr(),
-                pair_k: std::ptr::null(),
-                kin: self.kin.0 as *const u8,
-                kin_size: std::mem::size_of::<Kin>(),
-            };
-            (inp, (a, b))
+            (a, b)
         };
         let mut done = own.start;
         let mut motion = Motion::default();
