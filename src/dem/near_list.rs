@@ -3,7 +3,7 @@
 //! that gap since.
 //!
 //! Why: the Verlet skin is the case's (0.2 d in the benchmark bed, as LIGGGHTS uses), sized so
-//! that the cell list is rebuilt rarely, but in a settled bed 45 % of its pairs are farther
+//! that the cell list is rebuilt rarely, but in a settled bed 40 % of its pairs are farther
 //! apart than a few µm and stay so for hundreds of steps (measured on the 10,000-particle bed:
 //! 4.20 list pairs per particle, 2.31 touching, 2.52 within 6 µm). The contact test, the
 //! hottest loop, then reads 40 % fewer pairs. Rebuilding the near list costs one test of the
