@@ -124,6 +124,12 @@ impl NearList {
         self.state
     }
 
+    /// Whether the arrays hold an entry per list pair (`pairs`) and a count per member: the
+    /// sweeps use the near list only then.
+    pub fn fits(&self, pairs: usize, members: usize) -> bool {
+        self.k.len() == pairs && self.i.len() == pairs && self.j.len() == pairs && self.len.len() == members
+    }
+
     /// Near lists built so far, and the entries of the current one (0 if none is in use).
     pub fn report(&self) -> (u64, usize) {
         let entries = if self.state.built { self.len.iter().sum() } else { 0 };

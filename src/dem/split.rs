@@ -173,4 +173,31 @@ mod tests {
         assert_eq!(s.range(0).start, 0);
         assert_eq!(s.range(2).end, n);
     }
+
+    /// A member whose sweep took twice as long is given less work, halfway towards equal sweep
+    /// times (1/3 of the work at once would equalise them); a move of more than 1 % asks for a
+    /// new plan, whose generation differs.
+    #[test]
+    fn the_split_moves_work_towards_equal_sweep_times() {
+        let n = 100;
+        let x: Vec<Vec3> = (0..n).map(|i| Vec3::new(i as f64 * 0.9, 0.0, 0.0)).collect();
+        let mut nl = NeighbourList::new(0.05);
+        nl.build(
+            &x,
+            &vec![0.5; n],
+            &Vec3::new(-1.0, -1.0, -1.0),
+            &Vec3::new(n as f64, 1.0, 1.0),
+        );
+        let mut s = Split::default();
+        s.plan(&nl, n, 2, 2);
+        let first = s.generation();
+        assert!(!s.wants_new_plan());
+        s.rebalance(&[2.0, 1.0]);
+        let expect = 0.5 * 0.5 + 0.5 / 3.0;
+        assert!((s.fractions[0] - expect).abs() < 1e-12, "fraction {}", s.fractions[0]);
+        assert!(s.wants_new_plan());
+        s.plan(&nl, n, 2, 2);
+        assert!(s.generation() > first && !s.wants_new_plan());
+        assert!(s.range(0).len() < s.range(1).len());
+    }
 }

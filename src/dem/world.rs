@@ -745,10 +745,7 @@ impl StepArrays {
             kept: SharedMut(w.kept.as_mut_ptr()),
             overlaps: SharedMut(w.pair_overlap.as_mut_ptr()),
             springs: SharedMut(nl.history.as_mut_ptr()),
-            near_ok: w.near.k.len() == np
-                && w.near.i.len() == np
-                && w.near.j.len() == np
-                && w.near.len.len() == rayon::current_num_threads(),
+            near_ok: w.near.fits(np, rayon::current_num_threads()),
             near_k: SharedMut(w.near.k.as_mut_ptr()),
             near_i: SharedMut(w.near.i.as_mut_ptr()),
             near_j: SharedMut(w.near.j.as_mut_ptr()),
