@@ -74,6 +74,7 @@ impl PairInputs {
     unsafe fn prefetch_partner(&self, j: usize) {
         prefetch(self.place.add(j) as *const u8);
         prefetch(self.kin.add(j * self.kin_size));
+        prefetch(self.kin.add(j * self.kin_size + 64));
     }
 }
 

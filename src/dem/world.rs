@@ -58,6 +58,19 @@ struct Kin {
     inv_inertia: f64,
 }
 
+/// A particle's `Kin` and `Sums` in one 128-byte-aligned record, the two lines side by side: a
+/// partner's kernel inputs (read when a batch is flushed) and its sum (which then takes its
+/// share) are one pair of lines, which the cache's adjacent-line prefetch brings in together
+/// after the contact test's prefetch of the first.
+#[derive(Clone, Copy, Debug, Default)]
+#[repr(C, align(128))]
+struct Body {
+    kin: Kin,
+    sums: Sums,
+}
+
+const _: () = assert!(std::mem::size_of::<Body>() == 128 && std::mem::size_of::<Kin>() == 64);
+
 /// Wall-clock seconds spent in each stage of the step (for benchmarks and cost reports).
 #[derive(Clone, Copy, Debug, Default, Serialize, Deserialize)]
 pub struct PhaseTimes {
@@ -108,11 +121,9 @@ pub struct DemWorld {
     #[serde(skip, default = "yes")]
     pub near_list: bool,
     #[serde(skip)]
-    kin: Vec<Kin>,
+    bodies: Vec<Body>,
     #[serde(skip)]
     place: Vec<Place>,
-    #[serde(skip)]
-    sums: Vec<Sums>,
     /// Whether `kin` holds the current state (set by the step's first pass).
     #[serde(skip)]
     kin_fresh: bool,
@@ -162,9 +173,8 @@ impl DemWorld {
             split: Split::default(),
             near: NearList::default(),
             near_list: true,
-            kin: Vec::new(),
+            bodies: Vec::new(),
             place: Vec::new(),
-            sums: Vec::new(),
             kin_fresh: false,
             pair_overlap: Vec::new(),
             wall_candidates: Vec::new(),
@@ -380,25 +390,24 @@ impl DemWorld {
     /// The world's packed per-particle arrays (`kin`, `place`, `sums`) at the particle count.
     fn fit_packed(&mut self) {
         let n = self.particles.len();
-        self.kin.resize(n, Kin::default());
+        self.bodies.resize(n, Body::default());
         self.place.resize(n, Place::default());
-        self.sums.resize(n, Sums::default());
     }
 
     fn pack(&mut self) {
         self.fit_packed();
         let p = &self.particles;
-        self.kin
+        self.bodies
             .par_iter_mut()
             .zip(self.place.par_iter_mut())
             .enumerate()
             .with_min_len(1024)
-            .for_each(|(i, (k, pl))| {
+            .for_each(|(i, (b, pl))| {
                 *pl = Place {
                     x: p.position[i],
                     r: p.radius[i],
                 };
-                *k = Kin {
+                b.kin = Kin {
                     v: p.velocity_predicted[i],
                     m: p.mass[i],
                     w: p.spin_predicted[i],
@@ -417,7 +426,7 @@ impl DemWorld {
     /// once the forces are summed.
     fn forces(&mut self, moved: Option<bool>, kick: Option<f64>) {
         let t0 = Instant::now();
-        if !self.kin_fresh || self.kin.len() != self.particles.len() || self.place.len() != self.particles.len() {
+        if !self.kin_fresh || self.bodies.len() != self.particles.len() || self.place.len() != self.particles.len() {
             self.pack();
         }
         let rebuild = match moved {
@@ -615,13 +624,12 @@ struct StepArrays {
     nw: usize,
     force: SharedMut<Vec3>,
     torque: SharedMut<Vec3>,
-    sums: SharedMut<Sums>,
     velocity: SharedMut<Vec3>,
     spin: SharedMut<Vec3>,
     velocity_predicted: SharedMut<Vec3>,
     spin_predicted: SharedMut<Vec3>,
     position: SharedMut<Vec3>,
-    kin: SharedMut<Kin>,
+    body: SharedMut<Body>,
     place: SharedMut<Place>,
     wall_history: SharedMut<Vec3>,
     kept: SharedMut<PairResult>,
@@ -697,6 +705,18 @@ impl<'a> StepCtx<'a> {
 }
 
 impl StepArrays {
+    /// Particle q's kernel inputs (q < n).
+    #[inline(always)]
+    unsafe fn kin_at(&self, q: usize) -> *mut Kin {
+        &raw mut (*self.body.0.add(q)).kin
+    }
+
+    /// Particle q's running sums (q < n).
+    #[inline(always)]
+    unsafe fn sums_at(&self, q: usize) -> *mut Sums {
+        &raw mut (*self.body.0.add(q)).sums
+    }
+
     /// Checks every length the sweeps rely on, once (they assert `pairs_ok`).
     fn new(w: &mut DemWorld) -> Self {
         let p = &mut w.particles;
@@ -705,9 +725,8 @@ impl StepArrays {
         let np = nl.pair_j.len();
         let nw = w.walls.len().max(1);
         assert!(
-            w.kin.len() == n
+            w.bodies.len() == n
                 && w.place.len() == n
-                && w.sums.len() == n
                 && p.force.len() == n
                 && p.torque.len() == n
                 && p.velocity.len() == n
@@ -733,13 +752,12 @@ impl StepArrays {
             nw,
             force: SharedMut(p.force.as_mut_ptr()),
             torque: SharedMut(p.torque.as_mut_ptr()),
-            sums: SharedMut(w.sums.as_mut_ptr()),
             velocity: SharedMut(p.velocity.as_mut_ptr()),
             spin: SharedMut(p.spin.as_mut_ptr()),
             velocity_predicted: SharedMut(p.velocity_predicted.as_mut_ptr()),
             spin_predicted: SharedMut(p.spin_predicted.as_mut_ptr()),
             position: SharedMut(p.position.as_mut_ptr()),
-            kin: SharedMut(w.kin.as_mut_ptr()),
+            body: SharedMut(w.bodies.as_mut_ptr()),
             place: SharedMut(w.place.as_mut_ptr()),
             wall_history: SharedMut(w.wall_history.as_mut_ptr()),
             kept: SharedMut(w.kept.as_mut_ptr()),
@@ -777,7 +795,7 @@ impl StepArrays {
     unsafe fn reset_sums(&self, c: &StepCtx, own: Range<usize>) {
         for q in own {
             let (f, t) = c.base(q);
-            *self.sums.0.add(q) = Sums { f, t };
+            *self.sums_at(q) = Sums { f, t };
         }
     }
 
@@ -877,8 +895,8 @@ impl StepArrays {
             pair_i: nl.pair_i.as_ptr(),
             pair_j: nl.pair_j.as_ptr(),
             pair_k: std::ptr::null(),
-            kin: self.kin.0 as *const u8,
-            kin_size: std::mem::size_of::<Kin>(),
+            kin: self.body.0 as *const u8,
+            kin_size: std::mem::size_of::<Body>(),
         };
         let (a, b) = if MODE == mode::NEAR {
             (inp.pair_i, inp.pair_j, inp.pair_k) = (near.i as *const u32, near.j as *const u32, near.k as *const u32);
@@ -917,10 +935,9 @@ impl StepArrays {
         }
         batch.ended_len = 0;
         let len = batch.len.min(CAP);
-        let kin = self.kin.0 as *const Kin;
         for s in 0..len {
             let (k, i, j) = (batch.pair[s] as usize, batch.i[s] as usize, batch.j[s] as usize);
-            let (ki, kj) = (&*kin.add(i), &*kin.add(j));
+            let (ki, kj) = (&*self.kin_at(i), &*self.kin_at(j));
             let dv = ki.v - kj.v;
             let ws = ki.w * batch.ri[s] + kj.w * batch.rj[s];
             let spring = *self.springs.0.add(k);
@@ -958,7 +975,7 @@ impl StepArrays {
                     None => c.laws.get(c.p.material[i], c.p.material[j]),
                 };
                 if law.rolling_friction > 0.0 {
-                    let (ki, kj) = (&*kin.add(i), &*kin.add(j));
+                    let (ki, kj) = (&*self.kin_at(i), &*self.kin_at(j));
                     let w_rel = ki.w - kj.w;
                     let inv = ki.inv_inertia + kj.inv_inertia;
                     let t_r = rolling_torque(law, batch.r_eff[s], batch.f_n[s], &w_rel, inv, c.dt);
@@ -980,13 +997,13 @@ impl StepArrays {
                 };
             }
             if !j_deferred {
-                let sum = &mut *self.sums.0.add(j);
+                let sum = &mut *self.sums_at(j);
                 sum.f -= force;
                 sum.t += t_j;
             }
         }
         for s in 0..len {
-            let sum = &mut *self.sums.0.add(batch.i[s] as usize);
+            let sum = &mut *self.sums_at(batch.i[s] as usize);
             sum.f += Vec3::new(batch.fx[s], batch.fy[s], batch.fz[s]);
             sum.t += Vec3::new(batch.tix[s], batch.tiy[s], batch.tiz[s]);
         }
@@ -1009,7 +1026,7 @@ impl StepArrays {
             if keep && deferred[q] {
                 continue;
             }
-            let sum = *self.sums.0.add(q);
+            let sum = *self.sums_at(q);
             motion = motion.max(self.finish::<NEXT>(c, d, kick, q, sum.f, sum.t));
         }
         motion
@@ -1071,7 +1088,7 @@ impl StepArrays {
         if mask != 0 {
             // The packed records hold this step's position and predicted velocities (and the
             // sweep reads nothing of q's from `Particles` that a region changes).
-            let (place, kin) = (&*self.place.0.add(q), &*self.kin.0.add(q));
+            let (place, kin) = (&*self.place.0.add(q), &*self.kin_at(q));
             let (xq, r, m) = (place.x, place.r, kin.m);
             let (v_q, w_q) = (kin.v, kin.w);
             let hist = self.wall_history.slice(q * self.nw, self.nw);
@@ -1105,7 +1122,7 @@ impl StepArrays {
         } else {
             *self.velocity.0.add(q) = v;
             *self.spin.0.add(q) = w;
-            *self.sums.0.add(q) = Sums { f, t };
+            *self.sums_at(q) = Sums { f, t };
             Motion::default()
         }
     }
@@ -1134,7 +1151,7 @@ impl StepArrays {
         w0: Vec3,
     ) -> Motion {
         let p = c.p;
-        let (place, kin) = (&mut *self.place.0.add(q), &mut *self.kin.0.add(q));
+        let (place, kin) = (&mut *self.place.0.add(q), &mut *self.kin_at(q));
         let (x0, r, m, inv_i) = if FIRST {
             (*self.position.0.add(q), p.radius[q], p.mass[q], p.inv_inertia[q])
         } else {
@@ -1157,7 +1174,7 @@ impl StepArrays {
             inv_inertia: inv_i,
         };
         let (f0, t0) = c.base_with_mass(q, m);
-        *self.sums.0.add(q) = Sums { f: f0, t: t0 };
+        *self.sums_at(q) = Sums { f: f0, t: t0 };
         let speed2 = v.norm_squared();
         let measure = if d.exact {
             d.reference.get(q).map_or(0.0, |r| (x - r).norm_squared())
@@ -1185,7 +1202,7 @@ impl StepArrays {
     /// After the region's last drift, `range` the member's own particles.
     unsafe fn sync_particles(&self, range: Range<usize>) {
         for q in range.clone() {
-            let (place, kin) = (&*self.place.0.add(q), &*self.kin.0.add(q));
+            let (place, kin) = (&*self.place.0.add(q), &*self.kin_at(q));
             *self.position.0.add(q) = place.x;
             *self.velocity_predicted.0.add(q) = kin.v;
             *self.spin_predicted.0.add(q) = kin.w;
@@ -1199,7 +1216,7 @@ impl StepArrays {
     /// After their last sums of the region (or evaluation), `range` the member's own particles.
     unsafe fn sync_sums(&self, range: Range<usize>) {
         for q in range {
-            let sum = &*self.sums.0.add(q);
+            let sum = &*self.sums_at(q);
             *self.force.0.add(q) = sum.f;
             *self.torque.0.add(q) = sum.t;
         }
