@@ -141,10 +141,11 @@ pub fn measure(
             let pt = world.phase_times;
             let near = world.near_list_report();
             eprintln!(
-                "  split (thread 0): sweep {:.0} %, deferred sums {:.0} % ({} particles), neighbour check/build {:.0} % ({} builds), first half-steps and waits {:.0} %; {:.2} list pairs, {:.2} near pairs ({} near-list builds) and {:.2} contacts per particle",
+                "  split (thread 0): sweep {:.0} %, deferred sums and late particles {:.0} % ({} deferred, {:?} late), neighbour check/build {:.0} % ({} builds), first half-steps and waits {:.0} %; {:.2} list pairs, {:.2} near pairs ({} near-list builds) and {:.2} contacts per particle",
                 100.0 * pt.pairs / seconds,
                 100.0 * pt.sums / seconds,
                 world.deferred_particles(),
+                world.late_particles(),
                 100.0 * pt.neighbours / seconds,
                 world.neighbours.builds,
                 100.0 * pt.integrate / seconds,

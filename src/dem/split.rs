@@ -9,6 +9,11 @@
 //! earlier member is *deferred*. Its contact results are kept per pair, and it is summed, in the
 //! same order, after a barrier. In a bed stored layer by layer that is about one layer per
 //! member; with one member, none.
+//!
+//! While a member sums its deferred particles the others would wait; instead each member
+//! leaves the completion (walls, kick, drift) of its last *late* particles until after the
+//! barrier, as many as fill that time (`rebalance_late`). Nothing reads a particle between its
+//! last pair and the next step's sweep, so when it is completed changes no result.
 
 use super::neighbour::NeighbourList;
 use super::team;
@@ -33,6 +38,12 @@ pub(crate) struct Split {
     planned: Vec<f64>,
     /// Plans made so far: what is derived from a plan (the near list) is for one generation.
     generation: u64,
+    /// Per member, the particles at the end of its range it completes after the barrier (as
+    /// learnt: `rebalance_late`; capped by its range).
+    late: Vec<f64>,
+    /// List pair k's position in the list's j order (`NeighbourList::j_pairs`), where a
+    /// deferred partner j's share is kept (with more than one member).
+    j_pos: Vec<u32>,
 }
 
 impl Split {
@@ -78,6 +89,13 @@ impl Split {
                 }
             }
             self.by_member.push(self.list.len());
+        }
+        self.j_pos.clear();
+        if members > 1 {
+            self.j_pos.resize(nl.j_pairs.len(), 0);
+            for (pos, &k) in nl.j_pairs.iter().enumerate() {
+                self.j_pos[k as usize] = pos as u32;
+            }
         }
         self.key = Some((nl.builds, n, members));
         self.planned.clone_from(&self.fractions);
@@ -129,6 +147,46 @@ impl Split {
         self.starts[member]..self.starts[member + 1]
     }
 
+    /// The first of member m's late particles (its range's end if none: with no deferred
+    /// particles there is no barrier to fill).
+    pub fn late_start(&self, member: usize) -> usize {
+        let r = self.range(member);
+        let late = match self.late.get(member) {
+            Some(&l) if self.any_deferred() => (l as usize).min(r.len() / 2),
+            _ => 0,
+        };
+        r.end - late
+    }
+
+    /// After a region in which member m spent `deferred[m]` seconds on its deferred sums and
+    /// `late[m]` on its late particles, and `sweep[m]` on its sweeps: moves each member's
+    /// late count halfway towards the one that ends its work after the barrier when the
+    /// member with the most deferred sums ends (its late count then tends to 0). A late
+    /// particle's cost is measured where a member has some, else guessed as a quarter of its
+    /// sweep's cost per particle (the completion's share of a particle's work, roughly).
+    pub fn rebalance_late(&mut self, deferred: &[f64], late: &[f64], sweep: &[f64]) {
+        let m = self.starts.len().saturating_sub(1);
+        if m < 2 || [deferred.len(), late.len(), sweep.len()] != [m; 3] {
+            return;
+        }
+        self.late.resize(m, 0.0);
+        let target = deferred.iter().cloned().fold(0.0, f64::max);
+        for q in 0..m {
+            let now = (self.late_start(q)..self.range(q).end).len();
+            let own = self.range(q).len().max(1);
+            let cost = if now > 0 && late[q] > 0.0 {
+                late[q] / now as f64
+            } else {
+                0.25 * sweep[q] / own as f64
+            };
+            if !(cost > 0.0) {
+                continue;
+            }
+            let want = ((target - deferred[q]) / cost).clamp(0.0, own as f64 / 2.0);
+            self.late[q] = 0.5 * self.late[q] + 0.5 * want;
+        }
+    }
+
     pub fn deferred(&self) -> &[bool] {
         &self.deferred
     }
@@ -136,6 +194,18 @@ impl Split {
     /// Member m's deferred particles, in index order.
     pub fn deferred_of(&self, member: usize) -> &[u32] {
         &self.list[self.by_member[member]..self.by_member[member + 1]]
+    }
+
+    /// Where list pair k's share for its partner j is kept (see `j_pos`; k a pair of the
+    /// list the split was made for, with more than one member).
+    #[inline(always)]
+    pub fn j_position(&self, k: usize) -> usize {
+        self.j_pos[k] as usize
+    }
+
+    /// The team size of the plan (0 before one).
+    pub fn members(&self) -> usize {
+        self.starts.len().saturating_sub(1)
     }
 
     pub fn any_deferred(&self) -> bool {
@@ -199,5 +269,40 @@ mod tests {
         s.plan(&nl, n, 2, 2);
         assert!(s.generation() > first && !s.wants_new_plan());
         assert!(s.range(0).len() < s.range(1).len());
+    }
+
+    /// The member without deferred sums takes late particles, halfway towards filling the
+    /// other's deferred time (at the guessed cost first, then at the measured one); the one
+    /// with the most deferred sums takes none; with one member there are none.
+    #[test]
+    fn late_particles_fill_the_time_of_the_deferred_sums() {
+        let n = 100;
+        let x: Vec<Vec3> = (0..n).map(|i| Vec3::new(i as f64 * 0.9, 0.0, 0.0)).collect();
+        let mut nl = NeighbourList::new(0.05);
+        nl.build(
+            &x,
+            &vec![0.5; n],
+            &Vec3::new(-1.0, -1.0, -1.0),
+            &Vec3::new(n as f64, 1.0, 1.0),
+        );
+        let mut s = Split::default();
+        s.plan(&nl, n, 2, 2);
+        let own = s.range(0).len();
+        assert_eq!(s.late_start(0), s.range(0).end);
+        // Sweeps of 4 s each (a late particle guessed at 0.25 × 4 s / own), member 1's
+        // deferred sums 0.2 s: member 0 wants 0.2 / (1 / own) = 0.2 own, and goes halfway.
+        s.rebalance_late(&[0.0, 0.2], &[0.0, 0.0], &[4.0, 4.0]);
+        let late0 = s.range(0).end - s.late_start(0);
+        assert_eq!(late0, (0.1 * own as f64) as usize);
+        assert_eq!(s.late_start(1), s.range(1).end);
+        // Measured: its late particles took 0.05 s, so each costs 0.05 / late0; it wants
+        // 0.2 / that, halfway from where it is.
+        s.rebalance_late(&[0.0, 0.2], &[0.05, 0.0], &[4.0, 4.0]);
+        let want = 0.2 / (0.05 / late0 as f64);
+        let expect = (0.5 * 0.1 * own as f64 + 0.5 * want.min(own as f64 / 2.0)) as usize;
+        assert_eq!(s.range(0).end - s.late_start(0), expect);
+        // One member: nothing waits, nothing is late.
+        s.plan(&nl, n, 1, 2);
+        assert_eq!(s.late_start(0), n);
     }
 }

@@ -23,13 +23,17 @@ use std::ops::Range;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
-/// A contact's results kept for a deferred particle (see `split`): i's share is +`force` and
-/// `torque_i`, j's is −`force` and `torque_j`.
+/// One side's share of a contact, kept for a deferred particle (see `split`): i's share is
+/// +`force` and its torque, j's is −`force` and its torque. One line each, so that a deferred
+/// particle's shares are read as two short streams (`finish_deferred`).
 #[derive(Clone, Copy, Debug, Default)]
-struct PairResult {
+#[repr(C, align(64))]
+struct Share {
     force: Vec3,
-    torque_i: Vec3,
-    torque_j: Vec3,
+    torque: Vec3,
+    /// The sweep that wrote it (`DemWorld::sweeps`): taken only in that sweep's step, so a
+    /// pair that no longer touches leaves nothing to clear (0: never written).
+    stamp: u64,
 }
 
 /// A particle's running force and torque sums inside a region, side by side (48 bytes).
@@ -106,10 +110,16 @@ pub struct DemWorld {
     pub neighbours: NeighbourList,
     /// Mindlin spring of each (particle, wall): `wall_history[i * max(1, walls.len()) + w]`.
     pub wall_history: Vec<Vec3>,
-    /// The contact results of the pairs of deferred particles, by pair (see `split`). At least
-    /// as long as the list; an entry is read only in a step that wrote it, so never cleared.
+    /// The shares of deferred particles (see `split`): as i by list pair, as j by position in
+    /// the list's j order (`NeighbourList::j_pairs`). At least as long as the list; an entry
+    /// is taken only in the sweep that wrote it (`Share::stamp`), so never cleared.
     #[serde(skip)]
-    kept: Vec<PairResult>,
+    kept_i: Vec<Share>,
+    #[serde(skip)]
+    kept_j: Vec<Share>,
+    /// Sweeps of the whole team so far (steps and force evaluations): the stamp of the shares.
+    #[serde(skip)]
+    sweeps: u64,
     /// Who sweeps which particles, made for the list and the team size.
     #[serde(skip)]
     split: Split,
@@ -169,7 +179,9 @@ impl DemWorld {
             steps: 0,
             neighbours: NeighbourList::new(skin),
             wall_history: vec![Vec3::zeros(); n * nw.max(1)],
-            kept: Vec::new(),
+            kept_i: Vec::new(),
+            kept_j: Vec::new(),
+            sweeps: 0,
             split: Split::default(),
             near: NearList::default(),
             near_list: true,
@@ -270,6 +282,9 @@ impl DemWorld {
         let half = 0.5 * self.neighbours.skin;
         let limit = half * half;
         let near_start = self.near_state();
+        // Step s's sweep is stamped first_stamp + s.
+        let first_stamp = self.sweeps + 1;
+        self.sweeps += k;
         let arrays = StepArrays::new(self);
         let ctx = StepCtx::new(self);
         let reference = self.neighbours.reference();
@@ -286,8 +301,9 @@ impl DemWorld {
         };
         let split = &self.split;
         let members = rayon::current_num_threads();
-        // Per member, the seconds of its sweeps (for `Split::rebalance`).
-        let busy: Vec<AtomicU64> = (0..members).map(|_| AtomicU64::new(0)).collect();
+        // Per member, the seconds of its sweeps, deferred sums and late particles (for
+        // `Split::rebalance` and `rebalance_late`).
+        let busy: Vec<[AtomicU64; 3]> = (0..members).map(|_| Default::default()).collect();
         let near_end = std::sync::Mutex::new(near_start);
         // Per member and step parity, the largest displacement of its particles in the drift
         // into the step (f64 bits): written before the barrier of step s, in slot s % 2, read
@@ -295,7 +311,7 @@ impl DemWorld {
         let step_max: Vec<[AtomicU64; 2]> = (0..members).map(|_| Default::default()).collect();
         team::run(|m| {
             let mut local = PhaseTimes::default();
-            let mut busy_here = 0.0;
+            let (mut busy_here, mut deferred_here, mut late_here) = (0.0, 0.0, 0.0);
             let t0 = Instant::now();
             let own = if lists_ok { split.range(m.index) } else { m.share(n) };
             // SAFETY: each member writes only its own particles' entries of the per-particle
@@ -335,15 +351,22 @@ impl DemWorld {
                 let near_step = near.step(largest);
                 // SAFETY: every member's drift is done (the barrier above), and the split is
                 // this list's (`lists_ok`): see `sweep_of_member`.
-                let mut motion = unsafe { arrays.sweep_of_member(m, &ctx, Some(half_dt), next, near_step) };
+                let stamp = first_stamp + s;
+                let mut motion = unsafe { arrays.sweep_of_member(m, &ctx, Some(half_dt), next, near_step, stamp) };
                 let t2 = Instant::now();
                 local.pairs += (t2 - t1).as_secs_f64();
                 busy_here += (t2 - t1).as_secs_f64();
                 if split.any_deferred() {
                     m.sync();
+                    let t3 = Instant::now();
                     // SAFETY: every sweep is done (the barrier above).
-                    motion = motion.max(unsafe { arrays.finish_deferred(m, &ctx, Some(half_dt), next) });
-                    local.sums += t2.elapsed().as_secs_f64();
+                    motion = motion.max(unsafe { arrays.finish_deferred(m, &ctx, Some(half_dt), next, stamp) });
+                    let t4 = Instant::now();
+                    motion = motion.max(unsafe { arrays.finish_late(m, &ctx, Some(half_dt), next) });
+                    let t5 = Instant::now();
+                    deferred_here += (t4 - t3).as_secs_f64();
+                    late_here += (t5 - t4).as_secs_f64();
+                    local.sums += (t5 - t2).as_secs_f64();
                 }
                 if next.is_some() {
                     publish(s + 1, &motion);
@@ -354,7 +377,9 @@ impl DemWorld {
                 }
             }
             if let Some(b) = busy.get(m.index) {
-                b.store(busy_here.to_bits(), Ordering::Relaxed);
+                b[0].store(busy_here.to_bits(), Ordering::Relaxed);
+                b[1].store(deferred_here.to_bits(), Ordering::Relaxed);
+                b[2].store(late_here.to_bits(), Ordering::Relaxed);
             }
             // SAFETY: the member's own particles; the last drift of theirs is done (a member
             // leaves the loop only after its last sweep and finish, or at the barrier after
@@ -371,8 +396,14 @@ impl DemWorld {
         self.phase_times.pairs += t.pairs;
         self.phase_times.sums += t.sums;
         if lists_ok {
-            let busy: Vec<f64> = busy.iter().map(|b| f64::from_bits(b.load(Ordering::Relaxed))).collect();
-            self.split.rebalance(&busy);
+            let seconds = |i: usize| -> Vec<f64> {
+                busy.iter()
+                    .map(|b| f64::from_bits(b[i].load(Ordering::Relaxed)))
+                    .collect()
+            };
+            let (sweeps, deferred, late) = (seconds(0), seconds(1), seconds(2));
+            self.split.rebalance(&sweeps);
+            self.split.rebalance_late(&deferred, &late, &sweeps);
             if self.split.wants_new_plan() {
                 self.split.expire();
             }
@@ -463,6 +494,8 @@ impl DemWorld {
         let mut near = self.near_state();
         let near_step = near.rebuild();
         self.near.keep(near);
+        self.sweeps += 1;
+        let stamp = self.sweeps;
         let arrays = StepArrays::new(self);
         let ctx = StepCtx::new(self);
         let split = &self.split;
@@ -474,13 +507,16 @@ impl DemWorld {
             // sweeps, which follow as in a step.
             unsafe {
                 arrays.reset_sums(&ctx, split.range(m.index));
-                arrays.sweep_of_member(m, &ctx, kick, None, near_step);
+                arrays.sweep_of_member(m, &ctx, kick, None, near_step, stamp);
             }
             let t2 = Instant::now();
             if split.any_deferred() {
                 m.sync();
                 // SAFETY: every sweep is done (the barrier above).
-                unsafe { arrays.finish_deferred(m, &ctx, kick, None) };
+                unsafe {
+                    arrays.finish_deferred(m, &ctx, kick, None, stamp);
+                    arrays.finish_late(m, &ctx, kick, None);
+                }
             }
             // SAFETY: the member's own particles (its deferred ones among them), all summed.
             unsafe { arrays.sync_sums(split.range(m.index)) };
@@ -513,6 +549,13 @@ impl DemWorld {
         self.near.report()
     }
 
+    /// Per member, the particles it completes after the barrier (see `split`).
+    pub fn late_particles(&self) -> Vec<usize> {
+        (0..self.split.members())
+            .map(|m| self.split.range(m).end - self.split.late_start(m))
+            .collect()
+    }
+
     /// Particles summed after the barrier in the last step (see `split`); 0 with one thread.
     pub fn deferred_particles(&self) -> usize {
         self.split.deferred_count()
@@ -529,7 +572,7 @@ impl DemWorld {
         self.pair_overlap.len() == np
             && self.wall_candidates.len() == n
             && self.split.is_for(&self.neighbours, n, rayon::current_num_threads())
-            && (!self.split.any_deferred() || self.kept.len() >= np)
+            && (!self.split.any_deferred() || (self.kept_i.len() >= np && self.kept_j.len() >= np))
     }
 
     /// Makes what `pair_arrays_match` checks: after a build, a restart (none of it is stored
@@ -547,8 +590,9 @@ impl DemWorld {
         if !self.split.is_for(&self.neighbours, n, members) {
             self.split.plan(&self.neighbours, n, members, PAIR_WORK_PER_PARTICLE);
         }
-        if self.split.any_deferred() && self.kept.len() < np {
-            self.kept.resize(np, PairResult::default());
+        if self.split.any_deferred() && (self.kept_i.len() < np || self.kept_j.len() < np) {
+            self.kept_i.resize(np, Share::default());
+            self.kept_j.resize(np, Share::default());
         }
     }
 
@@ -632,7 +676,8 @@ struct StepArrays {
     body: SharedMut<Body>,
     place: SharedMut<Place>,
     wall_history: SharedMut<Vec3>,
-    kept: SharedMut<PairResult>,
+    kept_i: SharedMut<Share>,
+    kept_j: SharedMut<Share>,
     overlaps: SharedMut<f64>,
     springs: SharedMut<Vec3>,
     /// The near list (`near_list`): entries and each member's count.
@@ -746,7 +791,7 @@ impl StepArrays {
             && nl.j_pairs.len() == np
             && w.wall_candidates.len() == n
             && w.split.is_for(nl, n, rayon::current_num_threads())
-            && (!w.split.any_deferred() || w.kept.len() >= np);
+            && (!w.split.any_deferred() || (w.kept_i.len() >= np && w.kept_j.len() >= np));
         StepArrays {
             pairs_ok,
             nw,
@@ -760,7 +805,8 @@ impl StepArrays {
             body: SharedMut(w.bodies.as_mut_ptr()),
             place: SharedMut(w.place.as_mut_ptr()),
             wall_history: SharedMut(w.wall_history.as_mut_ptr()),
-            kept: SharedMut(w.kept.as_mut_ptr()),
+            kept_i: SharedMut(w.kept_i.as_mut_ptr()),
+            kept_j: SharedMut(w.kept_j.as_mut_ptr()),
             overlaps: SharedMut(w.pair_overlap.as_mut_ptr()),
             springs: SharedMut(nl.history.as_mut_ptr()),
             near_ok: w.near.fits(np, rayon::current_num_threads()),
@@ -819,9 +865,12 @@ impl StepArrays {
         kick: Option<f64>,
         next: Option<&Drift>,
         near: NearStep,
+        stamp: u64,
     ) -> Motion {
         assert!(self.pairs_ok);
         let own = c.split.range(m.index);
+        // The member's late particles are completed after the barrier (`split`).
+        let stop = c.split.late_start(m.index);
         let mut batch = Batch::new();
         let (d, with_next) = match next {
             Some(d) => (d, true),
@@ -836,8 +885,8 @@ impl StepArrays {
                 gap: 0.0,
             };
             return match with_next {
-                true => self.sweep::<true, { mode::LIST }>(c, d, kick, own, &mut batch, &mut none, 0),
-                false => self.sweep::<false, { mode::LIST }>(c, d, kick, own, &mut batch, &mut none, 0),
+                true => self.sweep::<true, { mode::LIST }>(c, d, kick, own, stop, &mut batch, &mut none, 0, stamp),
+                false => self.sweep::<false, { mode::LIST }>(c, d, kick, own, stop, &mut batch, &mut none, 0, stamp),
             };
         }
         // Member m's entries of the near list start at its first pair of the list (the arrays
@@ -852,20 +901,28 @@ impl StepArrays {
             gap: 0.0,
         };
         match (near, with_next) {
-            (NearStep::Use, true) => self.sweep::<true, { mode::NEAR }>(c, d, kick, own, &mut batch, &mut out, *len),
-            (NearStep::Use, false) => self.sweep::<false, { mode::NEAR }>(c, d, kick, own, &mut batch, &mut out, *len),
+            (NearStep::Use, true) => {
+                self.sweep::<true, { mode::NEAR }>(c, d, kick, own, stop, &mut batch, &mut out, *len, stamp)
+            }
+            (NearStep::Use, false) => {
+                self.sweep::<false, { mode::NEAR }>(c, d, kick, own, stop, &mut batch, &mut out, *len, stamp)
+            }
             (NearStep::Build(gap), with_next) => {
                 out.gap = gap;
                 let motion = if with_next {
-                    self.sweep::<true, { mode::LIST_AND_NEAR }>(c, d, kick, own, &mut batch, &mut out, 0)
+                    self.sweep::<true, { mode::LIST_AND_NEAR }>(c, d, kick, own, stop, &mut batch, &mut out, 0, stamp)
                 } else {
-                    self.sweep::<false, { mode::LIST_AND_NEAR }>(c, d, kick, own, &mut batch, &mut out, 0)
+                    self.sweep::<false, { mode::LIST_AND_NEAR }>(c, d, kick, own, stop, &mut batch, &mut out, 0, stamp)
                 };
                 *len = out.len;
                 motion
             }
-            (NearStep::List, true) => self.sweep::<true, { mode::LIST }>(c, d, kick, own, &mut batch, &mut out, 0),
-            (NearStep::List, false) => self.sweep::<false, { mode::LIST }>(c, d, kick, own, &mut batch, &mut out, 0),
+            (NearStep::List, true) => {
+                self.sweep::<true, { mode::LIST }>(c, d, kick, own, stop, &mut batch, &mut out, 0, stamp)
+            }
+            (NearStep::List, false) => {
+                self.sweep::<false, { mode::LIST }>(c, d, kick, own, stop, &mut batch, &mut out, 0, stamp)
+            }
         }
     }
 
@@ -883,9 +940,11 @@ impl StepArrays {
         d: &Drift,
         kick: Option<f64>,
         own: Range<usize>,
+        stop: usize,
         batch: &mut Batch,
         near: &mut NearOut,
         near_len: usize,
+        stamp: u64,
     ) -> Motion {
         let nl = c.nl;
         let (a, b) = (nl.offsets[own.start] as usize, nl.offsets[own.end] as usize);
@@ -914,19 +973,32 @@ impl StepArrays {
             // list was written by this member's last build for this list and split); the
             // batch is empty after each flush; `near` has room for the member's pairs.
             e = test_pairs::<MODE>(&inp, e, b, batch, near, c.simd);
-            self.flush(c, batch);
+            self.flush(c, batch, stamp);
             let next_i = if e < b { *inp.pair_i.add(e) as usize } else { own.end };
-            motion = motion.max(self.complete::<NEXT>(c, d, kick, done..next_i));
-            done = next_i;
+            let upto = next_i.min(stop);
+            motion = motion.max(self.complete::<NEXT>(c, d, kick, done..upto));
+            done = done.max(upto);
         }
-        motion.max(self.complete::<NEXT>(c, d, kick, done..own.end))
+        motion.max(self.complete::<NEXT>(c, d, kick, done..stop))
+    }
+
+    /// The member's late particles (see `split`), after every sweep of the step.
+    ///
+    /// # Safety
+    /// As `finish_deferred`.
+    unsafe fn finish_late(&self, m: &team::Member, c: &StepCtx, kick: Option<f64>, next: Option<&Drift>) -> Motion {
+        let late = c.split.late_start(m.index)..c.split.range(m.index).end;
+        match next {
+            Some(d) => self.complete::<true>(c, d, kick, late),
+            None => self.complete::<false>(c, &Drift::NONE, kick, late),
+        }
     }
 
     /// Gathers the rest of the inputs of the batch's contacts, evaluates them and adds the
     /// results to the sums of both particles (or keeps them, for a deferred one), in contact
     /// order: the list's order.
     #[inline(never)]
-    unsafe fn flush(&self, c: &StepCtx, batch: &mut Batch) {
+    unsafe fn flush(&self, c: &StepCtx, batch: &mut Batch, stamp: u64) {
         for &k in &batch.ended[..batch.ended_len.min(CAP)] {
             let k = k as usize;
             // SAFETY: pair k was queued by `sweep` for this member: see the argument there.
@@ -989,11 +1061,18 @@ impl StepArrays {
             *self.springs.0.add(k) = Vec3::new(batch.sx[s], batch.sy[s], batch.sz[s]);
             *self.overlaps.0.add(k) = batch.delta[s];
             let j_deferred = keep && deferred[j];
-            if keep && (deferred[i] | j_deferred) {
-                *self.kept.0.add(k) = PairResult {
+            if keep && deferred[i] {
+                *self.kept_i.0.add(k) = Share {
                     force,
-                    torque_i: t_i,
-                    torque_j: t_j,
+                    torque: t_i,
+                    stamp,
+                };
+            }
+            if j_deferred {
+                *self.kept_j.0.add(c.split.j_position(k)) = Share {
+                    force,
+                    torque: t_j,
+                    stamp,
                 };
             }
             if !j_deferred {
@@ -1038,28 +1117,47 @@ impl StepArrays {
     ///
     /// # Safety
     /// As `sweep_of_member`, and every member's sweep of the step is done.
-    unsafe fn finish_deferred(&self, m: &team::Member, c: &StepCtx, kick: Option<f64>, next: Option<&Drift>) -> Motion {
+    unsafe fn finish_deferred(
+        &self,
+        m: &team::Member,
+        c: &StepCtx,
+        kick: Option<f64>,
+        next: Option<&Drift>,
+        stamp: u64,
+    ) -> Motion {
         assert!(self.pairs_ok);
         let nl = c.nl;
         let mut motion = Motion::default();
-        for &q in c.split.deferred_of(m.index) {
+        let list = c.split.deferred_of(m.index);
+        for (x, &q) in list.iter().enumerate() {
             let q = q as usize;
+            // The shares of a deferred particle a few ahead: many were written by the member
+            // below, in its cache, and one particle's lines are too few for the hardware to
+            // run ahead of them.
+            if let Some(&ahead) = list.get(x + DEFERRED_AHEAD) {
+                let a = ahead as usize;
+                for pos in nl.j_offsets[a] as usize..nl.j_offsets[a + 1] as usize {
+                    prefetch_line(self.kept_j.0.add(pos) as *const u8);
+                }
+                for k in nl.offsets[a] as usize..nl.offsets[a + 1] as usize {
+                    prefetch_line(self.kept_i.0.add(k) as *const u8);
+                }
+            }
             let (mut f, mut t) = c.base(q);
-            // Every list pair's kept result is read and taken where the pair touches, without
-            // a branch (a test per pair mispredicted on about every other one); the others are
-            // stale or default, never used.
-            for &k in &nl.j_pairs[nl.j_offsets[q] as usize..nl.j_offsets[q + 1] as usize] {
-                let k = k as usize;
-                let on = *self.overlaps.0.add(k) > 0.0;
-                let r = &*self.kept.0.add(k);
+            // Every list pair's share is read and taken where this sweep wrote it (the pair
+            // touches), without a branch (a test per pair mispredicted on about every other
+            // one); the others are stale or default, never used. Both runs are contiguous.
+            for pos in nl.j_offsets[q] as usize..nl.j_offsets[q + 1] as usize {
+                let r = &*self.kept_j.0.add(pos);
+                let on = r.stamp == stamp;
                 f = pick(on, f - r.force, f);
-                t = pick(on, t + r.torque_j, t);
+                t = pick(on, t + r.torque, t);
             }
             for k in nl.offsets[q] as usize..nl.offsets[q + 1] as usize {
-                let on = *self.overlaps.0.add(k) > 0.0;
-                let r = &*self.kept.0.add(k);
+                let r = &*self.kept_i.0.add(k);
+                let on = r.stamp == stamp;
                 f = pick(on, f + r.force, f);
-                t = pick(on, t + r.torque_i, t);
+                t = pick(on, t + r.torque, t);
             }
             motion = motion.max(match next {
                 Some(d) => self.finish::<true>(c, d, kick, q, f, t),
@@ -1221,6 +1319,21 @@ impl StepArrays {
             *self.torque.0.add(q) = sum.t;
         }
     }
+}
+
+/// How many deferred particles ahead `finish_deferred` asks for the shares.
+const DEFERRED_AHEAD: usize = 4;
+
+/// Asks the cache for the line at `p` (a hint: no fault, no effect on results).
+#[inline(always)]
+fn prefetch_line(p: *const u8) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: a prefetch never faults, whatever the address.
+    unsafe {
+        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(p as *const i8)
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = p;
 }
 
 /// `a` if `on`, else `b`, per component as selects (no branch).
