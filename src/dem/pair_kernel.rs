@@ -15,6 +15,14 @@ use super::{ContactLaw, SimdLevel};
 pub(crate) const CAP: usize = 64;
 const _: () = assert!(CAP.is_power_of_two() && CAP.is_multiple_of(8) && CAP <= 64);
 
+/// A pair's effective radius and mass, as the kernel uses them (the same operations as
+/// `contact_force`'s callers).
+#[inline(always)]
+pub(crate) fn effective(ri: f64, rj: f64, mi: f64, mj: f64) -> [f64; 2] {
+    let sum_r = ri + rj;
+    [ri * rj / sum_r, mi * mj / (mi + mj)]
+}
+
 /// The per-material-pair constants of one lane.
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct LawLane {
@@ -53,15 +61,17 @@ pub(crate) struct Batch {
     /// Pairs whose contact ended (for the caller to reset).
     pub ended: [u32; CAP],
     pub ended_len: usize,
-    // inputs: d = x_i − x_j, |d|², radii and masses
+    // inputs: d = x_i − x_j, |d|², radii, and the pair's effective radius and mass
+    // r_i r_j / (r_i + r_j) and m_i m_j / (m_i + m_j) (constants of the pair, computed once
+    // per list: two divisions fewer per contact in a kernel bound by its divisions and roots)
     pub dx: [f64; CAP],
     pub dy: [f64; CAP],
     pub dz: [f64; CAP],
     pub dist2: [f64; CAP],
     pub ri: [f64; CAP],
     pub rj: [f64; CAP],
-    pub mi: [f64; CAP],
-    pub mj: [f64; CAP],
+    pub r_eff: [f64; CAP],
+    pub m_eff: [f64; CAP],
     // v_i − v_j and ω_i r_i + ω_j r_j
     pub dvx: [f64; CAP],
     pub dvy: [f64; CAP],
@@ -77,7 +87,6 @@ pub(crate) struct Batch {
     pub law: [LawLane; CAP],
     // outputs
     pub delta: [f64; CAP],
-    pub r_eff: [f64; CAP],
     pub f_n: [f64; CAP],
     pub fx: [f64; CAP],
     pub fy: [f64; CAP],
@@ -117,8 +126,8 @@ impl Batch {
             dist2: z,
             ri: z,
             rj: z,
-            mi: z,
-            mj: z,
+            r_eff: z,
+            m_eff: z,
             dvx: z,
             dvy: z,
             dvz: z,
@@ -130,7 +139,6 @@ impl Batch {
             sz: z,
             law: [LawLane::default(); CAP],
             delta: z,
-            r_eff: z,
             f_n: z,
             fx: z,
             fy: z,
@@ -273,8 +281,7 @@ fn compute_impl<const UNIFORM: bool, const LANES: usize>(b: &mut Batch, dt: f64,
         let vrx = b.dvx[c] - (wy * nz - wz * ny);
         let vry = b.dvy[c] - (wz * nx - wx * nz);
         let vrz = b.dvz[c] - (wx * ny - wy * nx);
-        let r_eff = ri * rj / sum_r;
-        let m_eff = b.mi[c] * b.mj[c] / (b.mi[c] + b.mj[c]);
+        let (r_eff, m_eff) = (b.r_eff[c], b.m_eff[c]);
 
         let sqrt_rd = (r_eff * delta).sqrt();
         let s_n = law.e2 * sqrt_rd;
@@ -338,7 +345,6 @@ fn compute_impl<const UNIFORM: bool, const LANES: usize>(b: &mut Batch, dt: f64,
         b.fy[c] = ny * f_n + fty;
         b.fz[c] = nz * f_n + ftz;
         b.delta[c] = delta;
-        b.r_eff[c] = r_eff;
         b.f_n[c] = f_n;
     }
 }

@@ -12,7 +12,7 @@
 use super::hertz_mindlin::{contact_force, rolling_torque};
 use super::near_list::{NearList, NearState, NearStep};
 use super::neighbour::{NeighbourList, SharedMut};
-use super::pair_kernel::{Batch, LawLane, CAP};
+use super::pair_kernel::{effective, Batch, LawLane, CAP};
 use super::pair_test::{mode, test_pairs, NearOut, PairInputs, Place, MAX_PARTICLES};
 use super::split::Split;
 use super::team;
@@ -120,6 +120,12 @@ pub struct DemWorld {
     /// Sweeps of the whole team so far (steps and force evaluations): the stamp of the shares.
     #[serde(skip)]
     sweeps: u64,
+    /// Each list pair's effective radius and mass (`pair_kernel::effective`), made with the
+    /// list (particles' radii and masses are fixed for their life), for `pair_eff_key`.
+    #[serde(skip)]
+    pair_eff: Vec<[f64; 2]>,
+    #[serde(skip)]
+    pair_eff_key: Option<(u64, usize)>,
     /// Who sweeps which particles, made for the list and the team size.
     #[serde(skip)]
     split: Split,
@@ -182,6 +188,8 @@ impl DemWorld {
             kept_i: Vec::new(),
             kept_j: Vec::new(),
             sweeps: 0,
+            pair_eff: Vec::new(),
+            pair_eff_key: None,
             split: Split::default(),
             near: NearList::default(),
             near_list: true,
@@ -570,6 +578,8 @@ impl DemWorld {
     fn pair_arrays_match(&self) -> bool {
         let (n, np) = (self.particles.len(), self.neighbours.pair_count());
         self.pair_overlap.len() == np
+            && self.pair_eff.len() == np
+            && self.pair_eff_key == Some((self.neighbours.builds, n))
             && self.wall_candidates.len() == n
             && self.split.is_for(&self.neighbours, n, rayon::current_num_threads())
             && (!self.split.any_deferred() || (self.kept_i.len() >= np && self.kept_j.len() >= np))
@@ -589,6 +599,22 @@ impl DemWorld {
         let members = rayon::current_num_threads();
         if !self.split.is_for(&self.neighbours, n, members) {
             self.split.plan(&self.neighbours, n, members, PAIR_WORK_PER_PARTICLE);
+        }
+        let key = Some((self.neighbours.builds, n));
+        if self.pair_eff_key != key || self.pair_eff.len() != np {
+            let (p, nl) = (&self.particles, &self.neighbours);
+            let (ri, rj) = (&nl.pair_i, &nl.pair_j);
+            self.pair_eff.clear();
+            self.pair_eff.resize(np, [0.0; 2]);
+            self.pair_eff
+                .par_iter_mut()
+                .enumerate()
+                .with_min_len(4096)
+                .for_each(|(k, e)| {
+                    let (i, j) = (ri[k] as usize, rj[k] as usize);
+                    *e = effective(p.radius[i], p.radius[j], p.mass[i], p.mass[j]);
+                });
+            self.pair_eff_key = key;
         }
         if self.split.any_deferred() && (self.kept_i.len() < np || self.kept_j.len() < np) {
             self.kept_i.resize(np, Share::default());
@@ -680,6 +706,7 @@ struct StepArrays {
     kept_j: SharedMut<Share>,
     overlaps: SharedMut<f64>,
     springs: SharedMut<Vec3>,
+    pair_eff: SharedMut<[f64; 2]>,
     /// The near list (`near_list`): entries and each member's count.
     near_k: SharedMut<u32>,
     near_i: SharedMut<u32>,
@@ -782,6 +809,7 @@ impl StepArrays {
         assert!(p.mass.len() == n && p.inv_mass.len() == n && p.inv_inertia.len() == n && p.radius.len() == n);
         assert!(n <= MAX_PARTICLES);
         let pairs_ok = w.pair_overlap.len() == np
+            && w.pair_eff.len() == np
             && nl.history.len() == np
             && nl.pair_i.len() == np
             && nl.offsets.len() == n + 1
@@ -809,6 +837,7 @@ impl StepArrays {
             kept_j: SharedMut(w.kept_j.as_mut_ptr()),
             overlaps: SharedMut(w.pair_overlap.as_mut_ptr()),
             springs: SharedMut(nl.history.as_mut_ptr()),
+            pair_eff: SharedMut(w.pair_eff.as_mut_ptr()),
             near_ok: w.near.fits(np, rayon::current_num_threads()),
             near_k: SharedMut(w.near.k.as_mut_ptr()),
             near_i: SharedMut(w.near.i.as_mut_ptr()),
@@ -1013,8 +1042,9 @@ impl StepArrays {
             let dv = ki.v - kj.v;
             let ws = ki.w * batch.ri[s] + kj.w * batch.rj[s];
             let spring = *self.springs.0.add(k);
-            batch.mi[s] = ki.m;
-            batch.mj[s] = kj.m;
+            let [r_eff, m_eff] = *self.pair_eff.0.add(k);
+            batch.r_eff[s] = r_eff;
+            batch.m_eff[s] = m_eff;
             batch.dvx[s] = dv.x;
             batch.dvy[s] = dv.y;
             batch.dvz[s] = dv.z;
@@ -1101,7 +1131,23 @@ impl StepArrays {
         let keep = c.split.any_deferred();
         let deferred = c.split.deferred();
         let mut motion = Motion::default();
+        let n = c.candidates.len();
         for q in range {
+            // The wall springs of the particle a few ahead (the next completed, in index
+            // order), if it has candidate walls: sparse in a large array, they missed the
+            // cache (a tenth of the completions' time). Else a line at hand is named instead
+            // (a select, not a branch: candidates come and go along each row of a bed).
+            let ahead = q + WALLS_AHEAD;
+            if ahead < n {
+                let mask = c.candidates[ahead];
+                let slot = ahead * self.nw + (mask.trailing_zeros() as usize % self.nw);
+                let line = if mask != 0 {
+                    self.wall_history.0.add(slot) as *const u8
+                } else {
+                    self.sums_at(q) as *const u8
+                };
+                prefetch_line(line);
+            }
             if keep && deferred[q] {
                 continue;
             }
@@ -1320,6 +1366,9 @@ impl StepArrays {
         }
     }
 }
+
+/// How many particles ahead `complete` asks for the wall springs.
+const WALLS_AHEAD: usize = 8;
 
 /// How many deferred particles ahead `finish_deferred` asks for the shares.
 const DEFERRED_AHEAD: usize = 4;
