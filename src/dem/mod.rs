@@ -5,6 +5,7 @@
 pub mod contact_law;
 pub mod diagnostics;
 pub mod hertz_mindlin;
+mod huge_pages;
 pub mod integrator;
 mod near_list;
 pub mod neighbour;

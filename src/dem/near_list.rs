@@ -16,6 +16,8 @@
 //! order, so the same bits): a pair left out was farther apart than `gap`, and neither of the
 //! two can have moved `gap / 2` since.
 
+use super::huge_pages;
+
 /// The part of `gap / 2` the summed displacements may reach: the margin is far above the
 /// rounding of the sums (a few ulp per step).
 const SAFE: f64 = 0.9;
@@ -113,9 +115,9 @@ impl NearList {
             self.key = Some(key);
             // The vector test indexes pairs with 32-bit lanes.
             let fits = pairs <= i32::MAX as usize;
-            self.k.resize(if fits { pairs } else { 0 }, 0);
-            self.i.resize(self.k.len(), 0);
-            self.j.resize(self.k.len(), 0);
+            huge_pages::resize(&mut self.k, if fits { pairs } else { 0 }, 0);
+            huge_pages::resize(&mut self.i, self.k.len(), 0);
+            huge_pages::resize(&mut self.j, self.k.len(), 0);
             self.len.clear();
             self.len.resize(key.2, 0);
         }

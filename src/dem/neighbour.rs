@@ -6,6 +6,7 @@
 //! - the history of the old list carries over to the new one by a merge of sorted segments.
 //! The list is rebuilt only when some particle has moved more than half the skin.
 
+use super::huge_pages;
 use super::Vec3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -213,7 +214,7 @@ impl NeighbourList {
             s.offsets[i + 1] = s.offsets[i] + s.counts[i];
         }
         let total = s.offsets[n] as usize;
-        s.pair_j.resize(total, 0);
+        huge_pages::resize(&mut s.pair_j, total, 0);
         {
             let ptr = SharedMut(s.pair_j.as_mut_ptr());
             let offsets = &s.offsets;
@@ -233,7 +234,7 @@ impl NeighbourList {
         }
 
         // Carry the contact history over: merge each particle's old and new sorted segments.
-        s.history.resize(total, Vec3::zeros());
+        huge_pages::resize(&mut s.history, total, Vec3::zeros());
         {
             let old_off = &self.offsets;
             let old_j = &self.pair_j;
@@ -269,7 +270,7 @@ impl NeighbourList {
         std::mem::swap(&mut self.pair_j, &mut s.pair_j);
         std::mem::swap(&mut self.history, &mut s.history);
 
-        self.pair_i.resize(total, 0);
+        huge_pages::resize(&mut self.pair_i, total, 0);
         for i in 0..n {
             let (a, b) = (self.offsets[i] as usize, self.offsets[i + 1] as usize);
             self.pair_i[a..b].iter_mut().for_each(|v| *v = i as u32);

@@ -10,6 +10,7 @@
 //! an add to j's running sum (see `split` for what that means with several threads).
 
 use super::hertz_mindlin::{contact_force, rolling_torque};
+use super::huge_pages;
 use super::near_list::{NearList, NearState, NearStep};
 use super::neighbour::{NeighbourList, SharedMut};
 use super::pair_kernel::{effective, Batch, LawLane, CAP};
@@ -184,7 +185,11 @@ impl DemWorld {
             time: 0.0,
             steps: 0,
             neighbours: NeighbourList::new(skin),
-            wall_history: vec![Vec3::zeros(); n * nw.max(1)],
+            wall_history: {
+                let mut h = Vec::new();
+                huge_pages::resize(&mut h, n * nw.max(1), Vec3::zeros());
+                h
+            },
             kept_i: Vec::new(),
             kept_j: Vec::new(),
             sweeps: 0,
@@ -429,8 +434,27 @@ impl DemWorld {
     /// The world's packed per-particle arrays (`kin`, `place`, `sums`) at the particle count.
     fn fit_packed(&mut self) {
         let n = self.particles.len();
-        self.bodies.resize(n, Body::default());
-        self.place.resize(n, Place::default());
+        if self.bodies.len() != n {
+            // A new or restored world: its particle arrays, made elsewhere, move onto huge pages
+            // (see `huge_pages`), once.
+            let p = &mut self.particles;
+            for v in [
+                &mut p.position,
+                &mut p.velocity,
+                &mut p.spin,
+                &mut p.force,
+                &mut p.torque,
+            ] {
+                huge_pages::rehome(v);
+            }
+            for v in [&mut p.velocity_predicted, &mut p.spin_predicted] {
+                huge_pages::rehome(v);
+            }
+            huge_pages::rehome(&mut p.inv_mass);
+            huge_pages::rehome(&mut self.wall_history);
+        }
+        huge_pages::resize(&mut self.bodies, n, Body::default());
+        huge_pages::resize(&mut self.place, n, Place::default());
     }
 
     fn pack(&mut self) {
@@ -487,6 +511,10 @@ impl DemWorld {
             // for their next contact). Real overlaps replace it in the sweep.
             let history = &self.neighbours.history;
             self.pair_overlap.clear();
+            if self.pair_overlap.capacity() < history.len() {
+                huge_pages::resize(&mut self.pair_overlap, history.len(), 0.0);
+                self.pair_overlap.clear();
+            }
             self.pair_overlap.extend(
                 history
                     .iter()
@@ -591,7 +619,7 @@ impl DemWorld {
         let (n, np) = (self.particles.len(), self.neighbours.pair_count());
         if self.pair_overlap.len() != np {
             self.pair_overlap.clear();
-            self.pair_overlap.resize(np, 0.0);
+            huge_pages::resize(&mut self.pair_overlap, np, 0.0);
         }
         if self.wall_candidates.len() != n {
             self.update_wall_candidates();
@@ -605,7 +633,7 @@ impl DemWorld {
             let (p, nl) = (&self.particles, &self.neighbours);
             let (ri, rj) = (&nl.pair_i, &nl.pair_j);
             self.pair_eff.clear();
-            self.pair_eff.resize(np, [0.0; 2]);
+            huge_pages::resize(&mut self.pair_eff, np, [0.0; 2]);
             self.pair_eff
                 .par_iter_mut()
                 .enumerate()
@@ -617,8 +645,8 @@ impl DemWorld {
             self.pair_eff_key = key;
         }
         if self.split.any_deferred() && (self.kept_i.len() < np || self.kept_j.len() < np) {
-            self.kept_i.resize(np, Share::default());
-            self.kept_j.resize(np, Share::default());
+            huge_pages::resize(&mut self.kept_i, np, Share::default());
+            huge_pages::resize(&mut self.kept_j, np, Share::default());
         }
     }
 
