@@ -903,8 +903,8 @@ impl StepArrays {
     }
 
     /// The member's sweep (module doc): its particles' pairs in list order, each partner's
-    /// share added to its sum, and each particle not deferred completed as soon as its pairs
-    /// are (`complete`). With `kick`, the final half kick; with `next`, then the next step's
+    /// share added to its sum, and each particle neither deferred nor late completed as soon
+    /// as its pairs are (`complete`; the late ones after the barrier: `finish_late`). With `kick`, the final half kick; with `next`, then the next step's
     /// first half, and the largest of what its drift measures (`kick_drift`; else 0). `near`
     /// says which list the contact test walks (the same contacts either way).
     ///
