@@ -113,7 +113,7 @@ pub(crate) unsafe fn test_pairs<const MODE: u8>(
 
 /// Asks the cache for the line at `p` (a hint: no fault, no effect on results).
 #[inline(always)]
-fn prefetch(p: *const u8) {
+pub(crate) fn prefetch(p: *const u8) {
     #[cfg(target_arch = "x86_64")]
     // SAFETY: a prefetch never faults, whatever the address.
     unsafe {

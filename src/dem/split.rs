@@ -222,14 +222,24 @@ mod tests {
     use super::*;
     use crate::dem::Vec3;
 
+    /// The list of a row of n touching spheres: each particle's only lower partner is the one
+    /// before it.
+    fn row(n: usize) -> (usize, NeighbourList) {
+        let x: Vec<Vec3> = (0..n).map(|i| Vec3::new(i as f64 * 0.9, 0.0, 0.0)).collect();
+        let mut nl = NeighbourList::new(0.05);
+        nl.build(
+            &x,
+            &vec![0.5; n],
+            &Vec3::new(-1.0, -1.0, -1.0),
+            &Vec3::new(n as f64, 1.0, 1.0),
+        );
+        (n, nl)
+    }
+
     /// A row of touching spheres: each particle's only lower partner is the one before it.
     #[test]
     fn a_member_defers_exactly_the_particles_with_a_partner_below_its_start() {
-        let n = 100;
-        let x: Vec<Vec3> = (0..n).map(|i| Vec3::new(i as f64 * 0.9, 0.0, 0.0)).collect();
-        let r = vec![0.5; n];
-        let mut nl = NeighbourList::new(0.05);
-        nl.build(&x, &r, &Vec3::new(-1.0, -1.0, -1.0), &Vec3::new(n as f64, 1.0, 1.0));
+        let (n, nl) = row(100);
         let mut s = Split::default();
         s.plan(&nl, n, 1, 2);
         assert!(!s.any_deferred() && s.range(0) == (0..n));
@@ -249,15 +259,7 @@ mod tests {
     /// new plan, whose generation differs.
     #[test]
     fn the_split_moves_work_towards_equal_sweep_times() {
-        let n = 100;
-        let x: Vec<Vec3> = (0..n).map(|i| Vec3::new(i as f64 * 0.9, 0.0, 0.0)).collect();
-        let mut nl = NeighbourList::new(0.05);
-        nl.build(
-            &x,
-            &vec![0.5; n],
-            &Vec3::new(-1.0, -1.0, -1.0),
-            &Vec3::new(n as f64, 1.0, 1.0),
-        );
+        let (n, nl) = row(100);
         let mut s = Split::default();
         s.plan(&nl, n, 2, 2);
         let first = s.generation();
@@ -276,15 +278,7 @@ mod tests {
     /// with the most deferred sums takes none; with one member there are none.
     #[test]
     fn late_particles_fill_the_time_of_the_deferred_sums() {
-        let n = 100;
-        let x: Vec<Vec3> = (0..n).map(|i| Vec3::new(i as f64 * 0.9, 0.0, 0.0)).collect();
-        let mut nl = NeighbourList::new(0.05);
-        nl.build(
-            &x,
-            &vec![0.5; n],
-            &Vec3::new(-1.0, -1.0, -1.0),
-            &Vec3::new(n as f64, 1.0, 1.0),
-        );
+        let (n, nl) = row(100);
         let mut s = Split::default();
         s.plan(&nl, n, 2, 2);
         let own = s.range(0).len();

@@ -14,7 +14,7 @@ use super::huge_pages;
 use super::near_list::{NearList, NearState, NearStep};
 use super::neighbour::{NeighbourList, SharedMut};
 use super::pair_kernel::{effective, Batch, LawLane, CAP};
-use super::pair_test::{mode, test_pairs, NearOut, PairInputs, Place, MAX_PARTICLES};
+use super::pair_test::{mode, prefetch as prefetch_line, test_pairs, NearOut, PairInputs, Place, MAX_PARTICLES};
 use super::split::Split;
 use super::team;
 use super::{ContactLaw, ContactTable, Particles, PlaneWall, SimdLevel, Vec3};
@@ -1400,18 +1400,6 @@ const WALLS_AHEAD: usize = 8;
 
 /// How many deferred particles ahead `finish_deferred` asks for the shares.
 const DEFERRED_AHEAD: usize = 4;
-
-/// Asks the cache for the line at `p` (a hint: no fault, no effect on results).
-#[inline(always)]
-fn prefetch_line(p: *const u8) {
-    #[cfg(target_arch = "x86_64")]
-    // SAFETY: a prefetch never faults, whatever the address.
-    unsafe {
-        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(p as *const i8)
-    };
-    #[cfg(not(target_arch = "x86_64"))]
-    let _ = p;
-}
 
 /// `a` if `on`, else `b`, per component as selects (no branch).
 #[inline(always)]
