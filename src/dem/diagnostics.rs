@@ -3,6 +3,7 @@
 //! number of threads.
 
 use super::hertz_mindlin::normal_elastic_energy;
+use super::pair_kernel::effective_radius;
 use super::{DemWorld, Vec3};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -67,7 +68,7 @@ pub fn diagnostics(world: &DemWorld) -> Diagnostics {
             return 0.0;
         }
         let (i, j) = (nl.pair_i[k] as usize, nl.pair_j[k] as usize);
-        let r_eff = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
+        let r_eff = effective_radius(p.radius[i], p.radius[j]);
         normal_elastic_energy(world.laws.get(p.material[i], p.material[j]), r_eff, d)
     });
     let wall_elastic = det_sum(n, |i| {

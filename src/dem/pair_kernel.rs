@@ -15,12 +15,17 @@ use super::{ContactLaw, SimdLevel};
 pub(crate) const CAP: usize = 64;
 const _: () = assert!(CAP.is_power_of_two() && CAP.is_multiple_of(8) && CAP <= 64);
 
-/// A pair's effective radius and mass, as the kernel uses them (the same operations as
-/// `contact_force`'s callers).
+/// A pair's effective radius r_i r_j / (r_i + r_j), as the kernel and the energy diagnostics
+/// use it.
+#[inline(always)]
+pub(crate) fn effective_radius(ri: f64, rj: f64) -> f64 {
+    ri * rj / (ri + rj)
+}
+
+/// A pair's effective radius and mass, as the kernel takes them (made once per list).
 #[inline(always)]
 pub(crate) fn effective(ri: f64, rj: f64, mi: f64, mj: f64) -> [f64; 2] {
-    let sum_r = ri + rj;
-    [ri * rj / sum_r, mi * mj / (mi + mj)]
+    [effective_radius(ri, rj), mi * mj / (mi + mj)]
 }
 
 /// The per-material-pair constants of one lane.

@@ -165,7 +165,7 @@ impl Split {
     /// particle's cost is measured where a member has some, else guessed as a quarter of its
     /// sweep's cost per particle (the completion's share of a particle's work, roughly).
     pub fn rebalance_late(&mut self, deferred: &[f64], late: &[f64], sweep: &[f64]) {
-        let m = self.starts.len().saturating_sub(1);
+        let m = self.members();
         if m < 2 || [deferred.len(), late.len(), sweep.len()] != [m; 3] {
             return;
         }

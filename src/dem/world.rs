@@ -141,7 +141,7 @@ pub struct DemWorld {
     bodies: Vec<Body>,
     #[serde(skip)]
     place: Vec<Place>,
-    /// Whether `kin` holds the current state (set by the step's first pass).
+    /// Whether `bodies` hold the current kernel inputs (set by the step's first pass).
     #[serde(skip)]
     kin_fresh: bool,
     /// Overlap δ of each pair in the neighbour list (≤ 0: not in contact).
@@ -431,27 +431,25 @@ impl DemWorld {
         (k, false)
     }
 
-    /// The world's packed per-particle arrays (`kin`, `place`, `sums`) at the particle count.
+    /// The world's packed per-particle arrays (`bodies`, `place`) at the particle count.
     fn fit_packed(&mut self) {
         let n = self.particles.len();
         if self.bodies.len() != n {
             // A new or restored world: its particle arrays, made elsewhere, move onto huge pages
             // (see `huge_pages`), once.
             let p = &mut self.particles;
-            for v in [
+            let vectors = [
                 &mut p.position,
                 &mut p.velocity,
                 &mut p.spin,
                 &mut p.force,
                 &mut p.torque,
-            ] {
-                huge_pages::rehome(v);
-            }
-            for v in [&mut p.velocity_predicted, &mut p.spin_predicted] {
-                huge_pages::rehome(v);
-            }
+                &mut p.velocity_predicted,
+                &mut p.spin_predicted,
+                &mut self.wall_history,
+            ];
+            vectors.into_iter().for_each(huge_pages::rehome);
             huge_pages::rehome(&mut p.inv_mass);
-            huge_pages::rehome(&mut self.wall_history);
         }
         huge_pages::resize(&mut self.bodies, n, Body::default());
         huge_pages::resize(&mut self.place, n, Place::default());
@@ -511,15 +509,12 @@ impl DemWorld {
             // for their next contact). Real overlaps replace it in the sweep.
             let history = &self.neighbours.history;
             self.pair_overlap.clear();
-            if self.pair_overlap.capacity() < history.len() {
-                huge_pages::resize(&mut self.pair_overlap, history.len(), 0.0);
-                self.pair_overlap.clear();
+            huge_pages::resize(&mut self.pair_overlap, history.len(), 0.0);
+            for (o, s) in self.pair_overlap.iter_mut().zip(history) {
+                if *s != Vec3::zeros() {
+                    *o = f64::MIN_POSITIVE;
+                }
             }
-            self.pair_overlap.extend(
-                history
-                    .iter()
-                    .map(|s| if *s != Vec3::zeros() { f64::MIN_POSITIVE } else { 0.0 }),
-            );
             self.update_wall_candidates();
         }
         self.prepare_pair_arrays();
@@ -904,9 +899,10 @@ impl StepArrays {
 
     /// The member's sweep (module doc): its particles' pairs in list order, each partner's
     /// share added to its sum, and each particle neither deferred nor late completed as soon
-    /// as its pairs are (`complete`; the late ones after the barrier: `finish_late`). With `kick`, the final half kick; with `next`, then the next step's
-    /// first half, and the largest of what its drift measures (`kick_drift`; else 0). `near`
-    /// says which list the contact test walks (the same contacts either way).
+    /// as its pairs are (`complete`; the late ones after the barrier: `finish_late`). With
+    /// `kick`, the final half kick; with `next`, then the next step's first half, and the
+    /// largest of what its drift measures (`kick_drift`; else 0). `near` says which list the
+    /// contact test walks (the same contacts either way); `stamp` marks the kept shares.
     ///
     /// # Safety
     /// `c` is of the world the arrays were taken from, with its split for this team; every
@@ -1168,7 +1164,8 @@ impl StepArrays {
             let ahead = q + WALLS_AHEAD;
             if ahead < n {
                 let mask = c.candidates[ahead];
-                let slot = ahead * self.nw + (mask.trailing_zeros() as usize % self.nw);
+                // A set bit is a wall index below nw (all bits with more than 64 walls).
+                let slot = ahead * self.nw + (mask.trailing_zeros() as usize).min(self.nw - 1);
                 let line = if mask != 0 {
                     self.wall_history.0.add(slot) as *const u8
                 } else {
