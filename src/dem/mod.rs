@@ -9,6 +9,7 @@ mod huge_pages;
 pub mod integrator;
 mod near_list;
 pub mod neighbour;
+mod pair_gather;
 mod pair_kernel;
 mod pair_test;
 pub mod particles;

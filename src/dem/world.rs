@@ -13,6 +13,7 @@ use super::hertz_mindlin::{contact_force, rolling_torque};
 use super::huge_pages;
 use super::near_list::{NearList, NearState, NearStep};
 use super::neighbour::{NeighbourList, SharedMut};
+use super::pair_gather::{self, gather, ContactInputs};
 use super::pair_kernel::{effective, Batch, LawLane, CAP};
 use super::pair_test::{mode, prefetch as prefetch_line, test_pairs, NearOut, PairInputs, Place, MAX_PARTICLES};
 use super::split::Split;
@@ -75,6 +76,13 @@ struct Body {
 }
 
 const _: () = assert!(std::mem::size_of::<Body>() == 128 && std::mem::size_of::<Kin>() == 64);
+// What `pair_gather` reads of a record: its size, and where v and ω sit in it.
+const _: () = assert!(
+    std::mem::size_of::<Body>() == 8 << pair_gather::RECORD_SHIFT
+        && std::mem::offset_of!(Body, kin) == 0
+        && std::mem::offset_of!(Kin, v) == 8 * pair_gather::V
+        && std::mem::offset_of!(Kin, w) == 8 * pair_gather::W
+);
 
 /// Wall-clock seconds spent in each stage of the step (for benchmarks and cost reports).
 #[derive(Clone, Copy, Debug, Default, Serialize, Deserialize)]
@@ -1060,25 +1068,16 @@ impl StepArrays {
         }
         batch.ended_len = 0;
         let len = batch.len.min(CAP);
-        for s in 0..len {
-            let (k, i, j) = (batch.pair[s] as usize, batch.i[s] as usize, batch.j[s] as usize);
-            let (ki, kj) = (&*self.kin_at(i), &*self.kin_at(j));
-            let dv = ki.v - kj.v;
-            let ws = ki.w * batch.ri[s] + kj.w * batch.rj[s];
-            let spring = *self.springs.0.add(k);
-            let [r_eff, m_eff] = *self.pair_eff.0.add(k);
-            batch.r_eff[s] = r_eff;
-            batch.m_eff[s] = m_eff;
-            batch.dvx[s] = dv.x;
-            batch.dvy[s] = dv.y;
-            batch.dvz[s] = dv.z;
-            batch.wsx[s] = ws.x;
-            batch.wsy[s] = ws.y;
-            batch.wsz[s] = ws.z;
-            batch.sx[s] = spring.x;
-            batch.sy[s] = spring.y;
-            batch.sz[s] = spring.z;
-            if c.uniform.is_none() {
+        let inputs = ContactInputs {
+            kin: self.body.0 as *const f64,
+            springs: self.springs.0,
+            eff: self.pair_eff.0,
+        };
+        // SAFETY: the batch's pairs and particles are the list's (see `sweep`).
+        gather(&inputs, batch, c.simd);
+        if c.uniform.is_none() {
+            for s in 0..len {
+                let (i, j) = (batch.i[s] as usize, batch.j[s] as usize);
                 batch.law[s] = LawLane::new(c.laws.get(c.p.material[i], c.p.material[j]));
             }
         }
