@@ -35,6 +35,9 @@ struct Scratch {
     cell_of: Vec<u32>,
     cell_start: Vec<u32>,
     cell_items: Vec<u32>,
+    /// Position and radius of `cell_items[t]`, in that (cell) order: the candidates of a row
+    /// of three cells are one contiguous run.
+    sorted: Vec<[f64; 4]>,
     counts: Vec<u32>,
     offsets: Vec<u32>,
     pair_j: Vec<u32>,
@@ -165,36 +168,38 @@ impl NeighbourList {
             .for_each(|(c, x)| *c = grid.index(grid.coords(x)) as u32);
         counting_sort(&s.cell_of, n_cells, &mut s.cell_start, &mut s.cell_items, &mut s.counts);
 
+        s.sorted.resize(n, [0.0; 4]);
+        s.sorted
+            .par_iter_mut()
+            .zip(s.cell_items.par_iter())
+            .with_min_len(1024)
+            .for_each(|(o, &j)| {
+                let x = position[j as usize];
+                *o = [x.x, x.y, x.z, radius[j as usize]];
+            });
+
         let skin = self.skin;
+        // The candidates of particle i: the 3 × 3 rows of three cells around its own, each row
+        // contiguous in cell order (read from `sorted`, not by index from the particle
+        // arrays: measured, the build waited on those scattered loads). The same test, on the
+        // same values, as pair by pair.
         let visit = |i: usize, out: &mut dyn FnMut(u32)| {
             let xi = position[i];
             let ri = radius[i];
             let c = grid.coords(&xi);
-            for dz in -1i64..=1 {
-                let z = c[2] as i64 + dz;
-                if z < 0 || z >= dims[2] as i64 {
-                    continue;
-                }
-                for dy in -1i64..=1 {
-                    let y = c[1] as i64 + dy;
-                    if y < 0 || y >= dims[1] as i64 {
-                        continue;
-                    }
-                    for dx in -1i64..=1 {
-                        let x = c[0] as i64 + dx;
-                        if x < 0 || x >= dims[0] as i64 {
+            let (x0, x1) = (c[0].saturating_sub(1), (c[0] + 1).min(dims[0] - 1));
+            for z in c[2].saturating_sub(1)..=(c[2] + 1).min(dims[2] - 1) {
+                for y in c[1].saturating_sub(1)..=(c[1] + 1).min(dims[1] - 1) {
+                    let a = s.cell_start[grid.index([x0, y, z])] as usize;
+                    let b = s.cell_start[grid.index([x1, y, z]) + 1] as usize;
+                    for (&j, xj) in s.cell_items[a..b].iter().zip(&s.sorted[a..b]) {
+                        if (j as usize) <= i {
                             continue;
                         }
-                        let cell = grid.index([x as usize, y as usize, z as usize]);
-                        let (a, b) = (s.cell_start[cell] as usize, s.cell_start[cell + 1] as usize);
-                        for &j in &s.cell_items[a..b] {
-                            if (j as usize) <= i {
-                                continue;
-                            }
-                            let reach = ri + radius[j as usize] + skin;
-                            if (xi - position[j as usize]).norm_squared() < reach * reach {
-                                out(j);
-                            }
+                        let reach = ri + xj[3] + skin;
+                        let d = xi - Vec3::new(xj[0], xj[1], xj[2]);
+                        if d.norm_squared() < reach * reach {
+                            out(j);
                         }
                     }
                 }
