@@ -56,6 +56,67 @@ pub(crate) struct PairInputs {
     /// prefetches per pair cost more than the misses they saved (measured).
     pub kin: *const u8,
     pub kin_size: usize,
+    /// The per-list-pair arrays the batch's contacts read after the test (springs, effective
+    /// radius and mass), for `Ahead`.
+    pub springs: *const u8,
+    pub eff: *const u8,
+}
+
+/// Per-list-pair arrays read in list order: the overlaps (by the test), the springs and the
+/// effective radius and mass (by the batch's gather). Their lines are asked for a little ahead
+/// of the test, each once: the hardware's prefetchers, which follow each stream only inside a
+/// 4 KiB page and not through gathers, left the gathers of the springs and of the effective
+/// values waiting on the memory (at 100,000 particles, two thirds of the gather's samples).
+/// The next line not yet asked for, per array (byte addresses; 0: from the first entry on).
+///
+/// Only for large lists (`Ahead::for_pairs`): at 10,000 particles (2 MB of these arrays) the
+/// extra instructions cost about as much as they saved (same-time pairs 0.97 in the median),
+/// at 100,000 (21 MB) they gained 4–10 % in every pair.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Ahead {
+    on: bool,
+    overlaps: usize,
+    springs: usize,
+    eff: usize,
+}
+
+/// How many entries ahead of the test `Ahead` reaches.
+const STREAM_PAIRS_AHEAD: usize = 48;
+/// Below this size of the three arrays `Ahead` is off.
+const STREAM_MIN_BYTES: usize = 8 << 20;
+
+impl Ahead {
+    /// For a list of `pairs` pairs.
+    pub fn for_pairs(pairs: usize) -> Self {
+        Ahead {
+            on: pairs * (8 + 24 + 16) > STREAM_MIN_BYTES,
+            ..Default::default()
+        }
+    }
+
+    /// Asks for the lines of the three arrays up to list pair `k`'s entries.
+    #[inline(always)]
+    unsafe fn reach(&mut self, inp: &PairInputs, k: usize) {
+        let line = |a: usize| a & !63;
+        let go = |next: &mut usize, base: *const u8, size: usize| {
+            let last = line(base as usize + k * size + size - 1);
+            if *next == 0 {
+                *next = line(base as usize + k * size);
+            }
+            // At most a few lines per call (the entries between calls are few); a jump (a
+            // new member's range) restarts the stream where it is.
+            if last > *next + 16 * 64 {
+                *next = line(base as usize + k * size);
+            }
+            while *next <= last {
+                prefetch(*next as *const u8);
+                *next += 64;
+            }
+        };
+        go(&mut self.overlaps, inp.overlaps as *const u8, 8);
+        go(&mut self.springs, inp.springs, 24);
+        go(&mut self.eff, inp.eff, 16);
+    }
 }
 
 /// Where `mode::LIST_AND_NEAR` writes the near list: entry `len` onwards, one per list pair
@@ -98,16 +159,17 @@ pub(crate) unsafe fn test_pairs<const MODE: u8>(
     to: usize,
     batch: &mut Batch,
     near: &mut NearOut,
+    ahead: &mut Ahead,
     simd: SimdLevel,
 ) -> usize {
     debug_assert!(batch.len <= CAP - ROOM && batch.ended_len <= CAP - ROOM);
     #[cfg(target_arch = "x86_64")]
     {
         if simd == SimdLevel::Avx512 {
-            return test_pairs_avx512::<MODE>(inp, from, to, batch, near);
+            return test_pairs_avx512::<MODE>(inp, from, to, batch, near, ahead);
         }
     }
-    let _ = simd;
+    let _ = (simd, ahead);
     test_pairs_scalar::<MODE>(inp, from, to, batch, near)
 }
 
@@ -194,6 +256,7 @@ unsafe fn test_pairs_avx512<const MODE: u8>(
     to: usize,
     batch: &mut Batch,
     near: &mut NearOut,
+    ahead: &mut Ahead,
 ) -> usize {
     use std::arch::x86_64::*;
     let (mut len, mut ended_len) = (batch.len, batch.ended_len);
@@ -206,6 +269,17 @@ unsafe fn test_pairs_avx512<const MODE: u8>(
         let m: __mmask8 = (0xffu32 >> (8 - n)) as u8;
         for p in e + PREFETCH_PAIRS_AHEAD..(e + PREFETCH_PAIRS_AHEAD + n).min(to) {
             inp.prefetch_partner(*inp.pair_j.add(p) as usize);
+        }
+        if ahead.on {
+            let far = (e + STREAM_PAIRS_AHEAD + n).min(to) - 1;
+            ahead.reach(
+                inp,
+                if MODE == mode::NEAR {
+                    *inp.pair_k.add(far) as usize
+                } else {
+                    far
+                },
+            );
         }
         let vi = _mm256_maskz_loadu_epi32(m, inp.pair_i.add(e) as *const i32);
         let vj = _mm256_maskz_loadu_epi32(m, inp.pair_j.add(e) as *const i32);

@@ -15,7 +15,7 @@ use super::near_list::{NearList, NearState, NearStep};
 use super::neighbour::{NeighbourList, SharedMut};
 use super::pair_gather::{self, gather, ContactInputs};
 use super::pair_kernel::{effective, Batch, LawLane, CAP};
-use super::pair_test::{mode, prefetch as prefetch_line, test_pairs, NearOut, PairInputs, Place, MAX_PARTICLES};
+use super::pair_test::{mode, prefetch as prefetch_line, test_pairs, Ahead, NearOut, PairInputs, Place, MAX_PARTICLES};
 use super::split::Split;
 use super::team;
 use super::{ContactLaw, ContactTable, Particles, PlaneWall, SimdLevel, Vec3};
@@ -1017,7 +1017,10 @@ impl StepArrays {
             pair_k: std::ptr::null(),
             kin: self.body.0 as *const u8,
             kin_size: std::mem::size_of::<Body>(),
+            springs: self.springs.0 as *const u8,
+            eff: self.pair_eff.0 as *const u8,
         };
+        let mut ahead = Ahead::for_pairs(nl.pair_j.len());
         let (a, b) = if MODE == mode::NEAR {
             (inp.pair_i, inp.pair_j, inp.pair_k) = (near.i as *const u32, near.j as *const u32, near.k as *const u32);
             // Entries 0..near_len from the member's start (at most its b − a list pairs).
@@ -1033,7 +1036,7 @@ impl StepArrays {
             // particle indices < n (`pairs_ok`, which also bounds n by MAX_PARTICLES; the near
             // list was written by this member's last build for this list and split); the
             // batch is empty after each flush; `near` has room for the member's pairs.
-            e = test_pairs::<MODE>(&inp, e, b, batch, near, c.simd);
+            e = test_pairs::<MODE>(&inp, e, b, batch, near, &mut ahead, c.simd);
             self.flush(c, batch, stamp);
             let next_i = if e < b { *inp.pair_i.add(e) as usize } else { own.end };
             let upto = next_i.min(stop);
