@@ -71,7 +71,8 @@ pub(crate) struct PairInputs {
 ///
 /// Only for large lists (`Ahead::for_pairs`): at 10,000 particles (2 MB of these arrays) the
 /// extra instructions cost about as much as they saved (same-time pairs 0.97 in the median),
-/// at 100,000 (21 MB) they gained 4–10 % in every pair.
+/// at 100,000 (21 MB) they gained 4–10 % in every pair. The scalar test (no AVX-512) does
+/// without.
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct Ahead {
     on: bool,
@@ -103,8 +104,8 @@ impl Ahead {
             if *next == 0 {
                 *next = line(base as usize + k * size);
             }
-            // At most a few lines per call (the entries between calls are few); a jump (a
-            // new member's range) restarts the stream where it is.
+            // A few lines per call (eight entries apart); where the near list skips many list
+            // pairs, the stream restarts at the entry instead of asking for the lines between.
             if last > *next + 16 * 64 {
                 *next = line(base as usize + k * size);
             }
