@@ -73,6 +73,9 @@ struct Kin {
 struct Body {
     kin: Kin,
     sums: Sums,
+    /// 1/m, beside the sums it scales (one stream fewer than `Particles::inv_mass`; set by
+    /// `pack` and by the region's first half-step, constant for the particle's life).
+    inv_mass: f64,
 }
 
 const _: () = assert!(std::mem::size_of::<Body>() == 128 && std::mem::size_of::<Kin>() == 64);
@@ -481,7 +484,8 @@ impl DemWorld {
                     m: p.mass[i],
                     w: p.spin_predicted[i],
                     inv_inertia: p.inv_inertia[i],
-                }
+                };
+                b.inv_mass = p.inv_mass[i];
             });
         self.kin_fresh = true;
     }
@@ -1285,8 +1289,10 @@ impl StepArrays {
         // The kicked velocities stay in registers for the next first half (stored once).
         let (mut v, mut w) = (*self.velocity.0.add(q), *self.spin.0.add(q));
         if let Some(half_dt) = kick {
-            v += f * (half_dt * p.inv_mass[q]);
-            w += t * (half_dt * p.inv_inertia[q]);
+            // The record's copies of 1/m and 1/I (`pack`, `kick_drift`): the same values.
+            let body = &*self.body.0.add(q);
+            v += f * (half_dt * body.inv_mass);
+            w += t * (half_dt * body.kin.inv_inertia);
         }
         if NEXT {
             self.kick_drift::<false>(c, d, q, f, t, v, w)
@@ -1328,7 +1334,14 @@ impl StepArrays {
         } else {
             (place.x, place.r, kin.m, kin.inv_inertia)
         };
-        let dv = f * (d.half_dt * p.inv_mass[q]);
+        let inv_m = if FIRST {
+            let inv_m = p.inv_mass[q];
+            (*self.body.0.add(q)).inv_mass = inv_m;
+            inv_m
+        } else {
+            (*self.body.0.add(q)).inv_mass
+        };
+        let dv = f * (d.half_dt * inv_m);
         let dw = t * (d.half_dt * inv_i);
         // In registers from here: read back after the stores below (which the compiler must
         // assume may alias), v missed the store forwarding (loaded across two stores).
