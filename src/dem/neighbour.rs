@@ -288,3 +288,81 @@ impl NeighbourList {
         self.builds += 1;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// The list holds exactly the pairs i < j nearer than r_i + r_j + skin (checked against
+    /// every pair, polydisperse, some particles outside the box so that they land in the
+    /// border cells), each segment sorted by j, the transpose in increasing pair index, and a
+    /// rebuild after a move keeps the springs of the pairs still listed and no others.
+    #[test]
+    fn the_list_is_every_pair_within_reach_and_history_survives_a_rebuild() {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
+        let n = 600;
+        let (lo, hi) = (Vec3::zeros(), Vec3::new(6.0, 5.0, 4.0));
+        let mut x: Vec<Vec3> = (0..n)
+            .map(|_| {
+                Vec3::new(
+                    rng.gen_range(-0.5..6.5),
+                    rng.gen_range(-0.5..5.5),
+                    rng.gen_range(0.0..4.0),
+                )
+            })
+            .collect();
+        let r: Vec<f64> = (0..n).map(|_| rng.gen_range(0.2..0.5)).collect();
+        let skin = 0.1;
+        let expected = |x: &[Vec3]| -> Vec<(u32, u32)> {
+            let mut v = Vec::new();
+            for i in 0..n {
+                for j in i + 1..n {
+                    let reach = r[i] + r[j] + skin;
+                    if (x[i] - x[j]).norm_squared() < reach * reach {
+                        v.push((i as u32, j as u32));
+                    }
+                }
+            }
+            v
+        };
+        let listed = |nl: &NeighbourList| -> Vec<(u32, u32)> {
+            nl.pair_i.iter().copied().zip(nl.pair_j.iter().copied()).collect()
+        };
+
+        let mut nl = NeighbourList::new(skin);
+        nl.build(&x, &r, &lo, &hi);
+        let first = expected(&x);
+        assert!(first.len() > 2 * n, "a dense enough cloud ({} pairs)", first.len());
+        assert_eq!(listed(&nl), first);
+        for i in 0..n {
+            let (a, b) = (nl.offsets[i] as usize, nl.offsets[i + 1] as usize);
+            assert!(nl.pair_i[a..b].iter().all(|&p| p as usize == i));
+        }
+        for j in 0..n {
+            let ks = &nl.j_pairs[nl.j_offsets[j] as usize..nl.j_offsets[j + 1] as usize];
+            assert!(ks.windows(2).all(|w| w[0] < w[1]) && ks.iter().all(|&k| nl.pair_j[k as usize] as usize == j));
+        }
+        assert_eq!(nl.j_pairs.len(), nl.pair_j.len());
+
+        // A spring per pair, tagged by the pair, then a move and a rebuild.
+        let tag = |(i, j): (u32, u32)| Vec3::new(i as f64, j as f64, 1.0);
+        for (h, &p) in nl.history.iter_mut().zip(&first) {
+            *h = tag(p);
+        }
+        for xi in &mut x {
+            *xi += Vec3::new(
+                rng.gen_range(-0.2..0.2),
+                rng.gen_range(-0.2..0.2),
+                rng.gen_range(-0.2..0.2),
+            );
+        }
+        nl.build(&x, &r, &lo, &hi);
+        let second = expected(&x);
+        assert_eq!(listed(&nl), second);
+        for (h, &p) in nl.history.iter().zip(&second) {
+            let kept = first.binary_search(&p).is_ok();
+            assert_eq!(*h, if kept { tag(p) } else { Vec3::zeros() }, "pair {p:?}");
+        }
+    }
+}

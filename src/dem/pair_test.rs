@@ -101,11 +101,9 @@ impl Ahead {
         let line = |a: usize| a & !63;
         let go = |next: &mut usize, base: *const u8, size: usize| {
             let last = line(base as usize + k * size + size - 1);
-            if *next == 0 {
-                *next = line(base as usize + k * size);
-            }
-            // A few lines per call (eight entries apart); where the near list skips many list
-            // pairs, the stream restarts at the entry instead of asking for the lines between.
+            // A few lines per call (eight entries apart); at the first call (`next` 0) and
+            // where the near list skips many list pairs, the stream starts at the entry
+            // instead of asking for the lines between.
             if last > *next + 16 * 64 {
                 *next = line(base as usize + k * size);
             }

@@ -1328,19 +1328,20 @@ impl StepArrays {
         w0: Vec3,
     ) -> Motion {
         let p = c.p;
-        let (place, kin) = (&mut *self.place.0.add(q), &mut *self.kin_at(q));
-        let (x0, r, m, inv_i) = if FIRST {
-            (*self.position.0.add(q), p.radius[q], p.mass[q], p.inv_inertia[q])
+        let (place, body) = (&mut *self.place.0.add(q), &mut *self.body.0.add(q));
+        let (x0, r, m, inv_i, inv_m) = if FIRST {
+            body.inv_mass = p.inv_mass[q];
+            (
+                *self.position.0.add(q),
+                p.radius[q],
+                p.mass[q],
+                p.inv_inertia[q],
+                body.inv_mass,
+            )
         } else {
-            (place.x, place.r, kin.m, kin.inv_inertia)
+            (place.x, place.r, body.kin.m, body.kin.inv_inertia, body.inv_mass)
         };
-        let inv_m = if FIRST {
-            let inv_m = p.inv_mass[q];
-            (*self.body.0.add(q)).inv_mass = inv_m;
-            inv_m
-        } else {
-            (*self.body.0.add(q)).inv_mass
-        };
+        let kin = &mut body.kin;
         let dv = f * (d.half_dt * inv_m);
         let dw = t * (d.half_dt * inv_i);
         // In registers from here: read back after the stores below (which the compiler must
