@@ -3,9 +3,11 @@
 //! evaluate eight contacts per instruction (AVX-512), four (AVX2) or two (SSE2), as the
 //! world's `SimdLevel` says.
 //!
-//! Every lane performs exactly the operations of `contact_force`, in the same order (the
-//! branches become selects between values computed both ways), so the results are the same bits
-//! as the scalar law whatever the batch size, the lane a contact falls in or the instruction set.
+//! Every lane performs the same IEEE operations in the same order whatever the batch size, the
+//! lane a contact falls in or the instruction set (the branches become selects between values
+//! computed both ways), so those never change a bit. The law is `contact_force`'s, arranged
+//! for the lanes' latency (one division for the normal and the spring's turn, see
+//! `compute_impl`): the two agree to rounding (test `the_lanes_give_the_scalar_law`).
 
 use super::{ContactLaw, SimdLevel};
 
@@ -257,6 +259,11 @@ unsafe fn compute_avx512<const UNIFORM: bool>(b: &mut Batch, dt: f64, uniform: &
     compute_impl::<UNIFORM, 8>(b, dt, uniform)
 }
 
+/// Below this |s × d|² (m⁴) a spring is not turned (its part across the normal times the
+/// distance under 1e-100 m²: nothing to turn), and |d|² |s × d|² stays a normal number for
+/// any |d| above 1e-50 m.
+const MIN_CROSS2: f64 = 1e-200;
+
 #[inline(always)]
 fn sel(c: bool, a: f64, b: f64) -> f64 {
     if c {
@@ -266,7 +273,7 @@ fn sel(c: bool, a: f64, b: f64) -> f64 {
     }
 }
 
-/// The body of `contact_force` (and of the pair loop around it) per lane; see the comments there.
+/// The law of `contact_force` (and the pair loop around it) per lane; see the comments there.
 #[inline(always)]
 fn compute_impl<const UNIFORM: bool, const LANES: usize>(b: &mut Batch, dt: f64, uniform: &LawLane) {
     // Whole vectors only: the compiler then needs no scalar remainder loop.
@@ -278,7 +285,20 @@ fn compute_impl<const UNIFORM: bool, const LANES: usize>(b: &mut Batch, dt: f64,
         let (ri, rj) = (b.ri[c], b.rj[c]);
         let sum_r = ri + rj;
         let dist = dist2.sqrt();
-        let inv = 1.0 / dist;
+        // One division gives 1/|d|² (for the normal) and 1/|s × d|² (for the spring's turn
+        // into the new tangent plane), and neither waits on the root: the old chain root →
+        // 1/|d| → n → projection → |p|² → division → root was the kernel's longest (the
+        // divider then stood idle while the lanes waited; measured +5 % per step).
+        let (sx, sy, sz) = (b.sx[c], b.sy[c], b.sz[c]);
+        let (ex, ey, ez) = (sy * dz - sz * dy, sz * dx - sx * dz, sx * dy - sy * dx);
+        let cross2 = ex * ex + ey * ey + ez * ez;
+        // A spring with no part across the normal (none at all, or a vanishing one) is not
+        // turned; the floor keeps |d|² |s × d|² a normal number.
+        let rot = cross2 > MIN_CROSS2;
+        let c2 = sel(rot, cross2, 1.0);
+        let rr = 1.0 / (dist2 * c2);
+        let r2 = rr * c2;
+        let inv = dist * r2;
         let (nx, ny, nz) = (dx * inv, dy * inv, dz * inv);
         let delta = sum_r - dist;
         // v_rel = (v_i − v_j) − (ω_i r_i + ω_j r_j) × n
@@ -296,21 +316,18 @@ fn compute_impl<const UNIFORM: bool, const LANES: usize>(b: &mut Batch, dt: f64,
         let f_n = sel(law.tension == 0.0 && f_n0 < 0.0, 0.0, f_n0);
 
         let (vtx, vty, vtz) = (vrx - v_n * nx, vry - v_n * ny, vrz - v_n * nz);
-        let (sx, sy, sz) = (b.sx[c], b.sy[c], b.sz[c]);
+        // p = s − (s·n) n, rescaled to |s|: |p|² = |s × d|² / |d|², so the factor is
+        // √(|s|² |d|² / |s × d|²). (No spring: s = p = 0, nothing to select.)
         let old2 = sx * sx + sy * sy + sz * sz;
-        let sd = sx * nx + sy * ny + sz * nz;
-        let (px, py, pz) = (sx - sd * nx, sy - sd * ny, sz - sd * nz);
-        let new2 = px * px + py * py + pz * pz;
-        let scale = (old2 / new2).sqrt();
-        let rot = new2 > 0.0;
+        let k = (sx * dx + sy * dy + sz * dz) * r2;
+        let (px, py, pz) = (sx - k * dx, sy - k * dy, sz - k * dz);
+        let scale = (old2 * dist2 * (dist2 * rr)).sqrt();
         let (qx, qy, qz) = (
             sel(rot, px * scale, px),
             sel(rot, py * scale, py),
             sel(rot, pz * scale, pz),
         );
-        let had = old2 > 0.0;
-        let (ax, ay, az) = (sel(had, qx, sx), sel(had, qy, sy), sel(had, qz, sz));
-        let (xx, xy, xz) = (ax + vtx * dt, ay + vty * dt, az + vtz * dt);
+        let (xx, xy, xz) = (qx + vtx * dt, qy + vty * dt, qz + vtz * dt);
 
         let s_t = law.g8 * sqrt_rd;
         let limit = law.friction * f_n.abs();
@@ -351,5 +368,115 @@ fn compute_impl<const UNIFORM: bool, const LANES: usize>(b: &mut Batch, dt: f64,
         b.fz[c] = nz * f_n + ftz;
         b.delta[c] = delta;
         b.f_n[c] = f_n;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dem::hertz_mindlin::contact_force;
+    use crate::dem::{ContactLaw, Vec3};
+    use crate::scene::{DampingModel, PairProps};
+
+    /// The lanes evaluate `contact_force`'s law in another arrangement (one division for the
+    /// normal and the spring's turn, the turn's factor from |s × d|): the same forces, torques
+    /// and springs to rounding. Tolerance 1e-12 of each quantity's scale, over sticking,
+    /// capped and sliding contacts, springs with and without a part along the new normal,
+    /// new contacts (no spring), both damping forms and every level this CPU runs.
+    #[test]
+    fn the_lanes_give_the_scalar_law() {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut uniform = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let props = PairProps {
+            restitution: 0.7,
+            friction: 0.4,
+            rolling_friction: 0.0,
+        };
+        for model in [DampingModel::Exact, DampingModel::Liggghts] {
+            let law = ContactLaw::from_moduli(3.0e6, 1.2e6, props, model);
+            let lane = LawLane::new(&law);
+            for level in SimdLevel::ALL.into_iter().filter(|l| l.available()) {
+                let mut b = Batch::new();
+                b.len = 53;
+                let mut want = Vec::new();
+                for c in 0..b.len {
+                    let (ri, rj) = (0.5e-3 * (1.0 + uniform()), 0.5e-3 * (1.0 + uniform()));
+                    let dir = Vec3::new(uniform() - 0.5, uniform() - 0.5, uniform() - 0.5).normalize();
+                    let d = dir * ((ri + rj) * (1.0 - 0.02 * uniform()));
+                    let dv = Vec3::new(uniform() - 0.5, uniform() - 0.5, uniform() - 0.5) * 0.2;
+                    let ws = Vec3::new(uniform() - 0.5, uniform() - 0.5, uniform() - 0.5) * 0.1;
+                    // A spring in the last step's tangent plane (a normal turned by up to
+                    // 0.01 rad), of a length from none to far past the Coulomb limit.
+                    let tilt = Vec3::new(uniform() - 0.5, uniform() - 0.5, uniform() - 0.5) * 0.02;
+                    let old_n = (dir + tilt).normalize();
+                    let t = Vec3::new(uniform() - 0.5, uniform() - 0.5, uniform() - 0.5);
+                    let length = if c % 7 == 0 {
+                        0.0
+                    } else {
+                        1e-9 * (10f64).powf(4.0 * uniform())
+                    };
+                    let spring = (t - t.dot(&old_n) * old_n).normalize() * length;
+                    let [r_eff, m_eff] = effective(ri, rj, 4.2e-6 * uniform() + 1e-6, 5.0e-6);
+                    (b.dx[c], b.dy[c], b.dz[c]) = (d.x, d.y, d.z);
+                    b.dist2[c] = d.norm_squared();
+                    (b.ri[c], b.rj[c], b.r_eff[c], b.m_eff[c]) = (ri, rj, r_eff, m_eff);
+                    (b.dvx[c], b.dvy[c], b.dvz[c]) = (dv.x, dv.y, dv.z);
+                    (b.wsx[c], b.wsy[c], b.wsz[c]) = (ws.x, ws.y, ws.z);
+                    (b.sx[c], b.sy[c], b.sz[c]) = (spring.x, spring.y, spring.z);
+                    let dist = b.dist2[c].sqrt();
+                    let n = d / dist;
+                    let v_rel = dv - ws.cross(&n);
+                    let mut s = spring;
+                    let cf = contact_force(&law, r_eff, m_eff, ri + rj - dist, &n, &v_rel, &mut s, 1e-5);
+                    let f = n * cf.normal + cf.tangential;
+                    let torque = n.cross(&cf.tangential);
+                    want.push((
+                        f,
+                        -torque * ri,
+                        -torque * rj,
+                        s,
+                        cf.normal,
+                        ri + rj - dist,
+                        length == 0.0,
+                    ));
+                }
+                b.compute(1e-5, Some(&lane), level);
+                let close = |got: Vec3, want: Vec3, scale: f64, what: &str, c: usize| {
+                    assert!(
+                        (got - want).norm() <= 1e-12 * scale,
+                        "{level} {model:?} lane {c}: {what} {got:?}, the scalar law {want:?}"
+                    );
+                };
+                let mut kinds = [0; 3];
+                for (c, (f, t_i, t_j, s, f_n, delta, new)) in want.into_iter().enumerate() {
+                    let got = |x: &[f64; CAP], y: &[f64; CAP], z: &[f64; CAP]| Vec3::new(x[c], y[c], z[c]);
+                    let scale = f.norm();
+                    close(got(&b.fx, &b.fy, &b.fz), f, scale, "force", c);
+                    close(got(&b.tix, &b.tiy, &b.tiz), t_i, scale * 1e-3, "torque on i", c);
+                    close(got(&b.tjx, &b.tjy, &b.tjz), t_j, scale * 1e-3, "torque on j", c);
+                    close(got(&b.sx, &b.sy, &b.sz), s, s.norm(), "spring", c);
+                    assert!((b.f_n[c] - f_n).abs() <= 1e-12 * f_n.abs() && (b.delta[c] - delta).abs() <= 1e-12 * delta);
+                    let slides = (f - n_of(&b, c) * f_n).norm() >= 0.4 * f_n.abs() * (1.0 - 1e-9);
+                    kinds[if new {
+                        0
+                    } else if slides {
+                        1
+                    } else {
+                        2
+                    }] += 1;
+                }
+                // The draw covers new, sliding or capped, and sticking contacts.
+                assert!(kinds.iter().all(|&k| k >= 5), "{kinds:?}");
+            }
+        }
+    }
+
+    fn n_of(b: &Batch, c: usize) -> Vec3 {
+        Vec3::new(b.nx[c], b.ny[c], b.nz[c])
     }
 }
