@@ -1,7 +1,12 @@
 //! `[[particles.lattice]]`: a simple-cubic block of equal spheres.
 //!
-//! Sites are generated x fastest, then y, then z; site (i, j, k) is at
-//! `origin + (i·ax, j·ay, k·az)`. `random_velocity` adds a seeded uniform ±value per component.
+//! Site (i, j, k) is at `origin + (i·ax, j·ay, k·az)`. Sites are numbered with the axis of
+//! the most sites slowest (on a tie the later of x, y, z), the other two x before y before z: a block that is
+//! longest along z is numbered x fastest, then y, then z. Why: the DEM sweeps its particles in
+//! index order and shares them between threads as index ranges, so the numbering cuts the
+//! block into slabs across that axis, the smallest cut (fewest particles whose partners are
+//! another thread's, see `dem::split`). `random_velocity` adds a seeded uniform ±value per
+//! component, drawn in site order.
 
 use super::checks::{diameter, non_negative, num, opt_vec3, positive, vec3, Res};
 use super::ctx::Ctx;
@@ -60,10 +65,20 @@ pub fn add_lattice(
     };
     check_bounds(ctx, entry, origin, a, raw.count, d, domain)?;
     let mut rng = seeds::rng(seeds::derive(global_seed, seeds::LATTICE_STREAM, entry));
-    let [nx, ny, nz] = raw.count;
-    for kz in 0..nz {
-        for jy in 0..ny {
-            for ix in 0..nx {
+    let count = raw.count;
+    // The slowest axis (of the largest counts the last), then the others in x, y, z order.
+    let slow = (0..3).max_by_key(|&axis| (count[axis], axis)).unwrap_or(2);
+    let [fast, mid] = match slow {
+        0 => [1, 2],
+        1 => [0, 2],
+        _ => [0, 1],
+    };
+    for c_slow in 0..count[slow] {
+        for c_mid in 0..count[mid] {
+            for c_fast in 0..count[fast] {
+                let mut site = [0u64; 3];
+                (site[slow], site[mid], site[fast]) = (c_slow, c_mid, c_fast);
+                let [ix, jy, kz] = site;
                 let x = origin + Vec3::new(ix as f64 * a.x, jy as f64 * a.y, kz as f64 * a.z);
                 let v = if rv > 0.0 {
                     let r = Vec3::new(

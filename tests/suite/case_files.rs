@@ -77,6 +77,32 @@ fn lattice_sites_are_exact() {
     assert!(s.particles.spin.iter().all(|w| *w == Vec3::zeros()));
 }
 
+/// A lattice longest along x is numbered y fastest, then z, then x (the axis of the most sites
+/// slowest, the others in x, y, z order), so that index ranges cut it across its long side.
+/// Exact: every site where the rule puts it.
+#[test]
+fn lattice_numbering_runs_along_its_longest_axis_last() {
+    let text = std::fs::read_to_string("tests/cases/good/lattice/case.toml")
+        .unwrap()
+        .replace("max = [0.0044, 0.0055, 0.0088]", "max = [0.0066, 0.0044, 0.0033]")
+        .replace("count = [4, 5, 6]", "count = [6, 4, 3]");
+    let s = load_str(&text, Path::new("lattice-along-x/case.toml")).unwrap();
+    assert_eq!(s.particles.len(), 6 * 4 * 3);
+    for i in 0..6 {
+        for k in 0..3 {
+            for j in 0..4 {
+                let n = j + 4 * (k + 3 * i);
+                let expected = Vec3::new(
+                    0.00055 + i as f64 * 0.0011,
+                    0.00055 + j as f64 * 0.0011,
+                    0.00055 + k as f64 * 0.0011,
+                );
+                assert_eq!(s.particles.position[n], expected, "site {i} {j} {k}");
+            }
+        }
+    }
+}
+
 #[test]
 fn lattice_box_walls_and_fixed_dt() {
     let s = good("lattice");
