@@ -48,6 +48,15 @@ fn smallest_rayleigh_by_hand(s: &Scene) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
+/// Site (i, j, k) of the test lattices: first site at a/2 = 0.55 mm, spacing a = 1.1 mm.
+fn site(i: usize, j: usize, k: usize) -> Vec3 {
+    Vec3::new(
+        0.00055 + i as f64 * 0.0011,
+        0.00055 + j as f64 * 0.0011,
+        0.00055 + k as f64 * 0.0011,
+    )
+}
+
 #[test]
 fn lattice_sites_are_exact() {
     let s = good("lattice");
@@ -58,12 +67,7 @@ fn lattice_sites_are_exact() {
         for j in 0..5 {
             for i in 0..4 {
                 let n = i + 4 * (j + 5 * k);
-                let expected = Vec3::new(
-                    0.00055 + i as f64 * 0.0011,
-                    0.00055 + j as f64 * 0.0011,
-                    0.00055 + k as f64 * 0.0011,
-                );
-                assert_eq!(s.particles.position[n], expected, "site {i} {j} {k}");
+                assert_eq!(s.particles.position[n], site(i, j, k), "site {i} {j} {k}");
                 assert_eq!(s.particles.diameter[n], 0.001);
                 assert_eq!(s.particles.material[n], 0);
             }
@@ -92,12 +96,7 @@ fn lattice_numbering_runs_along_its_longest_axis_last() {
         for k in 0..3 {
             for j in 0..4 {
                 let n = j + 4 * (k + 3 * i);
-                let expected = Vec3::new(
-                    0.00055 + i as f64 * 0.0011,
-                    0.00055 + j as f64 * 0.0011,
-                    0.00055 + k as f64 * 0.0011,
-                );
-                assert_eq!(s.particles.position[n], expected, "site {i} {j} {k}");
+                assert_eq!(s.particles.position[n], site(i, j, k), "site {i} {j} {k}");
             }
         }
     }
