@@ -288,7 +288,8 @@ fn compute_impl<const UNIFORM: bool, const LANES: usize>(b: &mut Batch, dt: f64,
         // One division gives 1/|d|² (for the normal) and 1/|s × d|² (for the spring's turn
         // into the new tangent plane), and neither waits on the root: the old chain root →
         // 1/|d| → n → projection → |p|² → division → root was the kernel's longest (the
-        // divider then stood idle while the lanes waited; measured +5 % per step).
+        // divider then stood idle while the lanes waited; same-time pairs: +2 % for the
+        // independent division, +1–9 % more for the merged one, BENCHMARKS.md).
         let (sx, sy, sz) = (b.sx[c], b.sy[c], b.sz[c]);
         let (ex, ey, ez) = (sy * dz - sz * dy, sz * dx - sx * dz, sx * dy - sy * dx);
         let cross2 = ex * ex + ey * ey + ez * ez;
@@ -377,6 +378,7 @@ mod tests {
     use crate::dem::hertz_mindlin::contact_force;
     use crate::dem::{ContactLaw, Vec3};
     use crate::scene::{DampingModel, PairProps};
+    use rand::{Rng, SeedableRng};
 
     /// The lanes evaluate `contact_force`'s law in another arrangement (one division for the
     /// normal and the spring's turn, the turn's factor from |s × d|): the same forces, torques
@@ -385,13 +387,8 @@ mod tests {
     /// new contacts (no spring), both damping forms and every level this CPU runs.
     #[test]
     fn the_lanes_give_the_scalar_law() {
-        let mut seed = 0x2545_f491_4f6c_dd1du64;
-        let mut uniform = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(11);
+        let mut uniform = move || rng.gen::<f64>();
         let props = PairProps {
             restitution: 0.7,
             friction: 0.4,

@@ -1,12 +1,12 @@
 //! `[[particles.lattice]]`: a simple-cubic block of equal spheres.
 //!
 //! Site (i, j, k) is at `origin + (i·ax, j·ay, k·az)`. Sites are numbered with the axis of
-//! the most sites slowest (on a tie the later of x, y, z), the other two x before y before z: a block that is
-//! longest along z is numbered x fastest, then y, then z. Why: the DEM sweeps its particles in
-//! index order and shares them between threads as index ranges, so the numbering cuts the
-//! block into slabs across that axis, the smallest cut (fewest particles whose partners are
-//! another thread's, see `dem::split`). `random_velocity` adds a seeded uniform ±value per
-//! component, drawn in site order.
+//! the most sites slowest (on a tie the later of x, y, z), the other two x before y before
+//! z: a block longest along z is numbered x fastest, then y, then z. Why: the DEM sweeps its
+//! particles in index order and shares them between threads as index ranges, so the
+//! numbering cuts the block into slabs across that axis, the smallest cut (fewest particles
+//! whose partners are another thread's, see `dem::split`). `random_velocity` adds a seeded
+//! uniform ±value per component, drawn in site order.
 
 use super::checks::{diameter, non_negative, num, opt_vec3, positive, vec3, Res};
 use super::ctx::Ctx;
