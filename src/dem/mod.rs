@@ -11,6 +11,7 @@ mod near_list;
 pub mod neighbour;
 mod pair_gather;
 mod pair_kernel;
+mod pair_scatter;
 mod pair_test;
 pub mod particles;
 pub mod restitution;

@@ -98,12 +98,11 @@ pub(crate) struct Batch {
     pub fx: [f64; CAP],
     pub fy: [f64; CAP],
     pub fz: [f64; CAP],
-    pub tix: [f64; CAP],
-    pub tiy: [f64; CAP],
-    pub tiz: [f64; CAP],
-    pub tjx: [f64; CAP],
-    pub tjy: [f64; CAP],
-    pub tjz: [f64; CAP],
+    /// n × F_t: the torques are −r_i and −r_j times it (the hand-out scales it, one product
+    /// each, as `contact_force`'s caller does).
+    pub cx: [f64; CAP],
+    pub cy: [f64; CAP],
+    pub cz: [f64; CAP],
     // kept for `fix_rare`: the normal, S_t, the Coulomb limit, the tangential force and whether
     // the lane slides or hits the limit (1) or not (0)
     pub nx: [f64; CAP],
@@ -150,12 +149,9 @@ impl Batch {
             fx: z,
             fy: z,
             fz: z,
-            tix: z,
-            tiy: z,
-            tiz: z,
-            tjx: z,
-            tjy: z,
-            tjz: z,
+            cx: z,
+            cy: z,
+            cz: z,
             nx: z,
             ny: z,
             nz: z,
@@ -232,14 +228,9 @@ impl Batch {
             };
             let (nx, ny, nz) = (self.nx[c], self.ny[c], self.nz[c]);
             let f_n = self.f_n[c];
-            let (cx, cy, cz) = (ny * ftz - nz * fty, nz * ftx - nx * ftz, nx * fty - ny * ftx);
-            let (mri, mrj) = (-self.ri[c], -self.rj[c]);
-            self.tix[c] = cx * mri;
-            self.tiy[c] = cy * mri;
-            self.tiz[c] = cz * mri;
-            self.tjx[c] = cx * mrj;
-            self.tjy[c] = cy * mrj;
-            self.tjz[c] = cz * mrj;
+            self.cx[c] = ny * ftz - nz * fty;
+            self.cy[c] = nz * ftx - nx * ftz;
+            self.cz[c] = nx * fty - ny * ftx;
             self.fx[c] = nx * f_n + ftx;
             self.fy[c] = ny * f_n + fty;
             self.fz[c] = nz * f_n + ftz;
@@ -355,15 +346,10 @@ fn compute_impl<const UNIFORM: bool, const LANES: usize>(b: &mut Batch, dt: f64,
         b.fty[c] = fty;
         b.ftz[c] = ftz;
 
-        // torques −r n × F_t and the total force n F_n + F_t
-        let (cx, cy, cz) = (ny * ftz - nz * fty, nz * ftx - nx * ftz, nx * fty - ny * ftx);
-        let (mri, mrj) = (-ri, -rj);
-        b.tix[c] = cx * mri;
-        b.tiy[c] = cy * mri;
-        b.tiz[c] = cz * mri;
-        b.tjx[c] = cx * mrj;
-        b.tjy[c] = cy * mrj;
-        b.tjz[c] = cz * mrj;
+        // n × F_t (the torques are −r n × F_t) and the total force n F_n + F_t
+        b.cx[c] = ny * ftz - nz * fty;
+        b.cy[c] = nz * ftx - nx * ftz;
+        b.cz[c] = nx * fty - ny * ftx;
         b.fx[c] = nx * f_n + ftx;
         b.fy[c] = ny * f_n + fty;
         b.fz[c] = nz * f_n + ftz;
@@ -454,8 +440,9 @@ mod tests {
                     let got = |x: &[f64; CAP], y: &[f64; CAP], z: &[f64; CAP]| Vec3::new(x[c], y[c], z[c]);
                     let scale = f.norm();
                     close(got(&b.fx, &b.fy, &b.fz), f, scale, "force", c);
-                    close(got(&b.tix, &b.tiy, &b.tiz), t_i, scale * 1e-3, "torque on i", c);
-                    close(got(&b.tjx, &b.tjy, &b.tjz), t_j, scale * 1e-3, "torque on j", c);
+                    let arm = got(&b.cx, &b.cy, &b.cz);
+                    close(arm * -b.ri[c], t_i, scale * 1e-3, "torque on i", c);
+                    close(arm * -b.rj[c], t_j, scale * 1e-3, "torque on j", c);
                     close(got(&b.sx, &b.sy, &b.sz), s, s.norm(), "spring", c);
                     assert!((b.f_n[c] - f_n).abs() <= 1e-12 * f_n.abs() && (b.delta[c] - delta).abs() <= 1e-12 * delta);
                     let slides = (f - n_of(&b, c) * f_n).norm() >= 0.4 * f_n.abs() * (1.0 - 1e-9);

@@ -15,6 +15,7 @@ use super::near_list::{NearList, NearState, NearStep};
 use super::neighbour::{NeighbourList, SharedMut};
 use super::pair_gather::{self, gather, ContactInputs};
 use super::pair_kernel::{effective, Batch, LawLane, CAP};
+use super::pair_scatter::hand_out;
 use super::pair_test::{mode, prefetch as prefetch_line, test_pairs, Ahead, NearOut, PairInputs, Place, MAX_PARTICLES};
 use super::split::Split;
 use super::team;
@@ -76,6 +77,9 @@ struct Body {
     /// 1/m, beside the sums it scales (one stream fewer than `Particles::inv_mass`; set by
     /// `pack` and by the region's first half-step, constant for the particle's life).
     inv_mass: f64,
+    /// Always +0.0: `pair_scatter` adds a share to the whole 64-byte line of the sums, and
+    /// +0.0 to this slot and to `inv_mass` (so the record has no padding it would read).
+    spare: f64,
 }
 
 const _: () = assert!(std::mem::size_of::<Body>() == 128 && std::mem::size_of::<Kin>() == 64);
@@ -85,6 +89,16 @@ const _: () = assert!(
         && std::mem::offset_of!(Body, kin) == 0
         && std::mem::offset_of!(Kin, v) == 8 * pair_gather::V
         && std::mem::offset_of!(Kin, w) == 8 * pair_gather::W
+);
+// What `pair_scatter` adds to: the sums at f64 offset `SUMS`, force then torque, in the
+// record's second line, whose other two slots stay as they are under +0.0.
+const SUMS: usize = 8;
+const _: () = assert!(
+    std::mem::offset_of!(Body, sums) == 8 * SUMS
+        && std::mem::offset_of!(Sums, f) == 0
+        && std::mem::offset_of!(Sums, t) == 24
+        && std::mem::offset_of!(Body, inv_mass) == 8 * (SUMS + 6)
+        && std::mem::offset_of!(Body, spare) == 8 * (SUMS + 7)
 );
 
 /// Wall-clock seconds spent in each stage of the step (for benchmarks and cost reports).
@@ -1091,33 +1105,73 @@ impl StepArrays {
         batch.compute(c.dt, c.uniform.as_ref(), c.simd);
         let keep = c.split.any_deferred();
         let deferred = c.split.deferred();
-        // Two passes, so that no branch depends on where a run of the same i ends (it
-        // mispredicted on four contacts in ten). The batch is in list order, grouped by i, and
-        // a particle's shares as partner j (pairs (h, q), h < q) all come before its own pairs
-        // (q, j) in the list: the j shares of the batch first, then its i shares, add to each
-        // sum in list order, as one pass would: the same bits.
+        if c.rolling {
+            self.hand_out_rolling(c, batch, stamp);
+            batch.len = 0;
+            return;
+        }
+        // The list pairs' springs and overlaps, and the shares of deferred particles (kept for
+        // `finish_deferred`, with the torques as the hand-out makes them).
+        let mut keep_j = 0u64;
         for s in 0..len {
-            let (k, i, j) = (batch.pair[s] as usize, batch.i[s] as usize, batch.j[s] as usize);
-            let force = Vec3::new(batch.fx[s], batch.fy[s], batch.fz[s]);
-            let mut t_i = Vec3::new(batch.tix[s], batch.tiy[s], batch.tiz[s]);
-            let mut t_j = Vec3::new(batch.tjx[s], batch.tjy[s], batch.tjz[s]);
-            if c.rolling {
-                let law = match c.single {
-                    Some(l) => l,
-                    None => c.laws.get(c.p.material[i], c.p.material[j]),
-                };
-                if law.rolling_friction > 0.0 {
-                    let (ki, kj) = (&*self.kin_at(i), &*self.kin_at(j));
-                    let w_rel = ki.w - kj.w;
-                    let inv = ki.inv_inertia + kj.inv_inertia;
-                    let t_r = rolling_torque(law, batch.r_eff[s], batch.f_n[s], &w_rel, inv, c.dt);
-                    t_i += t_r;
-                    t_j -= t_r;
-                    (batch.tix[s], batch.tiy[s], batch.tiz[s]) = (t_i.x, t_i.y, t_i.z);
+            let k = batch.pair[s] as usize;
+            // SAFETY: pair k is this member's (see `sweep`).
+            *self.springs.0.add(k) = Vec3::new(batch.sx[s], batch.sy[s], batch.sz[s]);
+            *self.overlaps.0.add(k) = batch.delta[s];
+        }
+        if keep {
+            for s in 0..len {
+                let (k, i, j) = (batch.pair[s] as usize, batch.i[s] as usize, batch.j[s] as usize);
+                let force = Vec3::new(batch.fx[s], batch.fy[s], batch.fz[s]);
+                let arm = Vec3::new(batch.cx[s], batch.cy[s], batch.cz[s]);
+                if deferred[i] {
+                    *self.kept_i.0.add(k) = Share {
+                        force,
+                        torque: arm * -batch.ri[s],
+                        stamp,
+                    };
+                }
+                if deferred[j] {
+                    *self.kept_j.0.add(c.split.j_position(k)) = Share {
+                        force,
+                        torque: arm * -batch.rj[s],
+                        stamp,
+                    };
+                    keep_j |= 1 << s;
                 }
             }
-            // SAFETY: pair k and particle i are this member's (see `sweep`); j, if not deferred,
-            // is too (a partner of a later member is deferred there).
+        }
+        // SAFETY: i and the partners not kept are this member's particles (a partner of a
+        // later member is deferred); a deferred i's sum takes its shares too, unused
+        // (`finish_deferred` starts afresh).
+        hand_out(batch, (self.body.0 as *mut f64).add(SUMS), c.simd, keep_j);
+        batch.len = 0;
+    }
+
+    /// The hand-out with rolling resistance: the rolling torque of each contact added to its
+    /// two torques (`rolling_torque`), then both shares as `hand_out` adds them, one contact
+    /// at a time (the same order: see `pair_scatter`). The same code at every level.
+    unsafe fn hand_out_rolling(&self, c: &StepCtx, batch: &Batch, stamp: u64) {
+        let keep = c.split.any_deferred();
+        let deferred = c.split.deferred();
+        for s in 0..batch.len.min(CAP) {
+            let (k, i, j) = (batch.pair[s] as usize, batch.i[s] as usize, batch.j[s] as usize);
+            let force = Vec3::new(batch.fx[s], batch.fy[s], batch.fz[s]);
+            let arm = Vec3::new(batch.cx[s], batch.cy[s], batch.cz[s]);
+            let (mut t_i, mut t_j) = (arm * -batch.ri[s], arm * -batch.rj[s]);
+            let law = match c.single {
+                Some(l) => l,
+                None => c.laws.get(c.p.material[i], c.p.material[j]),
+            };
+            if law.rolling_friction > 0.0 {
+                let (ki, kj) = (&*self.kin_at(i), &*self.kin_at(j));
+                let w_rel = ki.w - kj.w;
+                let inv = ki.inv_inertia + kj.inv_inertia;
+                let t_r = rolling_torque(law, batch.r_eff[s], batch.f_n[s], &w_rel, inv, c.dt);
+                t_i += t_r;
+                t_j -= t_r;
+            }
+            // SAFETY: as in `flush`.
             *self.springs.0.add(k) = Vec3::new(batch.sx[s], batch.sy[s], batch.sz[s]);
             *self.overlaps.0.add(k) = batch.delta[s];
             let j_deferred = keep && deferred[j];
@@ -1134,19 +1188,15 @@ impl StepArrays {
                     torque: t_j,
                     stamp,
                 };
-            }
-            if !j_deferred {
+            } else {
                 let sum = &mut *self.sums_at(j);
                 sum.f -= force;
                 sum.t += t_j;
             }
+            let sum = &mut *self.sums_at(i);
+            sum.f += force;
+            sum.t += t_i;
         }
-        for s in 0..len {
-            let sum = &mut *self.sums_at(batch.i[s] as usize);
-            sum.f += Vec3::new(batch.fx[s], batch.fy[s], batch.fz[s]);
-            sum.t += Vec3::new(batch.tix[s], batch.tiy[s], batch.tiz[s]);
-        }
-        batch.len = 0;
     }
 
     /// Completes the particles of `range` that are not deferred: their sums hold every pair.

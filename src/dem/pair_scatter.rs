@@ -1,0 +1,135 @@
+//! The hand-out of a batch's results: each contact's force and torques added to the running
+//! sums of its two particles, j's share (−F, −r_j n × F_t) and i's (+F, −r_i n × F_t), in
+//! list order. Written twice with the same IEEE operations in the same order: with AVX-512 a
+//! particle's sum is one 64-byte vector (one load, one add, one store per share, after a
+//! transpose of eight contacts' results), elsewhere component by component; both leave the
+//! same bits.
+//!
+//! Component by component the hand-out was a fifth of the step: some sixty instructions per
+//! contact (six loads, six adds and six stores per side, the results' loads, the index
+//! arithmetic), the most of any stage.
+//!
+//! The order: a particle's shares as partner j (pairs (h, q), h < q) come before its own pairs
+//! (q, j) in the list, which is sorted by i; so adding, block by block of eight contacts,
+//! first the block's j shares and then its i shares gives every sum its shares in list order,
+//! the order of one pass over the list (and of `finish_deferred`).
+
+use super::pair_gather::RECORD_SHIFT;
+use super::pair_kernel::{Batch, CAP};
+use super::SimdLevel;
+
+/// Adds the batch's contacts `0..len` to the sums: particle q's sum is the eight f64 at
+/// `sums + (q << RECORD_SHIFT)`: the force (three), the torque (three) and two values that
+/// must stay as they are (they are added +0.0, so they must not be −0.0). j's sum takes the
+/// share of contact `s` unless bit `s` of `keep_j` is set (the caller keeps that share); i's
+/// sum always takes its share.
+///
+/// # Safety
+/// Every particle index of the batch's contacts has a sum at that address, 64-byte aligned,
+/// that nothing else reads or writes meanwhile; `simd` is available on this CPU.
+#[inline(always)]
+pub(crate) unsafe fn hand_out(batch: &Batch, sums: *mut f64, simd: SimdLevel, keep_j: u64) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if simd == SimdLevel::Avx512 {
+            return hand_out_avx512(batch, sums, keep_j);
+        }
+    }
+    let _ = simd;
+    hand_out_scalar(batch, sums, keep_j)
+}
+
+#[inline(always)]
+unsafe fn hand_out_scalar(b: &Batch, sums: *mut f64, keep_j: u64) {
+    let len = b.len.min(CAP);
+    let mut s0 = 0;
+    while s0 < len {
+        let end = (s0 + 8).min(len);
+        for s in s0..end {
+            if keep_j >> s & 1 == 0 {
+                let p = sums.add((b.j[s] as usize) << RECORD_SHIFT);
+                let mrj = -b.rj[s];
+                *p -= b.fx[s];
+                *p.add(1) -= b.fy[s];
+                *p.add(2) -= b.fz[s];
+                *p.add(3) += b.cx[s] * mrj;
+                *p.add(4) += b.cy[s] * mrj;
+                *p.add(5) += b.cz[s] * mrj;
+            }
+        }
+        for s in s0..end {
+            let p = sums.add((b.i[s] as usize) << RECORD_SHIFT);
+            let mri = -b.ri[s];
+            *p += b.fx[s];
+            *p.add(1) += b.fy[s];
+            *p.add(2) += b.fz[s];
+            *p.add(3) += b.cx[s] * mri;
+            *p.add(4) += b.cy[s] * mri;
+            *p.add(5) += b.cz[s] * mri;
+        }
+        s0 = end;
+    }
+}
+
+/// Eight contacts per block: their results (fx, fy, fz, cx, cy, cz) transposed into one
+/// vector per contact, [fx, fy, fz, cx, cy, cz, 0, 0]; each share is then that vector with
+/// the force's sign flipped (j) or not (i) and the arm scaled by −r, added to the sum. x − y
+/// is x + (−y) in IEEE arithmetic, and the sign flip is exact: the same bits as
+/// `hand_out_scalar`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn hand_out_avx512(b: &Batch, sums: *mut f64, keep_j: u64) {
+    use std::arch::x86_64::*;
+    const ARM: __mmask8 = 0b0011_1000;
+    let len = b.len.min(CAP);
+    let zero = _mm512_setzero_pd();
+    let sign = _mm512_set_epi64(0, 0, 0, 0, 0, i64::MIN, i64::MIN, i64::MIN);
+    let mut s0 = 0;
+    while s0 < len {
+        let row = |a: &[f64; CAP]| _mm512_loadu_pd(a.as_ptr().add(s0));
+        let (r0, r1, r2, r3, r4, r5) = (row(&b.fx), row(&b.fy), row(&b.fz), row(&b.cx), row(&b.cy), row(&b.cz));
+        // 8 × 8 transpose (rows 6 and 7 zero): pairs, then 128-bit blocks twice.
+        let (t0, t1) = (_mm512_unpacklo_pd(r0, r1), _mm512_unpackhi_pd(r0, r1));
+        let (t2, t3) = (_mm512_unpacklo_pd(r2, r3), _mm512_unpackhi_pd(r2, r3));
+        let (t4, t5) = (_mm512_unpacklo_pd(r4, r5), _mm512_unpackhi_pd(r4, r5));
+        const EVEN: i32 = 0b10_00_10_00;
+        const ODD: i32 = 0b11_01_11_01;
+        let u0 = _mm512_shuffle_f64x2::<EVEN>(t0, t2);
+        let u1 = _mm512_shuffle_f64x2::<EVEN>(t1, t3);
+        let u2 = _mm512_shuffle_f64x2::<ODD>(t0, t2);
+        let u3 = _mm512_shuffle_f64x2::<ODD>(t1, t3);
+        let u4 = _mm512_shuffle_f64x2::<EVEN>(t4, zero);
+        let u5 = _mm512_shuffle_f64x2::<EVEN>(t5, zero);
+        let u6 = _mm512_shuffle_f64x2::<ODD>(t4, zero);
+        let u7 = _mm512_shuffle_f64x2::<ODD>(t5, zero);
+        let rec = [
+            _mm512_shuffle_f64x2::<EVEN>(u0, u4),
+            _mm512_shuffle_f64x2::<EVEN>(u1, u5),
+            _mm512_shuffle_f64x2::<EVEN>(u2, u6),
+            _mm512_shuffle_f64x2::<EVEN>(u3, u7),
+            _mm512_shuffle_f64x2::<ODD>(u0, u4),
+            _mm512_shuffle_f64x2::<ODD>(u1, u5),
+            _mm512_shuffle_f64x2::<ODD>(u2, u6),
+            _mm512_shuffle_f64x2::<ODD>(u3, u7),
+        ];
+        let count = (len - s0).min(8);
+        for (t, &a) in rec.iter().enumerate() {
+            let s = s0 + t;
+            if t < count && keep_j >> s & 1 == 0 {
+                let p = sums.add((b.j[s] as usize) << RECORD_SHIFT);
+                let neg = _mm512_castsi512_pd(_mm512_xor_si512(_mm512_castpd_si512(a), sign));
+                let share = _mm512_mask_mul_pd(neg, ARM, a, _mm512_set1_pd(-b.rj[s]));
+                _mm512_store_pd(p, _mm512_add_pd(_mm512_load_pd(p), share));
+            }
+        }
+        for (t, &a) in rec.iter().enumerate() {
+            let s = s0 + t;
+            if t < count {
+                let p = sums.add((b.i[s] as usize) << RECORD_SHIFT);
+                let share = _mm512_mask_mul_pd(a, ARM, a, _mm512_set1_pd(-b.ri[s]));
+                _mm512_store_pd(p, _mm512_add_pd(_mm512_load_pd(p), share));
+            }
+        }
+        s0 += 8;
+    }
+}
