@@ -70,56 +70,85 @@ unsafe fn gather_scalar(inp: &ContactInputs, batch: &mut Batch) {
     }
 }
 
-/// Eight contacts per block: every value gathered lane by lane (64-bit indices, so any
-/// particle or pair count), the same subtractions, products and sums as `gather_scalar`.
+/// Eight contacts per block, each read as whole records: the two particles' 64-byte `Kin`
+/// lines (v − v and ω r + ω r in one vector, the same subtractions, products and sums as
+/// `gather_scalar`), and the pair's spring and effective radius and mass in another; then both
+/// transposed into the batch's rows. Eight-lane gathers, one per value (seventeen per block),
+/// took a sixth of the step; whole lines are two loads per contact and the transposes' shuffles.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512vl")]
 unsafe fn gather_avx512(inp: &ContactInputs, batch: &mut Batch) {
     use std::arch::x86_64::*;
+    // The lanes of ω in a record (see `RECORD_SHIFT`): scaled by r, then summed.
+    const SPIN: __mmask8 = 0b1111_0000;
+    const _: () = assert!(V == 0 && W == 4);
     let len = batch.len.min(CAP);
-    let zero = _mm512_setzero_pd();
     let (kin, springs, eff) = (inp.kin, inp.springs as *const f64, inp.eff as *const f64);
-    let mut s = 0;
-    while s < len {
-        let m: __mmask8 = (0xffu32 >> (8 - (len - s).min(8))) as u8;
-        let index = |a: &[u32; CAP]| _mm512_cvtepu32_epi64(_mm256_loadu_si256(a.as_ptr().add(s) as *const __m256i));
-        let (k, i, j) = (index(&batch.pair), index(&batch.i), index(&batch.j));
-        let (oi, oj) = (
-            _mm512_slli_epi64::<RECORD_SHIFT>(i),
-            _mm512_slli_epi64::<RECORD_SHIFT>(j),
-        );
-        let get = |o: __m512i, base: *const f64| _mm512_mask_i64gather_pd::<8>(zero, m, o, base);
-        // v_i − v_j
-        let store = |dst: &mut [f64; CAP], v: __m512d| _mm512_storeu_pd(dst.as_mut_ptr().add(s), v);
-        store(&mut batch.dvx, _mm512_sub_pd(get(oi, kin.add(V)), get(oj, kin.add(V))));
-        store(
-            &mut batch.dvy,
-            _mm512_sub_pd(get(oi, kin.add(V + 1)), get(oj, kin.add(V + 1))),
-        );
-        store(
-            &mut batch.dvz,
-            _mm512_sub_pd(get(oi, kin.add(V + 2)), get(oj, kin.add(V + 2))),
-        );
-        // ω_i r_i + ω_j r_j
-        let ri = _mm512_loadu_pd(batch.ri.as_ptr().add(s));
-        let rj = _mm512_loadu_pd(batch.rj.as_ptr().add(s));
-        let ws = |c: usize| {
-            _mm512_add_pd(
-                _mm512_mul_pd(get(oi, kin.add(W + c)), ri),
-                _mm512_mul_pd(get(oj, kin.add(W + c)), rj),
-            )
-        };
-        store(&mut batch.wsx, ws(0));
-        store(&mut batch.wsy, ws(1));
-        store(&mut batch.wsz, ws(2));
-        // The pair's spring (3 f64 per pair) and effective radius and mass (2 per pair).
-        let o3 = _mm512_add_epi64(_mm512_slli_epi64::<1>(k), k);
-        store(&mut batch.sx, get(o3, springs));
-        store(&mut batch.sy, get(o3, springs.add(1)));
-        store(&mut batch.sz, get(o3, springs.add(2)));
-        let o2 = _mm512_slli_epi64::<1>(k);
-        store(&mut batch.r_eff, get(o2, eff));
-        store(&mut batch.m_eff, get(o2, eff.add(1)));
-        s += 8;
+    let mut s0 = 0;
+    while s0 < len {
+        let mut motion = [_mm512_setzero_pd(); 8];
+        let mut pair = [_mm512_setzero_pd(); 8];
+        for t in 0..8 {
+            // Past the batch's end, its last contact again (lanes of no use, valid indices).
+            let s = (s0 + t).min(len - 1);
+            let (k, i, j) = (batch.pair[s] as usize, batch.i[s] as usize, batch.j[s] as usize);
+            let a = _mm512_load_pd(kin.add(i << RECORD_SHIFT));
+            let b = _mm512_load_pd(kin.add(j << RECORD_SHIFT));
+            let a = _mm512_mask_mul_pd(a, SPIN, a, _mm512_set1_pd(batch.ri[s]));
+            let b = _mm512_mask_mul_pd(b, SPIN, b, _mm512_set1_pd(batch.rj[s]));
+            // [v_i − v_j, ·, ω_i r_i + ω_j r_j, ·]
+            motion[t] = _mm512_mask_add_pd(_mm512_sub_pd(a, b), SPIN, a, b);
+            // [s, 0, r_eff, m_eff, ·, ·]
+            let spring = _mm256_maskz_loadu_pd(0b0111, springs.add(3 * k));
+            let e = _mm256_castpd128_pd256(_mm_loadu_pd(eff.add(2 * k)));
+            pair[t] = _mm512_insertf64x4::<1>(_mm512_castpd256_pd512(spring), e);
+        }
+        let m = transpose(&motion);
+        let p = transpose(&pair);
+        let store = |dst: &mut [f64; CAP], v: __m512d| _mm512_storeu_pd(dst.as_mut_ptr().add(s0), v);
+        store(&mut batch.dvx, m[0]);
+        store(&mut batch.dvy, m[1]);
+        store(&mut batch.dvz, m[2]);
+        store(&mut batch.wsx, m[4]);
+        store(&mut batch.wsy, m[5]);
+        store(&mut batch.wsz, m[6]);
+        store(&mut batch.sx, p[0]);
+        store(&mut batch.sy, p[1]);
+        store(&mut batch.sz, p[2]);
+        store(&mut batch.r_eff, p[4]);
+        store(&mut batch.m_eff, p[5]);
+        s0 += 8;
     }
+}
+
+/// The 8 × 8 transpose of eight records (rows 3 and 7 of the result are not made: no one
+/// reads them); pairs, then 128-bit blocks twice.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[inline]
+unsafe fn transpose(r: &[std::arch::x86_64::__m512d; 8]) -> [std::arch::x86_64::__m512d; 8] {
+    use std::arch::x86_64::*;
+    const EVEN: i32 = 0b10_00_10_00;
+    const ODD: i32 = 0b11_01_11_01;
+    let (t0, t1) = (_mm512_unpacklo_pd(r[0], r[1]), _mm512_unpackhi_pd(r[0], r[1]));
+    let (t2, t3) = (_mm512_unpacklo_pd(r[2], r[3]), _mm512_unpackhi_pd(r[2], r[3]));
+    let (t4, t5) = (_mm512_unpacklo_pd(r[4], r[5]), _mm512_unpackhi_pd(r[4], r[5]));
+    let (t6, t7) = (_mm512_unpacklo_pd(r[6], r[7]), _mm512_unpackhi_pd(r[6], r[7]));
+    let u0 = _mm512_shuffle_f64x2::<EVEN>(t0, t2);
+    let u1 = _mm512_shuffle_f64x2::<EVEN>(t1, t3);
+    let u2 = _mm512_shuffle_f64x2::<ODD>(t0, t2);
+    let u4 = _mm512_shuffle_f64x2::<EVEN>(t4, t6);
+    let u5 = _mm512_shuffle_f64x2::<EVEN>(t5, t7);
+    let u6 = _mm512_shuffle_f64x2::<ODD>(t4, t6);
+    let zero = _mm512_setzero_pd();
+    [
+        _mm512_shuffle_f64x2::<EVEN>(u0, u4),
+        _mm512_shuffle_f64x2::<EVEN>(u1, u5),
+        _mm512_shuffle_f64x2::<EVEN>(u2, u6),
+        zero,
+        _mm512_shuffle_f64x2::<ODD>(u0, u4),
+        _mm512_shuffle_f64x2::<ODD>(u1, u5),
+        _mm512_shuffle_f64x2::<ODD>(u2, u6),
+        zero,
+    ]
 }
