@@ -133,3 +133,70 @@ unsafe fn hand_out_avx512(b: &Batch, sums: *mut f64, keep_j: u64) {
         s0 += 8;
     }
 }
+
+/// Writes each contact's new spring to `springs` (three f64 per list pair) and its overlap to
+/// `overlaps` (one per list pair), at its list pair's place. The same values at every level.
+///
+/// # Safety
+/// Every list pair index of the batch's contacts is within both arrays, which nothing else
+/// reads or writes meanwhile; `simd` is available on this CPU.
+#[inline(always)]
+pub(crate) unsafe fn keep_pairs(batch: &Batch, springs: *mut f64, overlaps: *mut f64, simd: SimdLevel) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if simd == SimdLevel::Avx512 {
+            return keep_pairs_avx512(batch, springs, overlaps);
+        }
+    }
+    let _ = simd;
+    for s in 0..batch.len.min(CAP) {
+        let k = batch.pair[s] as usize;
+        let spring = springs.add(3 * k);
+        *spring = batch.sx[s];
+        *spring.add(1) = batch.sy[s];
+        *spring.add(2) = batch.sz[s];
+        *overlaps.add(k) = batch.delta[s];
+    }
+}
+
+/// Eight contacts per block: the spring rows transposed into one [sx, sy, sz, ·] per contact,
+/// each stored by one three-lane store instead of three.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512vl")]
+unsafe fn keep_pairs_avx512(b: &Batch, springs: *mut f64, overlaps: *mut f64) {
+    use std::arch::x86_64::*;
+    let len = b.len.min(CAP);
+    // Contacts 0 and 2 (or 1 and 3) of the unpacked pairs, and 4 and 6 (5 and 7).
+    let (first, second) = (
+        _mm512_setr_epi64(0, 1, 8, 9, 2, 3, 10, 11),
+        _mm512_setr_epi64(4, 5, 12, 13, 6, 7, 14, 15),
+    );
+    let mut s0 = 0;
+    while s0 < len {
+        let row = |a: &[f64; CAP]| _mm512_loadu_pd(a.as_ptr().add(s0));
+        let (x, y, z) = (row(&b.sx), row(&b.sy), row(&b.sz));
+        let (xy_even, xy_odd) = (_mm512_unpacklo_pd(x, y), _mm512_unpackhi_pd(x, y));
+        let (zz_even, zz_odd) = (_mm512_unpacklo_pd(z, z), _mm512_unpackhi_pd(z, z));
+        let c02 = _mm512_permutex2var_pd(xy_even, first, zz_even);
+        let c46 = _mm512_permutex2var_pd(xy_even, second, zz_even);
+        let c13 = _mm512_permutex2var_pd(xy_odd, first, zz_odd);
+        let c57 = _mm512_permutex2var_pd(xy_odd, second, zz_odd);
+        let rec = [
+            _mm512_castpd512_pd256(c02),
+            _mm512_castpd512_pd256(c13),
+            _mm512_extractf64x4_pd::<1>(c02),
+            _mm512_extractf64x4_pd::<1>(c13),
+            _mm512_castpd512_pd256(c46),
+            _mm512_castpd512_pd256(c57),
+            _mm512_extractf64x4_pd::<1>(c46),
+            _mm512_extractf64x4_pd::<1>(c57),
+        ];
+        let count = (len - s0).min(8);
+        for (t, &spring) in rec.iter().enumerate().take(count) {
+            let k = b.pair[s0 + t] as usize;
+            _mm256_mask_storeu_pd(springs.add(3 * k), 0b0111, spring);
+            *overlaps.add(k) = b.delta[s0 + t];
+        }
+        s0 += 8;
+    }
+}

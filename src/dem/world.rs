@@ -15,7 +15,7 @@ use super::near_list::{NearList, NearState, NearStep};
 use super::neighbour::{NeighbourList, SharedMut};
 use super::pair_gather::{self, gather, ContactInputs};
 use super::pair_kernel::{effective, Batch, LawLane, CAP};
-use super::pair_scatter::hand_out;
+use super::pair_scatter::{hand_out, keep_pairs};
 use super::pair_test::{mode, prefetch as prefetch_line, test_pairs, Ahead, NearOut, PairInputs, Place, MAX_PARTICLES};
 use super::split::Split;
 use super::team;
@@ -1113,12 +1113,8 @@ impl StepArrays {
         // The list pairs' springs and overlaps, and the shares of deferred particles (kept for
         // `finish_deferred`, with the torques as the hand-out makes them).
         let mut keep_j = 0u64;
-        for s in 0..len {
-            let k = batch.pair[s] as usize;
-            // SAFETY: pair k is this member's (see `sweep`).
-            *self.springs.0.add(k) = Vec3::new(batch.sx[s], batch.sy[s], batch.sz[s]);
-            *self.overlaps.0.add(k) = batch.delta[s];
-        }
+        // SAFETY: the batch's pairs are this member's (see `sweep`).
+        keep_pairs(batch, self.springs.0 as *mut f64, self.overlaps.0, c.simd);
         if keep {
             for s in 0..len {
                 let (k, i, j) = (batch.pair[s] as usize, batch.i[s] as usize, batch.j[s] as usize);
