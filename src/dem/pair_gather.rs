@@ -1,8 +1,8 @@
 //! The rest of the pair kernel's inputs for the contacts the test put into a batch: each side's
 //! predicted velocity and spin (from the particles' records), the pair's tangential spring and
 //! its effective radius and mass (per list pair). Written twice with the same IEEE operations
-//! in the same order: eight contacts per instruction with AVX-512 (gathers), one at a time
-//! elsewhere; both fill the batch with the same bits.
+//! in the same order: eight contacts per block with AVX-512 (whole records read and
+//! transposed), one at a time elsewhere; both fill the batch with the same bits.
 //!
 //! One contact at a time this loop took about fifty instructions per contact (seventeen loads,
 //! eleven stores, the index arithmetic), a fifth of the flush's.

@@ -200,3 +200,97 @@ unsafe fn keep_pairs_avx512(b: &Batch, springs: *mut f64, overlaps: *mut f64) {
         s0 += 8;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// A batch of 61 contacts among 12 particles in list order (grouped by i, i < j, so runs of
+    /// the same i and partners met several times), results of both signs and zeros, some
+    /// partners kept: every level adds the same bits, in the order of one pass over the
+    /// contacts (j's share, then i's, as `world`'s rolling hand-out adds them), and stores
+    /// the same springs and overlaps.
+    #[test]
+    fn every_level_hands_out_the_same_bits_in_list_order() {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(5);
+        let mut b = Batch::new();
+        let n = 12;
+        let mut s = 0;
+        for i in 0..n - 1 {
+            for j in i + 1..n {
+                if s < 61 && rng.gen::<f64>() < 0.9 {
+                    (b.i[s], b.j[s], b.pair[s]) = (i as u32, j as u32, (3 * s + 1) as u32);
+                    s += 1;
+                }
+            }
+        }
+        b.len = s;
+        assert!(s == 61);
+        let mut value = || match rng.gen_range(0..8) {
+            0 => 0.0,
+            _ => (rng.gen::<f64>() - 0.5) * 10f64.powi(rng.gen_range(-6..2)),
+        };
+        for c in 0..CAP {
+            (b.fx[c], b.fy[c], b.fz[c]) = (value(), value(), value());
+            (b.cx[c], b.cy[c], b.cz[c]) = (value(), value(), value());
+            (b.sx[c], b.sy[c], b.sz[c], b.delta[c]) = (value(), value(), value(), value());
+            (b.ri[c], b.rj[c]) = (1e-3 * (1.0 + value().abs()), 1e-3 * (1.0 + value().abs()));
+        }
+        let keep_j = 0x0101_0000_8000_2004u64;
+        // Sums as the world's records: 16 f64 apart, at 64-byte boundaries.
+        #[repr(C, align(64))]
+        #[derive(Clone, Copy)]
+        struct Line([f64; 8]);
+        let start = |q: usize| Line([q as f64 * 0.25 - 1.0, 2.0, -3.0, 0.5, q as f64, -0.125, 7.0, 0.0]);
+        let mut want: Vec<[Line; 2]> = (0..n).map(|q| [start(q), Line([0.0; 8])]).collect();
+        for c in 0..b.len {
+            let (i, j) = (b.i[c] as usize, b.j[c] as usize);
+            let f = [b.fx[c], b.fy[c], b.fz[c]];
+            let arm = [b.cx[c], b.cy[c], b.cz[c]];
+            if keep_j >> c & 1 == 0 {
+                for a in 0..3 {
+                    want[j][0].0[a] -= f[a];
+                    want[j][0].0[3 + a] += arm[a] * -b.rj[c];
+                }
+            }
+            for a in 0..3 {
+                want[i][0].0[a] += f[a];
+                want[i][0].0[3 + a] += arm[a] * -b.ri[c];
+            }
+        }
+        let bits = |r: &[[Line; 2]]| {
+            r.iter()
+                .flat_map(|l| l[0].0.iter().map(|x| x.to_bits()))
+                .collect::<Vec<_>>()
+        };
+        for level in SimdLevel::ALL.into_iter().filter(|l| l.available()) {
+            let mut got: Vec<[Line; 2]> = (0..n).map(|q| [start(q), Line([0.0; 8])]).collect();
+            let (mut springs, mut overlaps) = (vec![9.0; 3 * 3 * CAP + 3], vec![9.0; 3 * CAP + 1]);
+            // SAFETY: every particle of the batch has its line, every pair its entries.
+            unsafe {
+                hand_out(&b, got.as_mut_ptr() as *mut f64, level, keep_j);
+                keep_pairs(&b, springs.as_mut_ptr(), overlaps.as_mut_ptr(), level);
+            }
+            assert!(
+                bits(&got) == bits(&want),
+                "{level}: the sums differ from one pass in order"
+            );
+            for c in 0..CAP {
+                let k = 3 * c + 1;
+                let (spring, overlap) = (&springs[3 * k..3 * k + 3], overlaps[k]);
+                if c < b.len {
+                    assert!(
+                        spring == [b.sx[c], b.sy[c], b.sz[c]] && overlap == b.delta[c],
+                        "{level}: contact {c}"
+                    );
+                } else {
+                    assert!(
+                        spring == [9.0; 3] && overlap == 9.0,
+                        "{level}: wrote past the batch at {c}"
+                    );
+                }
+            }
+        }
+    }
+}

@@ -96,12 +96,14 @@ fn boxed_bed(p: cfddem::dem::Particles, hi: Vec3, law: cfddem::dem::ContactLaw, 
 }
 
 fn dense_bed(threads: usize, steps: usize, shuffled: bool) -> DemWorld {
-    dense_bed_at(threads, steps, shuffled, None)
+    dense_bed_at(threads, steps, shuffled, None, 0.05)
 }
 
-fn dense_bed_at(threads: usize, steps: usize, shuffled: bool, simd: Option<SimdLevel>) -> DemWorld {
+fn dense_bed_at(threads: usize, steps: usize, shuffled: bool, simd: Option<SimdLevel>, rolling: f64) -> DemWorld {
     // 4,000 spheres (lattice spacing 1.05 d) collapsing under gravity with friction, damping and
-    // rolling resistance in a closed box: a dense, sheared packing with many contacts.
+    // rolling resistance (`rolling`) in a closed box: a dense, sheared packing with many
+    // contacts. Without rolling resistance the DEM hands a batch's results out by other code
+    // (vectors at AVX-512), so the bit tests run both.
     let (mut p, hi) = lattice([20, 20, 10], 1.05e-3, 1.0e-3, 0.2, 3, 5);
     if shuffled {
         // Stored in random order, most particles have partners far away in index: with several
@@ -117,7 +119,7 @@ fn dense_bed_at(threads: usize, steps: usize, shuffled: bool, simd: Option<SimdL
         p = q;
     }
     let mut law = soft_glass(0.5, 0.5);
-    law.rolling_friction = 0.05;
+    law.rolling_friction = rolling;
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     pool.install(|| {
         let mut w = boxed_bed(p, hi, law, 2.0e-4);
@@ -175,6 +177,15 @@ fn one_and_two_threads_give_identical_bits() {
         state_bits(&a) == state_bits(&b),
         "1 and 2 threads differ in random storage order"
     );
+    // Without rolling resistance (the other hand-out), in both storage orders.
+    for shuffled in [false, true] {
+        let a = dense_bed_at(1, 3_000, shuffled, None, 0.0);
+        let b = dense_bed_at(2, 3_000, shuffled, None, 0.0);
+        assert!(
+            state_bits(&a) == state_bits(&b),
+            "1 and 2 threads differ without rolling resistance (shuffled: {shuffled})"
+        );
+    }
 }
 
 /// The near list (pairs close to contact, tested instead of the whole Verlet list while no
@@ -240,14 +251,16 @@ fn every_simd_level_gives_identical_bits() {
     for l in SimdLevel::ALL.into_iter().filter(|l| !l.available()) {
         eprintln!("this CPU has no {l}: not compared");
     }
-    let reference = dense_bed_at(2, 3_000, false, Some(SimdLevel::Baseline));
-    assert!(reference.contact_count() > 4000, "must be dense");
-    let bits = state_bits(&reference);
-    for &level in &levels[1..] {
-        assert!(
-            state_bits(&dense_bed_at(2, 3_000, false, Some(level))) == bits,
-            "{level} differs from the baseline code"
-        );
+    for rolling in [0.05, 0.0] {
+        let reference = dense_bed_at(2, 3_000, false, Some(SimdLevel::Baseline), rolling);
+        assert!(reference.contact_count() > 4000, "must be dense");
+        let bits = state_bits(&reference);
+        for &level in &levels[1..] {
+            assert!(
+                state_bits(&dense_bed_at(2, 3_000, false, Some(level), rolling)) == bits,
+                "{level} differs from the baseline code (rolling friction {rolling})"
+            );
+        }
     }
 }
 
