@@ -191,17 +191,17 @@ impl Batch {
                 None => compute_impl::<false, 2>(self, dt, &none),
             }
         }
-        self.fix_rare();
+        self.fix_rare(simd);
     }
 
     /// The lanes that slide or whose tangential force reaches the Coulomb limit (rare in a bed):
     /// the vector pass left them the sticking force uncapped; this finishes them one by one
     /// with the remaining operations of `contact_force`.
-    fn fix_rare(&mut self) {
+    fn fix_rare(&mut self, simd: SimdLevel) {
         let len = self.len.min(CAP);
         // The rare lanes as bits, visited in lane order: a test per lane mispredicted on about
         // one contact in twelve.
-        let mut rare = (0..len).fold(0u64, |m, c| m | (((self.rare[c] != 0.0) as u64) << c));
+        let mut rare = rare_lanes(&self.rare, len, simd);
         while rare != 0 {
             let c = rare.trailing_zeros() as usize;
             rare &= rare - 1;
@@ -235,6 +235,38 @@ impl Batch {
             self.fy[c] = ny * f_n + fty;
             self.fz[c] = nz * f_n + ftz;
         }
+    }
+}
+
+/// Bit c set where `rare[c]` is not 0, for c < len.
+#[inline(always)]
+fn rare_lanes(rare: &[f64; CAP], len: usize, simd: SimdLevel) -> u64 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if simd == SimdLevel::Avx512 {
+            // SAFETY: the world runs a level only if the CPU has it.
+            return unsafe { rare_lanes_avx512(rare, len) };
+        }
+    }
+    let _ = simd;
+    (0..len).fold(0u64, |m, c| m | (((rare[c] != 0.0) as u64) << c))
+}
+
+/// Eight lanes per compare (the scalar fold was a third of the flush's own time).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn rare_lanes_avx512(rare: &[f64; CAP], len: usize) -> u64 {
+    use std::arch::x86_64::*;
+    let zero = _mm512_setzero_pd();
+    let mut bits = 0u64;
+    for block in 0..len.div_ceil(8) {
+        // `!=` is true for NaN too: the unordered compare.
+        let v = _mm512_loadu_pd(rare.as_ptr().add(8 * block));
+        bits |= (_mm512_cmp_pd_mask::<_CMP_NEQ_UQ>(v, zero) as u64) << (8 * block);
+    }
+    match len {
+        CAP => bits,
+        _ => bits & ((1u64 << len) - 1),
     }
 }
 
