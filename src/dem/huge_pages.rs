@@ -15,6 +15,8 @@
 /// Below this an array does not span a whole huge page worth advising.
 const MIN_BYTES: usize = 2 << 20;
 const HUGE: usize = 2 << 20;
+/// A grown array gets room for 1/HEADROOM more elements.
+const HEADROOM: usize = 8;
 
 /// Asks for huge pages for the whole 2 MiB pages inside `len` bytes from `ptr`.
 fn advise(ptr: *const u8, len: usize) {
@@ -35,12 +37,17 @@ fn advise(ptr: *const u8, len: usize) {
 }
 
 /// As `v.resize(n, value)`, but an array of at least `MIN_BYTES` that must grow moves into a
-/// fresh allocation advised for huge pages before it is written.
+/// fresh allocation advised for huge pages before it is written, with room for `HEADROOM`
+/// more: the per-pair arrays follow the pair count, which creeps up from build to build as a
+/// bed compacts, and an allocation of the exact size was made afresh at nearly every build
+/// (measured at 100,000 particles: the kernel zeroing some 90 MB of new pages per build, up
+/// to 0.35 s of a build's 0.1–0.5 s).
 pub(crate) fn resize<T: Clone>(v: &mut Vec<T>, n: usize, value: T) {
     let bytes = n.saturating_mul(std::mem::size_of::<T>());
     if n > v.capacity() && bytes >= MIN_BYTES {
-        let mut fresh: Vec<T> = Vec::with_capacity(n);
-        advise(fresh.as_ptr() as *const u8, bytes);
+        let room = n.saturating_add(n / HEADROOM);
+        let mut fresh: Vec<T> = Vec::with_capacity(room);
+        advise(fresh.as_ptr() as *const u8, room.saturating_mul(std::mem::size_of::<T>()));
         fresh.extend_from_slice(v);
         *v = fresh;
     }
