@@ -47,7 +47,10 @@ pub(crate) fn resize<T: Clone>(v: &mut Vec<T>, n: usize, value: T) {
     if n > v.capacity() && bytes >= MIN_BYTES {
         let room = n.saturating_add(n / HEADROOM);
         let mut fresh: Vec<T> = Vec::with_capacity(room);
-        advise(fresh.as_ptr() as *const u8, room.saturating_mul(std::mem::size_of::<T>()));
+        advise(
+            fresh.as_ptr() as *const u8,
+            room.saturating_mul(std::mem::size_of::<T>()),
+        );
         fresh.extend_from_slice(v);
         *v = fresh;
     }

@@ -103,8 +103,8 @@ unsafe fn gather_avx512(inp: &ContactInputs, batch: &mut Batch) {
             let e = _mm256_castpd128_pd256(_mm_loadu_pd(eff.add(2 * k)));
             pair[t] = _mm512_insertf64x4::<1>(_mm512_castpd256_pd512(spring), e);
         }
-        let m = transpose(&motion);
-        let p = transpose(&pair);
+        let m = transpose8(&motion);
+        let p = transpose8(&pair);
         let store = |dst: &mut [f64; CAP], v: __m512d| _mm512_storeu_pd(dst.as_mut_ptr().add(s0), v);
         store(&mut batch.dvx, m[0]);
         store(&mut batch.dvy, m[1]);
@@ -121,12 +121,13 @@ unsafe fn gather_avx512(inp: &ContactInputs, batch: &mut Batch) {
     }
 }
 
-/// The 8 × 8 transpose of eight records (rows 3 and 7 of the result are not made: no one
-/// reads them); pairs, then 128-bit blocks twice.
+/// The 8 × 8 transpose of eight records of eight f64 (pairs, then 128-bit blocks twice; 24
+/// shuffles, fewer once inlined where inputs are zero or outputs unused). Also the hand-out's
+/// (`pair_scatter`).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 #[inline]
-unsafe fn transpose(r: &[std::arch::x86_64::__m512d; 8]) -> [std::arch::x86_64::__m512d; 8] {
+pub(crate) unsafe fn transpose8(r: &[std::arch::x86_64::__m512d; 8]) -> [std::arch::x86_64::__m512d; 8] {
     use std::arch::x86_64::*;
     const EVEN: i32 = 0b10_00_10_00;
     const ODD: i32 = 0b11_01_11_01;
@@ -134,21 +135,24 @@ unsafe fn transpose(r: &[std::arch::x86_64::__m512d; 8]) -> [std::arch::x86_64::
     let (t2, t3) = (_mm512_unpacklo_pd(r[2], r[3]), _mm512_unpackhi_pd(r[2], r[3]));
     let (t4, t5) = (_mm512_unpacklo_pd(r[4], r[5]), _mm512_unpackhi_pd(r[4], r[5]));
     let (t6, t7) = (_mm512_unpacklo_pd(r[6], r[7]), _mm512_unpackhi_pd(r[6], r[7]));
-    let u0 = _mm512_shuffle_f64x2::<EVEN>(t0, t2);
-    let u1 = _mm512_shuffle_f64x2::<EVEN>(t1, t3);
-    let u2 = _mm512_shuffle_f64x2::<ODD>(t0, t2);
-    let u4 = _mm512_shuffle_f64x2::<EVEN>(t4, t6);
-    let u5 = _mm512_shuffle_f64x2::<EVEN>(t5, t7);
-    let u6 = _mm512_shuffle_f64x2::<ODD>(t4, t6);
-    let zero = _mm512_setzero_pd();
+    let (u0, u1) = (
+        _mm512_shuffle_f64x2::<EVEN>(t0, t2),
+        _mm512_shuffle_f64x2::<EVEN>(t1, t3),
+    );
+    let (u2, u3) = (_mm512_shuffle_f64x2::<ODD>(t0, t2), _mm512_shuffle_f64x2::<ODD>(t1, t3));
+    let (u4, u5) = (
+        _mm512_shuffle_f64x2::<EVEN>(t4, t6),
+        _mm512_shuffle_f64x2::<EVEN>(t5, t7),
+    );
+    let (u6, u7) = (_mm512_shuffle_f64x2::<ODD>(t4, t6), _mm512_shuffle_f64x2::<ODD>(t5, t7));
     [
         _mm512_shuffle_f64x2::<EVEN>(u0, u4),
         _mm512_shuffle_f64x2::<EVEN>(u1, u5),
         _mm512_shuffle_f64x2::<EVEN>(u2, u6),
-        zero,
+        _mm512_shuffle_f64x2::<EVEN>(u3, u7),
         _mm512_shuffle_f64x2::<ODD>(u0, u4),
         _mm512_shuffle_f64x2::<ODD>(u1, u5),
         _mm512_shuffle_f64x2::<ODD>(u2, u6),
-        zero,
+        _mm512_shuffle_f64x2::<ODD>(u3, u7),
     ]
 }

@@ -14,6 +14,8 @@
 //! first the block's j shares and then its i shares gives every sum its shares in list order,
 //! the order of one pass over the list (and of `finish_deferred`).
 
+#[cfg(target_arch = "x86_64")]
+use super::pair_gather::transpose8;
 use super::pair_gather::RECORD_SHIFT;
 use super::pair_kernel::{Batch, CAP};
 use super::SimdLevel;
@@ -88,30 +90,8 @@ unsafe fn hand_out_avx512(b: &Batch, sums: *mut f64, keep_j: u64) {
     while s0 < len {
         let row = |a: &[f64; CAP]| _mm512_loadu_pd(a.as_ptr().add(s0));
         let (r0, r1, r2, r3, r4, r5) = (row(&b.fx), row(&b.fy), row(&b.fz), row(&b.cx), row(&b.cy), row(&b.cz));
-        // 8 × 8 transpose (rows 6 and 7 zero): pairs, then 128-bit blocks twice.
-        let (t0, t1) = (_mm512_unpacklo_pd(r0, r1), _mm512_unpackhi_pd(r0, r1));
-        let (t2, t3) = (_mm512_unpacklo_pd(r2, r3), _mm512_unpackhi_pd(r2, r3));
-        let (t4, t5) = (_mm512_unpacklo_pd(r4, r5), _mm512_unpackhi_pd(r4, r5));
-        const EVEN: i32 = 0b10_00_10_00;
-        const ODD: i32 = 0b11_01_11_01;
-        let u0 = _mm512_shuffle_f64x2::<EVEN>(t0, t2);
-        let u1 = _mm512_shuffle_f64x2::<EVEN>(t1, t3);
-        let u2 = _mm512_shuffle_f64x2::<ODD>(t0, t2);
-        let u3 = _mm512_shuffle_f64x2::<ODD>(t1, t3);
-        let u4 = _mm512_shuffle_f64x2::<EVEN>(t4, zero);
-        let u5 = _mm512_shuffle_f64x2::<EVEN>(t5, zero);
-        let u6 = _mm512_shuffle_f64x2::<ODD>(t4, zero);
-        let u7 = _mm512_shuffle_f64x2::<ODD>(t5, zero);
-        let rec = [
-            _mm512_shuffle_f64x2::<EVEN>(u0, u4),
-            _mm512_shuffle_f64x2::<EVEN>(u1, u5),
-            _mm512_shuffle_f64x2::<EVEN>(u2, u6),
-            _mm512_shuffle_f64x2::<EVEN>(u3, u7),
-            _mm512_shuffle_f64x2::<ODD>(u0, u4),
-            _mm512_shuffle_f64x2::<ODD>(u1, u5),
-            _mm512_shuffle_f64x2::<ODD>(u2, u6),
-            _mm512_shuffle_f64x2::<ODD>(u3, u7),
-        ];
+        // One vector per contact (rows 6 and 7 zero).
+        let rec = transpose8(&[r0, r1, r2, r3, r4, r5, zero, zero]);
         let count = (len - s0).min(8);
         for (t, &a) in rec.iter().enumerate() {
             let s = s0 + t;
