@@ -41,35 +41,27 @@ pub(crate) unsafe fn hand_out(batch: &Batch, sums: *mut f64, simd: SimdLevel, ke
     hand_out_scalar(batch, sums, keep_j)
 }
 
+/// One pass in list order: each contact's j share, then its i share (by the order argument of
+/// the module doc, the same sequence per sum as the vector blocks').
 #[inline(always)]
 unsafe fn hand_out_scalar(b: &Batch, sums: *mut f64, keep_j: u64) {
-    let len = b.len.min(CAP);
-    let mut s0 = 0;
-    while s0 < len {
-        let end = (s0 + 8).min(len);
-        for s in s0..end {
-            if keep_j >> s & 1 == 0 {
-                let p = sums.add((b.j[s] as usize) << RECORD_SHIFT);
-                let mrj = -b.rj[s];
-                *p -= b.fx[s];
-                *p.add(1) -= b.fy[s];
-                *p.add(2) -= b.fz[s];
-                *p.add(3) += b.cx[s] * mrj;
-                *p.add(4) += b.cy[s] * mrj;
-                *p.add(5) += b.cz[s] * mrj;
+    for s in 0..b.len.min(CAP) {
+        let f = [b.fx[s], b.fy[s], b.fz[s]];
+        let arm = [b.cx[s], b.cy[s], b.cz[s]];
+        if keep_j >> s & 1 == 0 {
+            let p = sums.add((b.j[s] as usize) << RECORD_SHIFT);
+            let mrj = -b.rj[s];
+            for a in 0..3 {
+                *p.add(a) -= f[a];
+                *p.add(3 + a) += arm[a] * mrj;
             }
         }
-        for s in s0..end {
-            let p = sums.add((b.i[s] as usize) << RECORD_SHIFT);
-            let mri = -b.ri[s];
-            *p += b.fx[s];
-            *p.add(1) += b.fy[s];
-            *p.add(2) += b.fz[s];
-            *p.add(3) += b.cx[s] * mri;
-            *p.add(4) += b.cy[s] * mri;
-            *p.add(5) += b.cz[s] * mri;
+        let p = sums.add((b.i[s] as usize) << RECORD_SHIFT);
+        let mri = -b.ri[s];
+        for a in 0..3 {
+            *p.add(a) += f[a];
+            *p.add(3 + a) += arm[a] * mri;
         }
-        s0 = end;
     }
 }
 
