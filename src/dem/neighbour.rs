@@ -42,7 +42,12 @@ struct Scratch {
     offsets: Vec<u32>,
     pair_j: Vec<u32>,
     history: Vec<Vec3>,
+    /// The pairs found by each block of `BUILD_BLOCK` particles, in list order.
+    blocks: Vec<Vec<u32>>,
 }
+
+/// The particles of one parallel task of a build.
+const BUILD_BLOCK: usize = 512;
 
 /// Lets parallel workers write disjoint, precomputed ranges of one buffer.
 #[derive(Clone, Copy)]
@@ -206,13 +211,25 @@ impl NeighbourList {
             }
         };
 
-        // Pass 1: count; pass 2: fill each particle's own range, then sort it by j.
+        // One visit per particle: each block of particles writes its pairs, each particle's
+        // sorted by j, into its own buffer (kept between builds), and the blocks are then
+        // copied to their place in the list. Counting first and filling in a second visit,
+        // as before, ran the cell search twice (a build is ~2 % of a settled 100,000 bed).
         s.counts.resize(n, 0);
-        s.counts.par_iter_mut().enumerate().for_each(|(i, c)| {
-            let mut k = 0u32;
-            visit(i, &mut |_| k += 1);
-            *c = k;
-        });
+        s.blocks.resize_with(n.div_ceil(BUILD_BLOCK), Vec::new);
+        s.blocks
+            .par_iter_mut()
+            .zip(s.counts.par_chunks_mut(BUILD_BLOCK))
+            .enumerate()
+            .for_each(|(b, (pairs, counts))| {
+                pairs.clear();
+                for (t, count) in counts.iter_mut().enumerate() {
+                    let first = pairs.len();
+                    visit(b * BUILD_BLOCK + t, &mut |j| pairs.push(j));
+                    pairs[first..].sort_unstable();
+                    *count = (pairs.len() - first) as u32;
+                }
+            });
         s.offsets.clear();
         s.offsets.resize(n + 1, 0);
         for i in 0..n {
@@ -223,18 +240,12 @@ impl NeighbourList {
         {
             let ptr = SharedMut(s.pair_j.as_mut_ptr());
             let offsets = &s.offsets;
-            (0..n).into_par_iter().for_each(|i| {
+            s.blocks.par_iter().enumerate().for_each(|(b, pairs)| {
                 let ptr = ptr;
-                let start = offsets[i] as usize;
-                let len = (offsets[i + 1] - offsets[i]) as usize;
-                // SAFETY: ranges [offsets[i], offsets[i+1]) are disjoint and inside the buffer.
-                let seg = unsafe { std::slice::from_raw_parts_mut(ptr.0.add(start), len) };
-                let mut k = 0;
-                visit(i, &mut |j| {
-                    seg[k] = j;
-                    k += 1;
-                });
-                seg.sort_unstable();
+                // SAFETY: block b's pairs are list entries offsets[b * BUILD_BLOCK]..+len, disjoint
+                // from every other block's and inside the buffer (`total` is their sum).
+                let seg = unsafe { ptr.slice(offsets[b * BUILD_BLOCK] as usize, pairs.len()) };
+                seg.copy_from_slice(pairs);
             });
         }
 
@@ -276,9 +287,15 @@ impl NeighbourList {
         std::mem::swap(&mut self.history, &mut s.history);
 
         huge_pages::resize(&mut self.pair_i, total, 0);
-        for i in 0..n {
-            let (a, b) = (self.offsets[i] as usize, self.offsets[i + 1] as usize);
-            self.pair_i[a..b].iter_mut().for_each(|v| *v = i as u32);
+        {
+            let ptr = SharedMut(self.pair_i.as_mut_ptr());
+            let offsets = &self.offsets;
+            (0..n).into_par_iter().with_min_len(BUILD_BLOCK).for_each(|i| {
+                let ptr = ptr;
+                let (a, b) = (offsets[i] as usize, offsets[i + 1] as usize);
+                // SAFETY: disjoint ranges as above.
+                unsafe { ptr.slice(a, b - a) }.fill(i as u32);
+            });
         }
         // Transpose: for each j, its pairs in increasing pair index (a fixed summation order).
         counting_sort(&self.pair_j, n, &mut self.j_offsets, &mut self.j_pairs, &mut s.counts);

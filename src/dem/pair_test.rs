@@ -2,13 +2,15 @@
 //! vector, squared distance and radii go into the batch for `pair_kernel`) and which contacts
 //! ended (their springs are reset). It runs over every list pair of every step, so it is the
 //! hottest loop of a dense bed, and it is written twice with the same IEEE operations in the
-//! same order: eight pairs per instruction with AVX-512 (gathers and compressed stores), and
+//! same order: eight pairs per instruction with AVX-512 (whole records transposed, compressed stores), and
 //! one pair at a time elsewhere. Both give the same batch contents, in the same order.
 //!
 //! Each call consumes pairs from `from` until the end of the range or until the batch could
 //! not take one more block of eight (`ROOM`), and returns where it stopped; the caller then
 //! flushes the batch. Where the batch is cut changes no result (see `Batch`).
 
+#[cfg(target_arch = "x86_64")]
+use super::pair_gather::transpose8;
 use super::pair_kernel::{Batch, CAP};
 use super::{SimdLevel, Vec3};
 
@@ -20,7 +22,7 @@ pub(crate) struct Place {
     pub r: f64,
 }
 
-// The AVX-512 test gathers the four words of a record at offsets 0, 1, 2, 3 from its start.
+// The AVX-512 test reads a record as one aligned 32-byte load: x, y, z, r.
 const _: () = assert!(std::mem::size_of::<Place>() == 32 && std::mem::size_of::<Vec3>() == 24);
 
 /// The batch is flushed once fewer than this many slots are free: one block of the vector test.
@@ -244,7 +246,7 @@ unsafe fn test_pairs_scalar<const MODE: u8>(
     e
 }
 
-/// Eight pairs per block: the records of both sides gathered, the test as eight lanes, and
+/// Eight pairs per block: the records of both sides read and transposed, the test as eight lanes, and
 /// the touching lanes' values compressed into the batch's next slots (in list order, as the
 /// scalar test writes them). The comparisons are the ordered ones of Rust's `>=` and `>`.
 #[cfg(target_arch = "x86_64")]
@@ -288,16 +290,19 @@ unsafe fn test_pairs_avx512<const MODE: u8>(
         } else {
             _mm256_add_epi32(_mm256_set1_epi32(e as i32), lane)
         };
-        // Offsets in f64 words: a record is four (MAX_PARTICLES keeps them in i32).
-        let (oi, oj) = (_mm256_slli_epi32::<2>(vi), _mm256_slli_epi32::<2>(vj));
-        let xi = _mm512_mask_i32gather_pd::<8>(zero, m, oi, base);
-        let yi = _mm512_mask_i32gather_pd::<8>(zero, m, oi, base.add(1));
-        let zi = _mm512_mask_i32gather_pd::<8>(zero, m, oi, base.add(2));
-        let ri = _mm512_mask_i32gather_pd::<8>(zero, m, oi, base.add(3));
-        let xj = _mm512_mask_i32gather_pd::<8>(zero, m, oj, base);
-        let yj = _mm512_mask_i32gather_pd::<8>(zero, m, oj, base.add(1));
-        let zj = _mm512_mask_i32gather_pd::<8>(zero, m, oj, base.add(2));
-        let rj = _mm512_mask_i32gather_pd::<8>(zero, m, oj, base.add(3));
+        // Both sides' records read whole (one 32-byte load each) and transposed into the eight
+        // rows x_i, y_i, z_i, r_i, x_j, y_j, z_j, r_j: eight eight-lane gathers took longer
+        // (BENCHMARKS.md, seventh session). Lanes past `n` read the last pair again (valid
+        // indices; `m` keeps them out of every result).
+        let mut records = [zero; 8];
+        for (t, record) in records.iter_mut().enumerate() {
+            let p = e + t.min(n - 1);
+            let (i, j) = (*inp.pair_i.add(p) as usize, *inp.pair_j.add(p) as usize);
+            let a = _mm256_load_pd(base.add(4 * i));
+            let b = _mm256_load_pd(base.add(4 * j));
+            *record = _mm512_insertf64x4::<1>(_mm512_castpd256_pd512(a), b);
+        }
+        let [xi, yi, zi, ri, xj, yj, zj, rj] = transpose8(&records);
         let overlap = if MODE == mode::NEAR {
             _mm512_mask_i32gather_pd::<8>(zero, m, ks, inp.overlaps)
         } else {

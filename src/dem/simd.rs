@@ -12,7 +12,7 @@ pub enum SimdLevel {
     /// The contact law four contacts per instruction.
     Avx2,
     /// The contact law eight contacts per instruction, and the contact test of the list's
-    /// pairs eight at a time (gathers, compressing stores); the kernel's inputs and results
+    /// pairs eight at a time (records transposed, compressed in registers); the kernel's inputs and results
     /// moved eight contacts at a time (records and transposes).
     Avx512,
 }
