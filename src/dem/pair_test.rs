@@ -2,8 +2,8 @@
 //! vector, squared distance and radii go into the batch for `pair_kernel`) and which contacts
 //! ended (their springs are reset). It runs over every list pair of every step, so it is the
 //! hottest loop of a dense bed, and it is written twice with the same IEEE operations in the
-//! same order: eight pairs per instruction with AVX-512 (whole records transposed, compressed stores), and
-//! one pair at a time elsewhere. Both give the same batch contents, in the same order.
+//! same order: eight pairs per instruction with AVX-512 (whole records transposed, results
+//! compressed), and one pair at a time elsewhere. Both give the same batch contents, in the same order.
 //!
 //! Each call consumes pairs from `from` until the end of the range or until the batch could
 //! not take one more block of eight (`ROOM`), and returns where it stopped; the caller then
@@ -28,9 +28,6 @@ const _: () = assert!(std::mem::size_of::<Place>() == 32 && std::mem::size_of::<
 /// The batch is flushed once fewer than this many slots are free: one block of the vector test.
 pub(crate) const ROOM: usize = 8;
 const _: () = assert!(CAP >= 2 * ROOM);
-
-/// The largest particle count the gathers can index (32-bit offsets in units of f64).
-pub(crate) const MAX_PARTICLES: usize = (i32::MAX as usize) / 4;
 
 /// Which list a test walks, and what it writes besides the batch (`test_pairs::<MODE>`).
 pub(crate) mod mode {
@@ -151,8 +148,7 @@ const PREFETCH_PAIRS_AHEAD: usize = 16;
 /// # Safety
 /// The pointers of `inp` are valid for every entry of `from..to` and every pair and particle
 /// index they hold; with `mode::LIST_AND_NEAR`, those of `near` too (see `NearOut`); the
-/// particle count and the list's pair count are at most `MAX_PARTICLES` and `i32::MAX`;
-/// `batch.len` and `batch.ended_len` are at most `CAP - ROOM`; `simd` is available on this CPU.
+/// list's pair count is at most `i32::MAX` (the vector test's pair lanes); `batch.len` and `batch.ended_len` are at most `CAP - ROOM`; `simd` is available on this CPU.
 #[inline(always)]
 pub(crate) unsafe fn test_pairs<const MODE: u8>(
     inp: &PairInputs,
@@ -246,9 +242,9 @@ unsafe fn test_pairs_scalar<const MODE: u8>(
     e
 }
 
-/// Eight pairs per block: the records of both sides read and transposed, the test as eight lanes, and
-/// the touching lanes' values compressed into the batch's next slots (in list order, as the
-/// scalar test writes them). The comparisons are the ordered ones of Rust's `>=` and `>`.
+/// Eight pairs per block: the records of both sides read and transposed, the test as eight
+/// lanes, and the touching lanes' values compressed into the batch's next slots (in list
+/// order, as the scalar test writes them). The comparisons are the ordered ones of Rust's `>=` and `>`.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512vl")]
 unsafe fn test_pairs_avx512<const MODE: u8>(
@@ -261,7 +257,6 @@ unsafe fn test_pairs_avx512<const MODE: u8>(
 ) -> usize {
     use std::arch::x86_64::*;
     let (mut len, mut ended_len) = (batch.len, batch.ended_len);
-    let base = inp.place as *const f64;
     let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
     let zero = _mm512_setzero_pd();
     let mut e = from;
@@ -298,8 +293,8 @@ unsafe fn test_pairs_avx512<const MODE: u8>(
         for (t, record) in records.iter_mut().enumerate() {
             let p = e + t.min(n - 1);
             let (i, j) = (*inp.pair_i.add(p) as usize, *inp.pair_j.add(p) as usize);
-            let a = _mm256_load_pd(base.add(4 * i));
-            let b = _mm256_load_pd(base.add(4 * j));
+            let a = _mm256_load_pd(inp.place.add(i) as *const f64);
+            let b = _mm256_load_pd(inp.place.add(j) as *const f64);
             *record = _mm512_insertf64x4::<1>(_mm512_castpd256_pd512(a), b);
         }
         let [xi, yi, zi, ri, xj, yj, zj, rj] = transpose8(&records);

@@ -12,8 +12,8 @@ pub enum SimdLevel {
     /// The contact law four contacts per instruction.
     Avx2,
     /// The contact law eight contacts per instruction, and the contact test of the list's
-    /// pairs eight at a time (records transposed, compressed in registers); the kernel's inputs and results
-    /// moved eight contacts at a time (records and transposes).
+    /// pairs eight at a time (records transposed, results compressed in registers); the
+    /// kernel's inputs and results moved eight contacts at a time (records and transposes).
     Avx512,
 }
 

@@ -16,7 +16,7 @@ use super::neighbour::{NeighbourList, SharedMut};
 use super::pair_gather::{self, gather, ContactInputs};
 use super::pair_kernel::{effective, Batch, LawLane, CAP};
 use super::pair_scatter::{hand_out, keep_pairs};
-use super::pair_test::{mode, prefetch as prefetch_line, test_pairs, Ahead, NearOut, PairInputs, Place, MAX_PARTICLES};
+use super::pair_test::{mode, prefetch as prefetch_line, test_pairs, Ahead, NearOut, PairInputs, Place};
 use super::split::Split;
 use super::team;
 use super::{ContactLaw, ContactTable, Particles, PlaneWall, SimdLevel, Vec3};
@@ -856,7 +856,6 @@ impl StepArrays {
         assert!(p.position.len() == n && p.material.len() == n && p.external_force.len() == n);
         assert!(p.external_torque.len() == n && w.wall_history.len() == n * nw);
         assert!(p.mass.len() == n && p.inv_mass.len() == n && p.inv_inertia.len() == n && p.radius.len() == n);
-        assert!(n <= MAX_PARTICLES);
         let pairs_ok = w.pair_overlap.len() == np
             && w.pair_eff.len() == np
             && nl.history.len() == np
@@ -1051,9 +1050,9 @@ impl StepArrays {
         let mut e = a;
         while e < b {
             // SAFETY: entries a..b are this member's and hold pair indices of its pairs and
-            // particle indices < n (`pairs_ok`, which also bounds n by MAX_PARTICLES; the near
-            // list was written by this member's last build for this list and split); the
-            // batch is empty after each flush; `near` has room for the member's pairs.
+            // particle indices < n (`pairs_ok`; the near list was written by this member's
+            // last build for this list and split); the batch is empty after each flush;
+            // `near` has room for the member's pairs.
             e = test_pairs::<MODE>(&inp, e, b, batch, near, &mut ahead, c.simd);
             self.flush(c, batch, stamp);
             let next_i = if e < b { *inp.pair_i.add(e) as usize } else { own.end };
