@@ -5,10 +5,12 @@
 //! The coupling and fluid back-ends plug in between `dem` and `output`; `run` strings the stages
 //! together and `bench` measures them.
 
+pub mod assemble;
 pub mod bench;
+pub mod cell_fields;
 pub mod checkpoint;
 pub mod compare;
-pub mod coupled;
+pub mod coupled_fluid;
 pub mod coupling;
 pub mod dem;
 pub mod fluid;

@@ -1,12 +1,12 @@
 //! `cfddem run`: the pipeline scene → dem → (coupling → fluid) → output, with progress, fault
 //! checks and the summary.
 
+use crate::assemble;
 use crate::checkpoint::{
     self, Checkpoint, CheckpointError, Fingerprint, Meta, OutputStateRef, Plan, RunCounters, Stop,
 };
-use crate::coupled;
+use crate::coupled_fluid::{CoupledFluid, CouplingFailure};
 use crate::dem::diagnostics::diagnostics;
-use crate::dem::setup::world_from_scene;
 use crate::dem::{DemWorld, StepFault};
 use crate::output::figures::Figures;
 use crate::output::{FrameSeries, ParticleFrame, SeriesWriter, Summary};
@@ -110,7 +110,7 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, RunError> {
         .num_threads(threads)
         .build()
         .map_err(|e| RunError::Io(format!("cannot start {threads} worker threads: {e}")))?;
-    pool.install(|| run_dem(scene, opts, threads, backend))
+    pool.install(|| run_case(scene, opts, threads, backend))
 }
 
 /// Everything written at each output time.
@@ -137,7 +137,7 @@ impl Outputs {
             false => None,
         };
         let densities: Vec<f64> = scene.materials.iter().map(|m| m.density).collect();
-        let figures = Figures::for_particles(&world.particles, &densities);
+        let figures = Figures::for_particles(&world.state.particles, &densities);
         Ok(Outputs {
             dir,
             series,
@@ -181,11 +181,11 @@ impl Outputs {
         })
     }
 
-    fn write(&mut self, world: &DemWorld, coupling: Option<&coupled::Coupling>) -> Result<(), RunError> {
+    fn write(&mut self, world: &DemWorld, coupling: Option<&CoupledFluid>) -> Result<(), RunError> {
         self.series
-            .row(&diagnostics(world))
+            .row(&diagnostics(&world.state))
             .map_err(io("the series in", &self.dir))?;
-        self.figures.record(world.time, &world.particles, self.z0);
+        self.figures.record(world.state.time, &world.state.particles, self.z0);
         if self.vtk {
             self.frames
                 .write(ParticleFrame::from_world(world))
@@ -200,11 +200,11 @@ impl Outputs {
     }
 }
 
-impl From<coupled::CouplingFailure> for RunError {
-    fn from(f: coupled::CouplingFailure) -> Self {
+impl From<CouplingFailure> for RunError {
+    fn from(f: CouplingFailure) -> Self {
         match f {
-            coupled::CouplingFailure::Setup(m) => RunError::Case(m),
-            coupled::CouplingFailure::Fault(m) => RunError::Fault(StepFault(m)),
+            CouplingFailure::Setup(m) => RunError::Case(m),
+            CouplingFailure::Fault(m) => RunError::Fault(StepFault(m)),
         }
     }
 }
@@ -212,7 +212,7 @@ impl From<coupled::CouplingFailure> for RunError {
 /// What the loop starts from: the scene (a fresh run) or a checkpoint (a restart).
 struct Start {
     world: DemWorld,
-    coupling: Option<coupled::Coupling>,
+    coupling: Option<CoupledFluid>,
     outputs: Outputs,
     counters: RunCounters,
     /// The checkpoint restarted from.
@@ -220,7 +220,7 @@ struct Start {
 }
 
 fn fresh(scene: &Scene, opts: &RunOptions, backend: FluidBackend, dt: f64) -> Result<Start, RunError> {
-    let mut world = world_from_scene(scene, dt);
+    let mut world = assemble::dem_world(scene, dt);
     let mut outputs = Outputs::new(scene, opts, &world, backend != FluidBackend::None)?;
     let store = checkpoint::Store::new(&opts.out_dir);
     store.discard_after(None).map_err(|e| {
@@ -231,16 +231,7 @@ fn fresh(scene: &Scene, opts: &RunOptions, backend: FluidBackend, dt: f64) -> Re
     })?;
     let _ = std::fs::remove_file(opts.out_dir.join("fault.ckpt"));
     let _ = std::fs::remove_file(opts.out_dir.join("fault_fluid.vtk"));
-    let coupling = match backend {
-        FluidBackend::Wc => Some(coupled::Coupling::wc(scene, &mut world)?),
-        FluidBackend::OpenFoam => Some(coupled::Coupling::openfoam(
-            scene,
-            &mut world,
-            &opts.out_dir.join("openfoam"),
-            opts.np,
-        )?),
-        _ => None,
-    };
+    let coupling = assemble::coupled_fluid(scene, backend, &mut world, &opts.out_dir.join("openfoam"), opts.np)?;
     world.compute_forces();
     outputs.write(&world, coupling.as_ref())?;
     let counters = RunCounters {
@@ -279,41 +270,35 @@ fn restart(
     let ck = Checkpoint::read(&file)?;
     ck.check_matches(&file, fingerprint, backend, opts.np)?;
     let end = scene.time.end;
-    if ck.world.time >= end * (1.0 - 1e-12) {
+    if ck.dem.time >= end * (1.0 - 1e-12) {
         return Err(RunError::Case(format!(
             "the checkpoint {} is at t = {:.6e} s, which is already the end time [time] end = {end} s: nothing left to run; raise end to continue the run",
             file.display(),
-            ck.world.time
+            ck.dem.time
         )));
     }
-    let fluid_state = || {
-        ck.fluid.as_deref().ok_or_else(|| {
-            RunError::Case(format!(
-                "the checkpoint {} holds no fluid state; run from the start",
-                file.display()
-            ))
-        })
-    };
-    let coupling = match backend {
-        FluidBackend::Wc => Some(coupled::Coupling::wc_restored(
+    let coupling = match &ck.fluid {
+        Some(state) => assemble::restored_coupled_fluid(
             scene,
-            fluid_state()?,
+            backend,
+            state,
+            ck.dem.time,
             ck.counters.interval,
-        )?),
-        FluidBackend::OpenFoam => Some(coupled::Coupling::openfoam_restored(
-            scene,
+            ck.dem.dt,
             &opts.out_dir.join("openfoam"),
             opts.np,
-            fluid_state()?,
-            ck.world.time,
-            ck.counters.interval,
-            ck.world.dt,
-        )?),
-        FluidBackend::None => None,
+        )?,
+        None if backend == FluidBackend::None => None,
+        None => {
+            return Err(RunError::Case(format!(
+                "the checkpoint {} holds no fluid state; run from the start",
+                file.display()
+            )))
+        }
     };
     let outputs = Outputs::resume(scene, opts, ck.outputs)?;
     let store = checkpoint::Store::new(&opts.out_dir);
-    store.discard_after(Some(ck.world.steps)).map_err(|e| {
+    store.discard_after(Some(ck.dem.steps)).map_err(|e| {
         RunError::Io(format!(
             "cannot remove the newer checkpoints in {}: {e}",
             store.dir().display()
@@ -323,12 +308,12 @@ fn restart(
         eprintln!(
             "restarting from {} at t = {:.6e} s (DEM step {})",
             file.display(),
-            ck.world.time,
-            ck.world.steps
+            ck.dem.time,
+            ck.dem.steps
         );
     }
     Ok(Start {
-        world: ck.world,
+        world: DemWorld::from_state(ck.dem),
         coupling,
         outputs,
         counters: ck.counters,
@@ -341,7 +326,7 @@ fn restart(
 fn checkpoint_steps(scene: &Scene, dt: f64, counters: &RunCounters, backend: FluidBackend) -> Option<u64> {
     let steps = (scene.time.checkpoint_interval? / dt).round().max(1.0) as u64;
     if backend == FluidBackend::OpenFoam {
-        let unit = crate::fluid::openfoam::setup::write_interval_steps(scene, dt, counters.interval);
+        let unit = assemble::openfoam_write_interval_steps(scene, dt, counters.interval);
         Some(steps.div_ceil(unit) * unit)
     } else {
         Some(steps)
@@ -352,7 +337,7 @@ fn checkpoint_steps(scene: &Scene, dt: f64, counters: &RunCounters, backend: Flu
 fn save(
     plan: &mut Plan,
     world: &DemWorld,
-    coupling: &Option<coupled::Coupling>,
+    coupling: &Option<CoupledFluid>,
     outputs: &Outputs,
     counters: &RunCounters,
     to: Option<(&std::path::Path, &str)>,
@@ -361,20 +346,25 @@ fn save(
         .as_ref()
         .map(|c| c.fluid.save_state())
         .transpose()
-        .map_err(|e| RunError::Io(format!("cannot checkpoint the fluid at t = {:.6e} s: {e}", world.time)));
+        .map_err(|e| {
+            RunError::Io(format!(
+                "cannot checkpoint the fluid at t = {:.6e} s: {e}",
+                world.state.time
+            ))
+        });
     // The state at a fault is for inspection: without the fluid's part rather than none.
     let fluid = if to.is_some() { fluid.unwrap_or(None) } else { fluid? };
     let state = outputs.state()?;
     match to {
-        None => Ok(plan.write(world, &fluid, counters, state)?),
+        None => Ok(plan.write(&world.state, &fluid, counters, state)?),
         Some((p, fault)) => {
-            plan.write_fault(p, fault, world, &fluid, counters, state)?;
+            plan.write_fault(p, fault, &world.state, &fluid, counters, state)?;
             Ok(p.to_path_buf())
         }
     }
 }
 
-fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBackend) -> Result<Summary, RunError> {
+fn run_case(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBackend) -> Result<Summary, RunError> {
     let dt = scene.time_step();
     let total_steps = (scene.time.end / dt).round().max(1.0) as u64;
     let steps_per_output = (scene.time.output_interval / dt).round().max(1.0) as u64;
@@ -411,12 +401,12 @@ fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBacke
     plan.last = restarted_from;
 
     let mut progress = Progress::new(opts.progress, total_steps, scene.time.end);
-    progress.resume_at(world.steps);
+    progress.resume_at(world.state.steps);
     let started = Instant::now();
     let mut last_exchange = before.last_exchange;
-    let first_step = world.steps;
+    let first_step = world.state.steps;
     // The counters as a checkpoint taken now would record them (wall times of all segments).
-    let counters = |coupling: &Option<coupled::Coupling>, last_exchange: u64| RunCounters {
+    let counters = |coupling: &Option<CoupledFluid>, last_exchange: u64| RunCounters {
         last_exchange,
         interval: before.interval,
         wall_seconds: before.wall_seconds + started.elapsed().as_secs_f64(),
@@ -424,46 +414,46 @@ fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBacke
         fluid_seconds: before.fluid_seconds + coupling.as_ref().map_or(0.0, |c| c.fluid_seconds),
     };
     let stepped = (|| -> Result<Option<Stop>, RunError> {
-        while world.steps < total_steps {
+        while world.state.steps < total_steps {
             // As many steps at once as there are before the next exchange, check, output or
             // checkpoint (the same bits as one at a time; the threads wake once per batch).
-            let s = world.steps;
+            let s = world.state.steps;
             let mut k = (total_steps - s)
                 .min(FAULT_CHECK_INTERVAL - s % FAULT_CHECK_INTERVAL)
                 .min(steps_per_output - s % steps_per_output);
             if let Some(w) = coupling.as_ref() {
                 k = k.min((last_exchange + w.interval).saturating_sub(s).max(1));
             }
-            let k = plan.steps_to_next(s, first_step, world.time, world.dt, k);
+            let k = plan.steps_to_next(s, first_step, world.state.time, world.state.dt, k);
             world.run_steps(k);
             if let Some(w) = coupling.as_mut() {
                 // Also at output times, so that the fluid frames show the fluid at the particles' time.
-                let output_due = world.steps % steps_per_output == 0;
-                if world.steps - last_exchange == w.interval || world.steps == total_steps || output_due {
-                    let steps = world.steps - last_exchange;
+                let output_due = world.state.steps % steps_per_output == 0;
+                if world.state.steps - last_exchange == w.interval || world.state.steps == total_steps || output_due {
+                    let steps = world.state.steps - last_exchange;
                     w.advance(&mut world, steps)?;
-                    last_exchange = world.steps;
+                    last_exchange = world.state.steps;
                 }
             }
-            if world.steps % FAULT_CHECK_INTERVAL == 0 || world.steps == total_steps {
+            if world.state.steps % FAULT_CHECK_INTERVAL == 0 || world.state.steps == total_steps {
                 world.check_faults().map_err(RunError::Fault)?;
-                progress.update(world.steps, world.time);
+                progress.update(world.state.steps, world.state.time);
             }
-            if world.steps % steps_per_output == 0 || world.steps == total_steps {
+            if world.state.steps % steps_per_output == 0 || world.state.steps == total_steps {
                 outputs.write(&world, coupling.as_ref())?;
             }
             // OpenFOAM's state is the time directory it writes at an exchange: stop and
             // checkpoint only there. The last step is checkpointed after the loop.
-            let consistent = backend != FluidBackend::OpenFoam || world.steps == last_exchange;
-            if world.steps < total_steps && consistent {
-                if let Some(stop) = plan.stop_requested(world.time) {
+            let consistent = backend != FluidBackend::OpenFoam || world.state.steps == last_exchange;
+            if world.state.steps < total_steps && consistent {
+                if let Some(stop) = plan.stop_requested(world.state.time) {
                     return Ok(Some(stop));
                 }
-                if plan.due(world.steps, first_step) {
+                if plan.due(world.state.steps, first_step) {
                     let c = counters(&coupling, last_exchange);
                     if let Err(e) = save(&mut plan, &world, &coupling, &outputs, &c, None) {
                         progress.finish();
-                        eprintln!("warning: no checkpoint at t = {:.6e} s: {e}", world.time);
+                        eprintln!("warning: no checkpoint at t = {:.6e} s: {e}", world.state.time);
                     }
                 }
             }
@@ -488,7 +478,7 @@ fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBacke
                 Stop::At(_) => (0, "stopped (--stop-at)".to_string()),
             };
             let mut summary = summarize(scene, backend, &world, &coupling, &outputs, &c, threads, dt, out)?;
-            summary.interrupted = Some(format!("{how} at t = {:.6e} s", world.time));
+            summary.interrupted = Some(format!("{how} at t = {:.6e} s", world.state.time));
             summary.checkpoint = Some(path.display().to_string());
             write_summary(&summary, out)?;
             // The options the restart must repeat (the fingerprint refuses it without them).
@@ -502,7 +492,7 @@ fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBacke
             return Err(RunError::Interrupted {
                 message: format!(
                     "{how} at t = {:.6e} s: checkpoint in {}; continue with `cfddem run {}{again} --restart {}`",
-                    world.time,
+                    world.state.time,
                     plan.dir().display(),
                     scene.case_file.display(),
                     plan.dir().display()
@@ -528,7 +518,7 @@ fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBacke
             );
             let cells = coupling
                 .as_ref()
-                .and_then(|w| write_fault_cells(w, out, world.time).ok());
+                .and_then(|w| write_fault_cells(w, out, world.state.time).ok());
             if let Some(c) = coupling.as_mut() {
                 // An external solver writes its fields too, if it still can.
                 let _ = c.fluid.finish();
@@ -568,7 +558,7 @@ fn run_dem(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBacke
 }
 
 /// The fluid cells at a fault, with ε before and after the clamp, for a look in ParaView.
-fn write_fault_cells(w: &coupled::Coupling, out: &std::path::Path, time: f64) -> std::io::Result<PathBuf> {
+fn write_fault_cells(w: &CoupledFluid, out: &std::path::Path, time: f64) -> std::io::Result<PathBuf> {
     let vf = w.coupler.void_fraction();
     let unclamped: Vec<f64> = vf
         .solid_volume()
@@ -599,7 +589,7 @@ fn summarize(
     scene: &Scene,
     backend: FluidBackend,
     world: &DemWorld,
-    coupling: &Option<coupled::Coupling>,
+    coupling: &Option<CoupledFluid>,
     outputs: &Outputs,
     counters: &RunCounters,
     threads: usize,
@@ -607,18 +597,18 @@ fn summarize(
     out: &std::path::Path,
 ) -> Result<Summary, RunError> {
     let wall = counters.wall_seconds;
-    let d = diagnostics(world);
+    let d = diagnostics(&world.state);
     let mut figures = outputs
         .figures
-        .finish(out, &world.particles, scene.output.experiment_terminal_velocity)
+        .finish(out, &world.state.particles, scene.output.experiment_terminal_velocity)
         .map_err(io("the figures in", out))?;
     if let Some(u) = scene.output.experiment_terminal_velocity {
         figures.insert("experiment_terminal_velocity".into(), serde_json::json!(u));
     }
-    if let (Some(c), 1) = (coupling, world.particles.len()) {
+    if let (Some(c), 1) = (coupling, world.state.particles.len()) {
         // The drag law's own terminal velocity in unbounded fluid at ε = 1: what the coupled run
         // would give without walls, confinement or self-induced flow.
-        let p = &world.particles;
+        let p = &world.state.particles;
         let d = 2.0 * p.radius[0];
         let rho_p = p.mass[0] / (std::f64::consts::PI * d * d * d / 6.0);
         let u = crate::coupling::terminal_velocity(
@@ -657,14 +647,14 @@ fn summarize(
     Ok(Summary {
         case: scene.name.clone(),
         backend: backend.name().into(),
-        particles: world.particles.len(),
+        particles: world.state.particles.len(),
         cells: coupling.as_ref().map_or(0, |w| w.fluid.mesh().n_cells()),
-        simulated_seconds: world.time,
+        simulated_seconds: world.state.time,
         wall_seconds: wall,
         dem_seconds: (wall - coupling_seconds - fluid_seconds).max(0.0),
         coupling_seconds,
         fluid_seconds,
-        dem_steps: world.steps,
+        dem_steps: world.state.steps,
         fluid_steps: coupling.as_ref().map_or(0, |w| w.fluid.fluid_steps()),
         max_mach: coupling
             .as_ref()
@@ -672,8 +662,8 @@ fn summarize(
             .map(|w| w.fluid.max_mach()),
         dem_dt: dt,
         threads,
-        particle_steps_per_second: world.particles.len() as f64 * world.steps as f64 / wall.max(1e-9),
-        neighbour_list_builds: world.neighbours.builds,
+        particle_steps_per_second: world.state.particles.len() as f64 * world.state.steps as f64 / wall.max(1e-9),
+        neighbour_list_builds: world.state.neighbours.builds,
         final_kinetic_energy: d.kinetic_translational + d.kinetic_rotational,
         max_overlap_over_d: d.max_overlap_over_d,
         fault: None,

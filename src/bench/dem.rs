@@ -2,7 +2,7 @@
 //! dense bed, then timed with no output. Optionally runs LIGGGHTS on the same set-up
 //! (benches/peers/liggghts-dem-bed.sh) on the same cores and prints the ratio.
 
-use crate::dem::setup::world_from_scene;
+use crate::assemble;
 use crate::scene;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -113,32 +113,32 @@ pub fn measure(
         .build()
         .map_err(|e| e.to_string())?;
     pool.install(|| {
-        let mut world = world_from_scene(&scene, scene.time_step());
+        let mut world = assemble::dem_world(&scene, scene.time_step());
         // CFDDEM_DEM_SNAPSHOT=file: the settled state is read from the file if it exists (no
         // settling), else settled and written there. For instruction counts under callgrind: the
         // timed steps then start from the same bed whatever the code version (contact springs
         // start at zero: the first steps rebuild them).
         let snapshot = std::env::var_os("CFDDEM_DEM_SNAPSHOT").map(PathBuf::from);
         match &snapshot {
-            Some(path) if path.exists() => read_snapshot(path, &mut world.particles)?,
+            Some(path) if path.exists() => read_snapshot(path, &mut world.state.particles)?,
             _ => {
                 world.run_steps(settle);
                 if let Some(path) = &snapshot {
-                    write_snapshot(path, &world.particles)?;
+                    write_snapshot(path, &world.state.particles)?;
                 }
             }
         }
         world.check_faults().map_err(|e| e.to_string())?;
         let mut blocks = Vec::with_capacity(repeats);
         for _ in 0..repeats {
-            world.phase_times = Default::default();
+            world.reset_phase_times();
             let t0 = Instant::now();
             world.run_steps(steps);
             let seconds = t0.elapsed().as_secs_f64();
             world.check_faults().map_err(|e| e.to_string())?;
-            let contacts = world.contact_count();
-            let np = world.particles.len();
-            let pt = world.phase_times;
+            let contacts = world.state.contact_count();
+            let np = world.state.particles.len();
+            let pt = world.phase_times();
             let near = world.near_list_report();
             eprintln!(
                 "  split (thread 0): sweep {:.0} %, deferred sums and late particles {:.0} % ({} deferred, {:?} late), neighbour check/build {:.0} % ({} builds), first half-steps and waits {:.0} %; {:.2} list pairs, {:.2} near pairs ({} near-list builds) and {:.2} contacts per particle",
@@ -147,9 +147,9 @@ pub fn measure(
                 world.deferred_particles(),
                 world.late_particles(),
                 100.0 * pt.neighbours / seconds,
-                world.neighbours.builds,
+                world.state.neighbours.builds,
                 100.0 * pt.integrate / seconds,
-                world.neighbours.pair_count() as f64 / np as f64,
+                world.state.neighbours.pair_count() as f64 / np as f64,
                 near.1 as f64 / np as f64,
                 near.0,
                 contacts as f64 / np as f64
@@ -164,7 +164,7 @@ pub fn measure(
         }
         // CFDDEM_DEM_SNAPSHOT_OUT=file: the final state, to compare code versions bit for bit.
         if let Some(path) = std::env::var_os("CFDDEM_DEM_SNAPSHOT_OUT") {
-            write_snapshot(Path::new(&path), &world.particles)?;
+            write_snapshot(Path::new(&path), &world.state.particles)?;
         }
         Ok(blocks)
     })

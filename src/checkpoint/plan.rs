@@ -5,7 +5,7 @@
 //! at the end of the run, and one when a signal or `--stop-at` stops it.
 
 use super::{CheckpointError, CheckpointRef, Meta, OutputStateRef, RunCounters, Store};
-use crate::dem::DemWorld;
+use crate::dem::DemState;
 use std::path::{Path, PathBuf};
 
 /// Why a run stops before its end time with a checkpoint.
@@ -83,21 +83,21 @@ impl Plan {
     fn bytes(
         &self,
         fault: Option<&str>,
-        world: &DemWorld,
+        dem: &DemState,
         fluid: &Option<Vec<u8>>,
         counters: &RunCounters,
         outputs: OutputStateRef<'_>,
     ) -> Vec<u8> {
         let meta = Meta {
-            time: world.time,
-            steps: world.steps,
+            time: dem.time,
+            steps: dem.steps,
             fault: fault.map(str::to_string),
             ..self.meta.clone()
         };
         CheckpointRef {
             meta: &meta,
             counters,
-            world,
+            dem,
             fluid,
             outputs,
         }
@@ -107,14 +107,14 @@ impl Plan {
     /// A checkpoint in the run's checkpoint folder (the older ones beyond two are removed).
     pub fn write(
         &mut self,
-        world: &DemWorld,
+        dem: &DemState,
         fluid: &Option<Vec<u8>>,
         counters: &RunCounters,
         outputs: OutputStateRef<'_>,
     ) -> Result<PathBuf, CheckpointError> {
         let path = self
             .store
-            .write(world.steps, &self.bytes(None, world, fluid, counters, outputs))?;
+            .write(dem.steps, &self.bytes(None, dem, fluid, counters, outputs))?;
         self.last = Some(path.clone());
         Ok(path)
     }
@@ -124,12 +124,12 @@ impl Plan {
         &self,
         path: &Path,
         fault: &str,
-        world: &DemWorld,
+        dem: &DemState,
         fluid: &Option<Vec<u8>>,
         counters: &RunCounters,
         outputs: OutputStateRef<'_>,
     ) -> Result<(), CheckpointError> {
-        super::file::write_durable(path, &self.bytes(Some(fault), world, fluid, counters, outputs)).map_err(|source| {
+        super::file::write_durable(path, &self.bytes(Some(fault), dem, fluid, counters, outputs)).map_err(|source| {
             CheckpointError::Write {
                 path: path.to_path_buf(),
                 source,

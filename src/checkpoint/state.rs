@@ -1,6 +1,6 @@
 //! What a checkpoint holds: everything the run loop needs to continue as if it had not stopped.
 //!
-//! - the whole DEM world as it is between two steps: particles with their forces of the last
+//! - the DEM's saved state (`DemState`) as it is between two steps: particles with their forces of the last
 //!   evaluation (the next half-kick uses them), the contact history, and the neighbour list with
 //!   its reference positions, so that the restored run rebuilds the list at exactly the step the
 //!   uninterrupted one would and sums the contacts in the same order;
@@ -12,11 +12,11 @@
 //! The case's random generators run only while the scene is built (fills, random velocities):
 //! the run draws no random numbers, so there is no generator state to save; the seed is kept.
 //!
-//! Written from borrowed parts ([`CheckpointRef`], no copy of the world) and read back into owned
+//! Written from borrowed parts ([`CheckpointRef`], no copy of the state) and read back into owned
 //! ones ([`Checkpoint`]): the two must list the same fields in the same order.
 
 use super::{file, CheckpointError, Fingerprint};
-use crate::dem::DemWorld;
+use crate::dem::DemState;
 use crate::output::figures::Figures;
 use crate::scene::FluidBackend;
 use serde::{Deserialize, Serialize};
@@ -74,7 +74,7 @@ pub struct OutputStateRef<'a> {
 pub struct CheckpointRef<'a> {
     pub meta: &'a Meta,
     pub counters: &'a RunCounters,
-    pub world: &'a DemWorld,
+    pub dem: &'a DemState,
     pub fluid: &'a Option<Vec<u8>>,
     pub outputs: OutputStateRef<'a>,
 }
@@ -83,7 +83,7 @@ pub struct CheckpointRef<'a> {
 pub struct Checkpoint {
     pub meta: Meta,
     pub counters: RunCounters,
-    pub world: DemWorld,
+    pub dem: DemState,
     pub fluid: Option<Vec<u8>>,
     pub outputs: OutputState,
 }

@@ -117,7 +117,7 @@ impl Job {
         let time = crate::checkpoint::store::resolve(&self.dir)
             .ok()
             .and_then(|(file, _)| crate::checkpoint::Checkpoint::read(&file).ok())
-            .map(|ck| ck.world.time);
+            .map(|ck| ck.dem.time);
         if let Some(t) = time {
             eprintln!(
                 "compare: continuing the unfinished {} run in {} from its newest checkpoint (t = {t:.4} s)",

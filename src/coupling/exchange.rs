@@ -21,21 +21,11 @@ use super::void_fraction::{
     mesh_has_cells, nearest_cell, sphere_volume, VoidFraction, VoidFractionMethod, DEFAULT_EPS_MIN,
 };
 use super::{drag_law_by_name, CouplingError, Vec3};
+use crate::cell_fields::{CellScalar, ExchangeFields, FluidFields};
 use crate::dem::Particles;
 use crate::mesh::RectilinearMesh;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-
-/// What the fluid solver receives; the lead will unify it with the fluid module's type.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct ExchangeFields {
-    /// Explicit momentum source on the fluid, N/m³.
-    pub force_density: Vec<Vec3>,
-    /// K_c ≥ 0, kg/(m³ s): the implicit source is K_c (v̄_c − u_c). Zero in explicit mode.
-    pub implicit_coefficient: Vec<f64>,
-    /// v̄_c, the β-weighted mean particle velocity of the cell, m/s.
-    pub particle_velocity: Vec<Vec3>,
-}
 
 /// How the fluid fields are evaluated at a particle.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -67,41 +57,6 @@ impl Default for CouplerSettings {
             semi_implicit: false,
         }
     }
-}
-
-/// A fluid property, uniform or per cell.
-#[derive(Clone, Copy, Debug)]
-pub enum CellScalar<'a> {
-    Uniform(f64),
-    PerCell(&'a [f64]),
-}
-
-impl CellScalar<'_> {
-    fn at(&self, st: &Stencil, cell: usize, sampling: FieldSampling) -> f64 {
-        match (self, sampling) {
-            (CellScalar::Uniform(v), _) => *v,
-            (CellScalar::PerCell(f), FieldSampling::Interpolated) => st.scalar(f),
-            (CellScalar::PerCell(f), FieldSampling::CellValue) => f.get(cell).copied().unwrap_or(0.0),
-        }
-    }
-
-    fn len_ok(&self, n: usize) -> Option<usize> {
-        match self {
-            CellScalar::PerCell(f) if f.len() != n => Some(f.len()),
-            _ => None,
-        }
-    }
-}
-
-/// The fluid's cell-centred fields the exchange needs (any back-end).
-#[derive(Clone, Copy, Debug)]
-pub struct FluidFields<'a> {
-    pub velocity: &'a [Vec3],
-    pub grad_p: &'a [Vec3],
-    /// ∇·τ_f, N/m³.
-    pub div_tau: &'a [Vec3],
-    pub density: CellScalar<'a>,
-    pub viscosity: CellScalar<'a>,
 }
 
 /// Diagnostics of one exchange.
@@ -248,8 +203,8 @@ impl Coupler {
                 let r = if rad[i].is_finite() { rad[i].max(0.0) } else { 0.0 };
                 let out = law.drag(&DragInput {
                     diameter: 2.0 * r,
-                    rho_f: fluid.density.at(st, cell, sampling),
-                    mu: fluid.viscosity.at(st, cell, sampling),
+                    rho_f: sample(&fluid.density, st, cell, sampling),
+                    mu: sample(&fluid.viscosity, st, cell, sampling),
                     eps,
                     slip: u - vel[i],
                 });
@@ -364,7 +319,7 @@ fn check_fields(f: &FluidFields, cells: usize) -> Result<(), CouplingError> {
         }
     }
     for (name, s) in [("density", &f.density), ("viscosity", &f.viscosity)] {
-        if let Some(got) = s.len_ok(cells) {
+        if let Some(got) = s.wrong_len(cells) {
             return Err(CouplingError::FieldLength {
                 name,
                 got,
@@ -373,4 +328,13 @@ fn check_fields(f: &FluidFields, cells: usize) -> Result<(), CouplingError> {
         }
     }
     Ok(())
+}
+
+/// A fluid property at a particle, as `sampling` evaluates the vector fields.
+fn sample(s: &CellScalar, st: &Stencil, cell: usize, sampling: FieldSampling) -> f64 {
+    match (s, sampling) {
+        (CellScalar::Uniform(v), _) => *v,
+        (CellScalar::PerCell(f), FieldSampling::Interpolated) => st.scalar(f),
+        (CellScalar::PerCell(f), FieldSampling::CellValue) => f.get(cell).copied().unwrap_or(0.0),
+    }
 }

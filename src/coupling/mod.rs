@@ -11,9 +11,10 @@ pub mod interpolate;
 pub mod terminal_velocity;
 pub mod void_fraction;
 
+pub use crate::cell_fields::{CellScalar, ExchangeFields, FluidFields};
 pub use drag::{drag_law_by_name, DragInput, DragLaw, DragOutput, DEFAULT_DRAG_LAW, DRAG_LAW_NAMES};
 pub use error::CouplingError;
-pub use exchange::{CellScalar, Coupler, CouplerSettings, ExchangeFields, ExchangeReport, FieldSampling, FluidFields};
+pub use exchange::{Coupler, CouplerSettings, ExchangeReport, FieldSampling};
 pub use interpolate::{CellInterpolator, Stencil};
 pub use terminal_velocity::terminal_velocity;
 pub use void_fraction::{VoidFraction, VoidFractionMethod, DEFAULT_EPS_MIN};

@@ -1,7 +1,8 @@
 //! Per material pair constants of the Hertz-Mindlin law, computed once per run.
 
+use super::effective::{effective_modulus, effective_shear_modulus};
+use super::material::{DampingModel, Material, PairProps};
 use super::restitution;
-use crate::scene::{DampingModel, Material, PairProps};
 use serde::{Deserialize, Serialize};
 
 /// Everything the contact kernel needs that does not depend on the two spheres' sizes.
@@ -27,11 +28,9 @@ impl ContactLaw {
     }
 
     fn with_beta(a: &Material, b: &Material, props: PairProps, model: DampingModel, beta: f64) -> Self {
-        let e_star = 1.0
-            / ((1.0 - a.poisson_ratio.powi(2)) / a.youngs_modulus + (1.0 - b.poisson_ratio.powi(2)) / b.youngs_modulus);
-        let g_star = 1.0
-            / (2.0 * (2.0 - a.poisson_ratio) * (1.0 + a.poisson_ratio) / a.youngs_modulus
-                + 2.0 * (2.0 - b.poisson_ratio) * (1.0 + b.poisson_ratio) / b.youngs_modulus);
+        let (ea, na, eb, nb) = (a.youngs_modulus, a.poisson_ratio, b.youngs_modulus, b.poisson_ratio);
+        let e_star = effective_modulus(ea, na, eb, nb);
+        let g_star = effective_shear_modulus(ea, na, eb, nb);
         Self::from_moduli_beta(e_star, g_star, props, model, beta)
     }
 

@@ -2,9 +2,9 @@
 //! Sums are taken in fixed-size chunks and added in order, so they do not depend on the
 //! number of threads.
 
+use super::effective::effective;
 use super::hertz_mindlin::normal_elastic_energy;
-use super::pair_kernel::effective_radius;
-use super::{DemWorld, Vec3};
+use super::{DemState, Vec3};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -52,33 +52,33 @@ impl Diagnostics {
     }
 }
 
-pub fn diagnostics(world: &DemWorld) -> Diagnostics {
-    let p = &world.particles;
+pub fn diagnostics(state: &DemState) -> Diagnostics {
+    let p = &state.particles;
     let n = p.len();
-    let g = world.gravity;
+    let g = state.gravity;
     let kt = det_sum(n, |i| 0.5 * p.mass[i] * p.velocity[i].norm_squared());
     let kr = det_sum(n, |i| 0.5 / p.inv_inertia[i] * p.spin[i].norm_squared());
     let pg = det_sum(n, |i| -p.mass[i] * g.dot(&p.position[i]));
     let mom = det_sum_vec(n, |i| p.velocity[i] * p.mass[i]);
-    let nl = &world.neighbours;
-    let res = &world.pair_overlap;
+    let nl = &state.neighbours;
+    let res = &state.pair_overlap;
     let pair_elastic = det_sum(res.len(), |k| {
         let d = res[k];
         if d <= 0.0 {
             return 0.0;
         }
         let (i, j) = (nl.pair_i[k] as usize, nl.pair_j[k] as usize);
-        let r_eff = effective_radius(p.radius[i], p.radius[j]);
-        normal_elastic_energy(world.laws.get(p.material[i], p.material[j]), r_eff, d)
+        let r_eff = effective(p.radius[i], p.radius[j]);
+        normal_elastic_energy(state.laws.get(p.material[i], p.material[j]), r_eff, d)
     });
     let wall_elastic = det_sum(n, |i| {
-        world
+        state
             .walls
             .iter()
             .map(|w| {
                 let d = w.overlap(&p.position[i], p.radius[i]);
                 if d > 0.0 {
-                    normal_elastic_energy(world.laws.get(p.material[i], w.material), p.radius[i], d)
+                    normal_elastic_energy(state.laws.get(p.material[i], w.material), p.radius[i], d)
                 } else {
                     0.0
                 }
@@ -89,7 +89,7 @@ pub fn diagnostics(world: &DemWorld) -> Diagnostics {
     let wall_contacts = (0..n)
         .into_par_iter()
         .map(|i| {
-            world
+            state
                 .walls
                 .iter()
                 .filter(|w| w.overlap(&p.position[i], p.radius[i]) > 0.0)
@@ -97,7 +97,7 @@ pub fn diagnostics(world: &DemWorld) -> Diagnostics {
         })
         .sum();
     Diagnostics {
-        time: world.time,
+        time: state.time,
         kinetic_translational: kt,
         kinetic_rotational: kr,
         potential_gravity: pg,
@@ -105,15 +105,15 @@ pub fn diagnostics(world: &DemWorld) -> Diagnostics {
         momentum: [mom.x, mom.y, mom.z],
         contacts,
         wall_contacts,
-        max_overlap_over_d: max_overlap_fraction(world).0,
+        max_overlap_over_d: max_overlap_fraction(state).0,
     }
 }
 
 /// Largest overlap as a fraction of the smaller diameter in contact, and where it is.
-pub fn max_overlap_fraction(world: &DemWorld) -> (f64, String) {
-    let p = &world.particles;
-    let nl = &world.neighbours;
-    let res = &world.pair_overlap;
+pub fn max_overlap_fraction(state: &DemState) -> (f64, String) {
+    let p = &state.particles;
+    let nl = &state.neighbours;
+    let res = &state.pair_overlap;
     let pair = (0..res.len())
         .into_par_iter()
         .map(|k| {
@@ -133,7 +133,7 @@ pub fn max_overlap_fraction(world: &DemWorld) -> (f64, String) {
     let wall = (0..p.len())
         .into_par_iter()
         .flat_map_iter(|i| {
-            world
+            state
                 .walls
                 .iter()
                 .enumerate()

@@ -1,32 +1,37 @@
 //! The discrete element method for spheres: Hertz-Mindlin contacts, plane walls, a Verlet
-//! neighbour list and a velocity-Verlet integrator. Knows nothing of fluids: the coupling
-//! talks to it only through the per-particle external force and torque.
+//! neighbour list and velocity-Verlet integration. Knows nothing of fluids or of the case
+//! file: the coupling talks to it only through the per-particle external force and torque,
+//! and `assemble` builds it from plain values.
+//!
+//! The saved state ([`DemState`]) is apart from the step engine's workspace
+//! ([`step::StepEngine`]); [`DemWorld`] holds the two. docs/dem.md lists the files and the
+//! stages of a step.
 
 pub mod contact_law;
 pub mod diagnostics;
+pub mod effective;
+pub mod faults;
 pub mod hertz_mindlin;
 mod huge_pages;
 pub mod integrator;
-mod near_list;
+pub mod material;
 pub mod neighbour;
-mod pair_gather;
-mod pair_kernel;
-mod pair_scatter;
-mod pair_test;
 pub mod particles;
 pub mod restitution;
-pub mod setup;
 pub mod simd;
-mod split;
-mod team;
+pub mod state;
+pub mod step;
 pub mod time_step;
 pub mod walls;
 pub mod world;
 
 pub use contact_law::{ContactLaw, ContactTable};
+pub use faults::StepFault;
+pub use material::{DampingModel, Material, PairProps};
 pub use particles::Particles;
 pub use simd::SimdLevel;
+pub use state::DemState;
 pub use walls::PlaneWall;
-pub use world::{DemWorld, StepFault};
+pub use world::DemWorld;
 
 pub type Vec3 = nalgebra::Vector3<f64>;

@@ -1,7 +1,6 @@
 //! Struct-of-arrays particle storage: each hot loop touches only the arrays it needs.
 
 use super::Vec3;
-use crate::scene::{Material, ParticleSet};
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
@@ -35,22 +34,6 @@ impl Particles {
 
     pub fn is_empty(&self) -> bool {
         self.position.is_empty()
-    }
-
-    pub fn from_set(set: &ParticleSet, materials: &[Material]) -> Self {
-        let mut p = Particles::default();
-        for k in 0..set.len() {
-            let density = materials[set.material[k] as usize].density;
-            p.push(
-                set.position[k],
-                set.velocity[k],
-                set.spin[k],
-                0.5 * set.diameter[k],
-                density,
-                set.material[k],
-            );
-        }
-        p
     }
 
     pub fn push(&mut self, position: Vec3, velocity: Vec3, spin: Vec3, radius: f64, density: f64, material: u16) {

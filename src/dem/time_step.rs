@@ -1,6 +1,6 @@
 //! Time-step physics: the Rayleigh time that bounds the explicit DEM step, and the textbook
 //! elastic Hertz impact (contact duration, maximum overlap) used to judge whether a step resolves
-//! a contact. Pure functions of SI quantities (physics.md §3).
+//! a contact. Pure functions of SI quantities (docs/physics.md §3).
 
 use std::f64::consts::PI;
 
@@ -25,17 +25,6 @@ pub fn shear_modulus(youngs_modulus: f64, poisson_ratio: f64) -> f64 {
 pub fn rayleigh_time(radius: f64, density: f64, youngs_modulus: f64, poisson_ratio: f64) -> f64 {
     let g = shear_modulus(youngs_modulus, poisson_ratio);
     PI * radius * (density / g).sqrt() / (0.1631 * poisson_ratio + 0.8766)
-}
-
-/// Effective modulus E* of a contact: 1/E* = (1 − ν1²)/E1 + (1 − ν2²)/E2. For a particle-wall
-/// contact pass the wall's own material (a wall is not rigid unless its E is very large).
-pub fn effective_modulus(e1: f64, nu1: f64, e2: f64, nu2: f64) -> f64 {
-    1.0 / ((1.0 - nu1 * nu1) / e1 + (1.0 - nu2 * nu2) / e2)
-}
-
-/// Harmonic combination 1/x* = 1/x1 + 1/x2 of radii or masses; pass `f64::INFINITY` for a wall.
-pub fn effective(x1: f64, x2: f64) -> f64 {
-    1.0 / (1.0 / x1 + 1.0 / x2)
 }
 
 /// Duration of an elastic Hertz impact at normal speed `v`:
@@ -74,20 +63,6 @@ mod tests {
         assert!(rel(rayleigh_time(2e-3, 2500.0, 1e7, 0.25), 2.0 * t) < 1e-12);
         assert!(rel(rayleigh_time(1e-3, 10000.0, 1e7, 0.25), 2.0 * t) < 1e-12);
         assert!(rel(rayleigh_time(1e-3, 2500.0, 4e7, 0.25), 0.5 * t) < 1e-12);
-    }
-
-    #[test]
-    fn effective_modulus_of_equal_materials_and_a_rigid_wall() {
-        let e = effective_modulus(5e6, 0.3, 5e6, 0.3);
-        assert!(rel(e, 5e6 / (2.0 * 0.91)) < 1e-12);
-        let rigid = effective_modulus(5e6, 0.3, f64::INFINITY, 0.3);
-        assert!(rel(rigid, 5e6 / 0.91) < 1e-12);
-    }
-
-    #[test]
-    fn effective_radius_and_mass() {
-        assert!(rel(effective(1.0, 1.0), 0.5) < 1e-15);
-        assert_eq!(effective(2.0, f64::INFINITY), 2.0);
     }
 
     #[test]

@@ -1,6 +1,8 @@
-//! Static plane walls. A wall is the limit R → ∞, m → ∞ of a sphere: R* = r, m* = m.
+//! Static plane walls and their contact law. A wall is the limit R → ∞, m → ∞ of a sphere:
+//! R* = r, m* = m, and it does not move.
 
-use super::Vec3;
+use super::hertz_mindlin::contact_force;
+use super::{ContactTable, Vec3};
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -16,6 +18,36 @@ impl PlaneWall {
     #[inline(always)]
     pub fn overlap(&self, x: &Vec3, r: f64) -> f64 {
         r - (x - self.point).dot(&self.normal)
+    }
+
+    /// The Hertz-Mindlin contact of a sphere of material `material` (centre `x`, radius `r`,
+    /// mass `m`, velocity `v`, spin `w`) with the wall: the force and the torque on the sphere,
+    /// or None when apart. `spring` is the (sphere, wall) Mindlin spring, updated; apart, it is
+    /// reset.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub fn contact(
+        &self,
+        laws: &ContactTable,
+        material: u16,
+        x: &Vec3,
+        r: f64,
+        m: f64,
+        v: &Vec3,
+        w: &Vec3,
+        spring: &mut Vec3,
+        dt: f64,
+    ) -> Option<(Vec3, Vec3)> {
+        let delta = self.overlap(x, r);
+        if delta <= 0.0 {
+            *spring = Vec3::zeros();
+            return None;
+        }
+        let n = self.normal;
+        let v_rel = v - (w * r).cross(&n);
+        let law = laws.get(material, self.material);
+        let cf = contact_force(law, r, m, delta, &n, &v_rel, spring, dt);
+        Some((n * cf.normal + cf.tangential, n.cross(&cf.tangential) * -r))
     }
 }
 

@@ -13,9 +13,8 @@ pub use wc::{WallBc, WcConfig, WcSolver};
 
 pub use crate::mesh::{RectilinearMesh, Vec3};
 
-/// What the coupling hands the fluid once per exchange, one entry per cell (the coupling's type:
-/// the data flows coupling → fluid).
-pub use crate::coupling::ExchangeFields;
+/// What the coupling hands the fluid once per exchange (the contract both sides import).
+pub use crate::cell_fields::{ExchangeFields, FluidFields};
 
 /// What one [`FluidSolver::advance`] did.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

@@ -26,9 +26,9 @@ fn flat(v: &[Vec3]) -> Vec<f64> {
 
 impl ParticleFrame {
     pub fn from_world(world: &DemWorld) -> Self {
-        let p = &world.particles;
+        let p = &world.state.particles;
         ParticleFrame {
-            time: world.time,
+            time: world.state.time,
             position: flat(&p.position),
             diameter: p.radius.iter().map(|r| 2.0 * r).collect(),
             mass: p.mass.clone(),

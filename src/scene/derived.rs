@@ -2,7 +2,8 @@
 //! its Hertz contact duration. Shared by validation (warnings) and `cfddem check`.
 
 use super::model::{Material, ParticleSet, Scene, TimeStep};
-use crate::dem::time_step::{effective, effective_modulus, hertz_contact_duration, hertz_max_overlap, rayleigh_time};
+use crate::dem::effective::{effective, effective_modulus};
+use crate::dem::time_step::{hertz_contact_duration, hertz_max_overlap, rayleigh_time};
 use std::f64::consts::PI;
 
 /// Below this (m/s) an impact speed is treated as this: a resting bed still has contacts of

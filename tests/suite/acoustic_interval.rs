@@ -85,13 +85,21 @@ fn the_automatic_interval_is_within_the_crossing_time_at_the_initial_void_fracti
     use cfddem::fluid::FluidSolver;
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("openfoam-case/segregation/case.toml");
     let s = cfddem::scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
-    let mut world = cfddem::dem::setup::world_from_scene(&s, s.time_step());
-    let at_c0 = cfddem::coupled::wc_solver(&s)
+    let mut world = cfddem::assemble::dem_world(&s, s.time_step());
+    let at_c0 = cfddem::assemble::wc_solver(&s)
         .unwrap()
         .acoustic_crossing_time()
         .unwrap();
-    let c = cfddem::coupled::Coupling::wc(&s, &mut world).unwrap();
-    let span = c.interval as f64 * world.dt;
+    let c = cfddem::assemble::coupled_fluid(
+        &s,
+        cfddem::scene::FluidBackend::Wc,
+        &mut world,
+        std::path::Path::new(""),
+        1,
+    )
+    .unwrap()
+    .unwrap();
+    let span = c.interval as f64 * world.state.dt;
     let crossing = c.fluid.acoustic_crossing_time().unwrap();
     println!(
         "interval {} steps = {span:.4e} s; crossing at the initial ε {crossing:.4e} s, at ε = 1 {at_c0:.4e} s; sub-step limit {:.4e} s",
@@ -103,7 +111,7 @@ fn the_automatic_interval_is_within_the_crossing_time_at_the_initial_void_fracti
         "ε did not raise the sound speed: {crossing:.4e} vs {at_c0:.4e} s"
     );
     assert!(
-        span <= 0.95 * crossing && span > 0.95 * crossing - world.dt,
+        span <= 0.95 * crossing && span > 0.95 * crossing - world.state.dt,
         "interval {span:.4e} s is not the last whole DEM step below 0.95 × {crossing:.4e} s"
     );
     assert!(

@@ -56,13 +56,13 @@ fn error_lines(o: &Output) -> Vec<String> {
 fn assert_same_run(a: &Path, b: &Path) {
     let ca = Checkpoint::read(&newest(a)).unwrap();
     let cb = Checkpoint::read(&newest(b)).unwrap();
-    assert_eq!(ca.world.steps, cb.world.steps);
-    assert_eq!(ca.world.time.to_bits(), cb.world.time.to_bits());
+    assert_eq!(ca.dem.steps, cb.dem.steps);
+    assert_eq!(ca.dem.time.to_bits(), cb.dem.time.to_bits());
     // The whole DEM world: particles and their forces, contact and wall history, neighbour list.
-    let wa = postcard::to_allocvec(&ca.world).unwrap();
-    let wb = postcard::to_allocvec(&cb.world).unwrap();
+    let wa = postcard::to_allocvec(&ca.dem).unwrap();
+    let wb = postcard::to_allocvec(&cb.dem).unwrap();
     assert!(wa == wb, "the DEM worlds differ");
-    let pa = &ca.world.particles;
+    let pa = &ca.dem.particles;
     assert!(pa.len() > 100);
     assert_eq!(ca.fluid, cb.fluid, "the fluid states differ");
     assert_eq!(ca.counters.last_exchange, cb.counters.last_exchange);
@@ -109,9 +109,9 @@ fn restart_matches(case: &str, tag: &str, stop: &str) {
     let stopped = Checkpoint::read(&newest(&b)).unwrap();
     let t: f64 = stop.parse().unwrap();
     assert!(
-        stopped.world.time >= t && stopped.world.time < t + 1e-4,
+        stopped.dem.time >= t && stopped.dem.time < t + 1e-4,
         "{}",
-        stopped.world.time
+        stopped.dem.time
     );
     let o = cfddem(&[
         "run",
@@ -204,7 +204,7 @@ fn sigterm_leaves_a_checkpoint_to_continue_from_and_exits_143() {
         "{summary}"
     );
     let ck = Checkpoint::read(&newest(&out)).unwrap();
-    let t = ck.world.time;
+    let t = ck.dem.time;
     assert!(t > 0.0 && t < 50.0, "{t}");
     // Continue to a little later than the checkpoint: a changed end time is allowed.
     let end = t + 0.01;

@@ -22,14 +22,14 @@ fn elastic_frictionless_gas_conserves_energy() {
         hi,
         2.0e-4,
     );
-    w.max_overlap_fraction = 0.5;
-    let e0 = diagnostics(&w).total_energy();
+    w.state.max_overlap_fraction = 0.5;
+    let e0 = diagnostics(&w.state).total_energy();
     let mut worst: f64 = 0.0;
     let mut collisions = 0;
     for s in 0..100_000 {
         w.step();
         if s % 1000 == 999 {
-            let d = diagnostics(&w);
+            let d = diagnostics(&w.state);
             collisions += d.contacts;
             worst = worst.max((d.total_energy() - e0).abs() / e0);
         }
@@ -57,16 +57,16 @@ fn isolated_cloud_conserves_linear_momentum() {
         hi + Vec3::repeat(0.05),
         2.0e-4,
     );
-    let d0 = diagnostics(&w);
-    let scale: f64 = (0..w.particles.len())
-        .map(|i| w.particles.mass[i] * w.particles.velocity[i].norm())
+    let d0 = diagnostics(&w.state);
+    let scale: f64 = (0..w.state.particles.len())
+        .map(|i| w.state.particles.mass[i] * w.state.particles.velocity[i].norm())
         .sum();
     let mut contacts = 0;
     for _ in 0..5000 {
         w.step();
-        contacts = contacts.max(w.contact_count());
+        contacts = contacts.max(w.state.contact_count());
     }
-    let d1 = diagnostics(&w);
+    let d1 = diagnostics(&w.state);
     assert!(contacts > 50, "the cloud must collide: {contacts}");
     assert!(
         d1.kinetic_translational < d0.kinetic_translational,
@@ -135,7 +135,7 @@ fn dense_bed_at(threads: usize, steps: usize, shuffled: bool, simd: Option<SimdL
 
 /// Positions, velocities and spins, and the contact springs, as bits.
 fn state_bits(w: &DemWorld) -> (Vec<u64>, Vec<u64>) {
-    let p = &w.particles;
+    let p = &w.state.particles;
     let state = (0..p.len())
         .flat_map(|i| {
             p.position[i]
@@ -147,6 +147,7 @@ fn state_bits(w: &DemWorld) -> (Vec<u64>, Vec<u64>) {
         })
         .collect();
     let springs = w
+        .state
         .neighbours
         .history
         .iter()
@@ -158,8 +159,8 @@ fn state_bits(w: &DemWorld) -> (Vec<u64>, Vec<u64>) {
 #[test]
 fn one_and_two_threads_give_identical_bits() {
     let a = dense_bed(1, 10_000, false);
-    assert!(a.contact_count() > 4000, "must be dense");
-    assert!(a.neighbours.builds > 1, "the list must have been rebuilt");
+    assert!(a.state.contact_count() > 4000, "must be dense");
+    assert!(a.state.neighbours.builds > 1, "the list must have been rebuilt");
     let (bits_a, springs_a) = state_bits(&a);
     // 3 threads: a member between two others, whose first particles wait for the one before.
     for threads in [2, 3] {
@@ -201,7 +202,7 @@ fn the_near_list_changes_no_bit() {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| {
             let mut w = boxed_bed(p, hi, law, 2.0e-4);
-            w.near_list = near;
+            w.use_near_list(near);
             let mut used_at = Vec::new();
             for block in 0..80 {
                 w.run_steps(if block % 2 == 0 { 97 } else { 1 });
@@ -221,20 +222,20 @@ fn the_near_list_changes_no_bit() {
         let in_use = report.iter().filter(|r| r.1 > 0).count();
         eprintln!(
             "{threads} thread(s): {builds} near-list builds in {} steps, in use after {in_use} of {} blocks",
-            with.steps,
+            with.state.steps,
             report.len()
         );
         assert!(
-            builds >= 10 && builds * 4 < with.steps,
+            builds >= 10 && builds * 4 < with.state.steps,
             "{builds} builds in {} steps: the near list must be built and used",
-            with.steps
+            with.state.steps
         );
         assert!(
             in_use >= 10 && in_use < report.len(),
             "the near list in use after {in_use} of {} blocks",
             report.len()
         );
-        assert!(with.contact_count() > 4000, "must be dense");
+        assert!(with.state.contact_count() > 4000, "must be dense");
         assert!(
             state_bits(&with) == state_bits(&without),
             "the near list changed the result ({threads} thread(s))"
@@ -253,7 +254,7 @@ fn every_simd_level_gives_identical_bits() {
     }
     for rolling in [0.05, 0.0] {
         let reference = dense_bed_at(2, 3_000, false, Some(SimdLevel::Baseline), rolling);
-        assert!(reference.contact_count() > 4000, "must be dense");
+        assert!(reference.state.contact_count() > 4000, "must be dense");
         let bits = state_bits(&reference);
         for &level in &levels[1..] {
             assert!(
@@ -280,13 +281,15 @@ fn contact_history_survives_neighbour_rebuilds() {
     let a = run(2.0e-4);
     let b = run(1.0e-3);
     assert!(
-        a.neighbours.builds > 3 * b.neighbours.builds,
+        a.state.neighbours.builds > 3 * b.state.neighbours.builds,
         "builds {} vs {}",
-        a.neighbours.builds,
-        b.neighbours.builds
+        a.state.neighbours.builds,
+        b.state.neighbours.builds
     );
-    assert!(a.contact_count() > 1000);
-    let same = (0..a.particles.len())
-        .all(|i| a.particles.position[i] == b.particles.position[i] && a.particles.spin[i] == b.particles.spin[i]);
+    assert!(a.state.contact_count() > 1000);
+    let same = (0..a.state.particles.len()).all(|i| {
+        a.state.particles.position[i] == b.state.particles.position[i]
+            && a.state.particles.spin[i] == b.state.particles.spin[i]
+    });
     assert!(same, "history lost or changed at a rebuild");
 }

@@ -50,9 +50,9 @@ fn wall_impact(law: cfddem::dem::ContactLaw, vn: f64, vt: f64, steps_per_contact
     let mut w = world(p, vec![wall], law, dt, Vec3::repeat(-1.0), Vec3::repeat(1.0));
     run_impact(&mut w, vn, |w| {
         (
-            w.particles.velocity[0],
-            w.particles.spin[0].y,
-            R - w.particles.position[0].z,
+            w.state.particles.velocity[0],
+            w.state.particles.spin[0].y,
+            R - w.state.particles.position[0].z,
         )
     })
 }
@@ -88,11 +88,11 @@ fn pair_impact(law: cfddem::dem::ContactLaw, vn: f64, steps_per_contact: f64) ->
     );
     // Report the second sphere (moving in −z, as the wall case) so the formulas read the same.
     run_impact(&mut w, vn, |w| {
-        let rel = w.particles.velocity[1] - w.particles.velocity[0];
+        let rel = w.state.particles.velocity[1] - w.state.particles.velocity[0];
         (
             rel,
             0.0,
-            2.0 * R - (w.particles.position[1].z - w.particles.position[0].z),
+            2.0 * R - (w.state.particles.position[1].z - w.state.particles.position[0].z),
         )
     })
 }
@@ -102,31 +102,32 @@ fn run_impact<F: Fn(&cfddem::dem::DemWorld) -> (Vec3, f64, f64)>(
     vn: f64,
     probe: F,
 ) -> Impact {
-    let m0 = w.particles.mass[0];
-    let v0 = w.particles.velocity[0];
+    let m0 = w.state.particles.mass[0];
+    let v0 = w.state.particles.velocity[0];
     let mut started: Option<f64> = None;
     let mut duration = 0.0;
     let mut max_overlap: f64 = 0.0;
     for _ in 0..10_000_000u64 {
-        let t_before = w.time;
+        let t_before = w.state.time;
         w.step();
         let (_, _, overlap) = probe(w);
-        let in_contact = w.pair_overlap.iter().any(|&d| d > 0.0)
-            || w.walls
+        let in_contact = w.state.pair_overlap.iter().any(|&d| d > 0.0)
+            || w.state
+                .walls
                 .iter()
-                .any(|wall| wall.overlap(&w.particles.position[0], w.particles.radius[0]) > 0.0);
+                .any(|wall| wall.overlap(&w.state.particles.position[0], w.state.particles.radius[0]) > 0.0);
         max_overlap = max_overlap.max(overlap);
         if in_contact && started.is_none() {
             // Contact began inside this step; interpolate its start from the gap.
             started = Some(t_before);
         }
         if !in_contact && started.is_some() {
-            duration = w.time - started.unwrap();
+            duration = w.state.time - started.unwrap();
             break;
         }
     }
     let (v, spin_y, _) = probe(w);
-    let dv = w.particles.velocity[0] - v0;
+    let dv = w.state.particles.velocity[0] - v0;
     Impact {
         duration,
         max_overlap,

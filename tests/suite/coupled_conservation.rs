@@ -1,5 +1,5 @@
 //! Conservation and balance of the coupled system (issue 3 §4), through the real coupled loop
-//! (`coupled::Coupling`: DEM sub-cycling, void fraction, forces, wc fluid):
+//! (`coupled_fluid::CoupledFluid`: DEM sub-cycling, void fraction, forces, wc fluid):
 //! - total fluid mass in a closed box to 1e-12 relative while particles settle through it;
 //! - every exchange, the momentum the fluid gains is minus what the particles gain (periodic
 //!   fluid, no gravity: the total momentum of both phases stays constant to round-off);
@@ -7,8 +7,8 @@
 //!   control, does not);
 //! - a fixed bed at uniform ε with Gidaspow drag gives the Ergun pressure drop within 5 %.
 
-use cfddem::coupled::Coupling;
-use cfddem::dem::setup::world_from_scene;
+use cfddem::assemble;
+use cfddem::coupled_fluid::CoupledFluid as Coupling;
 use cfddem::dem::DemWorld;
 use cfddem::fluid::{FluidSolver, WallBc, WcConfig, WcSolver};
 use cfddem::mesh::{RectilinearMesh, Vec3};
@@ -56,20 +56,33 @@ sound_speed = {c0}
 /// Runs the coupled loop to `end`, calling `check` after every exchange.
 fn run(world: &mut DemWorld, c: &mut Coupling, end: f64, mut check: impl FnMut(&DemWorld, &Coupling)) {
     world.compute_forces();
-    let total = (end / world.dt).round() as u64;
+    let total = (end / world.state.dt).round() as u64;
     let mut last = 0;
-    while world.steps < total {
+    while world.state.steps < total {
         world.step();
-        if world.steps - last == c.interval {
-            c.advance(world, world.steps - last).unwrap_or_else(|e| panic!("{e:?}"));
-            last = world.steps;
+        if world.state.steps - last == c.interval {
+            c.advance(world, world.state.steps - last)
+                .unwrap_or_else(|e| panic!("{e:?}"));
+            last = world.state.steps;
             check(world, c);
         }
     }
 }
 
+/// The case's coupling with its own wc solver.
+fn wc_coupling(s: &Scene, world: &mut DemWorld) -> Coupling {
+    let fluid = assemble::wc_solver(s).unwrap();
+    coupling_with(s, world, fluid)
+}
+
+/// The case's coupling with the solver `fluid` (the first exchange made).
+fn coupling_with(s: &Scene, world: &mut DemWorld, fluid: WcSolver) -> Coupling {
+    let coupler = assemble::coupler(s).unwrap();
+    Coupling::new(coupler, &assemble::exchange_settings(s), world, Box::new(fluid)).unwrap_or_else(|e| panic!("{e:?}"))
+}
+
 fn particle_momentum(w: &DemWorld) -> Vec3 {
-    let p = &w.particles;
+    let p = &w.state.particles;
     (0..p.len()).fold(Vec3::zeros(), |s, i| s + p.velocity[i] * p.mass[i])
 }
 
@@ -90,15 +103,15 @@ diameter = 0.0005"#;
         2.0,
         "void_fraction = \"divided\"",
     ));
-    let mut world = world_from_scene(&s, s.time_step());
-    let mut c = Coupling::wc(&s, &mut world).unwrap();
+    let mut world = assemble::dem_world(&s, s.time_step());
+    let mut c = wc_coupling(&s, &mut world);
     let m0 = c.fluid.total_mass();
     let mut worst: f64 = 0.0;
-    let z_start = world.particles.position.iter().map(|x| x.z).sum::<f64>();
+    let z_start = world.state.particles.position.iter().map(|x| x.z).sum::<f64>();
     run(&mut world, &mut c, 0.1, |_, c| {
         worst = worst.max((c.fluid.total_mass() / m0 - 1.0).abs())
     });
-    let z_end = world.particles.position.iter().map(|x| x.z).sum::<f64>();
+    let z_end = world.state.particles.position.iter().map(|x| x.z).sum::<f64>();
     // The particles did move through the fluid (ε changed everywhere they went).
     assert!((z_start - z_end) / 300.0 > 0.5e-3, "particles barely moved");
     assert!(worst < 1e-12, "fluid mass drifted by {worst:.2e} (relative)");
@@ -129,12 +142,12 @@ fn every_exchange_gives_the_fluid_minus_the_particles_momentum() {
         2.0,
         "void_fraction = \"divided\"",
     ));
-    let mut world = world_from_scene(&s, s.time_step());
+    let mut world = assemble::dem_world(&s, s.time_step());
     let fluid = periodic_solver(&s, Vec3::zeros());
-    let mut c = Coupling::new(&s, &mut world, Box::new(fluid)).unwrap();
+    let mut c = coupling_with(&s, &mut world, fluid);
     let p0 = particle_momentum(&world) + c.fluid.total_momentum();
-    let scale: f64 = (0..world.particles.len())
-        .map(|i| world.particles.mass[i] * world.particles.velocity[i].norm())
+    let scale: f64 = (0..world.state.particles.len())
+        .map(|i| world.state.particles.mass[i] * world.state.particles.velocity[i].norm())
         .sum();
     let (mut worst, mut worst_newton, mut exchanges): (f64, f64, u32) = (0.0, 0.0, 0);
     run(&mut world, &mut c, 0.02, |w, c| {
@@ -145,8 +158,8 @@ fn every_exchange_gives_the_fluid_minus_the_particles_momentum() {
         exchanges += 1;
     });
     // The drag did work: the particles lost a good part of their momentum magnitude to the fluid.
-    let scale_end: f64 = (0..world.particles.len())
-        .map(|i| world.particles.mass[i] * world.particles.velocity[i].norm())
+    let scale_end: f64 = (0..world.state.particles.len())
+        .map(|i| world.state.particles.mass[i] * world.state.particles.velocity[i].norm())
         .sum();
     assert!(
         scale_end < 0.9 * scale,
@@ -158,21 +171,12 @@ fn every_exchange_gives_the_fluid_minus_the_particles_momentum() {
 }
 
 fn periodic_solver(s: &Scene, gravity: Vec3) -> WcSolver {
-    let f = &s.fluid;
     let cfg = WcConfig {
-        rho0: f.density,
-        p0: f.pressure,
-        n: f.tait_exponent,
-        sound_speed: f.sound_speed,
-        mu_s: f.viscosity,
-        mu_b: f.bulk_viscosity,
         gravity,
-        cfl: f.cfl,
-        dt: f.dt,
         walls: [[WallBc::Periodic; 2]; 3],
-        max_mach: f.max_mach,
+        ..assemble::wc_config(s)
     };
-    WcSolver::new(RectilinearMesh::uniform(s.domain_min, s.domain_max, f.cells), cfg).unwrap()
+    WcSolver::new(RectilinearMesh::uniform(s.domain_min, s.domain_max, s.fluid.cells), cfg).unwrap()
 }
 
 /// Largest speed of the one particle over 0.5 s when it is `excess` denser than the fluid at
@@ -192,19 +196,19 @@ position = [0.00525, 0.00525, 0.00825]"#;
     );
     let mut s = scene(&text);
     // The fluid's density where the particle sits (hydrostatically compressed below the top).
-    let fluid = cfddem::coupled::wc_solver(&s).unwrap();
+    let fluid = assemble::wc_solver(&s).unwrap();
     // At a cell centre, wholly inside its 1.5 mm cell: ε stays the same while it (does not) move.
     let cell = fluid.mesh().locate(&Vec3::new(0.00525, 0.00525, 0.00825)).unwrap();
     let rho_here = fluid.density()[cell];
     s.materials[0].density = rho_here * (1.0 + excess);
-    let mut world = world_from_scene(&s, s.time_step());
-    let mut c = Coupling::wc(&s, &mut world).unwrap();
-    let x0 = world.particles.position[0];
+    let mut world = assemble::dem_world(&s, s.time_step());
+    let mut c = wc_coupling(&s, &mut world);
+    let x0 = world.state.particles.position[0];
     let mut vmax: f64 = 0.0;
     run(&mut world, &mut c, 0.5, |w, _| {
-        vmax = vmax.max(w.particles.velocity[0].norm())
+        vmax = vmax.max(w.state.particles.velocity[0].norm())
     });
-    (vmax, (world.particles.position[0] - x0).norm())
+    (vmax, (world.state.particles.position[0] - x0).norm())
 }
 
 #[test]
@@ -254,15 +258,15 @@ fn fixed_bed_gives_the_ergun_pressure_drop_with_gidaspow_drag() {
     )
     .replace("viscosity = 1.0e-3", "viscosity = 1.0e-2");
     let s = scene(&text);
-    let mut world = world_from_scene(&s, s.time_step());
+    let mut world = assemble::dem_world(&s, s.time_step());
     let fluid = periodic_solver(&s, s.gravity);
-    let mut c = Coupling::new(&s, &mut world, Box::new(fluid)).unwrap();
+    let mut c = coupling_with(&s, &mut world, fluid);
     assert!(c.coupler.void_fraction().eps().iter().all(|e| (e - eps).abs() < 1e-12));
     // The bed is held fixed: the DEM never steps; the fluid and the coupling do.
     let dt = 1e-3;
     let mean_w = |c: &Coupling| c.fluid.velocity().iter().map(|u| u.z).sum::<f64>() / c.fluid.velocity().len() as f64;
     let mut previous = 0.0;
-    let steps = (dt / world.dt).round() as u64;
+    let steps = (dt / world.state.dt).round() as u64;
     for k in 0..200 {
         c.advance(&mut world, steps).unwrap();
         let w = mean_w(&c);

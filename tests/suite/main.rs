@@ -20,6 +20,7 @@ mod dem_bed_case;
 mod dkt;
 mod fluid_single_phase;
 mod fuzz_case_parser;
+mod layering;
 mod numerical_faults;
 mod openfoam_checkpoint;
 mod openfoam_coupled;

@@ -54,7 +54,7 @@ fn assert_fault_state(out: &Path, words: &str, fluid: bool) {
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let fault = summary["fault"].as_str().unwrap();
     assert!(fault.contains(words), "{fault}");
-    assert_eq!(summary["simulated_seconds"].as_f64().unwrap(), ck.world.time);
+    assert_eq!(summary["simulated_seconds"].as_f64().unwrap(), ck.dem.time);
     let cells = std::fs::read_to_string(out.join("fault_fluid.vtk"));
     assert_eq!(cells.is_ok(), fluid);
     if let Ok(c) = cells {
@@ -64,7 +64,7 @@ fn assert_fault_state(out: &Path, words: &str, fluid: bool) {
         );
     }
     let pvd = std::fs::read_to_string(out.join("particles.pvd")).unwrap();
-    assert!(pvd.contains(&format!("timestep=\"{:.9e}\"", ck.world.time)), "{pvd}");
+    assert!(pvd.contains(&format!("timestep=\"{:.9e}\"", ck.dem.time)), "{pvd}");
 }
 
 #[test]

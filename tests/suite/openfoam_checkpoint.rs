@@ -63,11 +63,11 @@ fn an_openfoam_run_restarts_from_its_time_directory() {
     assert_ok(&run(CASE, &a, &[]), "the uninterrupted run");
     // Periodic checkpoints every 0.05 s rounded to OpenFOAM writes; each has its time directory.
     let ca = newest(&a);
-    assert!(time_dir(&a, ca.world.time).is_some());
+    assert!(time_dir(&a, ca.dem.time).is_some());
     let o = run(CASE, &b, &["--stop-at", "0.0737"]);
     assert_ok(&o, "the stopped run");
     let stopped = newest(&b);
-    let dir = time_dir(&b, stopped.world.time).expect("the time directory of the stop");
+    let dir = time_dir(&b, stopped.dem.time).expect("the time directory of the stop");
     // Restarted with the case as given; cfddemFoam starts from that directory.
     let o = cfddem(&[
         "run",
@@ -85,10 +85,10 @@ fn an_openfoam_run_restarts_from_its_time_directory() {
     let log = std::fs::read_to_string(b.join("openfoam/log.cfddemFoam")).unwrap();
     assert!(log.contains("cfddem: stop"), "{log}");
     let cb = newest(&b);
-    assert_eq!(ca.world.steps, cb.world.steps);
+    assert_eq!(ca.dem.steps, cb.dem.steps);
     let series = |d: &Path| std::fs::read(d.join("series.csv")).unwrap();
     assert!(series(&a) == series(&b), "series.csv differs");
-    let (pa, pb) = (&ca.world.particles, &cb.world.particles);
+    let (pa, pb) = (&ca.dem.particles, &cb.dem.particles);
     let bits = |v: &[cfddem::mesh::Vec3]| v.iter().flat_map(|x| x.iter().map(|c| c.to_bits())).collect::<Vec<_>>();
     assert_eq!(bits(&pa.position), bits(&pb.position));
     assert_eq!(bits(&pa.velocity), bits(&pb.velocity));
@@ -138,12 +138,12 @@ fn sigterm_stops_cfddemfoam_cleanly_and_the_run_continues() {
     assert!(log.contains("cfddem: stop") && log.trim_end().ends_with("End"), "{log}");
     let ck = newest(&out);
     assert!(
-        time_dir(&out, ck.world.time).is_some(),
+        time_dir(&out, ck.dem.time).is_some(),
         "no time directory at {}",
-        ck.world.time
+        ck.dem.time
     );
     let short = case_dir.join("short.toml");
-    let end = ck.world.time + 0.01;
+    let end = ck.dem.time + 0.01;
     std::fs::write(&short, text.replace("end = 0.15", &format!("end = {end}"))).unwrap();
     let o = cfddem(&[
         "run",
@@ -156,7 +156,7 @@ fn sigterm_stops_cfddemfoam_cleanly_and_the_run_continues() {
         out.to_str().unwrap(),
     ]);
     assert_ok(&o, "the restart after SIGTERM");
-    assert!((newest(&out).world.time - end).abs() < 1e-4);
+    assert!((newest(&out).dem.time - end).abs() < 1e-4);
     let _ = std::fs::remove_dir_all(&out);
     let _ = std::fs::remove_dir_all(&case_dir);
 }

@@ -239,7 +239,7 @@ fn openfoam_solver_rejects_a_cfddem_of_another_protocol_version() {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let scene = cfddem::scene::load(Path::new(&case("sedimentation-E1"))).unwrap();
-    case_dir::write_case(&scene, &dir, 1e-3, 0.01).unwrap();
+    case_dir::write_case(&cfddem::assemble::openfoam_case(&scene, 1e-3, 0.01).unwrap(), &dir).unwrap();
     foam_tools::run_tool(&dir, "blockMesh", &[]).unwrap();
     let timeout = Duration::from_secs(5);
     let mut dem = DemEndpoint::create_with_version(1, timeout, 2).unwrap();

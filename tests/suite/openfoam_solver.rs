@@ -189,7 +189,7 @@ fn closed_box_at_rest_stays_hydrostatic() {
     let scene = water_box([4, 4, 10], [0.01, 0.01, 0.025], 1.0e5);
     let dir = tempfile::tempdir().unwrap();
     let case = dir.path();
-    write_case(&scene, case, 0.01, 0.2).unwrap();
+    write_case(&cfddem::assemble::openfoam_case(&scene, 0.01, 0.2).unwrap(), case).unwrap();
     run("blockMesh", &[], case);
     run(bin.to_str().unwrap(), &["-standalone"], case);
 
@@ -234,7 +234,7 @@ fn lid_driven_cavity_matches_pimple_foam() {
     let ours = dir.path().join("cfddemFoam");
     let theirs = dir.path().join("pimpleFoam");
     for case in [&ours, &theirs] {
-        write_case(&scene, case, 0.01, 0.3).unwrap();
+        write_case(&cfddem::assemble::openfoam_case(&scene, 0.01, 0.3).unwrap(), case).unwrap();
         make_lid(case, speed);
         run("blockMesh", &[], case);
     }
@@ -292,7 +292,7 @@ fn without_cfddem_and_without_standalone_it_says_why() {
     let bin = solver();
     let scene = water_box([2, 2, 2], [0.01, 0.01, 0.01], 0.0);
     let dir = tempfile::tempdir().unwrap();
-    write_case(&scene, dir.path(), 0.01, 0.1).unwrap();
+    write_case(&cfddem::assemble::openfoam_case(&scene, 0.01, 0.1).unwrap(), dir.path()).unwrap();
     run("blockMesh", &[], dir.path());
     let e = foam(bin, &[], dir.path()).expect_err("cfddemFoam without CFDDEM_RUN_ID must fail");
     assert!(e.contains("CFDDEM_RUN_ID is not set"), "{e}");
@@ -307,13 +307,13 @@ fn cavity_on_two_ranks_matches_the_serial_run() {
     let serial = dir.path().join("serial");
     let parallel = dir.path().join("parallel");
     for case in [&serial, &parallel] {
-        write_case(&scene, case, 0.01, 0.2).unwrap();
+        write_case(&cfddem::assemble::openfoam_case(&scene, 0.01, 0.2).unwrap(), case).unwrap();
         make_lid(case, speed);
         run("blockMesh", &[], case);
     }
     run(bin.to_str().unwrap(), &["-standalone"], &serial);
 
-    write_decompose_par_dict(&scene, &parallel, 2).unwrap();
+    write_decompose_par_dict(scene.fluid.cells, &parallel, 2).unwrap();
     run("decomposePar", &[], &parallel);
     // Open MPI refuses root without these; WM_PROJECT_DIR must reach the ranks.
     let out = Command::new("mpirun")

@@ -1,10 +1,11 @@
 //! The OpenFOAM case of a cfddem case: the dictionaries cfddemFoam (and, at ε = 1, Debian's own
-//! pimpleFoam) reads, written from the case file's `[domain]` and `[fluid]` — or checked against
-//! it, so that a case folder holding hand-edited dictionaries cannot drift from its case file.
+//! pimpleFoam) reads, written from a [`CaseSpec`] (which `assemble::openfoam_case` makes from the
+//! case file's `[domain]` and `[fluid]`) — or checked against it, so that a case folder holding
+//! hand-edited dictionaries cannot drift from its case file.
 //!
 //! The mesh is one blockMesh block over the domain box, cells numbered x fastest (the order of
 //! [`crate::mesh::RectilinearMesh`]); one patch per box face (`xmin` … `zmax`), each a wall whose
-//! velocity condition follows `fluid.walls` (`noSlip` or `slip`). The pressure solved for is the
+//! velocity condition follows `CaseSpec::walls` (`noSlip` or `slip`). The pressure solved for is the
 //! kinematic p_rgh = p/ρ − g·h with `fixedFluxPressure` walls; cfddemFoam reports the full
 //! p = p0 + ρ (p_rgh + g·h) with g·h = 0 at the top of the box (`constant/hRef`), which is where the
 //! built-in solver puts p0 too.
@@ -13,7 +14,6 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 use crate::mesh::Vec3;
-use crate::scene::{FluidWall, Scene};
 
 /// Patch names, per axis the low and the high face.
 pub const PATCHES: [[&str; 2]; 3] = [["xmin", "xmax"], ["ymin", "ymax"], ["zmin", "zmax"]];
@@ -36,73 +36,48 @@ impl CaseDir {
     }
 }
 
-/// What the case file asks of the OpenFOAM case (all in SI units).
-#[derive(Clone, Debug, PartialEq)]
-struct Spec {
-    min: Vec3,
-    max: Vec3,
-    cells: [usize; 3],
-    grading: [f64; 3],
-    gravity: Vec3,
-    density: f64,
-    viscosity: f64,
-    p0: f64,
-    walls: [[FluidWall; 2]; 3],
-    dt: f64,
-    end_time: f64,
-    write_interval: f64,
-    /// The time directory to start from (a restart), or None for 0.
-    start: Option<String>,
+/// Velocity condition of the liquid at a box face.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PatchVelocity {
+    NoSlip,
+    Slip,
 }
 
-impl Spec {
-    fn new(scene: &Scene, coupling_dt: f64, end_time: f64) -> Result<Spec, String> {
-        let f = &scene.fluid;
-        if !(coupling_dt.is_finite() && coupling_dt > 0.0) {
-            return Err(format!(
-                "the coupling dt must be a positive number of seconds, got {coupling_dt}"
-            ));
-        }
-        if !(end_time.is_finite() && end_time > 0.0) {
-            return Err(format!(
-                "the end time must be a positive number of seconds, got {end_time}"
-            ));
-        }
-        if f.cells.contains(&0) {
-            return Err(format!("fluid.cells must be positive, got {:?}", f.cells));
-        }
-        for a in 0..3 {
-            if scene.domain_max[a].partial_cmp(&scene.domain_min[a]) != Some(std::cmp::Ordering::Greater) {
-                return Err(format!("the domain is empty along axis {a}"));
-            }
-        }
-        // A write every whole number of coupling steps nearest the output interval (at least
-        // one), so that each write falls on an exchange, where a checkpoint can name it.
-        let oi = scene.time.output_interval;
-        let n = (oi / coupling_dt).round().max(1.0);
-        let aligned = if (n * coupling_dt - oi).abs() <= 1e-9 * oi {
-            oi
-        } else {
-            n * coupling_dt
-        };
-        let write_interval = aligned.min(end_time);
-        Ok(Spec {
-            min: scene.domain_min,
-            max: scene.domain_max,
-            cells: f.cells,
-            grading: f.grading,
-            gravity: scene.gravity,
-            density: f.density,
-            viscosity: f.viscosity,
-            p0: f.pressure,
-            walls: f.walls,
-            dt: coupling_dt,
-            end_time,
-            write_interval,
-            start: None,
-        })
-    }
+/// What the OpenFOAM case holds (all in SI units): made from the case file by
+/// `assemble::openfoam_case`, whose checks it relies on.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CaseSpec {
+    pub min: Vec3,
+    pub max: Vec3,
+    pub cells: [usize; 3],
+    pub grading: [f64; 3],
+    pub gravity: Vec3,
+    pub density: f64,
+    pub viscosity: f64,
+    pub p0: f64,
+    /// Per axis, the low and the high face.
+    pub walls: [[PatchVelocity; 2]; 3],
+    /// controlDict deltaT: the coupling interval (the standalone time step).
+    pub dt: f64,
+    pub end_time: f64,
+    pub write_interval: f64,
+    /// The time directory to start from (a restart), or None for 0.
+    pub start: Option<String>,
+}
 
+/// A write every whole number of coupling steps nearest the output interval (at least one), so
+/// that each write falls on an exchange, where a checkpoint can name it.
+pub fn aligned_write_interval(output_interval: f64, coupling_dt: f64, end_time: f64) -> f64 {
+    let n = (output_interval / coupling_dt).round().max(1.0);
+    let aligned = if (n * coupling_dt - output_interval).abs() <= 1e-9 * output_interval {
+        output_interval
+    } else {
+        n * coupling_dt
+    };
+    aligned.min(end_time)
+}
+
+impl CaseSpec {
     /// hRef of OpenFOAM's gh.H (ghRef = g · (|g_i|/|g|) hRef, gh = g·x − ghRef): the value that
     /// makes g·h zero at the box corner gravity points away from (the top).
     fn h_ref(&self) -> f64 {
@@ -151,7 +126,7 @@ fn header(class: &str, location: &str, object: &str) -> String {
     )
 }
 
-fn control_dict(s: &Spec) -> String {
+fn control_dict(s: &CaseSpec) -> String {
     header("dictionary", "system", "controlDict")
         + &format!(
             "// cfddemFoam advances by the dt of each exchange (sub-stepping at maxCo); with -standalone\n\
@@ -194,7 +169,7 @@ fn fv_schemes() -> String {
            snGradSchemes\n{\n    default         corrected;\n}\n"
 }
 
-fn fv_solution(s: &Spec) -> String {
+fn fv_solution(s: &CaseSpec) -> String {
     let r = vec3(s.ref_point());
     header("dictionary", "system", "fvSolution")
         + "// p for pimpleFoam on the same case, p_rgh for cfddemFoam. The pressure is converged to an\n\
@@ -212,7 +187,7 @@ fn fv_solution(s: &Spec) -> String {
         )
 }
 
-fn block_mesh_dict(s: &Spec) -> String {
+fn block_mesh_dict(s: &CaseSpec) -> String {
     let (lo, hi) = (s.min, s.max);
     let corners = [
         Vec3::new(lo[0], lo[1], lo[2]),
@@ -254,7 +229,7 @@ fn block_mesh_dict(s: &Spec) -> String {
     t
 }
 
-fn transport_properties(s: &Spec) -> String {
+fn transport_properties(s: &CaseSpec) -> String {
     header("dictionary", "constant", "transportProperties")
         + &format!(
             "// nu = mu/rho of the case file; rho converts the kinematic solution to SI; p0 is the pressure\n\
@@ -269,7 +244,7 @@ fn transport_properties(s: &Spec) -> String {
         )
 }
 
-fn gravity(s: &Spec) -> String {
+fn gravity(s: &CaseSpec) -> String {
     header("uniformDimensionedVectorField", "constant", "g")
         + &format!(
             "dimensions      [0 1 -2 0 0 0 0];\nvalue           {};\n",
@@ -277,7 +252,7 @@ fn gravity(s: &Spec) -> String {
         )
 }
 
-fn h_ref(s: &Spec) -> String {
+fn h_ref(s: &CaseSpec) -> String {
     header("uniformDimensionedScalarField", "constant", "hRef")
         + &format!(
             "// g.h = 0 at the top of the box (the face gravity points away from)\n\
@@ -291,7 +266,7 @@ fn turbulence_properties() -> String {
         + "// Read by pimpleFoam only (cfddemFoam is laminar): the same equations at eps = 1.\nsimulationType  laminar;\n"
 }
 
-fn boundary_field(s: &Spec, per_wall: impl Fn(FluidWall) -> &'static str) -> String {
+fn boundary_field(s: &CaseSpec, per_wall: impl Fn(PatchVelocity) -> &'static str) -> String {
     let mut t = String::from("boundaryField\n{\n");
     for (a, names) in PATCHES.iter().enumerate() {
         for (side, name) in names.iter().enumerate() {
@@ -301,16 +276,16 @@ fn boundary_field(s: &Spec, per_wall: impl Fn(FluidWall) -> &'static str) -> Str
     t + "}\n"
 }
 
-fn field_u(s: &Spec) -> String {
+fn field_u(s: &CaseSpec) -> String {
     header("volVectorField", "0", "U")
         + "dimensions      [0 1 -1 0 0 0 0];\n\ninternalField   uniform (0 0 0);\n\n"
         + &boundary_field(s, |w| match w {
-            FluidWall::NoSlip => "        type            noSlip;\n",
-            FluidWall::FreeSlip => "        type            slip;\n",
+            PatchVelocity::NoSlip => "        type            noSlip;\n",
+            PatchVelocity::Slip => "        type            slip;\n",
         })
 }
 
-fn field_p_rgh(s: &Spec) -> String {
+fn field_p_rgh(s: &CaseSpec) -> String {
     header("volScalarField", "0", "p_rgh")
         + "// Kinematic p_rgh = p/rho - g.h, m^2/s^2: uniform at rest.\n\
            dimensions      [0 2 -2 0 0 0 0];\n\ninternalField   uniform 0;\n\n"
@@ -319,14 +294,14 @@ fn field_p_rgh(s: &Spec) -> String {
         })
 }
 
-fn field_epsilon(s: &Spec) -> String {
+fn field_epsilon(s: &CaseSpec) -> String {
     header("volScalarField", "0", "epsilon")
         + "// Fluid volume fraction: cfddem sends it at every exchange.\n\
            dimensions      [0 0 0 0 0 0 0];\n\ninternalField   uniform 1;\n\n"
         + &boundary_field(s, |_| "        type            zeroGradient;\n")
 }
 
-fn files(s: &Spec) -> Vec<(&'static str, String)> {
+fn files(s: &CaseSpec) -> Vec<(&'static str, String)> {
     vec![
         ("system/controlDict", control_dict(s)),
         ("system/fvSchemes", fv_schemes()),
@@ -343,28 +318,13 @@ fn files(s: &Spec) -> Vec<(&'static str, String)> {
 }
 
 /// The text of every file of the case, by path relative to the case folder.
-pub fn case_files(scene: &Scene, coupling_dt: f64, end_time: f64) -> Result<Vec<(PathBuf, String)>, String> {
-    let s = Spec::new(scene, coupling_dt, end_time)?;
-    Ok(files(&s).into_iter().map(|(p, t)| (PathBuf::from(p), t)).collect())
+pub fn case_files(spec: &CaseSpec) -> Vec<(PathBuf, String)> {
+    files(spec).into_iter().map(|(p, t)| (PathBuf::from(p), t)).collect()
 }
 
-/// Writes the OpenFOAM case of `scene` into `dir` (created if missing; other files are left alone).
-/// `coupling_dt` is the controlDict deltaT (the standalone time step), `end_time` its endTime.
-pub fn write_case(scene: &Scene, dir: &Path, coupling_dt: f64, end_time: f64) -> Result<CaseDir, String> {
-    write_case_from(scene, dir, coupling_dt, end_time, None)
-}
-
-/// As [`write_case`], starting from the time directory `start` (a restart) instead of 0.
-pub fn write_case_from(
-    scene: &Scene,
-    dir: &Path,
-    coupling_dt: f64,
-    end_time: f64,
-    start: Option<&str>,
-) -> Result<CaseDir, String> {
-    let mut spec = Spec::new(scene, coupling_dt, end_time)?;
-    spec.start = start.map(str::to_string);
-    let files: Vec<(PathBuf, String)> = files(&spec).into_iter().map(|(p, t)| (PathBuf::from(p), t)).collect();
+/// Writes the OpenFOAM case into `dir` (created if missing; other files are left alone).
+pub fn write_case(spec: &CaseSpec, dir: &Path) -> Result<CaseDir, String> {
+    let files = case_files(spec);
     for (rel, text) in &files {
         let path = dir.join(rel);
         if let Some(parent) = path.parent() {
@@ -374,16 +334,15 @@ pub fn write_case_from(
     }
     Ok(CaseDir {
         dir: dir.to_path_buf(),
-        cells: scene.fluid.cells,
+        cells: spec.cells,
         files: files.into_iter().map(|(p, _)| p).collect(),
     })
 }
 
-/// `system/decomposeParDict` for a run on `n_ranks` ranks: the box cut into `n_ranks` slabs across
-/// its axis of most cells (the "simple" method needs no graph library; slabs keep the interfaces
-/// flat and few). Fails when that axis has fewer cells than ranks.
-pub fn write_decompose_par_dict(scene: &Scene, dir: &Path, n_ranks: usize) -> Result<PathBuf, String> {
-    let cells = scene.fluid.cells;
+/// `system/decomposeParDict` for a run on `n_ranks` ranks: the box of `cells` cut into `n_ranks`
+/// slabs across its axis of most cells (the "simple" method needs no graph library; slabs keep
+/// the interfaces flat and few). Fails when that axis has fewer cells than ranks.
+pub fn write_decompose_par_dict(cells: [usize; 3], dir: &Path, n_ranks: usize) -> Result<PathBuf, String> {
     let axis = (0..3).max_by_key(|&a| (cells[a], 2 - a)).unwrap();
     if n_ranks == 0 || cells[axis] < n_ranks {
         return Err(format!(
@@ -406,8 +365,8 @@ pub fn write_decompose_par_dict(scene: &Scene, dir: &Path, n_ranks: usize) -> Re
 
 /// Checks that `dir` holds exactly the case `write_case` would write; the error names every file
 /// that is missing or differs (and the first differing line of each).
-pub fn check_case(scene: &Scene, dir: &Path, coupling_dt: f64, end_time: f64) -> Result<CaseDir, String> {
-    let files = case_files(scene, coupling_dt, end_time)?;
+pub fn check_case(spec: &CaseSpec, dir: &Path) -> Result<CaseDir, String> {
+    let files = case_files(spec);
     let mut problems = Vec::new();
     for (rel, want) in &files {
         let path = dir.join(rel);
@@ -434,14 +393,13 @@ pub fn check_case(scene: &Scene, dir: &Path, coupling_dt: f64, end_time: f64) ->
     if problems.is_empty() {
         Ok(CaseDir {
             dir: dir.to_path_buf(),
-            cells: scene.fluid.cells,
+            cells: spec.cells,
             files: files.into_iter().map(|(p, _)| p).collect(),
         })
     } else {
         Err(format!(
-            "the OpenFOAM case in {} does not match the case file {}: {}",
+            "the OpenFOAM case in {} does not match the case file: {}",
             dir.display(),
-            scene.case_file.display(),
             problems.join("; ")
         ))
     }
@@ -450,7 +408,6 @@ pub fn check_case(scene: &Scene, dir: &Path, coupling_dt: f64, end_time: f64) ->
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::load_str;
 
     /// A minimal reader of OpenFOAM dictionaries (what the tests need): `key value;` entries,
     /// nested `name { ... }` dictionaries, `( ... )` lists and `[ ... ]` dimensions, comments.
@@ -590,39 +547,24 @@ mod tests {
         }
     }
 
-    const CASE: &str = r#"
-name = "of-case"
-[domain]
-min = [0.0, -0.01, 0.0]
-max = [0.02, 0.01, 0.06]
-gravity = [0.0, 0.0, -9.81]
-wall_material = "glass"
-[[materials]]
-name = "glass"
-density = 2500.0
-youngs_modulus = 5.0e6
-poisson_ratio = 0.3
-restitution = 0.9
-friction = 0.3
-[[particles.list]]
-material = "glass"
-diameter = 0.001
-position = [0.01, 0.0, 0.03]
-[time]
-end = 0.5
-dt = "auto"
-output_interval = 0.05
-[fluid]
-backend = "openfoam"
-cells = [8, 6, 24]
-density = 998.0
-viscosity = 1.002e-3
-pressure = 101325.0
-walls = "free_slip"
-"#;
-
-    fn scene() -> Scene {
-        load_str(CASE, Path::new("/tmp/of-case/case.toml")).expect("test case loads")
+    /// A free-slip box of 8 × 6 × 24 cells of water-like liquid, as `assemble::openfoam_case`
+    /// makes it, with exchanges every `dt`.
+    fn spec(dt: f64, end_time: f64) -> CaseSpec {
+        CaseSpec {
+            min: Vec3::new(0.0, -0.01, 0.0),
+            max: Vec3::new(0.02, 0.01, 0.06),
+            cells: [8, 6, 24],
+            grading: [1.0; 3],
+            gravity: Vec3::new(0.0, 0.0, -9.81),
+            density: 998.0,
+            viscosity: 1.002e-3,
+            p0: 101325.0,
+            walls: [[PatchVelocity::Slip; 2]; 3],
+            dt,
+            end_time,
+            write_interval: aligned_write_interval(0.05, dt, end_time),
+            start: None,
+        }
     }
 
     fn file(files: &[(PathBuf, String)], name: &str) -> Entry {
@@ -632,7 +574,7 @@ walls = "free_slip"
 
     #[test]
     fn every_file_parses_and_has_its_header() {
-        let files = case_files(&scene(), 1.0e-3, 0.5).unwrap();
+        let files = case_files(&spec(1.0e-3, 0.5));
         assert_eq!(files.len(), 11);
         for (path, text) in &files {
             let d = parse(text);
@@ -648,7 +590,7 @@ walls = "free_slip"
 
     #[test]
     fn mesh_numbers_follow_the_domain_and_cells() {
-        let files = case_files(&scene(), 1.0e-3, 0.5).unwrap();
+        let files = case_files(&spec(1.0e-3, 0.5));
         let b = file(&files, "system/blockMeshDict");
         let v = b.get("vertices").numbers();
         assert_eq!(v.len(), 24);
@@ -660,13 +602,13 @@ walls = "free_slip"
             assert!(boundary.contains(&format!("{name} {{ type wall ;")) || boundary.contains(name));
         }
         // The mesh's own view of the same box: cell 0 at the low corner, x fastest.
-        let mesh = crate::mesh::RectilinearMesh::uniform(scene().domain_min, scene().domain_max, [8, 6, 24]);
+        let mesh = crate::mesh::RectilinearMesh::uniform(spec(1e-3, 0.5).min, spec(1e-3, 0.5).max, [8, 6, 24]);
         assert_eq!(mesh.index(1, 0, 0), 1);
     }
 
     #[test]
     fn liquid_gravity_and_reference_height() {
-        let files = case_files(&scene(), 1.0e-3, 0.5).unwrap();
+        let files = case_files(&spec(1.0e-3, 0.5));
         let t = file(&files, "constant/transportProperties");
         assert!((t.get("nu").number() - 1.002e-3 / 998.0).abs() < 1e-20);
         assert_eq!(t.get("rho").number(), 998.0);
@@ -678,7 +620,7 @@ walls = "free_slip"
 
     #[test]
     fn h_ref_puts_the_zero_on_the_face_gravity_points_away_from() {
-        let mut s = Spec::new(&scene(), 1e-3, 1.0).unwrap();
+        let mut s = spec(1e-3, 1.0);
         for (g, top) in [
             (Vec3::new(0.0, 0.0, 9.81), 0.0),
             (Vec3::new(-9.81, 0.0, 0.0), 0.02),
@@ -693,9 +635,9 @@ walls = "free_slip"
 
     #[test]
     fn walls_become_velocity_conditions_per_face() {
-        let mut sc = scene();
-        sc.fluid.walls[2][1] = FluidWall::NoSlip;
-        let files = case_files(&sc, 1.0e-3, 0.5).unwrap();
+        let mut s = spec(1.0e-3, 0.5);
+        s.walls[2][1] = PatchVelocity::NoSlip;
+        let files = case_files(&s);
         let u = file(&files, "0/U");
         assert_eq!(
             u.get("boundaryField").keys(),
@@ -712,7 +654,7 @@ walls = "free_slip"
 
     #[test]
     fn control_dict_times_and_pressure_reference() {
-        let files = case_files(&scene(), 2.5e-4, 0.5).unwrap();
+        let files = case_files(&spec(2.5e-4, 0.5));
         let c = file(&files, "system/controlDict");
         assert_eq!(c.get("deltaT").number(), 2.5e-4);
         assert_eq!(c.get("endTime").number(), 0.5);
@@ -730,38 +672,36 @@ walls = "free_slip"
             file(&files, "system/fvSchemes").get("ddtSchemes/default").word(),
             "Euler"
         );
-        assert!(case_files(&scene(), 0.0, 0.5).is_err());
-        assert!(case_files(&scene(), 1e-3, f64::NAN).is_err());
     }
 
     #[test]
     fn decomposition_cuts_the_longest_axis_into_slabs() {
         let dir = tempfile::tempdir().unwrap();
-        let path = write_decompose_par_dict(&scene(), dir.path(), 2).unwrap();
+        let path = write_decompose_par_dict([8, 6, 24], dir.path(), 2).unwrap();
         let d = parse(&fs::read_to_string(path).unwrap());
         assert_eq!(d.get("numberOfSubdomains").number(), 2.0);
         assert_eq!(d.get("method").word(), "simple");
         assert_eq!(d.get("coeffs/n").numbers(), vec![1.0, 1.0, 2.0]);
-        assert!(write_decompose_par_dict(&scene(), dir.path(), 25).is_err());
-        assert!(write_decompose_par_dict(&scene(), dir.path(), 0).is_err());
+        assert!(write_decompose_par_dict([8, 6, 24], dir.path(), 25).is_err());
+        assert!(write_decompose_par_dict([8, 6, 24], dir.path(), 0).is_err());
     }
 
     #[test]
     fn check_accepts_what_write_wrote_and_names_a_drift() {
         let dir = tempfile::tempdir().unwrap();
-        let sc = scene();
-        let written = write_case(&sc, dir.path(), 1e-3, 0.5).unwrap();
+        let sc = spec(1e-3, 0.5);
+        let written = write_case(&sc, dir.path()).unwrap();
         assert_eq!(written.n_cells(), 8 * 6 * 24);
         assert!(dir.path().join("system/blockMeshDict").is_file());
-        check_case(&sc, dir.path(), 1e-3, 0.5).unwrap();
+        check_case(&sc, dir.path()).unwrap();
 
         let mut other = sc.clone();
-        other.fluid.cells = [8, 6, 25];
-        let e = check_case(&other, dir.path(), 1e-3, 0.5).unwrap_err();
+        other.cells = [8, 6, 25];
+        let e = check_case(&other, dir.path()).unwrap_err();
         assert!(e.contains("system/blockMeshDict line") && e.contains("(8 6 25)"), "{e}");
 
         fs::remove_file(dir.path().join("0/U")).unwrap();
-        let e = check_case(&sc, dir.path(), 1e-3, 0.5).unwrap_err();
+        let e = check_case(&sc, dir.path()).unwrap_err();
         assert!(e.contains("0/U"), "{e}");
     }
 }

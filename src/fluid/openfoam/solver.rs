@@ -7,7 +7,7 @@
 use super::field_copy::{gather, scatter, Incoming, Outgoing};
 use super::launch::{Launch, SolverProcess};
 use super::mesh_map::{assemble_mesh, MeshMap};
-use crate::coupling::ExchangeFields;
+use crate::cell_fields::ExchangeFields;
 use crate::fluid::{FluidError, FluidSolver, StepReport};
 use crate::mesh::{RectilinearMesh, Vec3};
 use crate::transport::{Command, DemEndpoint, RunInfo, TransportError, DEFAULT_TIMEOUT};

@@ -50,7 +50,7 @@ pub fn world(particles: Particles, walls: Vec<PlaneWall>, law: ContactLaw, dt: f
         hi,
         skin,
     );
-    w.max_overlap_fraction = 1.0;
+    w.state.max_overlap_fraction = 1.0;
     w
 }
 

@@ -16,7 +16,7 @@
 //! order, so the same bits): a pair left out was farther apart than `gap`, and neither of the
 //! two can have moved `gap / 2` since.
 
-use super::huge_pages;
+use crate::dem::huge_pages;
 
 /// The part of `gap / 2` the summed displacements may reach: the margin is far above the
 /// rounding of the sums (a few ulp per step).

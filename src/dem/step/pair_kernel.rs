@@ -9,26 +9,13 @@
 //! for the lanes' latency (one division for the normal and the spring's turn, see
 //! `compute_impl`): the two agree to rounding (test `the_lanes_give_the_scalar_law`).
 
-use super::{ContactLaw, SimdLevel};
+use crate::dem::{ContactLaw, SimdLevel};
 
 /// Contacts per batch: a multiple of the widest vector (8 doubles), at most 64 (the rare lanes
 /// are bits of a u64). 64 rather than 32 halves the loop ends per contact, each a mispredicted
 /// exit (measured: +5 % at 10,000 particles, 1 and 2 threads).
 pub(crate) const CAP: usize = 64;
 const _: () = assert!(CAP.is_power_of_two() && CAP.is_multiple_of(8) && CAP <= 64);
-
-/// A pair's effective radius r_i r_j / (r_i + r_j), as the kernel and the energy diagnostics
-/// use it.
-#[inline(always)]
-pub(crate) fn effective_radius(ri: f64, rj: f64) -> f64 {
-    ri * rj / (ri + rj)
-}
-
-/// A pair's effective radius and mass, as the kernel takes them (made once per list).
-#[inline(always)]
-pub(crate) fn effective(ri: f64, rj: f64, mi: f64, mj: f64) -> [f64; 2] {
-    [effective_radius(ri, rj), mi * mj / (mi + mj)]
-}
 
 /// The per-material-pair constants of one lane.
 #[derive(Clone, Copy, Debug, Default)]
@@ -393,9 +380,10 @@ fn compute_impl<const UNIFORM: bool, const LANES: usize>(b: &mut Batch, dt: f64,
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::dem::effective::effective;
     use crate::dem::hertz_mindlin::contact_force;
+    use crate::dem::material::{DampingModel, PairProps};
     use crate::dem::{ContactLaw, Vec3};
-    use crate::scene::{DampingModel, PairProps};
     use rand::{Rng, SeedableRng};
 
     /// The lanes evaluate `contact_force`'s law in another arrangement (one division for the
@@ -436,7 +424,7 @@ mod tests {
                         1e-9 * (10f64).powf(4.0 * uniform())
                     };
                     let spring = (t - t.dot(&old_n) * old_n).normalize() * length;
-                    let [r_eff, m_eff] = effective(ri, rj, 4.2e-6 * uniform() + 1e-6, 5.0e-6);
+                    let (r_eff, m_eff) = (effective(ri, rj), effective(4.2e-6 * uniform() + 1e-6, 5.0e-6));
                     (b.dx[c], b.dy[c], b.dz[c]) = (d.x, d.y, d.z);
                     b.dist2[c] = d.norm_squared();
                     (b.ri[c], b.rj[c], b.r_eff[c], b.m_eff[c]) = (ri, rj, r_eff, m_eff);

@@ -15,8 +15,8 @@
 //! barrier, as many as fill that time (`rebalance_late`). Nothing reads a particle between its
 //! last pair and the next step's sweep, so when it is completed changes no result.
 
-use super::neighbour::NeighbourList;
 use super::team;
+use crate::dem::neighbour::NeighbourList;
 use std::ops::Range;
 
 #[derive(Clone, Debug, Default)]

@@ -18,7 +18,7 @@
 use super::pair_gather::transpose8;
 use super::pair_gather::RECORD_SHIFT;
 use super::pair_kernel::{Batch, CAP};
-use super::SimdLevel;
+use crate::dem::SimdLevel;
 
 /// Adds the batch's contacts `0..len` to the sums: particle q's sum is the eight f64 at
 /// `sums + (q << RECORD_SHIFT)`: the force (three), the torque (three) and two values that

@@ -8,7 +8,7 @@
 //! eleven stores, the index arithmetic), a fifth of the flush's.
 
 use super::pair_kernel::{Batch, CAP};
-use super::{SimdLevel, Vec3};
+use crate::dem::{SimdLevel, Vec3};
 
 /// Where the gather reads. Particle q's record starts `q << RECORD_SHIFT` f64 after `kin`,
 /// with v at `V` and ω at `W` (f64 offsets in the record).
@@ -16,11 +16,11 @@ pub(crate) struct ContactInputs {
     pub kin: *const f64,
     /// Each list pair's spring (`NeighbourList::history`).
     pub springs: *const Vec3,
-    /// Each list pair's effective radius and mass (`pair_kernel::effective`).
+    /// Each list pair's effective radius and mass (`effective::effective`).
     pub eff: *const [f64; 2],
 }
 
-/// log2 of a particle record's size in f64 (the world's `Body`: 128 bytes).
+/// log2 of a particle record's size in f64 (`records::PackedParticle`: 128 bytes).
 pub(crate) const RECORD_SHIFT: u32 = 4;
 /// The offsets of v and ω in a record (f64).
 pub(crate) const V: usize = 0;

@@ -12,7 +12,7 @@
 #[cfg(target_arch = "x86_64")]
 use super::pair_gather::transpose8;
 use super::pair_kernel::{Batch, CAP};
-use super::{SimdLevel, Vec3};
+use crate::dem::{SimdLevel, Vec3};
 
 /// What the test reads of a particle: position and radius, packed in one half cache line.
 #[derive(Clone, Copy, Debug, Default)]

@@ -1,0 +1,311 @@
+//! From a validated case to the plain settings of each part: the one place that reads the
+//! [`Scene`] for the DEM, the coupling and the fluid back-ends, so that none of them knows the
+//! case file. Data flows one way: `scene → assemble → dem | coupling | fluid → output`.
+
+use crate::coupled_fluid::{self, CoupledFluid, CouplingFailure, ExchangeSettings};
+use crate::coupling::{Coupler, CouplerSettings, FieldSampling, VoidFractionMethod};
+use crate::dem::{ContactTable, DemWorld, Particles, PlaneWall};
+use crate::fluid::openfoam::case_dir::{aligned_write_interval, CaseSpec, PatchVelocity};
+use crate::fluid::openfoam::setup::{self, StartSpec};
+use crate::fluid::{FluidSolver, WallBc, WcConfig, WcSolver};
+use crate::mesh::RectilinearMesh;
+use crate::scene::{FluidBackend, FluidWall, Interpolation, Material, ParticleSet, Scene, VoidFractionSpec};
+use std::path::Path;
+
+/// The particles of a case: their diameters, materials and initial motion, each material's
+/// density giving the mass.
+pub fn particles(set: &ParticleSet, materials: &[Material]) -> Particles {
+    let mut p = Particles::default();
+    for k in 0..set.len() {
+        let density = materials[set.material[k] as usize].density;
+        p.push(
+            set.position[k],
+            set.velocity[k],
+            set.spin[k],
+            0.5 * set.diameter[k],
+            density,
+            set.material[k],
+        );
+    }
+    p
+}
+
+/// The DEM world of a case with time step `dt`: particles, walls, the contact laws of every
+/// pair of materials, gravity and the box the neighbour search covers.
+pub fn dem_world(scene: &Scene, dt: f64) -> DemWorld {
+    let walls = scene
+        .walls
+        .iter()
+        .map(|w| PlaneWall {
+            point: w.point,
+            normal: w.normal,
+            material: w.material as u16,
+        })
+        .collect();
+    let laws = ContactTable::new(&scene.materials, &scene.pairs, scene.dem.damping);
+    let mut world = DemWorld::new(
+        particles(&scene.particles, &scene.materials),
+        walls,
+        laws,
+        scene.gravity,
+        dt,
+        scene.domain_min,
+        scene.domain_max,
+        scene.dem.skin,
+    );
+    world.state.max_overlap_fraction = scene.dem.max_overlap_fraction;
+    world
+}
+
+/// The coupler's settings: void fraction, clamp, sampling and exchange mode.
+pub fn coupler_settings(scene: &Scene) -> CouplerSettings {
+    let c = &scene.fluid.coupling;
+    CouplerSettings {
+        void_fraction: match c.void_fraction {
+            VoidFractionSpec::Centre => VoidFractionMethod::Centre,
+            VoidFractionSpec::Divided { samples } => VoidFractionMethod::Divided {
+                samples_per_axis: samples,
+            },
+            VoidFractionSpec::Kernel { bandwidth } => VoidFractionMethod::Kernel { bandwidth },
+        },
+        eps_min: c.min_void_fraction,
+        sampling: match c.interpolation {
+            Interpolation::Trilinear => FieldSampling::Interpolated,
+            Interpolation::Cell => FieldSampling::CellValue,
+        },
+        semi_implicit: c.semi_implicit,
+    }
+}
+
+/// The coupler of a case, with its drag law.
+pub fn coupler(scene: &Scene) -> Result<Coupler, String> {
+    Coupler::with_law_name(coupler_settings(scene), &scene.fluid.coupling.drag).map_err(|e| e.to_string())
+}
+
+/// What the coupled run needs besides the coupler: the exchange interval and the liquid.
+pub fn exchange_settings(scene: &Scene) -> ExchangeSettings {
+    ExchangeSettings {
+        interval: scene.fluid.coupling.interval.map(u64::from),
+        density: scene.fluid.density,
+        viscosity: scene.fluid.viscosity,
+    }
+}
+
+/// The weakly-compressible solver's configuration.
+pub fn wc_config(scene: &Scene) -> WcConfig {
+    let f = &scene.fluid;
+    let wall = |w: FluidWall| match w {
+        FluidWall::NoSlip => WallBc::STILL,
+        FluidWall::FreeSlip => WallBc::FreeSlip,
+    };
+    WcConfig {
+        rho0: f.density,
+        p0: f.pressure,
+        n: f.tait_exponent,
+        sound_speed: f.sound_speed,
+        mu_s: f.viscosity,
+        mu_b: f.bulk_viscosity,
+        gravity: scene.gravity,
+        cfl: f.cfl,
+        dt: f.dt,
+        walls: f.walls.map(|a| a.map(wall)),
+        max_mach: f.max_mach,
+    }
+}
+
+/// The weakly-compressible solver of a case, at hydrostatic rest.
+pub fn wc_solver(scene: &Scene) -> Result<WcSolver, String> {
+    let f = &scene.fluid;
+    if f.grading != [1.0; 3] {
+        // A case for OpenFOAM run with --fluid wc: the case file's own check cannot see this.
+        return Err(format!(
+            "[fluid] grading = {:?} makes a graded mesh, which only the OpenFOAM back-end solves; the weakly-compressible solver needs uniform cells: run with --fluid openfoam, or remove grading",
+            f.grading
+        ));
+    }
+    let mesh = RectilinearMesh::uniform(scene.domain_min, scene.domain_max, f.cells);
+    let mut solver = WcSolver::new(mesh, wc_config(scene)).map_err(|e| e.to_string())?;
+    solver.set_hydrostatic().map_err(|e| e.to_string())?;
+    Ok(solver)
+}
+
+/// The OpenFOAM case of a case file, for exchanges every `coupling_dt` until `end_time`.
+pub fn openfoam_case(scene: &Scene, coupling_dt: f64, end_time: f64) -> Result<CaseSpec, String> {
+    if !(coupling_dt.is_finite() && coupling_dt > 0.0) {
+        return Err(format!(
+            "the coupling dt must be a positive number of seconds, got {coupling_dt}"
+        ));
+    }
+    if !(end_time.is_finite() && end_time > 0.0) {
+        return Err(format!(
+            "the end time must be a positive number of seconds, got {end_time}"
+        ));
+    }
+    let f = &scene.fluid;
+    let patch = |w: FluidWall| match w {
+        FluidWall::NoSlip => PatchVelocity::NoSlip,
+        FluidWall::FreeSlip => PatchVelocity::Slip,
+    };
+    Ok(CaseSpec {
+        min: scene.domain_min,
+        max: scene.domain_max,
+        cells: f.cells,
+        grading: f.grading,
+        gravity: scene.gravity,
+        density: f.density,
+        viscosity: f.viscosity,
+        p0: f.pressure,
+        walls: f.walls.map(|a| a.map(patch)),
+        dt: coupling_dt,
+        end_time,
+        write_interval: aligned_write_interval(scene.time.output_interval, coupling_dt, end_time),
+        start: None,
+    })
+}
+
+/// How cfddemFoam runs a case on `np` ranks with exchanges every `coupling_dt`.
+pub fn openfoam_start(scene: &Scene, np: usize, coupling_dt: f64) -> Result<StartSpec, String> {
+    Ok(StartSpec {
+        case: openfoam_case(scene, coupling_dt, scene.time.end)?,
+        np,
+        semi_implicit: scene.fluid.coupling.semi_implicit,
+    })
+}
+
+/// DEM steps between two OpenFOAM writes of a case (see `setup::write_interval_steps`).
+pub fn openfoam_write_interval_steps(scene: &Scene, dt: f64, interval: u64) -> u64 {
+    setup::write_interval_steps(scene.time.output_interval, dt, interval)
+}
+
+/// The fluid side of a fresh coupled run on `backend`: the solver built from the case and
+/// coupled to the world's particles (the first exchange). `case_dir` and `np` are OpenFOAM's.
+pub fn coupled_fluid(
+    scene: &Scene,
+    backend: FluidBackend,
+    world: &mut DemWorld,
+    case_dir: &Path,
+    np: usize,
+) -> Result<Option<CoupledFluid>, CouplingFailure> {
+    let coupler = coupler(scene).map_err(CouplingFailure::Setup)?;
+    let settings = exchange_settings(scene);
+    let fluid: Box<dyn FluidSolver> = match backend {
+        FluidBackend::None => return Ok(None),
+        FluidBackend::Wc => Box::new(wc_solver(scene).map_err(CouplingFailure::Setup)?),
+        FluidBackend::OpenFoam => {
+            // The interval the wc back-end would choose for this case (its acoustic cap
+            // included), although OpenFOAM's liquid is incompressible: a comparison of the two
+            // back-ends then differs in the fluid method only, not in how often they exchange.
+            let interval = settings.interval.unwrap_or_else(|| {
+                coupled_fluid::auto_interval(world, 0.0, initial_wc_crossing_time(scene, world), settings.viscosity)
+            });
+            let start = openfoam_start(scene, np, interval as f64 * world.state.dt).map_err(CouplingFailure::Setup)?;
+            let fluid = setup::start(&start, case_dir).map_err(CouplingFailure::Setup)?;
+            let settings = ExchangeSettings {
+                interval: Some(interval),
+                ..settings
+            };
+            return CoupledFluid::new(coupler, &settings, world, Box::new(fluid)).map(Some);
+        }
+    };
+    CoupledFluid::new(coupler, &settings, world, fluid).map(Some)
+}
+
+/// The fluid side of a restarted run on `backend` at `time`, from the checkpoint's fluid state
+/// `state` and exchange interval (no exchange: the particles hold the last one's forces).
+#[allow(clippy::too_many_arguments)]
+pub fn restored_coupled_fluid(
+    scene: &Scene,
+    backend: FluidBackend,
+    state: &[u8],
+    time: f64,
+    interval: u64,
+    dem_dt: f64,
+    case_dir: &Path,
+    np: usize,
+) -> Result<Option<CoupledFluid>, CouplingFailure> {
+    let coupler = coupler(scene).map_err(CouplingFailure::Setup)?;
+    let settings = exchange_settings(scene);
+    let fluid: Box<dyn FluidSolver> = match backend {
+        FluidBackend::None => return Ok(None),
+        FluidBackend::Wc => {
+            let mut fluid = wc_solver(scene).map_err(CouplingFailure::Setup)?;
+            fluid
+                .restore_state(state)
+                .map_err(|e| CouplingFailure::Setup(e.to_string()))?;
+            Box::new(fluid)
+        }
+        FluidBackend::OpenFoam => {
+            let coupling_dt = interval as f64 * dem_dt;
+            let start = openfoam_start(scene, np, coupling_dt).map_err(CouplingFailure::Setup)?;
+            let fluid = setup::restart(&start, case_dir, state).map_err(CouplingFailure::Setup)?;
+            if (fluid.time() - time).abs() > 1e-6 * coupling_dt {
+                return Err(CouplingFailure::Setup(format!(
+                    "the OpenFOAM state is at t = {:.10e} s, the checkpoint at {time:.10e} s",
+                    fluid.time()
+                )));
+            }
+            Box::new(fluid)
+        }
+    };
+    Ok(Some(CoupledFluid::restored(coupler, &settings, fluid, interval)))
+}
+
+/// The acoustic cell-crossing time of the wc back-end for this case at the initial ε (as
+/// `CoupledFluid::new` finds it for that back-end), or None if the case cannot run on it.
+fn initial_wc_crossing_time(scene: &Scene, world: &DemWorld) -> Option<f64> {
+    let mut wc = wc_solver(scene).ok()?;
+    let mut c = coupler(scene).ok()?;
+    c.update_void_fraction(wc.mesh(), &world.state.particles).ok()?;
+    wc.set_initial_void_fraction(c.void_fraction().eps()).ok()?;
+    wc.acoustic_crossing_time()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::load_str;
+
+    const CASE: &str = r#"
+[domain]
+min = [0.0, -0.01, 0.0]
+max = [0.02, 0.01, 0.06]
+wall_material = "glass"
+[[materials]]
+name = "glass"
+density = 2500.0
+youngs_modulus = 5.0e6
+poisson_ratio = 0.3
+restitution = 0.9
+friction = 0.3
+[[particles.list]]
+material = "glass"
+diameter = 0.001
+position = [0.01, 0.0, 0.03]
+[time]
+end = 0.5
+dt = "auto"
+output_interval = 0.05
+[fluid]
+backend = "openfoam"
+cells = [8, 6, 24]
+density = 998.0
+viscosity = 1.002e-3
+pressure = 101325.0
+walls = "free_slip"
+"#;
+
+    #[test]
+    fn the_openfoam_case_follows_the_case_file() {
+        let scene = load_str(CASE, Path::new("/tmp/of-case/case.toml")).unwrap();
+        let s = openfoam_case(&scene, 2.5e-4, 0.5).unwrap();
+        assert_eq!(
+            (s.min, s.max, s.cells),
+            (scene.domain_min, scene.domain_max, [8, 6, 24])
+        );
+        assert_eq!((s.density, s.viscosity, s.p0), (998.0, 1.002e-3, 101325.0));
+        assert_eq!(s.walls, [[PatchVelocity::Slip; 2]; 3]);
+        assert_eq!((s.dt, s.end_time, s.write_interval), (2.5e-4, 0.5, 0.05));
+        assert!(openfoam_case(&scene, 0.0, 0.5).is_err());
+        assert!(openfoam_case(&scene, 1e-3, f64::NAN).is_err());
+    }
+}

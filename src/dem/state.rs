@@ -1,0 +1,74 @@
+//! The DEM's saved state: what a step continues from and a checkpoint holds. Everything the
+//! step engine keeps besides (`step::StepEngine`) is derived from it and can be dropped.
+
+use super::huge_pages;
+use super::neighbour::NeighbourList;
+use super::{ContactTable, Particles, PlaneWall, Vec3};
+use serde::{Deserialize, Serialize};
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct DemState {
+    pub particles: Particles,
+    pub walls: Vec<PlaneWall>,
+    pub laws: ContactTable,
+    pub gravity: Vec3,
+    pub dt: f64,
+    pub time: f64,
+    pub steps: u64,
+    /// The Verlet list with each pair's Mindlin spring (the contact history) and the positions
+    /// it was built at.
+    pub neighbours: NeighbourList,
+    /// Mindlin spring of each (particle, wall): `wall_history[i * max(1, walls.len()) + w]`.
+    pub wall_history: Vec<Vec3>,
+    /// Overlap δ of each pair in the neighbour list at the last force evaluation (≤ 0: not in
+    /// contact); a pair that was touching and is apart now has its spring reset.
+    pub pair_overlap: Vec<f64>,
+    /// The box the cell list covers (the domain); particles beyond it are a fault.
+    pub bounds_lo: Vec3,
+    pub bounds_hi: Vec3,
+    /// Fault limit on δ/d.
+    pub max_overlap_fraction: f64,
+    /// Whether `particles.force` and `torque` hold the forces at the current positions, which
+    /// the next step's first half kick uses.
+    pub forces_ready: bool,
+}
+
+impl DemState {
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        particles: Particles,
+        walls: Vec<PlaneWall>,
+        laws: ContactTable,
+        gravity: Vec3,
+        dt: f64,
+        bounds_lo: Vec3,
+        bounds_hi: Vec3,
+        skin: f64,
+    ) -> Self {
+        let n = particles.len();
+        let nw = walls.len();
+        let mut wall_history = Vec::new();
+        huge_pages::resize(&mut wall_history, n * nw.max(1), Vec3::zeros());
+        DemState {
+            particles,
+            walls,
+            laws,
+            gravity,
+            dt,
+            time: 0.0,
+            steps: 0,
+            neighbours: NeighbourList::new(skin),
+            wall_history,
+            pair_overlap: Vec::new(),
+            bounds_lo,
+            bounds_hi,
+            max_overlap_fraction: 0.1,
+            forces_ready: false,
+        }
+    }
+
+    /// Contacts in the last force evaluation (particle-particle).
+    pub fn contact_count(&self) -> usize {
+        self.pair_overlap.iter().filter(|&&d| d > 0.0).count()
+    }
+}
