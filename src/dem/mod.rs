@@ -14,6 +14,7 @@ mod pair_kernel;
 mod pair_scatter;
 mod pair_test;
 pub mod particles;
+pub mod reference;
 pub mod restitution;
 pub mod setup;
 pub mod simd;

@@ -27,5 +27,6 @@ mod openfoam_faults;
 mod openfoam_graded;
 mod openfoam_solver;
 mod pour;
+mod reference_stepper;
 mod segregation;
 mod ten_cate;
