@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# DPMFoam peer benchmark: OpenFOAM's own CFD-DEM on the segregation set-up
-# (../shared/bench/dpmfoam-segregation: 10,000 spheres, 8 x 8 x 24 cells, 100 steps of 1e-4 s).
+# DPMFoam peer benchmark: OpenFOAM's own CFD-DEM on the segregation set-up of docs/cases.md
+# (the case beside this script, dpmfoam-segregation/: 10,000 spheres, 8 x 8 x 24 cells,
+# 100 steps of 1e-4 s).
 #
 # usage: dpmfoam-segregation.sh NP [WORKDIR]
 #   Copies the case into WORKDIR (default <repo>/target/peers/dpmfoam), generates the particle
@@ -13,9 +14,8 @@ die() { echo "dpmfoam-segregation: ERROR: $*" >&2; exit 1; }
 log() { echo "dpmfoam-segregation: $*" >&2; }
 np=${1:?usage: dpmfoam-segregation.sh NP [WORKDIR]}
 repo=$(cd "$(dirname "$0")/../.." && pwd)
-shared=${CFDDEM_SHARED:-$repo/../shared}
-src=$shared/bench/dpmfoam-segregation
-[ -d "$src" ] || die "no DPMFoam case at $src (set CFDDEM_SHARED)"
+src=$repo/benches/peers/dpmfoam-segregation
+[ -d "$src" ] || die "no DPMFoam case at $src"
 work=${2:-$repo/target/peers/dpmfoam}/np$np
 if ! command -v DPMFoam >/dev/null 2>&1; then
   log "installing OpenFOAM (adapters/openfoam/install.sh)"
@@ -24,7 +24,7 @@ fi
 export WM_PROJECT_DIR=/usr/share/openfoam
 rm -rf "$work" && mkdir -p "$work" && cp -r "$src"/. "$work"/
 cd "$work"
-python3 genPositions.py >log.genPositions 2>&1 || die "genPositions.py failed (log.genPositions)"
+python3 gen_positions.py >log.gen_positions 2>&1 || die "gen_positions.py failed (log.gen_positions)"
 blockMesh >log.blockMesh 2>&1 || die "blockMesh failed (log.blockMesh)"
 if [ "$np" -gt 1 ]; then
   sed -i "s/^numberOfSubdomains.*/numberOfSubdomains $np;/" system/decomposeParDict

@@ -1,20 +1,20 @@
 #!/usr/bin/env bash
-# LIGGGHTS peer benchmark for the cfddem "dem-bed" case (see shared/cases.md,
-# section "The DEM benchmark bed").
+# LIGGGHTS peer benchmark for the cfddem "dem-bed" case (docs/cases.md, "dem-bed").
 #
 # usage: liggghts-dem-bed.sh NX NY NZ NSETTLE NSTEPS NP [WORKDIR]
 #
 #   1. installs LIGGGHTS (Debian package `liggghts`) if the binary is missing;
 #   2. settles an NX*NY*NZ sphere lattice for NSETTLE steps with NP ranks
-#      (shared/bench/in.liggghts_settle) and caches the restart file in WORKDIR,
-#      keyed by NX,NY,NZ,NSETTLE,NP -- reruns reuse it;
-#   3. runs NSTEPS timed steps on the settled bed (shared/bench/in.liggghts_timed)
+#      (liggghts/dem-bed-settle.in beside this script) and caches the restart file in WORKDIR,
+#      keyed by NX,NY,NZ,NSETTLE,NP and the inputs' checksum -- reruns reuse it;
+#   3. runs NSTEPS timed steps on the settled bed (liggghts/dem-bed-timed.in)
 #      with NP ranks (NP=1: plain `liggghts`, no mpirun);
 #   4. parses the "Loop time of" line of the timed run and prints, as last line:
-#      LIGGGHTS particles=<N> steps=<NSTEPS> ranks=<NP> loop_seconds=<t> particle_steps_per_second=<N*NSTEPS/t>
+#      LIGGGHTS particles=<N> steps=<NSTEPS> ranks=<NP> loop_seconds=<t> particle_steps_per_second=<N*NSTEPS/t> contacts=<pairs>
+#
+# Both runs include liggghts/dem-bed-model.in, the contact model, walls and integrator.
 #
 # Environment:
-#   CFDDEM_SHARED    shared folder (default: <repo>/../shared); inputs are read from $CFDDEM_SHARED/bench
 #   LIGGGHTS_BIN     LIGGGHTS executable (default: liggghts)
 #   MPIRUN           mpirun executable (default: mpirun)
 #   MPIRUN_ARGS      extra mpirun arguments (e.g. "--oversubscribe")
@@ -35,17 +35,18 @@ for v in NX NY NZ NSETTLE NSTEPS NP; do
 done
 NEXPECT=$((NX * NY * NZ))
 
-# --- locate repo and shared inputs -------------------------------------------
+# --- locate repo and inputs ----------------------------------------------------
 SCRIPT_DIR=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 REPO=$(git -C "$SCRIPT_DIR" rev-parse --show-toplevel 2>/dev/null) || REPO=$(cd "$SCRIPT_DIR/../.." && pwd)
-SHARED=${CFDDEM_SHARED:-$REPO/../shared}
-BENCH=$SHARED/bench
-IN_SETTLE=$BENCH/in.liggghts_settle
-IN_TIMED=$BENCH/in.liggghts_timed
-[[ -r $IN_SETTLE ]] || die "settle input not found: $IN_SETTLE (set CFDDEM_SHARED to the shared folder)"
-[[ -r $IN_TIMED ]]  || die "timed input not found: $IN_TIMED (set CFDDEM_SHARED to the shared folder)"
-IN_SETTLE=$(cd "$BENCH" && pwd)/in.liggghts_settle
-IN_TIMED=$(cd "$BENCH" && pwd)/in.liggghts_timed
+INPUTS=$SCRIPT_DIR/liggghts
+IN_SETTLE=$INPUTS/dem-bed-settle.in
+IN_TIMED=$INPUTS/dem-bed-timed.in
+IN_MODEL=$INPUTS/dem-bed-model.in
+for f in "$IN_SETTLE" "$IN_TIMED" "$IN_MODEL"; do
+  [[ -r $f ]] || die "LIGGGHTS input not found: $f"
+done
+# A settled bed is only reused by the inputs that made it.
+INPUTS_ID=$(cat "$IN_SETTLE" "$IN_MODEL" | md5sum | cut -c1-8)
 
 WORKDIR=${7:-$REPO/target/peers/liggghts}
 mkdir -p "$WORKDIR" || die "cannot create WORKDIR $WORKDIR"
@@ -106,6 +107,14 @@ parse_loop() {
   awk '/^Loop time of /{t=$4; p=$6; s=$9; n=$12} END{ if (t=="") exit 1; print t, p, s, n }' "$1"
 }
 
+# parse_contacts LOGFILE -> particle-particle contacts (pairs) at the last thermo line of the run
+parse_contacts() {
+  awk '$1 == "Step" { for (i = 1; i <= NF; i++) if ($i == "ncontact" || $i == "c_ncontact") k = i; inrun = 1; next }
+       /^Loop time of / { inrun = 0 }
+       inrun && k && $1 ~ /^[0-9]+$/ { c = $k }
+       END { if (c == "") exit 1; printf "%d\n", c / 2 }' "$1"
+}
+
 warn_log() {  # report warnings / lost atoms of a log
   local n
   n=$(grep -c '^WARNING' "$1" 2>/dev/null || true)
@@ -115,7 +124,7 @@ warn_log() {  # report warnings / lost atoms of a log
   fi
 }
 
-KEY="nx${NX}_ny${NY}_nz${NZ}_settle${NSETTLE}_np${NP}"
+KEY="nx${NX}_ny${NY}_nz${NZ}_settle${NSETTLE}_np${NP}_in${INPUTS_ID}"
 RESTART=$WORKDIR/bed_$KEY.restart
 SETTLE_LOG=$WORKDIR/settle_$KEY.log
 
@@ -130,19 +139,19 @@ else
   rm -f "$tmp"
   log "settling $NEXPECT particles for $NSETTLE steps with $NP rank(s) (may take a while)"
   run_lig "$SETTLE_LOG" -in "$IN_SETTLE" -var nx "$NX" -var ny "$NY" -var nz "$NZ" \
-          -var nsettle "$NSETTLE" -var rfile "$tmp"
+          -var nsettle "$NSETTLE" -var rfile "$tmp" -var model "$IN_MODEL"
   [[ -s $tmp ]] || die "settle run did not write restart file $tmp; see $SETTLE_LOG"
   read -r st sp ss sn < <(parse_loop "$SETTLE_LOG") || die "no 'Loop time of' line in $SETTLE_LOG"
   warn_log "$SETTLE_LOG"
   [[ $sn -eq $NEXPECT ]] || log "WARNING: settled bed has $sn atoms, expected $NEXPECT (lost atoms?)"
-  log "settle done: $sn atoms, $ss steps in $st s on $sp procs"
+  log "settle done: $sn atoms, $ss steps in $st s on $sp procs, $(parse_contacts "$SETTLE_LOG" || echo '?') contacts"
   mv -f "$tmp" "$RESTART"
 fi
 
 # --- timed run -----------------------------------------------------------------
 TIMED_LOG=$WORKDIR/timed_${KEY}_steps${NSTEPS}.log
 rm -f "$TIMED_LOG"
-run_lig "$TIMED_LOG" -in "$IN_TIMED" -var rfile "$RESTART" -var nsteps "$NSTEPS"
+run_lig "$TIMED_LOG" -in "$IN_TIMED" -var rfile "$RESTART" -var nsteps "$NSTEPS" -var model "$IN_MODEL"
 read -r t p s n < <(parse_loop "$TIMED_LOG") || die "no 'Loop time of' line in $TIMED_LOG"
 warn_log "$TIMED_LOG"
 [[ $p -eq $NP ]] || die "timed run used $p procs, expected $NP"
@@ -152,4 +161,5 @@ awk -v t="$t" 'BEGIN{ exit !(t > 0) }' || die "non-positive loop time '$t' in $T
 VERSION=$(grep -m1 -o 'LIGGGHTS (Version[^)]*)' "$TIMED_LOG.screen" "$TIMED_LOG" 2>/dev/null | head -1 | sed 's/^[^:]*://' || true)
 log "${VERSION:-LIGGGHTS version unknown}; logs: $TIMED_LOG"
 pss=$(awk -v n="$n" -v s="$NSTEPS" -v t="$t" 'BEGIN{ printf "%.6g", n * s / t }')
-echo "LIGGGHTS particles=$n steps=$NSTEPS ranks=$NP loop_seconds=$t particle_steps_per_second=$pss"
+contacts=$(parse_contacts "$TIMED_LOG") || contacts=unknown
+echo "LIGGGHTS particles=$n steps=$NSTEPS ranks=$NP loop_seconds=$t particle_steps_per_second=$pss contacts=$contacts"
