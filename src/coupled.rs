@@ -1,5 +1,5 @@
 //! The coupled run: DEM sub-cycles inside each fluid step, the coupling in between
-//! (physics.md §2). Explicit exchange: the fluid forces on the particles are held over the k DEM
+//! (docs/physics.md §2). Explicit exchange: the fluid forces on the particles are held over the k DEM
 //! steps of one coupling interval; the fluid then advances over the same interval with ε
 //! blended from its old to its new value and the per-cell momentum source, which is minus the
 //! sum of the particle forces (Newton's third law).
@@ -132,10 +132,8 @@ pub enum CouplingFailure {
 /// c/√ε in the particle-laden liquid (20 % faster than c0 in the segregation case), and the
 /// cap is 5 % below it. The wc back-end sub-steps at CFL·Δx/(c + |u|), half the crossing time
 /// at its CFL of 0.5: an interval of exactly the crossing time takes three sub-steps as soon as
-/// |u| or c grows by a hair, two within the 5 %. Measured on the shipped segregation case to
-/// 0.05 s: before (ε = 1 and no margin) 32 DEM steps per exchange and 3.0 sub-steps each, i.e.
-/// 1.2 true crossing times and sub-steps 22 % below the limit; now 25 steps and 2.25 sub-steps
-/// (4 % fewer sub-steps per simulated second, 28 % more exchanges).
+/// |u| or c grows by a hair, two within the 5 %. On the shipped segregation case this gives 25
+/// DEM steps per exchange and 2.25 sub-steps each over its first 0.05 s.
 pub fn auto_interval(world: &crate::dem::DemWorld, fluid_dt: f64, acoustic_time: Option<f64>, mu: f64) -> u64 {
     const MAX_STEPS: u64 = 50;
     const RESPONSE_FRACTION: f64 = 0.02;

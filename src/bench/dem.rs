@@ -1,4 +1,4 @@
-//! `cfddem bench dem`: the dem-bed case (cases.md) — a lattice of 1 mm spheres settled into a
+//! `cfddem bench dem`: the dem-bed case (docs/cases.md) — a lattice of 1 mm spheres settled into a
 //! dense bed, then timed with no output. Optionally runs LIGGGHTS on the same set-up
 //! (benches/peers/liggghts-dem-bed.sh) on the same cores and prints the ratio.
 
@@ -10,7 +10,7 @@ use std::time::Instant;
 /// Lattice spacing a = 1.1 d, d = 1 mm.
 const A: f64 = 1.1e-3;
 
-/// nx × ny × 25 with nx ≤ ny, nx·ny = N/25 (10,000 → 20 × 20, 100,000 → 50 × 80 as in cases.md).
+/// nx × ny × 25 with nx ≤ ny, nx·ny = N/25 (10,000 → 20 × 20, 100,000 → 50 × 80 as in docs/cases.md).
 pub fn lattice_for(particles: usize) -> [usize; 3] {
     match particles {
         10_000 => [20, 20, 25],

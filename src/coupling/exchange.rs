@@ -1,4 +1,4 @@
-//! The fluid-particle exchange (physics.md eq. 3 and its reaction in eq. 2).
+//! The fluid-particle exchange (docs/physics.md eq. 3 and its reaction in eq. 2).
 //!
 //! Per particle:  f_fp,i = −V_i ∇p + V_i ∇·τ + D_i,  D_i = β_i (u_i − v_i) from the drag law,
 //! written into `particles.external_force` (torque zero).

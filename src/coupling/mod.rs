@@ -1,4 +1,4 @@
-//! The fluid-particle coupling layer (physics.md §2): void fraction, interpolation of cell fields
+//! The fluid-particle coupling layer (docs/physics.md §2): void fraction, interpolation of cell fields
 //! to particles, drag laws, the fluid force on each particle and its opposite per-cell momentum
 //! source. It knows the mesh (`RectilinearMesh`) and the particles (`dem::Particles`) but not the
 //! fluid solver: a back-end hands in cell-centred fields and takes back `ExchangeFields`.

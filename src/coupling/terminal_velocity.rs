@@ -1,6 +1,6 @@
 //! The unbounded (ε = 1) terminal settling velocity of a sphere from a drag law alone: the speed
 //! at which |D| balances the net weight (ρp − ρf) V g. Used to check drag laws against
-//! physics.md §4.1 and to pick time steps and Mach numbers before a run.
+//! docs/physics.md §4.1 and to pick time steps and Mach numbers before a run.
 
 use super::drag::{DragInput, DragLaw};
 use super::Vec3;

@@ -1,4 +1,4 @@
-//! Void fraction ε_c = 1 − Σ_i w_ic V_i / ΔV_c (physics.md eq. 4) on a `RectilinearMesh`.
+//! Void fraction ε_c = 1 − Σ_i w_ic V_i / ΔV_c (docs/physics.md eq. 4) on a `RectilinearMesh`.
 //!
 //! Every method produces, per particle, a short list of (cell, weight) with weights summing to 1:
 //! the share of its volume each cell receives. The list is kept because the momentum source uses

@@ -1,4 +1,4 @@
-//! The case figures of summary.json (cases.md), tracked at every output time:
+//! The case figures of summary.json (docs/cases.md), tracked at every output time:
 //! one sphere → its settling velocity; two → the DKT figures; two species of different density →
 //! the segregation index. Each also writes its time series as a CSV beside summary.json and as a
 //! PNG plot.

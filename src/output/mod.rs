@@ -1,5 +1,5 @@
 //! What a run leaves behind: ParaView-ready VTK frames with a .pvd series, a CSV of global
-//! series, and `summary.json` (keys listed in ../shared/cases.md; keep them stable).
+//! series, and `summary.json` (keys listed in docs/cases.md; keep them stable).
 
 pub mod fault_cells;
 pub mod figures;

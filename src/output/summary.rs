@@ -1,4 +1,4 @@
-//! `summary.json`: the run's figures for scripts, tests and comparisons (cases.md lists the keys).
+//! `summary.json`: the run's figures for scripts, tests and comparisons (docs/cases.md lists the keys).
 
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -34,7 +34,7 @@ pub struct Summary {
     /// The last checkpoint written (for `cfddem run CASE --restart`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub checkpoint: Option<String>,
-    /// The case's own figures (cases.md), e.g. terminal_velocity for sedimentation.
+    /// The case's own figures (docs/cases.md), e.g. terminal_velocity for sedimentation.
     #[serde(flatten)]
     pub figures: BTreeMap<String, serde_json::Value>,
 }

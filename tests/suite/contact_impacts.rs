@@ -1,4 +1,4 @@
-//! Normal and oblique impacts against Hertz and Mindlin theory (physics.md §3).
+//! Normal and oblique impacts against Hertz and Mindlin theory (docs/physics.md §3).
 
 use crate::common;
 use cfddem::dem::{Particles, PlaneWall, Vec3};

@@ -1,5 +1,5 @@
 //! Tests of the coupling layer: drag laws against their published formulas, terminal velocities
-//! of physics.md §4.1, void-fraction conservation, interpolation, the exchange (Newton's third
+//! of docs/physics.md §4.1, void-fraction conservation, interpolation, the exchange (Newton's third
 //! law, neutral buoyancy, thread independence) and a fixed bed against Ergun.
 //!
 //! Reference numbers were computed independently from the published formulas (in their textbook
@@ -186,7 +186,7 @@ fn drag_laws_by_name_and_bad_input() {
 
 #[test]
 fn terminal_velocity_of_the_ten_cate_sphere() {
-    // physics.md §4.1: d = 15 mm, ρp = 1120, fluids E1–E4.
+    // docs/physics.md §4.1: d = 15 mm, ρp = 1120, fluids E1–E4.
     let fluids = [(970.0, 0.373), (965.0, 0.212), (962.0, 0.113), (960.0, 0.058)];
     let di_felice = [0.0382, 0.0586, 0.0866, 0.1197];
     let schiller = [0.0409, 0.0635, 0.0939, 0.1290];

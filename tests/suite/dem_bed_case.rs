@@ -1,5 +1,5 @@
 //! The shipped dem-bed case is the benchmark's own text, so `cfddem run openfoam-case/dem-bed`
-//! and `cfddem bench dem` run the same set-up (cases.md).
+//! and `cfddem bench dem` run the same set-up (docs/cases.md).
 
 #[test]
 fn shipped_dem_bed_case_is_the_benchmark_case() {

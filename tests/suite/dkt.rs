@@ -1,4 +1,4 @@
-//! Drafting, kissing and tumbling of two spheres (physics.md §4.2) on the built-in wc back-end:
+//! Drafting, kissing and tumbling of two spheres (docs/physics.md §4.2) on the built-in wc back-end:
 //! a real `cfddem run` of openfoam-case/dkt (issue 3 §4). In an unresolved model the result is
 //! qualitative; what must hold:
 //! - drafting: the trailing sphere closes the 3.4 mm gap (2.04 d) faster than the pair falls;
@@ -6,7 +6,7 @@
 //!   the floor), not because the leading sphere stopped on the floor;
 //! - tumbling: the vertical doublet is unstable: its horizontal offset grows at least tenfold
 //!   from the initial 0.01 mm before the pair reaches the floor, and the pair ends side by side
-//!   (`tumbled`, cases.md).
+//!   (`tumbled`, docs/cases.md).
 
 use crate::shipped;
 use shipped::run_case;

@@ -1,4 +1,4 @@
-//! Di Felice (1994), physics.md eqs. (5)–(8), with Re = ρ d ε |u − v| / μ (eq. 8).
+//! Di Felice (1994), docs/physics.md eqs. (5)–(8), with Re = ρ d ε |u − v| / μ (eq. 8).
 //!
 //! D = ε f_d = ½ C_D ρ (π d²/4) ε^(2−χ) |slip| slip, so the net power of ε is 2 − χ.
 //! C_D = (0.63 + 4.8/√Re)² does not tend to 24/Re as Re → 0: C_D·Re → 4.8² = 23.04, so at ε = 1

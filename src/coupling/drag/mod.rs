@@ -1,5 +1,5 @@
 //! Drag laws behind one trait, chosen by name. Every law returns the drag force D on the particle
-//! exactly as it enters eq. (3) of physics.md (the ε_j f_d term, i.e. the force *without* the
+//! exactly as it enters eq. (3) of docs/physics.md (the ε_j f_d term, i.e. the force *without* the
 //! −V∇p buoyancy/pressure part, "model A" of Zhou et al. 2010) and the coefficient β ≥ 0 with
 //! D = β·slip, which the semi-implicit exchange needs.
 //!

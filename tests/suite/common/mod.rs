@@ -58,7 +58,7 @@ pub fn rel_err(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs()
 }
 
-/// The dem-bed material (cases.md): E = 5 MPa, ν = 0.3, ρ = 2500.
+/// The dem-bed material (docs/cases.md): E = 5 MPa, ν = 0.3, ρ = 2500.
 pub fn soft_glass(restitution: f64, friction: f64) -> ContactLaw {
     let (es, gs) = same_material_moduli(5.0e6, 0.3);
     law(es, gs, restitution, friction, DampingModel::Exact)
