@@ -1,6 +1,6 @@
 //! The coupled run: DEM sub-cycles inside each fluid step, the coupling in between
-//! (docs/physics.md §2). Explicit exchange: the fluid forces on the particles are held over the k DEM
-//! steps of one coupling interval; the fluid then advances over the same interval with ε
+//! (docs/physics.md §2). Explicit exchange: the fluid forces on the particles are held over the
+//! k DEM steps of one coupling interval; the fluid then advances over the same interval with ε
 //! blended from its old to its new value and the per-cell momentum source, which is minus the
 //! sum of the particle forces (Newton's third law).
 

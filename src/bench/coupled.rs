@@ -1,8 +1,8 @@
 //! `cfddem bench coupled`: the wall time of a coupled case per simulated second, on the wc and
 //! the OpenFOAM back-ends, side by side with OpenFOAM's own CFD-DEM solver DPMFoam on the
 //! equivalent set-up (the case benches/peers/dpmfoam-segregation, run by
-//! benches/peers/dpmfoam-segregation.sh over the same simulated window). Runs alternate (this host's speed
-//! drifts by ±20 %) and medians are reported.
+//! benches/peers/dpmfoam-segregation.sh over the same simulated window). Runs alternate (this
+//! host's speed drifts by ±20 %) and medians are reported.
 
 use crate::run::{run, RunOptions};
 use crate::scene::{self, FluidBackend};
