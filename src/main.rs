@@ -343,7 +343,7 @@ fn main() -> ExitCode {
         }
         Command::Check { case, json } => match scene::load(&case) {
             Ok(s) => {
-                let report = scene::check::report(&s);
+                let report = scene::report::report(&s);
                 if json {
                     println!("{}", serde_json::to_string_pretty(&report).expect("report serialises"));
                 } else {

@@ -28,8 +28,8 @@ pub fn lattice_for(particles: usize) -> [usize; 3] {
 pub fn case_text(n: [usize; 3], end_steps: u64) -> String {
     let [nx, ny, nz] = n;
     format!(
-        r#"# DEM benchmark bed (../shared/cases.md, "The DEM benchmark bed"); the same set-up as
-# ../shared/bench/in.liggghts_settle: {nx} x {ny} x {nz} spheres of d = 1 mm on a lattice of spacing
+        r#"# DEM benchmark bed (docs/cases.md, "dem-bed"); the same set-up as
+# benches/peers/liggghts/dem-bed-settle.in: {nx} x {ny} x {nz} spheres of d = 1 mm on a lattice of spacing
 # 1.1 d, random velocities in ±0.05 m/s, settling in a closed box. LIGGGHTS damping form, so the
 # two codes integrate the same equations.
 name = "dem-bed"

@@ -1,4 +1,4 @@
-//! The Hertz-Mindlin contact force (physics.md §3), shared by particle-particle and
+//! The Hertz-Mindlin contact force (docs/physics.md §3), shared by particle-particle and
 //! particle-wall contacts (a wall is a sphere of infinite radius and mass).
 
 use super::{ContactLaw, Vec3};

@@ -1,7 +1,6 @@
 //! Raw case → validated `Scene`, in the order that fails cheapest first: sections, then the
 //! memory budget (before any particle exists), then the particles, then Δt (which needs them).
 
-use super::checks::{num, Res};
 use super::ctx::Ctx;
 use super::dem_settings::build_dem;
 use super::derived::{impact_speed, shortest_contact, smallest_rayleigh};
@@ -13,6 +12,7 @@ use super::model::{OutputSettings, ParticleSet, Scene};
 use super::origin::Origins;
 use super::raw::RawCase;
 use super::timing::{build_time, check_dt};
+use super::validate::{num, Res};
 use super::{csv_file, fill, lattice, list, placement, precount};
 use std::path::Path;
 
@@ -92,7 +92,7 @@ pub fn build(ctx: &Ctx, raw: RawCase) -> Res<Scene> {
         output: OutputSettings {
             vtk: raw.output.vtk.unwrap_or(true),
             experiment_terminal_velocity: match raw.output.experiment_terminal_velocity {
-                Some(v) => Some(super::checks::positive(
+                Some(v) => Some(super::validate::positive(
                     ctx,
                     "output.experiment_terminal_velocity",
                     v,

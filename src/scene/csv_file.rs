@@ -4,13 +4,13 @@
 //! wx, wy, wz (rad/s), default 0. Any other column is an error, so a typo is not silently zero.
 //! Lines starting with `#` are comments; fields are trimmed.
 
-use super::checks::Res;
 use super::ctx::Ctx;
 use super::error::CaseError;
 use super::materials::defined;
 use super::model::{Material, ParticleSet, Vec3};
 use super::origin::{Origin, Origins};
 use super::raw::RawFile;
+use super::validate::Res;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 

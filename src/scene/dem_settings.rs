@@ -1,9 +1,9 @@
 //! `[dem]`: contact-model options.
 
-use super::checks::{positive, Res};
 use super::ctx::Ctx;
 use super::model::{DampingModel, DemSettings, Material, PairProps};
 use super::raw::{RawDamping, RawDem};
+use super::validate::{positive, Res};
 
 /// Default Verlet skin as a fraction of the largest diameter.
 pub const DEFAULT_SKIN_FRACTION: f64 = 0.2;

@@ -114,7 +114,13 @@ pub fn shortest_contact(scene: &Scene, v: f64) -> Option<ContactEstimate> {
             });
         }
     };
-    let label = |m: usize| format!("{} d = {} m", scene.materials[m].name, super::checks::num(smallest[m]));
+    let label = |m: usize| {
+        format!(
+            "{} d = {} m",
+            scene.materials[m].name,
+            super::validate::num(smallest[m])
+        )
+    };
     for (ai, &a) in present.iter().enumerate() {
         let ma = &scene.materials[a];
         for &b in &present[ai..] {

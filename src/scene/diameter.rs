@@ -1,10 +1,10 @@
 //! Diameters of a fill species: one value or a truncated distribution, sampled with explicit
 //! uniform draws (Box-Muller for the normal) so the sequence is fixed by the seed alone.
 
-use super::checks::{positive, Res};
 use super::ctx::Ctx;
 use super::raw::{DiameterSpec, Distribution};
 use super::seeds::unit;
+use super::validate::{positive, Res};
 use rand_pcg::Pcg64;
 use std::f64::consts::PI;
 
@@ -17,7 +17,7 @@ const MAX_DRAWS: usize = 100_000;
 /// Checks the spec; `key` is `particles.fill[i].species[j].diameter`.
 pub fn validate(ctx: &Ctx, key: &str, spec: &DiameterSpec, smallest_side: f64) -> Res<()> {
     let (min, max) = match spec {
-        DiameterSpec::Fixed(d) => return super::checks::diameter(ctx, key, *d, smallest_side).map(|_| ()),
+        DiameterSpec::Fixed(d) => return super::validate::diameter(ctx, key, *d, smallest_side).map(|_| ()),
         DiameterSpec::Distribution(Distribution::Uniform { min, max }) => (*min, *max),
         DiameterSpec::Distribution(Distribution::Normal { mean, std, min, max }) => {
             positive(ctx, &format!("{key}.mean"), *mean, "the mean diameter in m")?;
@@ -45,8 +45,8 @@ pub fn validate(ctx: &Ctx, key: &str, spec: &DiameterSpec, smallest_side: f64) -
             (*min, *max)
         }
     };
-    super::checks::diameter(ctx, &format!("{key}.min"), min, smallest_side)?;
-    super::checks::diameter(ctx, &format!("{key}.max"), max, smallest_side)?;
+    super::validate::diameter(ctx, &format!("{key}.min"), min, smallest_side)?;
+    super::validate::diameter(ctx, &format!("{key}.max"), max, smallest_side)?;
     if min >= max {
         return Err(ctx
             .err(&format!("{key}.max"), format!("max must be greater than min ({min} m)"))

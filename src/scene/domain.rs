@@ -3,11 +3,11 @@
 //! Box walls become ordinary `Wall`s (named "x-", "x+", ...) ahead of the extra walls, so the DEM
 //! handles one kind of wall. The box itself always bounds the initial particles, walls or not.
 
-use super::checks::{num, vec3, Res};
 use super::ctx::Ctx;
 use super::materials::{defined, material_index};
 use super::model::{Material, Vec3, Wall};
 use super::raw::{BoxFace, RawDomain, RawWall};
+use super::validate::{num, vec3, Res};
 
 /// Gravity above this (m/s²) is almost surely a unit slip (100 g is already a centrifuge).
 const GRAVITY_LIMIT: f64 = 1000.0;

@@ -7,7 +7,6 @@
 //! tries up to `MAX_TRIES` uniform random centres that keep it ≥ r inside the region, the domain
 //! box and every extra wall, and clear of every sphere already placed (by any source).
 
-use super::checks::{num, opt_vec3, vec3, Res};
 use super::ctx::Ctx;
 use super::diameter;
 use super::domain::Domain;
@@ -17,6 +16,7 @@ use super::model::{Material, ParticleSet, Vec3};
 use super::origin::{Origin, Origins};
 use super::raw::{DiameterSpec, RawFill};
 use super::seeds;
+use super::validate::{num, opt_vec3, vec3, Res};
 use std::f64::consts::PI;
 
 /// Random centres tried per sphere before the fill is declared too dense.

@@ -1,11 +1,11 @@
 //! `[fluid]` and `[fluid.coupling]`: the back-end, the liquid, its mesh and the exchange options.
 
-use super::checks::{finite, positive, Res};
 use super::ctx::Ctx;
 use super::model::{CouplingSettings, FluidBackend, FluidSettings, FluidWall, Interpolation, VoidFractionSpec};
 use super::raw::{
     RawBackend, RawDt, RawExchange, RawFluid, RawFluidWall, RawInterpolation, RawInterval, RawVoidFraction,
 };
+use super::validate::{finite, positive, Res};
 use crate::mesh::{RectilinearMesh, Vec3};
 
 /// Drag laws the coupling knows by name (src/coupling/drag).

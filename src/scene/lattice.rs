@@ -8,7 +8,6 @@
 //! whose partners are another thread's, see `dem::split`). `random_velocity` adds a seeded
 //! uniform ±value per component, drawn in site order.
 
-use super::checks::{diameter, non_negative, num, opt_vec3, positive, vec3, Res};
 use super::ctx::Ctx;
 use super::domain::Domain;
 use super::materials::material_index;
@@ -16,6 +15,7 @@ use super::model::{Material, ParticleSet, Vec3};
 use super::origin::{Origin, Origins};
 use super::raw::RawLattice;
 use super::seeds;
+use super::validate::{diameter, non_negative, num, opt_vec3, positive, vec3, Res};
 
 #[allow(clippy::too_many_arguments)]
 pub fn add_lattice(

@@ -1,11 +1,11 @@
 //! `[[particles.list]]`: particles written out one by one in the case file.
 
-use super::checks::{diameter, opt_vec3, vec3, Res};
 use super::ctx::Ctx;
 use super::materials::material_index;
 use super::model::{Material, ParticleSet};
 use super::origin::{Origin, Origins};
 use super::raw::RawListParticle;
+use super::validate::{diameter, opt_vec3, vec3, Res};
 
 pub fn add_list(
     ctx: &Ctx,

@@ -4,10 +4,10 @@
 //! entry that leaves a value out) takes the geometric mean √(a·b) of the two materials' values.
 //! A material paired with itself uses its own values.
 
-use super::checks::{finite, non_negative, positive, Res};
 use super::ctx::Ctx;
 use super::model::{Material, PairProps};
 use super::raw::{RawInteraction, RawMaterial};
+use super::validate::{finite, non_negative, positive, Res};
 
 /// Plausible densities, kg/m³: aerogel-like foams to osmium (22 600) with a margin.
 const DENSITY_RANGE: (f64, f64) = (1.0, 1.0e5);

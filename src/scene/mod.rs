@@ -1,7 +1,7 @@
 //! The case file: read (serde + toml), validate, generate particles, report derived numbers.
 //!
 //! `load` / `load_str` give a validated `Scene` or a one-line `CaseError` naming file, line and
-//! key; `check::report` gives the derived numbers `cfddem check` prints.
+//! key; `report::report` gives the derived numbers `cfddem check` prints.
 
 // A load fails at most once per run: a 160-byte error with all its context is cheaper to read
 // than a boxed one is to build.
@@ -9,8 +9,6 @@
 
 pub mod budget;
 mod build;
-pub mod check;
-mod checks;
 mod csv_file;
 mod ctx;
 mod dem_settings;
@@ -31,8 +29,10 @@ mod origin;
 mod placement;
 mod precount;
 mod raw;
+pub mod report;
 mod seeds;
 mod timing;
+mod validate;
 
 pub use error::CaseError;
 pub use load::{load, load_str};

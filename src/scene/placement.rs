@@ -1,12 +1,12 @@
 //! Checks of the particles given explicitly (list, file, lattice): inside the domain, and not
 //! overlapping each other. Fill particles are placed valid by construction.
 
-use super::checks::{num, pos, Res};
 use super::ctx::Ctx;
 use super::domain::Domain;
 use super::grid::Grid;
 use super::model::ParticleSet;
 use super::origin::Origins;
+use super::validate::{num, pos, Res};
 
 /// An initial overlap above this fraction of the smaller diameter is an error; the Hertz force
 /// of a 1 % overlap is already as large as that of a fast impact.

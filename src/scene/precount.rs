@@ -4,10 +4,10 @@
 use super::budget::{
     available_memory, bytes, memory_estimate, BYTES_PER_PAIR, PAIRS_PER_PARTICLE, STATE_BYTES_PER_PARTICLE,
 };
-use super::checks::Res;
 use super::csv_file;
 use super::ctx::Ctx;
 use super::raw::RawParticles;
+use super::validate::Res;
 use std::path::PathBuf;
 
 /// Indices are stored as u32 in the neighbour search.
@@ -46,8 +46,8 @@ pub fn check_budget(ctx: &Ctx, raw: &RawParticles, csv_paths: &[PathBuf]) -> Res
             key,
             format!(
                 "the case asks for {} particles ({} from here), which need about {} of memory (N × {} B state + N × {} × {} B neighbour pairs), more than the {} available ({source})",
-                super::checks::num(total),
-                super::checks::num(*biggest),
+                super::validate::num(total),
+                super::validate::num(*biggest),
                 bytes(need),
                 STATE_BYTES_PER_PARTICLE,
                 PAIRS_PER_PARTICLE,

@@ -4,11 +4,11 @@
 //! (dt_fraction in (0, 0.5], default 0.2). A fixed dt above DT_STABILITY_FRACTION × T_R is
 //! refused, above DT_WARN_FRACTION × T_R it is a warning.
 
-use super::checks::{num, positive, Res};
 use super::ctx::Ctx;
 use super::derived::{resolve_dt, RayleighMin};
 use super::model::{Material, TimeSettings, TimeStep};
 use super::raw::{RawDt, RawTime};
+use super::validate::{num, positive, Res};
 use crate::dem::time_step::{DT_AUTO_FRACTION, DT_STABILITY_FRACTION, DT_WARN_FRACTION};
 
 /// Validates the numbers of `[time]` (the Rayleigh-time rules come later, in `check_dt`).

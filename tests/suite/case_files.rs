@@ -4,7 +4,8 @@
 #![allow(clippy::result_large_err)]
 
 use cfddem::dem::time_step::rayleigh_time;
-use cfddem::scene::{check, load, load_str, mixing_rule, DampingModel, FluidBackend, Scene, TimeStep, Vec3};
+use cfddem::scene::report;
+use cfddem::scene::{load, load_str, mixing_rule, DampingModel, FluidBackend, Scene, TimeStep, Vec3};
 use std::path::Path;
 
 fn good(name: &str) -> Scene {
@@ -115,7 +116,7 @@ fn lattice_box_walls_and_fixed_dt() {
     // T_R for d = 1 mm, ρ = 2500, E = 5e6, ν = 0.3, by hand: π·5e-4·√(2500·2.6/5e6)/0.92553.
     let tr = std::f64::consts::PI * 5e-4 * (2500.0f64 * 2.6 / 5e6).sqrt() / 0.92553;
     assert!(rel(tr, 6.11929e-5) < 1e-5);
-    let r = check::report(&s);
+    let r = report::report(&s);
     assert!(rel(r.rayleigh.as_ref().unwrap().time, tr) < 1e-12);
     assert_eq!(r.dt_rule, "fixed 1e-5 s = 0.16 T_R");
     assert_eq!(r.steps, 20_000);
@@ -181,7 +182,7 @@ fn auto_dt_is_the_fraction_of_the_smallest_rayleigh_time() {
         assert_eq!(s.time.dt, TimeStep::Auto { fraction });
         let dt = fraction * smallest_rayleigh_by_hand(&s);
         assert!(rel(s.time_step(), dt) < 1e-12, "{case}");
-        let r = check::report(&s);
+        let r = report::report(&s);
         assert!(rel(r.dt, dt) < 1e-12);
         assert_eq!(r.dt_rule, format!("auto: {fraction:.2} × T_R"));
     }
@@ -202,7 +203,7 @@ fn segregation_fill_of_10000_is_fast_and_mixed() {
         .position
         .iter()
         .all(|x| (0..3).all(|a| x[a] >= 0.0005 && x[a] <= [0.02, 0.02, 0.06][a] - 0.0005)));
-    let r = check::report(&s);
+    let r = report::report(&s);
     assert!(rel(r.solid_fraction, 10_000.0 * std::f64::consts::PI * 1e-9 / 6.0 / 2.4e-5) < 1e-12);
     assert!((r.solid_fraction - 0.218).abs() < 0.001);
     assert_eq!(s.fluid.backend, FluidBackend::Wc);
@@ -288,7 +289,7 @@ fn folder_and_file_paths_load_the_same_case() {
 #[test]
 fn check_report_text_and_json() {
     let s = good("fill");
-    let r = check::report(&s);
+    let r = report::report(&s);
     assert_eq!(r.particles, 500);
     assert_eq!(r.per_material.len(), 2);
     assert_eq!(r.per_material[0].count + r.per_material[1].count, 500);
@@ -417,7 +418,7 @@ fn the_example_in_the_docs_loads() {
     let end = start + doc[start..].find("```").unwrap();
     let s = load_str(&doc[start..end], Path::new("dem-bed/case.toml")).unwrap();
     assert_eq!(s.particles.len(), 10_000);
-    let r = check::report(&s);
+    let r = report::report(&s);
     assert_eq!(r.dt_rule, "fixed 1e-5 s = 0.16 T_R");
     assert_eq!(r.steps, 25_000);
     assert_eq!(r.output_frames, 26);

@@ -6,7 +6,7 @@
 //! arrangement (to ~1e-12 relative), and each particle's contacts are summed in another order.
 //! So positions (relative to the diameter), velocities (relative to the largest speed) and spins
 //! (relative to the largest spin) are compared to a tolerance every 20 steps, and the
-//! particle-particle contact counts exactly (`DemWorld::contact_count`).
+//! particle-particle contact counts exactly (`DemState::contact_count`).
 //!
 //! Why the differences measured are round-off: at the first comparisons they are 1e-16 to
 //! 1e-14, a few ulp; they then grow steadily, about tenfold every 100 to 200 steps (in the
@@ -80,21 +80,30 @@ fn side_by_side(name: &str, world: &DemWorld, steps: u64, every: u64, tolerance:
         .iter()
         .map(|&t| rayon::ThreadPoolBuilder::new().num_threads(t).build().unwrap())
         .collect();
-    let mut engines = [world.clone(), world.clone()];
-    let mut p = world.particles.clone();
+    let mut engines = [
+        DemWorld::from_state(world.state.clone()),
+        DemWorld::from_state(world.state.clone()),
+    ];
+    let mut p = world.state.particles.clone();
     let mut reference = ReferenceStepper::new();
     let mut worst = Differences::default();
     let mut done = 0;
     while done < steps {
         let k = every.min(steps - done);
         for _ in 0..k {
-            reference.step(&mut p, &world.walls, &world.laws, world.gravity, world.dt);
+            reference.step(
+                &mut p,
+                &world.state.walls,
+                &world.state.laws,
+                world.state.gravity,
+                world.state.dt,
+            );
         }
         done += k;
         for (threads, (engine, pool)) in engines.iter_mut().zip(&pools).enumerate() {
             let threads = threads + 1;
             pool.install(|| engine.run_steps(k));
-            let d = Differences::between(&engine.particles, &p);
+            let d = Differences::between(&engine.state.particles, &p);
             println!(
                 "{name} step {done} {threads} thread(s): position {:.2e} d, velocity {:.2e}, spin {:.2e}; contacts {}, sliding {}",
                 d.position,
@@ -108,7 +117,7 @@ fn side_by_side(name: &str, world: &DemWorld, steps: u64, every: u64, tolerance:
                 "{name}, {threads} thread(s), step {done}: the engine is {d:?} from the reference (tolerance {tolerance:e})"
             );
             assert_eq!(
-                engine.contact_count(),
+                engine.state.contact_count(),
                 reference.contact_count(),
                 "{name}, {threads} thread(s), step {done}: contact counts"
             );
@@ -131,7 +140,7 @@ fn scene(text: &str) -> Scene {
 }
 
 fn world(scene: &Scene) -> DemWorld {
-    cfddem::dem::setup::world_from_scene(scene, scene.time_step())
+    cfddem::assemble::dem_world(scene, scene.time_step())
 }
 
 /// The particles in the order `order` (so that index order is no longer spatial order).
@@ -205,7 +214,7 @@ output_interval = 0.01
 fn a_pour_agrees_with_the_reference() {
     let s = scene(POUR);
     let w = world(&s);
-    assert_eq!(w.particles.len(), 1440);
+    assert_eq!(w.state.particles.len(), 1440);
     let run = side_by_side("pour", &w, 400, 20, 1e-9);
     assert!(
         run.contacts > 1500 && run.sliding > 500,
@@ -230,7 +239,7 @@ fn a_dense_bed_agrees_with_the_reference() {
         .unwrap()
         .install(|| settled.run_steps(4000));
     let mut w = world(&s);
-    w.particles = settled.particles.clone();
+    w.state.particles = settled.state.particles.clone();
     let run = side_by_side("dense bed", &w, 400, 20, 1e-10);
     assert!(
         run.contacts > 1500 && run.sliding > 300,
@@ -307,19 +316,19 @@ fn two_materials_with_rolling_friction_agree_with_the_reference() {
     use rand::SeedableRng;
     let s = scene(MIXED);
     let mut w = world(&s);
-    assert!(w.laws.any_rolling_friction());
+    assert!(w.state.laws.any_rolling_friction());
     // Stored in random order, most particles have partners far away in index: at 2 threads
     // many are summed after the barrier (the engine's deferred path).
-    let mut order: Vec<usize> = (0..w.particles.len()).collect();
+    let mut order: Vec<usize> = (0..w.state.particles.len()).collect();
     order.shuffle(&mut rand_pcg::Pcg64::seed_from_u64(7));
-    w.particles = reordered(&w.particles, &order);
-    let mut settled = w.clone();
+    w.state.particles = reordered(&w.state.particles, &order);
+    let mut settled = DemWorld::from_state(w.state.clone());
     rayon::ThreadPoolBuilder::new()
         .num_threads(2)
         .build()
         .unwrap()
         .install(|| settled.run_steps(3000));
-    w.particles = settled.particles.clone();
+    w.state.particles = settled.state.particles.clone();
     let run = side_by_side("two materials, rolling", &w, 400, 20, 1e-10);
     assert!(
         run.contacts > 1200 && run.sliding > 300,

@@ -3,9 +3,9 @@
 use super::budget::{
     bytes, memory_estimate, MemoryEstimate, BYTES_PER_PAIR, PAIRS_PER_PARTICLE, STATE_BYTES_PER_PARTICLE,
 };
-use super::checks::num;
 use super::derived::{impact_speed, resolve_dt, shortest_contact, smallest_rayleigh};
 use super::model::{Scene, TimeStep};
+use super::validate::num;
 use serde::Serialize;
 use std::f64::consts::PI;
 use std::fmt;
