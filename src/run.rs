@@ -113,6 +113,20 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, RunError> {
     pool.install(|| run_case(scene, opts, threads, backend))
 }
 
+/// The materials the particles are made of (index, name), for the series' columns.
+fn species(scene: &Scene) -> Vec<(usize, String)> {
+    let mut used = vec![false; scene.materials.len()];
+    for &m in &scene.particles.material {
+        if let Some(u) = used.get_mut(m as usize) {
+            *u = true;
+        }
+    }
+    (0..used.len())
+        .filter(|&m| used[m])
+        .map(|m| (m, scene.materials[m].name.clone()))
+        .collect()
+}
+
 /// Everything written at each output time.
 struct Outputs {
     dir: PathBuf,
@@ -130,7 +144,7 @@ impl Outputs {
         let dir = opts.out_dir.clone();
         std::fs::create_dir_all(&dir).map_err(io("the output folder", &dir))?;
         let series_path = dir.join("series.csv");
-        let series = SeriesWriter::create(&series_path).map_err(io("the series", &series_path))?;
+        let series = SeriesWriter::create(&series_path, &species(scene)).map_err(io("the series", &series_path))?;
         let frames = FrameSeries::new(&dir, "particles").map_err(io("VTK frames in", &dir))?;
         let fluid_frames = match fluid {
             true => Some(FrameSeries::new(&dir, "fluid").map_err(io("VTK frames in", &dir))?),
@@ -153,7 +167,7 @@ impl Outputs {
     fn resume(scene: &Scene, opts: &RunOptions, state: checkpoint::OutputState) -> Result<Self, RunError> {
         let dir = opts.out_dir.clone();
         let series_path = dir.join("series.csv");
-        let series = SeriesWriter::resume(&series_path, state.series_bytes)
+        let series = SeriesWriter::resume(&series_path, state.series_bytes, &species(scene))
             .map_err(|e| RunError::Case(format!("cannot continue the series {}: {e}", series_path.display())))?;
         let frames = FrameSeries::resume(&dir, "particles", state.frames).map_err(io("VTK frames in", &dir))?;
         let fluid_frames = state
@@ -665,7 +679,8 @@ fn summarize(
         particle_steps_per_second: world.state.particles.len() as f64 * world.state.steps as f64 / wall.max(1e-9),
         neighbour_list_builds: world.state.neighbours.builds,
         final_kinetic_energy: d.kinetic_translational + d.kinetic_rotational,
-        max_overlap_over_d: d.max_overlap_over_d,
+        max_overlap_over_d: d.max_overlap_over_d.max(world.state.largest_overlap),
+        final_max_overlap_over_d: d.max_overlap_over_d,
         fault: None,
         interrupted: None,
         checkpoint: None,

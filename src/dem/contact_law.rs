@@ -104,6 +104,11 @@ impl ContactTable {
         }
     }
 
+    /// The number of materials (particles' and walls').
+    pub fn materials(&self) -> usize {
+        self.n
+    }
+
     /// Whether some pair of materials has rolling resistance.
     pub fn any_rolling_friction(&self) -> bool {
         self.laws.iter().any(|l| l.rolling_friction > 0.0)

@@ -31,7 +31,16 @@ pub fn det_sum_vec<F: Fn(usize) -> Vec3 + Sync>(n: usize, f: F) -> Vec3 {
     parts.iter().fold(Vec3::zeros(), |a, b| a + b)
 }
 
-#[derive(Clone, Copy, Debug, Default, Serialize)]
+/// The particles of one material: how many, their mean height (z of the centres) and mean
+/// vertical velocity, for settling studies.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct MaterialMeans {
+    pub count: usize,
+    pub mean_z: f64,
+    pub mean_vz: f64,
+}
+
+#[derive(Clone, Debug, Default, Serialize)]
 pub struct Diagnostics {
     pub time: f64,
     pub kinetic_translational: f64,
@@ -44,6 +53,10 @@ pub struct Diagnostics {
     pub contacts: usize,
     pub wall_contacts: usize,
     pub max_overlap_over_d: f64,
+    /// The particles' mean velocity (each particle counted once), m/s.
+    pub mean_velocity: [f64; 3],
+    /// Per material index of the contact table (walls' materials included, with no particles).
+    pub materials: Vec<MaterialMeans>,
 }
 
 impl Diagnostics {
@@ -96,6 +109,21 @@ pub fn diagnostics(state: &DemState) -> Diagnostics {
                 .count()
         })
         .sum();
+    let mean_v = det_sum_vec(n, |i| p.velocity[i]) / n.max(1) as f64;
+    let materials = (0..state.laws.materials())
+        .map(|m| {
+            let of = |i: usize| p.material[i] as usize == m;
+            let count = (0..n).into_par_iter().filter(|&i| of(i)).count();
+            let mean = |f: &(dyn Fn(usize) -> f64 + Sync)| {
+                det_sum(n, |i| if of(i) { f(i) } else { 0.0 }) / count.max(1) as f64
+            };
+            MaterialMeans {
+                count,
+                mean_z: mean(&|i| p.position[i].z),
+                mean_vz: mean(&|i| p.velocity[i].z),
+            }
+        })
+        .collect();
     Diagnostics {
         time: state.time,
         kinetic_translational: kt,
@@ -106,6 +134,8 @@ pub fn diagnostics(state: &DemState) -> Diagnostics {
         contacts,
         wall_contacts,
         max_overlap_over_d: max_overlap_fraction(state).0,
+        mean_velocity: [mean_v.x, mean_v.y, mean_v.z],
+        materials,
     }
 }
 

@@ -28,6 +28,9 @@ pub struct DemState {
     pub bounds_hi: Vec3,
     /// Fault limit on δ/d.
     pub max_overlap_fraction: f64,
+    /// The largest overlap over the smaller diameter of any contact (particle or wall) at any
+    /// force evaluation so far.
+    pub largest_overlap: f64,
     /// Whether `particles.force` and `torque` hold the forces at the current positions, which
     /// the next step's first half kick uses.
     pub forces_ready: bool,
@@ -63,6 +66,7 @@ impl DemState {
             bounds_lo,
             bounds_hi,
             max_overlap_fraction: 0.1,
+            largest_overlap: 0.0,
             forces_ready: false,
         }
     }

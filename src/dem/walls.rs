@@ -21,9 +21,8 @@ impl PlaneWall {
     }
 
     /// The Hertz-Mindlin contact of a sphere of material `material` (centre `x`, radius `r`,
-    /// mass `m`, velocity `v`, spin `w`) with the wall: the force and the torque on the sphere,
-    /// or None when apart. `spring` is the (sphere, wall) Mindlin spring, updated; apart, it is
-    /// reset.
+    /// mass `m`, velocity `v`, spin `w`) with the wall, or None when apart. `spring` is the
+    /// (sphere, wall) Mindlin spring, updated; apart, it is reset.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     pub fn contact(
@@ -37,7 +36,7 @@ impl PlaneWall {
         w: &Vec3,
         spring: &mut Vec3,
         dt: f64,
-    ) -> Option<(Vec3, Vec3)> {
+    ) -> Option<WallContact> {
         let delta = self.overlap(x, r);
         if delta <= 0.0 {
             *spring = Vec3::zeros();
@@ -47,8 +46,20 @@ impl PlaneWall {
         let v_rel = v - (w * r).cross(&n);
         let law = laws.get(material, self.material);
         let cf = contact_force(law, r, m, delta, &n, &v_rel, spring, dt);
-        Some((n * cf.normal + cf.tangential, n.cross(&cf.tangential) * -r))
+        Some(WallContact {
+            force: n * cf.normal + cf.tangential,
+            torque: n.cross(&cf.tangential) * -r,
+            overlap: delta,
+        })
     }
+}
+
+/// A sphere's contact with a wall: the force and torque on the sphere, and the overlap δ > 0.
+#[derive(Clone, Copy, Debug)]
+pub struct WallContact {
+    pub force: Vec3,
+    pub torque: Vec3,
+    pub overlap: f64,
 }
 
 /// The six faces of the box [lo, hi] as walls of one material, normals pointing inside.

@@ -6,20 +6,49 @@ use std::path::Path;
 
 pub struct SeriesWriter {
     out: std::io::BufWriter<std::fs::File>,
+    /// The material indices with particles, in column order.
+    species: Vec<usize>,
 }
 
+/// The columns of every run; then the mean particle velocity, then per particle material its
+/// mean height and vertical velocity (`header`).
 pub const HEADER: &str = "time,kinetic_translational,kinetic_rotational,potential_gravity,elastic,momentum_x,momentum_y,momentum_z,contacts,wall_contacts,max_overlap_over_d";
 
+/// The header for particle materials `species` (material index, name): `HEADER`, then
+/// `mean_vx,mean_vy,mean_vz`, then `z_mean_<name>,vz_mean_<name>` for each, the name with
+/// anything but letters, digits and `_` made `_` (and the index added if that makes two alike).
+pub fn header(species: &[(usize, String)]) -> String {
+    let clean = |n: &str| -> String {
+        n.chars()
+            .map(|c| if c.is_ascii_alphanumeric() || c == '_' { c } else { '_' })
+            .collect()
+    };
+    let names: Vec<String> = species.iter().map(|(_, n)| clean(n)).collect();
+    let mut h = format!("{HEADER},mean_vx,mean_vy,mean_vz");
+    for (k, (index, _)) in species.iter().enumerate() {
+        let mut name = names[k].clone();
+        if names.iter().filter(|n| **n == name).count() > 1 {
+            name = format!("{name}_{index}");
+        }
+        h += &format!(",z_mean_{name},vz_mean_{name}");
+    }
+    h
+}
+
 impl SeriesWriter {
-    pub fn create(path: &Path) -> std::io::Result<Self> {
+    /// A new series for a run whose particles are of the materials `species` (index, name).
+    pub fn create(path: &Path, species: &[(usize, String)]) -> std::io::Result<Self> {
         let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
-        writeln!(out, "{HEADER}")?;
-        Ok(SeriesWriter { out })
+        writeln!(out, "{}", header(species))?;
+        Ok(SeriesWriter {
+            out,
+            species: species.iter().map(|(i, _)| *i).collect(),
+        })
     }
 
     /// Continues the series of a restarted run: the file cut to `len` bytes (its length at the
     /// checkpoint, so that rows written after it are not repeated), then appended to.
-    pub fn resume(path: &Path, len: u64) -> std::io::Result<Self> {
+    pub fn resume(path: &Path, len: u64, species: &[(usize, String)]) -> std::io::Result<Self> {
         let file = std::fs::OpenOptions::new().read(true).write(true).open(path)?;
         if file.metadata()?.len() < len {
             return Err(std::io::Error::other(format!(
@@ -31,6 +60,7 @@ impl SeriesWriter {
         std::io::Seek::seek(&mut file, std::io::SeekFrom::End(0))?;
         Ok(SeriesWriter {
             out: std::io::BufWriter::new(file),
+            species: species.iter().map(|(i, _)| *i).collect(),
         })
     }
 
@@ -40,7 +70,7 @@ impl SeriesWriter {
     }
 
     pub fn row(&mut self, d: &Diagnostics) -> std::io::Result<()> {
-        writeln!(
+        write!(
             self.out,
             "{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{},{},{:.6e}",
             d.time,
@@ -55,7 +85,33 @@ impl SeriesWriter {
             d.wall_contacts,
             d.max_overlap_over_d
         )?;
+        let v = d.mean_velocity;
+        write!(self.out, ",{:.9e},{:.9e},{:.9e}", v[0], v[1], v[2])?;
+        for &m in &self.species {
+            let means = d.materials.get(m).copied().unwrap_or_default();
+            write!(self.out, ",{:.9e},{:.9e}", means.mean_z, means.mean_vz)?;
+        }
+        writeln!(self.out)?;
         // Flushed every row: the series is how one watches a long run from outside.
         self.out.flush()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_header_names_each_species_once_and_cleanly() {
+        let h = header(&[(0, "glass".into()), (2, "light beads".into())]);
+        assert!(h.starts_with(HEADER));
+        assert!(
+            h.ends_with(",mean_vx,mean_vy,mean_vz,z_mean_glass,vz_mean_glass,z_mean_light_beads,vz_mean_light_beads")
+        );
+        let alike = header(&[(0, "a b".into()), (1, "a_b".into())]);
+        assert!(
+            alike.ends_with("z_mean_a_b_0,vz_mean_a_b_0,z_mean_a_b_1,vz_mean_a_b_1"),
+            "{alike}"
+        );
     }
 }

@@ -24,7 +24,10 @@ pub struct Summary {
     pub particle_steps_per_second: f64,
     pub neighbour_list_builds: u64,
     pub final_kinetic_energy: f64,
+    /// The largest overlap over the smaller diameter of any contact at any step of the run.
     pub max_overlap_over_d: f64,
+    /// The same in the final state.
+    pub final_max_overlap_over_d: f64,
     /// Why the run stopped early: the numerical fault (exit 3), or the interruption; absent
     /// when it ran to its end.
     #[serde(skip_serializing_if = "Option::is_none")]

@@ -163,9 +163,10 @@ fn contact_warnings(scene: &Scene, dt: f64) -> Vec<String> {
     let steps = c.duration / dt;
     if steps < MIN_STEPS_PER_CONTACT {
         out.push(format!(
-            "the shortest contact ({}) lasts about {} s at the impact speed {} m/s ({why}): only {:.1} steps of Δt = {} s, fewer than {MIN_STEPS_PER_CONTACT}; lower dt (or dt_fraction)",
+            "the shortest contact ({}) lasts about {} s at the approach speed {} m/s (from v_c = {} m/s, {why}): only {:.1} steps of Δt = {} s, fewer than {MIN_STEPS_PER_CONTACT}; lower dt (or dt_fraction)",
             c.pair,
             num(c.duration),
+            num(c.speed),
             num(v),
             steps,
             num(dt)
@@ -173,7 +174,8 @@ fn contact_warnings(scene: &Scene, dt: f64) -> Vec<String> {
     }
     if c.max_overlap_fraction > scene.dem.max_overlap_fraction {
         out.push(format!(
-            "at the impact speed {} m/s ({why}) the Hertz overlap of {} reaches {:.1} % of d, above dem.max_overlap = {} %: the run may stop; stiffen the material (youngs_modulus) or raise max_overlap",
+            "at the approach speed {} m/s (from v_c = {} m/s, {why}) the Hertz overlap of {} reaches {:.1} % of d, above dem.max_overlap = {} %: the run may stop; stiffen the material (youngs_modulus) or raise max_overlap",
+            num(c.speed),
             num(v),
             c.pair,
             100.0 * c.max_overlap_fraction,

@@ -60,8 +60,9 @@ impl Scene {
     }
 }
 
-/// The characteristic impact speed v_c = max(largest initial speed, √(2|g|H), 1e-3 m/s), H the
-/// height of the domain along g; and which of the three it is.
+/// The largest speed a particle can have, v_c = max(largest initial speed, √(2|g|H), 1e-3 m/s),
+/// H the height of the domain along g; and which of the three it is. Two particles can meet at
+/// twice it, a particle and a wall at it (`shortest_contact`).
 pub fn impact_speed(scene: &Scene) -> (f64, &'static str) {
     let vmax = scene.particles.velocity.iter().map(|v| v.norm()).fold(0.0, f64::max);
     let g = scene.gravity.norm();
@@ -84,6 +85,9 @@ pub fn impact_speed(scene: &Scene) -> (f64, &'static str) {
 #[derive(Clone, Debug, PartialEq)]
 pub struct ContactEstimate {
     pub duration: f64,
+    /// The approach speed of that contact, m/s: 2 v_c head-on between two particles, v_c
+    /// against a wall.
+    pub speed: f64,
     /// δ_max / d of the smaller sphere in that contact.
     pub max_overlap_fraction: f64,
     /// e.g. "glass d = 1 mm on glass d = 1 mm" or "glass d = 1 mm on wall steel".
@@ -91,7 +95,8 @@ pub struct ContactEstimate {
 }
 
 /// Over every pair of particle materials (each at its smallest diameter, the shortest contact)
-/// and every particle material against every wall material.
+/// head-on at twice the largest particle speed `v`, and every particle material against every
+/// wall material at `v`: the fastest approach each kind of contact can have.
 pub fn shortest_contact(scene: &Scene, v: f64) -> Option<ContactEstimate> {
     let n = scene.materials.len();
     let mut smallest = vec![f64::INFINITY; n];
@@ -103,12 +108,13 @@ pub fn shortest_contact(scene: &Scene, v: f64) -> Option<ContactEstimate> {
     let present: Vec<usize> = (0..n).filter(|&m| smallest[m].is_finite()).collect();
     let mass = |m: usize| scene.materials[m].density * PI * smallest[m].powi(3) / 6.0;
     let mut best: Option<ContactEstimate> = None;
-    let mut consider = |m_eff: f64, r_eff: f64, e_eff: f64, d_small: f64, pair: String| {
+    let mut consider = |m_eff: f64, r_eff: f64, e_eff: f64, d_small: f64, v: f64, pair: String| {
         let t = hertz_contact_duration(m_eff, r_eff, e_eff, v);
         if t.is_finite() && best.as_ref().is_none_or(|b| t < b.duration) {
             let overlap = hertz_max_overlap(m_eff, r_eff, e_eff, v) / d_small;
             best = Some(ContactEstimate {
                 duration: t,
+                speed: v,
                 max_overlap_fraction: overlap,
                 pair,
             });
@@ -130,6 +136,7 @@ pub fn shortest_contact(scene: &Scene, v: f64) -> Option<ContactEstimate> {
                 effective(0.5 * smallest[a], 0.5 * smallest[b]),
                 effective_modulus(ma.youngs_modulus, ma.poisson_ratio, mb.youngs_modulus, mb.poisson_ratio),
                 smallest[a].min(smallest[b]),
+                2.0 * v,
                 format!("{} on {}", label(a), label(b)),
             );
         }
@@ -145,6 +152,7 @@ pub fn shortest_contact(scene: &Scene, v: f64) -> Option<ContactEstimate> {
                 0.5 * smallest[a],
                 effective_modulus(ma.youngs_modulus, ma.poisson_ratio, mw.youngs_modulus, mw.poisson_ratio),
                 smallest[a],
+                v,
                 format!("{} on wall material {}", label(a), mw.name),
             );
         }

@@ -32,10 +32,12 @@ pub struct RayleighReport {
 /// The characteristic Hertz impact.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ContactReport {
-    /// v_c, m/s
+    /// v_c, the largest speed a particle can have, m/s.
     pub impact_speed: f64,
     /// Which term of max(largest initial speed, √(2|g|H), 1e-3 m/s) set v_c.
     pub impact_speed_from: String,
+    /// The approach speed of the shortest contact, m/s: 2 v_c between particles, v_c on a wall.
+    pub approach_speed: f64,
     /// The pair of the shortest contact.
     pub pair: String,
     /// t_c, s
@@ -110,6 +112,7 @@ pub fn report(scene: &Scene) -> CheckReport {
     let contact = shortest_contact(scene, v).map(|c| ContactReport {
         impact_speed: v,
         impact_speed_from: why.to_string(),
+        approach_speed: c.speed,
         pair: c.pair,
         duration: c.duration,
         steps_per_contact: c.duration / dt,
@@ -197,15 +200,16 @@ impl fmt::Display for CheckReport {
             Some(c) => {
                 writeln!(
                     f,
-                    "contact         t_c ≈ {} s = {:.1} steps, δ_max ≈ {:.2} % of d  ({}, elastic Hertz)",
+                    "contact         t_c ≈ {} s = {:.1} steps, δ_max ≈ {:.2} % of d  ({} at {} m/s, elastic Hertz)",
                     num(c.duration),
                     c.steps_per_contact,
                     100.0 * c.max_overlap_fraction,
-                    c.pair
+                    c.pair,
+                    num(c.approach_speed)
                 )?;
                 writeln!(
                     f,
-                    "impact speed    v_c = {} m/s  ({})",
+                    "impact speed    v_c = {} m/s  ({}; particles meet at up to 2 v_c, walls at v_c)",
                     num(c.impact_speed),
                     c.impact_speed_from
                 )?;

@@ -308,6 +308,10 @@ fn check_report_text_and_json() {
     // v_c = √(2 g H), H = 0.03 m along g.
     let c = r.contact.as_ref().unwrap();
     assert!(rel(c.impact_speed, (2.0f64 * 9.81 * 0.03).sqrt()) < 1e-12);
+    // The shortest contact is between particles (a wall of the same material gives the longer
+    // one), head-on at twice the largest particle speed.
+    assert!(c.pair.contains(" on ") && !c.pair.contains("wall"), "{}", c.pair);
+    assert!(rel(c.approach_speed, 2.0 * c.impact_speed) < 1e-12);
     assert!(rel(c.steps_per_contact, c.duration / r.dt) < 1e-12);
     let txt = r.to_string();
     for w in [

@@ -27,6 +27,7 @@ mod openfoam_coupled;
 mod openfoam_faults;
 mod openfoam_graded;
 mod openfoam_solver;
+mod outputs;
 mod pour;
 mod reference_stepper;
 mod segregation;

@@ -58,6 +58,9 @@ pub(super) struct StepCtx<'a> {
     /// Whether some external force or torque is not +0.0 (else a dry run's sums need not
     /// read those two arrays, a tenth of a step's memory traffic).
     pub(super) external: bool,
+    /// The largest overlap over the smaller diameter so far (`DemState::largest_overlap`): a
+    /// contact below it need not be divided out.
+    pub(super) overlap_floor: f64,
 }
 
 impl<'a> StepCtx<'a> {
@@ -80,6 +83,7 @@ impl<'a> StepCtx<'a> {
             external: [&state.particles.external_force, &state.particles.external_torque]
                 .iter()
                 .any(|a| a.iter().any(|v| v.iter().any(|c| c.to_bits() != 0))),
+            overlap_floor: state.largest_overlap,
         }
     }
 

@@ -8,11 +8,13 @@ use super::arrays::{StepArrays, StepCtx};
 use super::near_list::{NearList, NearState};
 use super::pair_test::Place;
 use super::records::{Kin, PackedParticle, Share};
+use super::region::fold_peaks;
 use super::split::Split;
 use super::team;
 use crate::dem::effective::effective;
 use crate::dem::{huge_pages, DemState, SimdLevel, Vec3};
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 /// Wall-clock seconds spent in each stage of the step (for benchmarks and cost reports).
@@ -193,23 +195,27 @@ impl StepEngine {
         let ctx = StepCtx::new(state, self);
         let split = &self.split;
         let times = std::sync::Mutex::new(PhaseTimes::default());
+        let peaks: Vec<AtomicU64> = (0..rayon::current_num_threads()).map(|_| AtomicU64::new(0)).collect();
         team::run(|m| {
             let t1 = Instant::now();
             // SAFETY: the split is this list's (`prepare_pair_arrays`); each member resets only
             // its own particles, and nothing writes kin, positions or velocities before the
             // sweeps, which follow as in a step.
-            unsafe {
+            let mut motion = unsafe {
                 arrays.reset_sums(&ctx, split.range(m.index));
-                arrays.sweep_of_member(m, &ctx, kick, None, near_step, stamp);
-            }
+                arrays.sweep_of_member(m, &ctx, kick, None, near_step, stamp)
+            };
             let t2 = Instant::now();
             if split.any_deferred() {
                 m.sync();
                 // SAFETY: every sweep is done (the barrier above).
                 unsafe {
-                    arrays.finish_deferred(m, &ctx, kick, None, stamp);
-                    arrays.finish_late(m, &ctx, kick, None);
+                    motion = motion.max(arrays.finish_deferred(m, &ctx, kick, None, stamp));
+                    motion = motion.max(arrays.finish_late(m, &ctx, kick, None));
                 }
+            }
+            if let Some(p) = peaks.get(m.index) {
+                p.store(motion.overlap.to_bits(), Ordering::Relaxed);
             }
             // SAFETY: the member's own particles (its deferred ones among them), all summed.
             unsafe { arrays.sync_sums(split.range(m.index)) };
@@ -219,6 +225,7 @@ impl StepEngine {
                 t.sums += t2.elapsed().as_secs_f64();
             }
         });
+        state.largest_overlap = fold_peaks(state.largest_overlap, &peaks);
         let t = times.into_inner().unwrap();
         self.phase_times.pairs += t.pairs;
         self.phase_times.sums += t.sums;

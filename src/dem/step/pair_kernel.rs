@@ -225,6 +225,83 @@ impl Batch {
     }
 }
 
+impl Batch {
+    /// The larger of `floor` and the largest overlap over the smaller diameter,
+    /// δ / (2 min(r_i, r_j)), of the contacts `0..len`. Only the contacts that may exceed
+    /// `floor` are divided out, found by a test with a margin far above rounding, so that the
+    /// result is the exact maximum whatever `floor` a thread started from (the same bits at
+    /// every thread count).
+    #[inline(always)]
+    pub fn largest_overlap(&self, floor: f64, simd: SimdLevel) -> f64 {
+        let len = self.len.min(CAP);
+        let test = 2.0 * floor * (1.0 - 1e-9);
+        let mut lanes = overlap_lanes(self, test, len, simd);
+        let mut best = floor;
+        while lanes != 0 {
+            let c = lanes.trailing_zeros() as usize;
+            lanes &= lanes - 1;
+            let ratio = self.delta[c] / (2.0 * self.ri[c].min(self.rj[c]));
+            if ratio > best {
+                best = ratio;
+            }
+        }
+        best
+    }
+}
+
+/// Bit c set where δ_c > `test` · min(r_i, r_j), for c < len.
+#[inline(always)]
+fn overlap_lanes(b: &Batch, test: f64, len: usize, simd: SimdLevel) -> u64 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        // SAFETY: the world runs a level only if the CPU has it.
+        match simd {
+            SimdLevel::Avx512 => return unsafe { overlap_lanes_avx512(b, test, len) },
+            SimdLevel::Avx2 => return unsafe { overlap_lanes_avx2(b, test, len) },
+            SimdLevel::Baseline => {}
+        }
+    }
+    let _ = simd;
+    (0..len).fold(0u64, |m, c| {
+        m | (((b.delta[c] > test * b.ri[c].min(b.rj[c])) as u64) << c)
+    })
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn overlap_lanes_avx512(b: &Batch, test: f64, len: usize) -> u64 {
+    use std::arch::x86_64::*;
+    let t = _mm512_set1_pd(test);
+    let mut bits = 0u64;
+    for block in 0..len.div_ceil(8) {
+        let at = |a: &[f64; CAP]| _mm512_loadu_pd(a.as_ptr().add(8 * block));
+        let limit = _mm512_mul_pd(t, _mm512_min_pd(at(&b.ri), at(&b.rj)));
+        bits |= (_mm512_cmp_pd_mask::<_CMP_GT_OQ>(at(&b.delta), limit) as u64) << (8 * block);
+    }
+    match len {
+        CAP => bits,
+        _ => bits & ((1u64 << len) - 1),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn overlap_lanes_avx2(b: &Batch, test: f64, len: usize) -> u64 {
+    use std::arch::x86_64::*;
+    let t = _mm256_set1_pd(test);
+    let mut bits = 0u64;
+    for block in 0..len.div_ceil(4) {
+        let at = |a: &[f64; CAP]| _mm256_loadu_pd(a.as_ptr().add(4 * block));
+        let limit = _mm256_mul_pd(t, _mm256_min_pd(at(&b.ri), at(&b.rj)));
+        let above = _mm256_cmp_pd::<_CMP_GT_OQ>(at(&b.delta), limit);
+        bits |= (_mm256_movemask_pd(above) as u32 as u64) << (4 * block);
+    }
+    match len {
+        CAP => bits,
+        _ => bits & ((1u64 << len) - 1),
+    }
+}
+
 /// Bit c set where `rare[c]` is not 0, for c < len.
 #[inline(always)]
 fn rare_lanes(rare: &[f64; CAP], len: usize, simd: SimdLevel) -> u64 {
@@ -385,6 +462,34 @@ mod tests {
     use crate::dem::material::{DampingModel, PairProps};
     use crate::dem::{ContactLaw, Vec3};
     use rand::{Rng, SeedableRng};
+
+    /// The largest overlap of a batch is the exact maximum of δ / (2 min(r_i, r_j)) over its
+    /// contacts at every level, whatever floor below it the search starts from (and the floor
+    /// when no contact is above it), for every batch length.
+    #[test]
+    fn the_largest_overlap_is_exact_from_any_floor() {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(3);
+        for len in [1, 7, 8, 9, 33, CAP] {
+            let mut b = Batch::new();
+            b.len = len;
+            for c in 0..CAP {
+                b.ri[c] = 1e-4 + 1e-3 * rng.gen::<f64>();
+                b.rj[c] = 1e-4 + 1e-3 * rng.gen::<f64>();
+                // Stale lanes past len hold large overlaps, which must not count.
+                b.delta[c] = if c < len { 1e-5 * rng.gen::<f64>() } else { 1.0 };
+            }
+            let exact = (0..len)
+                .map(|c| b.delta[c] / (2.0 * b.ri[c].min(b.rj[c])))
+                .fold(0.0, f64::max);
+            for level in SimdLevel::ALL.into_iter().filter(|l| l.available()) {
+                for floor in [0.0, 0.5 * exact, exact * (1.0 - 1e-12), exact] {
+                    let got = b.largest_overlap(floor, level);
+                    assert_eq!(got.to_bits(), exact.to_bits(), "len {len} {level} floor {floor}");
+                }
+                assert_eq!(b.largest_overlap(2.0 * exact, level), 2.0 * exact, "{level}");
+            }
+        }
+    }
 
     /// The lanes evaluate `contact_force`'s law in another arrangement (one division for the
     /// normal and the spring's turn, the turn's factor from |s × d|): the same forces, torques

@@ -54,6 +54,7 @@ impl StepArrays {
     ) -> Motion {
         let p = c.p;
         let mut mask = c.candidates[q];
+        let mut overlap = 0.0;
         if mask != 0 {
             // The packed records hold this step's position and predicted velocities (and the
             // sweep reads nothing of q's from `Particles` that a region changes).
@@ -67,10 +68,10 @@ impl StepArrays {
                 let (Some(wall), Some(spring)) = (c.walls.get(w), hist.get_mut(w)) else {
                     break;
                 };
-                if let Some((force, torque)) = wall.contact(c.laws, p.material[q], &xq, r, m, &v_q, &w_q, spring, c.dt)
-                {
-                    f += force;
-                    t += torque;
+                if let Some(contact) = wall.contact(c.laws, p.material[q], &xq, r, m, &v_q, &w_q, spring, c.dt) {
+                    f += contact.force;
+                    t += contact.torque;
+                    overlap = larger(overlap, contact.overlap / (2.0 * r));
                 }
             }
         }
@@ -83,12 +84,18 @@ impl StepArrays {
             w += integrator::half_kick(t, half_dt, body.kin.inv_inertia);
         }
         if NEXT {
-            self.kick_drift::<false>(c, d, q, f, t, v, w)
+            Motion {
+                overlap,
+                ..self.kick_drift::<false>(c, d, q, f, t, v, w)
+            }
         } else {
             *self.velocity.0.add(q) = v;
             *self.spin.0.add(q) = w;
             *self.sums_at(q) = Sums { f, t };
-            Motion::default()
+            Motion {
+                overlap,
+                ..Motion::default()
+            }
         }
     }
 
@@ -152,7 +159,11 @@ impl StepArrays {
         } else {
             speed2
         };
-        Motion { measure, speed2 }
+        Motion {
+            measure,
+            speed2,
+            overlap: 0.0,
+        }
     }
 
     /// The largest distance² of `range`'s particles from where the list was built.

@@ -85,8 +85,11 @@ impl StepEngine {
         // into the step (f64 bits): written before the barrier of step s, in slot s % 2, read
         // after it by every member; slot s % 2 is written again only after the barrier of s + 1.
         let step_max: Vec<[AtomicU64; 2]> = (0..members).map(|_| Default::default()).collect();
+        // Per member, the largest overlap over the smaller diameter of its contacts (f64 bits).
+        let peaks: Vec<AtomicU64> = (0..members).map(|_| AtomicU64::new(0)).collect();
         team::run(|m| {
             let mut local = PhaseTimes::default();
+            let mut peak_here: f64 = 0.0;
             let (mut busy_here, mut deferred_here, mut late_here) = (0.0, 0.0, 0.0);
             let t0 = Instant::now();
             let own = if lists_ok { split.range(m.index) } else { m.share(n) };
@@ -144,6 +147,7 @@ impl StepEngine {
                     late_here += (t5 - t4).as_secs_f64();
                     local.sums += (t5 - t2).as_secs_f64();
                 }
+                peak_here = larger(peak_here, motion.overlap);
                 if next.is_some() {
                     publish(s + 1, &motion);
                     // SAFETY: the member's own particles, all drifted (sweep and finish above).
@@ -151,6 +155,9 @@ impl StepEngine {
                         arrays.distance2(own.clone(), reference)
                     });
                 }
+            }
+            if let Some(p) = peaks.get(m.index) {
+                p.store(peak_here.to_bits(), Ordering::Relaxed);
             }
             if let Some(b) = busy.get(m.index) {
                 b[0].store(busy_here.to_bits(), Ordering::Relaxed);
@@ -167,6 +174,7 @@ impl StepEngine {
             }
         });
         self.near.keep(near_end.into_inner().unwrap());
+        state.largest_overlap = fold_peaks(state.largest_overlap, &peaks);
         let t = times.into_inner().unwrap();
         self.phase_times.integrate += t.integrate;
         self.phase_times.pairs += t.pairs;
@@ -200,3 +208,11 @@ impl StepEngine {
 /// would otherwise last until the next list build (thousands of steps). Ending one costs a
 /// wake-up of the team and a pass over the particles, a thousandth of this many steps.
 const REGION_STEPS: u64 = 1000;
+
+/// The larger of `so_far` and every member's largest overlap.
+pub(super) fn fold_peaks(so_far: f64, peaks: &[AtomicU64]) -> f64 {
+    peaks
+        .iter()
+        .map(|p| f64::from_bits(p.load(Ordering::Relaxed)))
+        .fold(so_far, larger)
+}

@@ -3,7 +3,7 @@
 //! soon as all its pairs are summed (see `step` for the order of the stages).
 
 use super::arrays::{StepArrays, StepCtx};
-use super::drift::{Drift, Motion};
+use super::drift::{larger, Drift, Motion};
 use super::near_list::NearStep;
 use super::pair_gather::{gather, ContactInputs};
 use super::pair_kernel::{Batch, LawLane, CAP};
@@ -141,6 +141,7 @@ impl StepArrays {
         };
         let mut done = own.start;
         let mut motion = Motion::default();
+        let mut peak = c.overlap_floor;
         let mut e = a;
         while e < b {
             // SAFETY: entries a..b are this member's and hold pair indices of its pairs and
@@ -148,13 +149,15 @@ impl StepArrays {
             // last build for this list and split); the batch is empty after each flush;
             // `near` has room for the member's pairs.
             e = test_pairs::<MODE>(&inp, e, b, batch, near, &mut ahead, c.simd);
-            self.flush(c, batch, stamp);
+            peak = self.flush(c, batch, stamp, peak);
             let next_i = if e < b { *inp.pair_i.add(e) as usize } else { own.end };
             let upto = next_i.min(stop);
             motion = motion.max(self.complete::<NEXT>(c, d, kick, done..upto));
             done = done.max(upto);
         }
-        motion.max(self.complete::<NEXT>(c, d, kick, done..stop))
+        motion = motion.max(self.complete::<NEXT>(c, d, kick, done..stop));
+        motion.overlap = larger(motion.overlap, peak);
+        motion
     }
 
     /// The member's late particles (see `split`), after every sweep of the step.
@@ -177,9 +180,10 @@ impl StepArrays {
 
     /// Gathers the rest of the inputs of the batch's contacts, evaluates them and adds the
     /// results to the sums of both particles (or keeps them, for a deferred one), in contact
-    /// order: the list's order.
+    /// order: the list's order. Returns the larger of `peak` and the batch's largest overlap
+    /// over the smaller diameter.
     #[inline(never)]
-    unsafe fn flush(&self, c: &StepCtx, batch: &mut Batch, stamp: u64) {
+    unsafe fn flush(&self, c: &StepCtx, batch: &mut Batch, stamp: u64, peak: f64) -> f64 {
         for &k in &batch.ended[..batch.ended_len.min(CAP)] {
             let k = k as usize;
             // SAFETY: pair k was queued by `sweep` for this member: see the argument there.
@@ -202,12 +206,13 @@ impl StepArrays {
             }
         }
         batch.compute(c.dt, c.uniform.as_ref(), c.simd);
+        let peak = batch.largest_overlap(peak, c.simd);
         let keep = c.split.any_deferred();
         let deferred = c.split.deferred();
         if c.rolling {
             self.hand_out_rolling(c, batch, stamp);
             batch.len = 0;
-            return;
+            return peak;
         }
         // The list pairs' springs and overlaps, and the shares of deferred particles (kept for
         // `finish_deferred`, with the torques as the hand-out makes them).
@@ -241,6 +246,7 @@ impl StepArrays {
         // (`finish_deferred` starts afresh).
         hand_out(batch, (self.packed.0 as *mut f64).add(SUMS), c.simd, keep_j);
         batch.len = 0;
+        peak
     }
 
     /// The hand-out with rolling resistance: the rolling torque of each contact added to its
