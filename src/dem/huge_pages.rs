@@ -5,8 +5,7 @@
 //! Why: a step touches every particle's records and every list pair's entries once, tens of
 //! megabytes at 100,000 particles, through 4 KiB pages that the second-level TLB (8 MiB of
 //! reach) cannot hold, and the sparse arrays (wall springs) cost a page walk per access.
-//! Measured on the settled 100,000 bed, one thread, the kernel's setting switched between runs:
-//! +5 % on average with huge pages (1.20–1.28e7 against 1.12–1.22e7 particle-steps/s).
+//! On the settled 100,000 bed, one thread, steps are about 5 % faster with huge pages.
 //!
 //! The request must precede the first touch of the pages (a page once faulted in stays small
 //! until the kernel's background collapse, if ever), so arrays grow here into a fresh
@@ -39,9 +38,8 @@ fn advise(ptr: *const u8, len: usize) {
 /// As `v.resize(n, value)`, but an array of at least `MIN_BYTES` that must grow moves into a
 /// fresh allocation advised for huge pages before it is written, with room for `HEADROOM`
 /// more: the per-pair arrays follow the pair count, which creeps up from build to build as a
-/// bed compacts, and an allocation of the exact size was made afresh at nearly every build
-/// (measured at 100,000 particles: the kernel zeroing some 90 MB of new pages per build, up
-/// to 0.35 s of a build's 0.1–0.5 s).
+/// bed compacts, and an allocation of the exact size would be made afresh, its new pages
+/// zeroed (some 90 MB at 100,000 particles), at nearly every build.
 pub(crate) fn resize<T: Clone>(v: &mut Vec<T>, n: usize, value: T) {
     let bytes = n.saturating_mul(std::mem::size_of::<T>());
     if n > v.capacity() && bytes >= MIN_BYTES {

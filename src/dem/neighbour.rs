@@ -1,8 +1,8 @@
 //! Verlet neighbour list built from a cell list, with the contact history of each pair.
 //!
 //! A half list (i < j), stored CSR by i with each segment sorted by j, so that
-//! - the pair kernel runs over pairs in parallel and writes one result per pair, and the
-//!   per-particle sums read those results in a fixed order: the same bits whatever the thread count;
+//! - each particle's contacts are summed in one fixed order, the list's (as partner j first,
+//!   then its own pairs), whoever computes them: the same bits whatever the thread count;
 //! - the history of the old list carries over to the new one by a merge of sorted segments.
 //! The list is rebuilt only when some particle has moved more than half the skin.
 
@@ -186,8 +186,8 @@ impl NeighbourList {
         let skin = self.skin;
         // The candidates of particle i: the 3 × 3 rows of three cells around its own, each row
         // contiguous in cell order (read from `sorted`, not by index from the particle
-        // arrays: measured, the build waited on those scattered loads). The same test, on the
-        // same values, as pair by pair.
+        // arrays, whose scattered loads the build would wait on). The same test, on the same
+        // values, as pair by pair.
         let visit = |i: usize, out: &mut dyn FnMut(u32)| {
             let xi = position[i];
             let ri = radius[i];
@@ -213,8 +213,8 @@ impl NeighbourList {
 
         // One visit per particle: each block of particles writes its pairs, each particle's
         // sorted by j, into its own buffer (kept between builds), and the blocks are then
-        // copied to their place in the list. Counting first and filling in a second visit,
-        // as before, ran the cell search twice (a build is ~2 % of a settled 100,000 bed).
+        // copied to their place in the list. Counting first and filling in a second visit
+        // would run the cell search twice (a build is ~2 % of a settled 100,000 bed).
         s.counts.resize(n, 0);
         s.blocks.resize_with(n.div_ceil(BUILD_BLOCK), Vec::new);
         s.blocks

@@ -13,8 +13,8 @@
 //!   inverting it by bisection, once per material pair: the user gets the e they set over
 //!   0 < e ≤ 1.
 //! - `Liggghts`: β(e) in closed form and tension allowed until δ = 0, as LIGGGHTS 3.8 does by
-//!   default. We checked (test below, and an independent integrator) that in continuous time
-//!   this pairing also rebounds at exactly e: the √(5/6) of Tsuji's form makes it so. The
+//!   default. In continuous time this pairing also rebounds at exactly e (the test below shows
+//!   it, and an independent integrator agrees): the √(5/6) of Tsuji's form makes it so. The
 //!   0.0987-for-0.1 that LIGGGHTS shows (docs/physics.md §3.4) is therefore its time discretisation,
 //!   not the formula; our own discretisation error is measured by the impact tests.
 

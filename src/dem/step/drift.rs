@@ -87,7 +87,8 @@ impl DriftBound {
 
     fn measured(&mut self, d2: f64) {
         self.bound = d2.sqrt();
-        // Also when the distance is NaN: then measure (and so fault) as before.
+        // Also when the distance is NaN: then every step measures (and so faults), as without
+        // the bound.
         self.exact = self.bound.is_nan() || self.bound >= (1.0 - Self::HEADROOM) * self.safe;
     }
 

@@ -4,8 +4,8 @@
 //!
 //! Why: the Verlet skin is the case's (0.2 d in the benchmark bed, as LIGGGHTS uses), sized so
 //! that the cell list is rebuilt rarely, but in a settled bed 40 % of its pairs are farther
-//! apart than a few µm and stay so for hundreds of steps (measured on the 10,000-particle bed:
-//! 4.20 list pairs per particle, 2.31 touching, 2.52 within 6 µm). The contact test, the
+//! apart than a few µm and stay so for hundreds of steps (on the 10,000-particle bed: 4.20
+//! list pairs per particle, 2.31 touching, 2.52 within 6 µm). The contact test, the
 //! hottest loop, then reads 40 % fewer pairs. Rebuilding the near list costs one test of the
 //! whole list, which a step does anyway when the near list is not valid.
 //!

@@ -4,7 +4,7 @@
 //! in the same order: eight contacts per block with AVX-512 (whole records read and
 //! transposed), one at a time elsewhere; both fill the batch with the same bits.
 //!
-//! One contact at a time this loop took about fifty instructions per contact (seventeen loads,
+//! One contact at a time this loop takes about fifty instructions per contact (seventeen loads,
 //! eleven stores, the index arithmetic), a fifth of the flush's.
 
 use super::pair_kernel::{Batch, CAP};
@@ -73,8 +73,8 @@ unsafe fn gather_scalar(inp: &ContactInputs, batch: &mut Batch) {
 /// Eight contacts per block, each read as whole records: the two particles' 64-byte `Kin`
 /// lines (v − v and ω r + ω r in one vector, the same subtractions, products and sums as
 /// `gather_scalar`), and the pair's spring and effective radius and mass in another; then both
-/// transposed into the batch's rows. Eight-lane gathers, one per value (seventeen per block),
-/// took a sixth of the step; whole lines are two loads per contact and the transposes' shuffles.
+/// transposed into the batch's rows. Whole lines are two loads per contact and the transposes'
+/// shuffles, against seventeen eight-lane gathers per block (one per value).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512vl")]
 unsafe fn gather_avx512(inp: &ContactInputs, batch: &mut Batch) {

@@ -1,7 +1,7 @@
 //! The Hertz-Mindlin law of `hertz_mindlin::contact_force` for a batch of particle-particle
 //! contacts at once, in struct-of-arrays form and without branches, so that the compiler can
 //! evaluate eight contacts per instruction (AVX-512), four (AVX2) or two (SSE2), as the
-//! world's `SimdLevel` says.
+//! engine's `SimdLevel` says.
 //!
 //! Every lane performs the same IEEE operations in the same order whatever the batch size, the
 //! lane a contact falls in or the instruction set (the branches become selects between values
@@ -13,7 +13,7 @@ use crate::dem::{ContactLaw, SimdLevel};
 
 /// Contacts per batch: a multiple of the widest vector (8 doubles), at most 64 (the rare lanes
 /// are bits of a u64). 64 rather than 32 halves the loop ends per contact, each a mispredicted
-/// exit (measured: +5 % at 10,000 particles, 1 and 2 threads).
+/// exit.
 pub(crate) const CAP: usize = 64;
 const _: () = assert!(CAP.is_power_of_two() && CAP.is_multiple_of(8) && CAP <= 64);
 
@@ -158,7 +158,7 @@ impl Batch {
         let none = LawLane::default();
         #[cfg(target_arch = "x86_64")]
         {
-            // SAFETY: the world runs a level only if the CPU has it (`SimdLevel::available`).
+            // SAFETY: the engine runs a level only if the CPU has it (`SimdLevel::available`).
             unsafe {
                 match (simd, uniform) {
                     (SimdLevel::Avx512, Some(l)) => compute_avx512::<true>(self, dt, l),
@@ -186,8 +186,8 @@ impl Batch {
     /// with the remaining operations of `contact_force`.
     fn fix_rare(&mut self, simd: SimdLevel) {
         let len = self.len.min(CAP);
-        // The rare lanes as bits, visited in lane order: a test per lane mispredicted on about
-        // one contact in twelve.
+        // The rare lanes as bits, visited in lane order: a test per lane would mispredict on
+        // about one contact in twelve.
         let mut rare = rare_lanes(&self.rare, len, simd);
         while rare != 0 {
             let c = rare.trailing_zeros() as usize;
@@ -231,7 +231,7 @@ fn rare_lanes(rare: &[f64; CAP], len: usize, simd: SimdLevel) -> u64 {
     #[cfg(target_arch = "x86_64")]
     {
         if simd == SimdLevel::Avx512 {
-            // SAFETY: the world runs a level only if the CPU has it.
+            // SAFETY: the engine runs a level only if the CPU has it.
             return unsafe { rare_lanes_avx512(rare, len) };
         }
     }
@@ -239,7 +239,7 @@ fn rare_lanes(rare: &[f64; CAP], len: usize, simd: SimdLevel) -> u64 {
     (0..len).fold(0u64, |m, c| m | (((rare[c] != 0.0) as u64) << c))
 }
 
-/// Eight lanes per compare (the scalar fold was a third of the flush's own time).
+/// Eight lanes per compare (a scalar fold takes a third of the flush's own time).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 unsafe fn rare_lanes_avx512(rare: &[f64; CAP], len: usize) -> u64 {
@@ -296,10 +296,9 @@ fn compute_impl<const UNIFORM: bool, const LANES: usize>(b: &mut Batch, dt: f64,
         let sum_r = ri + rj;
         let dist = dist2.sqrt();
         // One division gives 1/|d|² (for the normal) and 1/|s × d|² (for the spring's turn
-        // into the new tangent plane), and neither waits on the root: the old chain root →
-        // 1/|d| → n → projection → |p|² → division → root was the kernel's longest (the
-        // divider then stood idle while the lanes waited; same-time pairs: +2 % for the
-        // independent division, +1–9 % more for the merged one, BENCHMARKS.md).
+        // into the new tangent plane), and neither waits on the root, so the divider works
+        // while the roots are in flight (a chain root → 1/|d| → n → projection → |p|² →
+        // division → root would be the kernel's longest, the divider idle along it).
         let (sx, sy, sz) = (b.sx[c], b.sy[c], b.sz[c]);
         let (ex, ey, ez) = (sy * dz - sz * dy, sz * dx - sx * dz, sx * dy - sy * dx);
         let cross2 = ex * ex + ey * ey + ez * ez;

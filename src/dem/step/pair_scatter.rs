@@ -5,9 +5,9 @@
 //! transpose of eight contacts' results), elsewhere component by component; both leave the
 //! same bits.
 //!
-//! Component by component the hand-out was a fifth of the step: some sixty instructions per
-//! contact (six loads, six adds and six stores per side, the results' loads, the index
-//! arithmetic), the most of any stage.
+//! Component by component the hand-out costs some sixty instructions per contact (six loads,
+//! six adds and six stores per side, the results' loads, the index arithmetic), the most of
+//! any stage.
 //!
 //! The order: a particle's shares as partner j (pairs (h, q), h < q) come before its own pairs
 //! (q, j) in the list, which is sorted by i; so adding, block by block of eight contacts,
@@ -181,7 +181,7 @@ mod tests {
     /// A batch of 61 contacts among 12 particles in list order (grouped by i, i < j, so runs of
     /// the same i and partners met several times), results of both signs and zeros, some
     /// partners kept: every level adds the same bits, in the order of one pass over the
-    /// contacts (j's share, then i's, as `world`'s rolling hand-out adds them), and stores
+    /// contacts (j's share, then i's, as the sweep's `hand_out_rolling` adds them), and stores
     /// the same springs and overlaps.
     #[test]
     fn every_level_hands_out_the_same_bits_in_list_order() {
@@ -210,7 +210,7 @@ mod tests {
             (b.ri[c], b.rj[c]) = (1e-3 * (1.0 + value().abs()), 1e-3 * (1.0 + value().abs()));
         }
         let keep_j = 0x0101_0000_8000_2004u64;
-        // Sums as the world's records: 16 f64 apart, at 64-byte boundaries.
+        // Sums as the engine's records: 16 f64 apart, at 64-byte boundaries.
         #[repr(C, align(64))]
         #[derive(Clone, Copy)]
         struct Line([f64; 8]);

@@ -52,7 +52,7 @@ pub(crate) struct PairInputs {
     pub pair_k: *const u32,
     /// Prefetched for the partners a little ahead (their `Kin`, read when the batch is
     /// flushed). Their force and torque sums, which take their share then, are not: four
-    /// prefetches per pair cost more than the misses they saved (measured).
+    /// prefetches per pair cost more than the misses they save.
     pub kin: *const u8,
     pub kin_size: usize,
     /// The per-list-pair arrays the batch's contacts read after the test (springs, effective
@@ -64,14 +64,13 @@ pub(crate) struct PairInputs {
 /// Per-list-pair arrays read in list order: the overlaps (by the test), the springs and the
 /// effective radius and mass (by the batch's gather). Their lines are asked for a little ahead
 /// of the test, each once: the hardware's prefetchers, which follow each stream only inside a
-/// 4 KiB page and not through gathers, left the gathers of the springs and of the effective
-/// values waiting on the memory (at 100,000 particles, two thirds of the gather's samples).
+/// 4 KiB page and not through gathers, would leave the gathers of the springs and of the
+/// effective values waiting on the memory.
 /// The next line not yet asked for, per array (byte addresses; 0: from the first entry on).
 ///
-/// Only for large lists (`Ahead::for_pairs`): at 10,000 particles (2 MB of these arrays) the
-/// extra instructions cost about as much as they saved (same-time pairs 0.97 in the median),
-/// at 100,000 (21 MB) they gained 4–10 % in every pair. The scalar test (no AVX-512) does
-/// without.
+/// Only for large lists (`Ahead::for_pairs`): below ~8 MiB of these arrays (2 MB at 10,000
+/// particles, 21 MB at 100,000) the extra instructions cost about what they save. The scalar
+/// test (no AVX-512) does without.
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct Ahead {
     on: bool,
@@ -286,9 +285,9 @@ unsafe fn test_pairs_avx512<const MODE: u8>(
             _mm256_add_epi32(_mm256_set1_epi32(e as i32), lane)
         };
         // Both sides' records read whole (one 32-byte load each) and transposed into the eight
-        // rows x_i, y_i, z_i, r_i, x_j, y_j, z_j, r_j: eight eight-lane gathers took longer
-        // (BENCHMARKS.md, seventh session). Lanes past `n` read the last pair again (valid
-        // indices; `m` keeps them out of every result).
+        // rows x_i, y_i, z_i, r_i, x_j, y_j, z_j, r_j: faster than eight eight-lane gathers.
+        // Lanes past `n` read the last pair again (valid indices; `m` keeps them out of every
+        // result).
         let mut records = [zero; 8];
         for (t, record) in records.iter_mut().enumerate() {
             let p = e + t.min(n - 1);
@@ -322,8 +321,8 @@ unsafe fn test_pairs_avx512<const MODE: u8>(
             _mm256_mask_compressstoreu_epi32(near.j.add(near.len) as *mut i32, is_near, vj);
             near.len += is_near.count_ones() as usize;
         }
-        // Compressed in registers and stored whole (ROOM slots are free past `len`), instead
-        // of compressing stores to memory: 1-2 % faster on this host (BENCHMARKS.md).
+        // Compressed in registers and stored whole (ROOM slots are free past `len`): faster
+        // than compressing stores to memory.
         let put_u32 = |dst: *mut u32, mask: __mmask8, v: __m256i| {
             _mm256_storeu_si256(dst as *mut __m256i, _mm256_maskz_compress_epi32(mask, v))
         };

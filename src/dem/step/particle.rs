@@ -16,7 +16,8 @@ impl StepArrays {
     /// `kick_drift`).
     ///
     /// # Safety
-    /// `c` is of the world the arrays were taken from; no other member touches these particles.
+    /// `c` is of the state and engine the arrays were taken from; no other member touches these
+    /// particles.
     pub(super) unsafe fn kick_drift_range(&self, c: &StepCtx, own: Range<usize>, drift: &Drift) -> Motion {
         let mut motion = Motion::default();
         for q in own {

@@ -18,12 +18,11 @@ pub(super) struct Share {
     pub(super) stamp: u64,
 }
 
-/// A particle's running force and torque sums inside a region, side by side (48 bytes).
-/// As two arrays (`Particles::force`, `torque`), allocated alike, torque[j] sat 4096·k bytes
-/// past force[j]'s last component (seen: 16 bytes apart modulo 4096), so that loading the one
-/// after storing the other in a partner's share can wait on a false dependency (4K aliasing);
-/// the gain was within this host's noise, the layout is kept as the one without the hazard.
-/// `sync_particles` copies them out.
+/// A particle's running force and torque sums inside a region, side by side (48 bytes): as
+/// two separately allocated arrays (`Particles::force`, `torque`), torque[j] can sit a
+/// multiple of 4096 bytes past force[j], and loading the one after storing the other in a
+/// partner's share can then wait on a false dependency (4K aliasing). `sync_particles` copies
+/// them out.
 #[derive(Clone, Copy, Debug, Default)]
 #[repr(C)]
 pub(super) struct Sums {
@@ -34,7 +33,7 @@ pub(super) struct Sums {
 /// The per-particle inputs of the pair kernel, packed (refreshed each step) so that a partner
 /// costs one cache line per record instead of one per array, and split in two: the contact
 /// test of every list pair reads only `Place` (`pair_test`, half a line), the contacts found read `Kin`
-/// (one line). Whole, the record was 96 bytes: the test touched a third of what it loaded.
+/// (one line). A whole record would be 96 bytes, of which the test needs a third.
 #[derive(Clone, Copy, Debug, Default)]
 #[repr(C, align(64))]
 pub(super) struct Kin {

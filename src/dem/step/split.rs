@@ -1,6 +1,6 @@
 //! Which particles each member of the step's team owns, and which of them wait for the others.
 //!
-//! The step is one sweep over the particles in index order (`world`): a particle's contacts are
+//! The step is one sweep over the particles in index order (`sweep`): a particle's contacts are
 //! evaluated, its partners j > i get their share at once, and as soon as all of a particle's
 //! pairs are done its sum, kick and drift follow, while its data are still in cache. The sum of
 //! a particle runs over its contacts in list order (partners h < p first, then its own pairs),
@@ -127,8 +127,8 @@ impl Split {
     /// equal sweep times for the next plan, halfway, so that one noisy region does not swing
     /// it. Equal sweeps, not equal busy times: the deferred sums come after a barrier, so a
     /// member that has them finishes its sweep as early as the others, then sums while they
-    /// wait; balancing busy times made the others wait twice (for its sweep end and for its
-    /// sums). Where the work is cut changes no result.
+    /// wait; balancing busy times would make the others wait twice (for its sweep end and for
+    /// its sums). Where the work is cut changes no result.
     pub fn rebalance(&mut self, busy: &[f64]) {
         let m = self.fractions.len();
         if m < 2 || busy.len() != m || busy.iter().any(|t| !(*t > 1e-4)) {

@@ -24,12 +24,12 @@ impl StepArrays {
     /// contact test walks (the same contacts either way); `stamp` marks the kept shares.
     ///
     /// # Safety
-    /// `c` is of the world the arrays were taken from, with its split for this team; every
-    /// member's particles were drifted and their sums reset before (a barrier between), and
-    /// each member calls this once per step. Then a member writes only its own particles'
-    /// entries, and the sums of its own not deferred partners (a later member's partner is
-    /// deferred); it reads the kernel inputs of partners, which no one writes until they are
-    /// completed, after all their pairs.
+    /// `c` is of the state and engine the arrays were taken from, with its split for this
+    /// team; every member's particles were drifted and their sums reset before (a barrier
+    /// between), and each member calls this once per step. Then a member writes only its own
+    /// particles' entries, and the sums of its own not deferred partners (a later member's
+    /// partner is deferred); it reads the kernel inputs of partners, which no one writes until
+    /// they are completed, after all their pairs.
     pub(super) unsafe fn sweep_of_member(
         &self,
         m: &team::Member,
@@ -309,7 +309,7 @@ impl StepArrays {
         let n = c.candidates.len();
         for q in range {
             // The wall springs of the particle a few ahead (the next completed, in index
-            // order), if it has candidate walls: sparse in a large array, they missed the
+            // order), if it has candidate walls: sparse in a large array, they would miss the
             // cache (a tenth of the completions' time). Else a line at hand is named instead
             // (a select, not a branch: candidates come and go along each row of a bed).
             let ahead = q + WALLS_AHEAD;
@@ -367,8 +367,8 @@ impl StepArrays {
             }
             let (mut f, mut t) = c.base(q);
             // Every list pair's share is read and taken where this sweep wrote it (the pair
-            // touches), without a branch (a test per pair mispredicted on about every other
-            // one); the others are stale or default, never used. Both runs are contiguous.
+            // touches), without a branch (a test per pair would mispredict on about every
+            // other one); the others are stale or default, never used. Both runs are contiguous.
             for pos in nl.j_offsets[q] as usize..nl.j_offsets[q + 1] as usize {
                 let r = &*self.kept_j.0.add(pos);
                 let on = r.stamp == stamp;

@@ -1,12 +1,13 @@
-//! One parallel region per DEM step: every thread of the current rayon pool runs the whole step
-//! on its own slice of the particles, with a spin barrier between the phases.
+//! One parallel region for a run of DEM steps (`region`): every thread of the current rayon
+//! pool runs the steps on its own slice of the particles, with a spin barrier between the
+//! phases.
 //!
-//! Why not one rayon `par_chunks` per phase: measured on the 10,000-particle bed (2 threads,
-//! 2026-12-16), a streaming phase then took longer on 2 threads than on 1. Each region costs a
-//! wake-up of the sleeping worker (tens of µs in a VM, several times per 1.2 ms step), and the
-//! work-stealing split hands a particle range to whichever thread comes first, so its arrays
-//! were as often as not in the other core's cache. Here each thread wakes once per step and
-//! keeps the same particles in every phase and every step.
+//! Why not one rayon `par_chunks` per phase: on the 10,000-particle bed a streaming phase then
+//! takes longer on 2 threads than on 1. Each such call costs a wake-up of the sleeping worker
+//! (tens of µs in a VM, several times per 1.2 ms step), and the work-stealing split hands a
+//! particle range to whichever thread comes first, so its arrays are as often as not in the
+//! other core's cache. Here each thread wakes once per region and keeps the same particles in
+//! every phase and every step.
 //!
 //! The split decides only who computes what, never what is computed: results are the same bits
 //! for any thread count.
