@@ -29,7 +29,8 @@ pub struct StepReport {
 pub trait FluidSolver: Send {
     fn mesh(&self) -> &RectilinearMesh;
     /// ε at the END of the next `advance()`; the solver blends ε linearly in time over its
-    /// sub-steps (that is how ∂ε/∂t enters eq. 1). Invalid input is reported by the next `advance`.
+    /// sub-steps (that is how ∂ε/∂t enters docs/physics.md eq. (1)). Invalid input is reported
+    /// by the next `advance`.
     fn set_void_fraction(&mut self, eps: &[f64]);
     /// ε before the first advance: the fluid starts with it (no ∂ε/∂t from ε = 1), its
     /// density kept, so the particles displace fluid rather than compress it.

@@ -1,8 +1,8 @@
 //! Moving the coupling's fields into a rank's loaned step message (scatter) and out of its reply
 //! (gather), in place in shared memory.
 //!
-//! Why its own module and parallel: at 10^5 cells these copies, not the transport (17 µs), were
-//! the exchange's whole cost (2.8 ms, BENCHMARKS.md), and they are pure memory traffic. The
+//! Why its own module and parallel: at 10^5 cells these copies, not the transport (tens of µs),
+//! are nearly all of the exchange's cost (milliseconds), and they are pure memory traffic. The
 //! scatter reads the global arrays through the rank's cell map, so each chunk of message cells
 //! is independent; the gather writes global cells, which is only free of races where the map is
 //! the identity (one rank), so several ranks gather one after another.

@@ -103,8 +103,8 @@ impl SolverProcess {
         std::os::unix::process::CommandExt::process_group(&mut cmd, 0);
         // Nothing but stdin, stdout and stderr crosses to the solver: iceoryx2 opens its files
         // (cfddem's node, monitor lock, port tags, shared memory) without O_CLOEXEC, and
-        // cfddemFoam, mpirun and every rank held them for their whole life
-        // (tests/suite/openfoam_faults.rs saw cfddem's node in the solver's /proc/<pid>/fd).
+        // cfddemFoam, mpirun and every rank would hold them for their whole life (cfddem's
+        // node would show in the solver's /proc/<pid>/fd).
         // SAFETY: pre_exec runs in the forked child before exec; close_range is a plain,
         // async-signal-safe syscall. Where it is missing (Linux < 5.11) it fails and changes nothing.
         unsafe {

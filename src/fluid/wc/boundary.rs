@@ -69,7 +69,7 @@ fn fill_axis(g: &Grid, a: usize, v: &mut [f64], sides: [Side; 2]) {
     for (side, ghost, near, far) in [(sides[0], 0, 1, g.n[a]), (sides[1], g.n[a] + 1, g.n[a], 1)] {
         // The kind matched once per side rather than once per ghost, and each kind its own
         // monomorphic loop: these fills run 15 times per Runge-Kutta stage, and through a
-        // `dyn FnMut` per ghost they cost a fifth of a pass (cachegrind, segregation grid).
+        // `dyn FnMut` per ghost they would cost a fifth of a pass on the segregation grid.
         match side {
             Side::Skip => {}
             Side::Copy => for_lines(g, a, ghost, near, v, |x| x),

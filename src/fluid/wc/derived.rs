@@ -64,7 +64,8 @@ pub(crate) struct Stats {
     pub max_mach: f64,
     pub mach_cell: usize,
     pub max_u: f64,
-    /// Largest c/√ε (the acoustic speed of eq. 1-2 with the full −∇p on the fluid).
+    /// Largest c/√ε (the acoustic speed of docs/physics.md eqs. (1)–(2) with the full −∇p on
+    /// the fluid).
     pub max_c: f64,
     /// First (lowest padded index) cell with a bad density, or usize::MAX.
     pub bad_rho: usize,

@@ -1,6 +1,6 @@
-//! Pass 3: one explicit Euler sub-step V = U + Δt L(U) of continuity (1) and momentum (2) on the MAC
-//! grid, the implicit drag on V, and the SSP-RK3 convex combination W = a U0 + b V, written to the
-//! output buffer row by row.
+//! Pass 3: one explicit Euler sub-step V = U + Δt L(U) of continuity and momentum
+//! (docs/physics.md eqs. (1), (2)) on the MAC grid, the implicit drag on V, and the SSP-RK3
+//! convex combination W = a U0 + b V, written to the output buffer row by row.
 //!
 //! Continuity: the flux through a face is its momentum m = (ε ρ)_f u, so Σ q ΔV changes only by the
 //! wall fluxes, which are zero. Momentum (face of axis a): −∇·(m u) in conservative central form

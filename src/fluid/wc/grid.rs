@@ -63,17 +63,17 @@ impl Grid {
     }
 
     /// x-rows per rayon task: about 8192 padded values (~60 µs of one pass on this host). One
-    /// row per task made 2 threads slower than 1 on the segregation grid (8×8×24, 2,600 padded
-    /// values): a task of 8 cells cost more to hand to the other thread than to compute, and rows
-    /// of 80 B written by different threads share cache lines (`cargo bench --bench wc_step`,
-    /// BENCHMARKS.md). Large grids still split into many tasks.
+    /// row per task would make 2 threads slower than 1 on the segregation grid (8×8×24, 2,600
+    /// padded values): a task of 8 cells costs more to hand to the other thread than to
+    /// compute, and rows of 80 B written by different threads share cache lines (`cargo bench
+    /// --bench wc_step` compares the thread counts). Large grids still split into many tasks.
     pub fn rows_per_task(&self) -> usize {
         (TASK_VALUES / self.s[1]).max(1)
     }
 
     /// Whether the whole padded grid is one task: the passes then run on the calling thread
-    /// (through rayon, with nothing to split, the segregation grid's step measured 245 µs on 2
-    /// threads against 210 µs on one; the same bits either way).
+    /// (through rayon, with nothing to split, a step is slower on 2 threads than on 1; the same
+    /// bits either way).
     pub fn one_task(&self) -> bool {
         self.s[1] * self.rows_per_task() >= self.len
     }

@@ -4,15 +4,16 @@
 //!
 //! Why not leave it to the loop vectoriser: the rows of the grids we run are short (8 cells on
 //! the segregation grid), and the vectorised loop LLVM makes needs 8 or more iterations plus
-//! run-time alias checks over the ~30 arrays a face reads, so every row took the scalar path.
+//! run-time alias checks over the ~30 arrays a face reads, so every row would take the scalar
+//! path.
 //! A kernel written once over `Real` runs on `F8` or `F4` (rows shorter than four on `f64`); all apply
 //! the same IEEE operations in the same order, so a value is bit-identical whichever lane type
 //! computed it.
 //!
 //! Why eight lanes: a row of the segregation grid is 8 cells, so on a CPU with AVX-512 a whole
 //! row of a field is one instruction instead of two, and the row loops' fixed cost (addresses,
-//! the overlapping tail) is paid once (the gain is in BENCHMARKS.md, `cargo bench --bench
-//! wc_step` with `CFDDEM_WC_LANES=4` against the default).
+//! the overlapping tail) is paid once (`cargo bench --bench wc_step` with `CFDDEM_WC_LANES=4`
+//! against the default measures the gain).
 
 use std::ops::{Add, Div, Mul, Neg, Sub};
 

@@ -1,6 +1,7 @@
-//! The built-in weakly-compressible solver: volume-averaged continuity (1) and momentum (2) closed by
-//! the Tait equation of state (9), finite volumes on a staggered (MAC) grid, explicit SSP-RK3 in
-//! time. See docs/fluid-wc.md for the method and its choices.
+//! The built-in weakly-compressible solver: volume-averaged continuity (docs/physics.md eq. (1))
+//! and momentum (eq. (2)) closed by the Tait equation of state (eq. (9)), finite volumes on a
+//! staggered (MAC) grid, explicit SSP-RK3 in time. See docs/fluid-wc.md for the method and its
+//! choices.
 
 mod boundary;
 mod config;

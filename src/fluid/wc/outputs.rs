@@ -47,7 +47,7 @@ impl CellOutputs {
             .zip(self.div_tau.par_chunks_mut(nx))
             .enumerate()
             // A few rows per task, as in the passes (Grid::rows_per_task): one row of 8 cells
-            // per task cost more to hand out than to compute.
+            // per task costs more to hand out than to compute.
             .with_min_len(g.rows_per_task());
         rows.for_each(|(r, (((vel, pres), gp), dt))| view.row(r % ny, r / ny, vel, pres, gp, dt));
     }

@@ -1,8 +1,8 @@
 //! Read-only views of padded arrays for the three hot kernels (derive, stresses, update).
 //!
 //! Why unchecked: with a bounds check on every stencil read LLVM keeps the row loops scalar (each
-//! check is a branch to a panic), and those loops are the whole cost of the wc back-end. Profiled
-//! on the segregation grid (8×8×24) the checked kernels ran entirely on scalar instructions.
+//! check is a branch to a panic), and those loops are the whole cost of the wc back-end. On the
+//! segregation grid (8×8×24) the checked kernels run entirely on scalar instructions.
 //!
 //! Why it is sound: a view can only be made from an array of exactly `Grid::len` values (checked
 //! once per kernel call), and every kernel reads within one cell per axis of a padded position in

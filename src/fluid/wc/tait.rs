@@ -1,4 +1,4 @@
-//! The modified Tait equation of state (9): (p + B)/(p0 + B) = (ρ/ρ0)^n.
+//! The modified Tait equation of state, docs/physics.md eq. (9): (p + B)/(p0 + B) = (ρ/ρ0)^n.
 //!
 //! B is chosen so that the sound speed at ρ0 is the configured c0 whatever p0 is:
 //! c² = dp/dρ = n (p0 + B)/ρ0 (ρ/ρ0)^(n−1), so c(ρ0) = c0 requires p0 + B = ρ0 c0²/n, i.e.
@@ -38,7 +38,7 @@ impl Tait {
     fn pow_n<T: Real>(&self, x: T) -> T {
         match self.n_int {
             // The usual exponent, straight-line: the loop below with its bit tests and branches
-            // was a tenth of pass 1 (perf). The same multiplications in the same order
+            // costs a tenth of pass 1. The same multiplications in the same order
             // (1·x is exact): x · x² · x⁴.
             Some(7) => {
                 let x2 = x * x;

@@ -113,7 +113,8 @@ impl Pass2<'_> {
             // c² = n (p + B)/ρ from the stored (ρ, p), as Tait::sound_speed_sq_at.
             let c2 = T::splat(self.tait.n) * (ld(self.p, c) + T::splat(self.tait.b)) / r;
             mach2 = u2 / c2;
-            // c²/ε: with ε < 1 and the full −∇p on the fluid the acoustic speed of (1)-(2) rises.
+            // c²/ε: with ε < 1 and the full −∇p on the fluid the acoustic speed of
+            // docs/physics.md eqs. (1)–(2) rises.
             c2_eps = c2 * r / ld(self.q, c);
         }
         (tau, CellLanes { u2, mach2, c2_eps })
