@@ -81,8 +81,9 @@ pub enum CouplingFailure {
 /// A compressible fluid adds one limit: the interval stays within the time sound takes to cross
 /// a cell, Δx/c (`acoustic_crossing_time`). The explicit exchange holds the particles' force on
 /// the fluid for the whole interval; held longer than a cell's acoustic time, that delayed
-/// feedback pumps the acoustic modes. Measured on segregation-small at c0 = 12 m/s (Δx/c =
-/// 20 DEM steps): stable at 20 and 30 steps, growing at 40, blown up (Mach > 0.1) at 50.
+/// feedback pumps the acoustic modes: on segregation-small at c0 = 12 m/s (Δx/c = 20 DEM
+/// steps) an interval of 20 or 30 steps is stable, one of 40 grows and one of 50 blows up
+/// (Mach > 0.1).
 ///
 /// The crossing time is the fluid's at the initial ε (`CoupledFluid::new`): sound runs at
 /// c/√ε in the particle-laden liquid (20 % faster than c0 in the segregation case), and the

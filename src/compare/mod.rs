@@ -273,11 +273,10 @@ pub fn compare(scene: &Scene, opts: &CompareOptions) -> Result<report::Report, R
     }
     // The runs take turns, slice by slice of simulated time, so that a change in the host's
     // speed during the study (other tenants of a VM, clock and thermal changes) falls on all of
-    // them alike. One after the other, a 3 s segregation study measured its DEM, the same work
-    // in both runs, 1.43× slower in one run than in the other, and the cost ratio of the fluid
-    // parts moved with it; in 8 slices the same study measured 1.08. Each slice ends on a
-    // checkpoint and the next goes on from it, to the bit (tests/suite/compare.rs), so slicing
-    // changes no result, only when each part runs.
+    // them alike. Run one after the other, the DEM of a 3 s study (the same work in both runs)
+    // can take 1.4× longer in one run than in the other, and the fluid cost ratio moves with
+    // it. Each slice ends on a checkpoint and the next goes on from it, to the bit
+    // (tests/suite/compare.rs), so slicing changes no result, only when each part runs.
     let end = scene.time.end;
     for k in 1..=opts.slices {
         let stop = (k < opts.slices).then(|| end * k as f64 / opts.slices as f64);

@@ -1,4 +1,4 @@
-//! Numerical faults on the fluid side of a coupled run (issue 6 §2), checked at every exchange
+//! Numerical faults on the fluid side of a coupled run, checked at every exchange
 //! whatever the back-end: non-finite fluid fields, and a void fraction outside (0, 1].
 //!
 //! ε is clamped at `min_void_fraction` before the fluid sees it: a cell between 0 and the clamp is
