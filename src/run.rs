@@ -31,7 +31,7 @@ pub struct RunOptions {
     pub checkpoint: CheckpointOptions,
 }
 
-/// Restart, stop and signal handling (issue 6 §1); the default is a fresh run that ignores signals
+/// Restart, stop and signal handling; the default is a fresh run that ignores signals
 /// (a library caller keeps its own handlers).
 #[derive(Clone, Debug, Default)]
 pub struct CheckpointOptions {

@@ -1,4 +1,4 @@
-//! `cfddem bench wc`: throughput of the built-in weakly-compressible solver (issue 3 §5).
+//! `cfddem bench wc`: throughput of the built-in weakly-compressible solver.
 //! 1. Single phase at n³ cells (default 64³): a closed box of water with a pressure pulse in
 //!    it, advanced at the stable Δt; cell-updates per second = cells × fluid steps / seconds.
 //! 2. Coupled, on a segregation case (default openfoam-case/segregation): a short run of the

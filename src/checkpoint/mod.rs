@@ -1,10 +1,11 @@
-//! Checkpoint and restart (issue 6 §1): everything a run needs to continue where it stopped, in
+//! Checkpoint and restart: everything a run needs to continue where it stopped, in
 //! one versioned binary file per checkpoint, written atomically.
 //!
 //! - [`file`]: the container (magic, format version, length, checksum) and the durable atomic write;
 //! - [`fingerprint`]: per-section hashes of the case, so that a restart with a changed case names
 //!   what changed instead of silently mixing two set-ups;
-//! - [`state`]: what a checkpoint holds (DEM world, fluid state, loop counters, output recorders);
+//! - [`state`]: what a checkpoint holds (the DEM's saved state, fluid state, loop counters,
+//!   output recorders);
 //! - [`store`]: the `checkpoint/` folder of a run: names, pruning to the last two, finding one;
 //! - [`plan`]: when to checkpoint and to stop, and the writing;
 //! - [`signal`]: SIGINT/SIGTERM turned into a flag the run loop reads at a step boundary.
