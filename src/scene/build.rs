@@ -16,8 +16,8 @@ use super::validate::{num, Res};
 use super::{csv_file, fill, lattice, list, placement, precount};
 use std::path::Path;
 
-/// Fewer Δt per shortest contact than this resolve the contact force poorly. Measured with our
-/// integrator (tests/suite/contact_impacts.rs, `explore_resolution`): at 10 steps per contact the
+/// Fewer Δt per shortest contact than this resolve the contact force poorly. With our
+/// integrator (tests/suite/contact_impacts.rs, `explore_resolution`), at 10 steps per contact the
 /// rebound ratio is off by < 0.5 % for e ≥ 0.5 and by several % for e ≤ 0.1; the usual 0.2 T_R
 /// of soft-contact CFD-DEM gives 10–16 steps at free-fall speeds, which is accepted practice.
 pub const MIN_STEPS_PER_CONTACT: f64 = 10.0;

@@ -72,7 +72,7 @@ pub fn build_fluid(
                 )?;
             }
             // A warning, not an error: `--fluid openfoam` runs such a case; the wc back-end
-            // refuses it when it is built (coupled.rs `wc_solver`).
+            // refuses it when it is built (assemble.rs `wc_solver`).
             if backend == FluidBackend::Wc && g.iter().any(|&v| v != 1.0) {
                 warnings.push(format!(
                     "fluid.grading = {g:?} makes a graded mesh, which only the OpenFOAM back-end solves: run this case with --fluid openfoam (or set backend = \"openfoam\")"

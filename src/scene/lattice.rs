@@ -5,7 +5,7 @@
 //! z: a block longest along z is numbered x fastest, then y, then z. Why: the DEM sweeps its
 //! particles in index order and shares them between threads as index ranges, so the
 //! numbering cuts the block into slabs across that axis, the smallest cut (fewest particles
-//! whose partners are another thread's, see `dem::split`). `random_velocity` adds a seeded
+//! whose partners are another thread's, see `dem::step::split`). `random_velocity` adds a seeded
 //! uniform ±value per component, drawn in site order.
 
 use super::ctx::Ctx;

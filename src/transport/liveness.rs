@@ -62,8 +62,8 @@ fn listed_states(config: &Config, names: &[&str]) -> Vec<PeerState> {
 /// iceoryx2 writes a node's details and its port and service tags (files in
 /// /tmp/iceoryx2/nodes/<node id>/) with mode 0600 and makes them read-only when complete; its
 /// listing skips files still in mode 0600, as being created. A process killed inside that window
-/// (the file is fsynced, so it can take milliseconds: tests/suite/openfoam_faults.rs hit it killing
-/// cfddem as it created its publisher at the handshake) leaves a file no cleanup ever sees: the
+/// (the file is fsynced, so it can take milliseconds: killing cfddem as it creates its publisher
+/// at the handshake can fall into it) leaves a file no cleanup ever sees: the
 /// node's folder never empties, the node stays dead forever and its folder and monitor files are
 /// left behind. Such a file names nothing: a port's tag is created before anything else of the
 /// port, a service's tag before the node joins or creates the service, the details before any

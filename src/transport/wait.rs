@@ -74,9 +74,9 @@ pub(crate) fn receive_all(
             // A signal cut the slice short: on Linux a timed wait fails with EINTR after the
             // process was stopped and continued (SIGSTOP/SIGCONT, Ctrl-Z and fg) even with no
             // handler, and the host program may have handlers of its own. Not a failure of the
-            // transport: the liveness checks below tell whether the peer is still there
-            // (tests/suite/openfoam_faults.rs: a resumed cfddem reported "InterruptSignal" instead of
-            // its solver's exit).
+            // transport: the liveness checks below tell whether the peer is still there (else a
+            // resumed cfddem would report "InterruptSignal" instead of its solver's exit;
+            // tests/suite/openfoam_faults.rs).
             Err(ListenerWaitError::InterruptSignal) => {}
             Err(e) => return Err(TransportError::ipc("waiting on the listener", e)),
         }
