@@ -91,8 +91,9 @@ typedef struct {
 } CfddemStepReport;
 
 /* Opens this rank's channels of the run. run_id NULL: from the environment variable CFDDEM_RUN_ID.
- * timeout_seconds: how long any wait may go without a message or heartbeat from cfddem (cfddem
- * passes its choice in CFDDEM_TIMEOUT; 5 s is the default). Returns NULL on failure. */
+ * timeout_seconds: how long any wait may go without a message or heartbeat from cfddem; 0 takes
+ * CFDDEM_TIMEOUT (cfddem passes its choice there), else 5 s. A missing run id or a timeout that is
+ * not a positive number of seconds is an error. Returns NULL on failure. */
 CfddemBridge* cfddem_bridge_open(const char* run_id, int32_t rank, int32_t n_ranks, double timeout_seconds);
 
 /* Sends this rank's mesh and receives the run information. Per cell: centre (3 doubles), volume,

@@ -169,7 +169,10 @@ pub unsafe extern "C" fn cfddem_bridge_open(
     guarded(std::ptr::null_mut(), || {
         let run_id = if run_id.is_null() {
             std::env::var("CFDDEM_RUN_ID").map_err(|_| {
-                invalid("run_id is NULL and CFDDEM_RUN_ID is not set (is the solver started by cfddem?)")
+                invalid(
+                    "run_id is NULL and CFDDEM_RUN_ID is not set: the solver is started by cfddem \
+                     (cfddem run CASE --fluid openfoam), or cfddemFoam runs alone with -standalone",
+                )
             })?
         } else {
             // SAFETY: a NUL-terminated string from the caller.
