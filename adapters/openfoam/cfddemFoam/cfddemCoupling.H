@@ -4,10 +4,14 @@ Class
 
 Description
     The solver's side of the exchange with cfddem, through cfddem_bridge.h and nothing else:
-    opens this rank's channels (run id from CFDDEM_RUN_ID, timeout from CFDDEM_TIMEOUT), sends the
-    rank's mesh once, then per step receives the step in place, copies the void fraction and the
-    exchange fields into the solver's volFields and writes the solver's fields straight into the
-    loaned reply. Every bridge failure is a FatalError naming the call and the bridge's message.
+    opens this rank's channels (the bridge takes the run id and the timeout from CFDDEM_RUN_ID and
+    CFDDEM_TIMEOUT), sends the rank's mesh once, then per step receives the step in place, copies
+    the void fraction and the exchange fields into the solver's volFields and writes the solver's
+    fields straight into the loaned reply. Every failure is a FatalError through fail().
+
+    The bridge and the transport behind it check sizes, commands, versions, the order of the
+    calls and the peer's liveness; this class only checks the values the solver would otherwise
+    run into silently or crash on.
 
 SourceFiles
     cfddemCoupling.C
@@ -30,7 +34,7 @@ class cfddemCoupling
 
         const fvMesh& mesh_;
 
-        //- Mutable: released (closed) before any FatalError, also from const members
+        //- Mutable: closed by fail(), also from const members
         mutable CfddemBridge* bridge_;
 
         CfddemRunInfo info_;
@@ -38,20 +42,15 @@ class cfddemCoupling
         //- The step last received; its arrays live in cfddem's shared memory
         CfddemStepIn in_;
 
-        //- A step has been received and not yet answered
-        bool stepOpen_;
-
 
     // Private Member Functions
 
-        //- Close the channels (before a FatalError)
-        void release() const;
+        //- Close the channels and start a FatalError message; the caller ends it with
+        //  << exit(FatalError)
+        Ostream& fail() const;
 
-        //- FatalError naming the call and the bridge's last error unless rc is CFDDEM_OK
-        void check(const int32_t rc, const char* call);
-
-        //- The step's input field, or FatalError if cfddem sent none
-        const double* field(const double* data, const char* name) const;
+        //- fail() naming the call and the bridge's last error unless rc is CFDDEM_OK
+        void check(const int32_t rc, const char* call) const;
 
         //- No copy
         cfddemCoupling(const cfddemCoupling&) = delete;
