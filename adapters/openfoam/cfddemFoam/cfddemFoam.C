@@ -4,7 +4,8 @@ Application
 
 Description
     Transient solver for the liquid of a CFD-DEM run driven by cfddem: the volume-averaged
-    incompressible Navier-Stokes equations (physics.md eqs. 1-2 with constant rho),
+    incompressible Navier-Stokes equations with constant rho (adapters/openfoam/README.md,
+    "Equations, as coded"; F, K and Us as in docs/coupling.md, "Exchange"),
 
         d(eps)/dt + div(eps U) = 0
         rho [d(eps U)/dt + div(eps U U)] = -grad(p) + div(tau) + F + K (Us - U) + eps rho g
@@ -51,8 +52,6 @@ int main(int argc, char *argv[])
     #include "createFields.H"
     #include "initContinuityErrs.H"
 
-    const bool standalone = args.found("standalone");
-
     // Courant number of the interstitial velocity (phi over eps) for a time step deltaT
     auto courantNo = [&](const scalar deltaT)
     {
@@ -68,46 +67,16 @@ int main(int argc, char *argv[])
     scalar pressureSeconds = 0;
     scalar globalContErr = 0;
 
-    if (standalone)
+    if (args.found("standalone"))
     {
-        Info<< "\nStandalone: eps = 1, no exchange\n" << endl;
-        if (gMax(mag(eps.primitiveField() - 1.0)) > 0)
-        {
-            WarningInFunction
-                << "-standalone runs at eps = 1: the epsilon of "
-                << runTime.timeName() << " is ignored" << endl;
-            eps == dimensionedScalar("one", dimless, 1.0);
-            phi = fvc::flux(U);
-        }
-        eps == dimensionedScalar("one", dimless, 1.0);
-        eps.oldTime() == dimensionedScalar("one", dimless, 1.0);
-
-        Info<< "\nStarting time loop\n" << endl;
-
-        while (runTime.run())
-        {
-            const scalar CoNum = courantNo(runTime.deltaTValue());
-
-            ++runTime;
-
-            Info<< "Time = " << runTime.timeName() << nl
-                << "Courant Number max: " << CoNum << nl << endl;
-
-            // eps stays 1: keep the old level equal to it
-            eps.oldTime() == eps;
-
-            #include "solveFluid.H"
-
-            runTime.write();
-
-            runTime.printExecutionTime(Info);
-        }
+        #include "standaloneLoop.H"
 
         Info<< "End\n" << endl;
         return 0;
     }
 
-    // ---- Coupled with cfddem
+    // ---- Coupled with cfddem: per exchange, receive eps and the exchange fields, advance by the
+    // step's dt, reply the fields cfddem takes the fluid-particle forces from
 
     cfddemCoupling coupling(mesh);
     runTime.setEndTime(coupling.info().end_time);
@@ -156,60 +125,7 @@ int main(int argc, char *argv[])
         }
         else
         {
-            coupling.copyExchange(rho, fExch, KExch, Us);
-
-            // eps is given at the END of the step: blend it linearly over the sub-steps, so
-            // d(eps)/dt is the same (eps_end - eps_start)/dt in each of them
-            epsStart = eps.primitiveField();
-            coupling.copyVoidFraction(epsEnd);
-
-            const scalar tStart = runTime.value();
-            const scalar tEnd = tStart + in.dt;
-
-            // Sub-steps: before each, the rest of the step is split into the fewest equal parts
-            // that keep the Courant number of the current flow below maxCo, so a flow that
-            // speeds up within the step gets smaller sub-steps; the last one ends on tEnd.
-            scalar wOld = 0;     // fraction of the step done
-            label sub = 0;
-            bool last = false;
-            while (!last)
-            {
-                const scalar remaining = tEnd - runTime.value();
-                const label nLeft =
-                    max(label(1), label(std::ceil(courantNo(remaining)/maxCo - 1e-9)));
-                last = (nLeft == 1);
-                const scalar deltaT = last ? remaining : remaining/nLeft;
-                runTime.setDeltaT(deltaT, false);
-
-                ++runTime;
-                ++fluidSteps;
-                ++sub;
-
-                const scalar w = last ? 1 : (runTime.value() - tStart)/in.dt;
-                eps.primitiveFieldRef() = (1 - w)*epsStart + w*epsEnd;
-                eps.correctBoundaryConditions();
-                eps.oldTime().primitiveFieldRef() = (1 - wOld)*epsStart + wOld*epsEnd;
-                eps.oldTime().correctBoundaryConditions();
-                wOld = w;
-
-                const scalar CoNum = courantNo(deltaT);
-                stepMaxCo = max(stepMaxCo, CoNum);
-
-                Info<< "Time = " << runTime.timeName() << " (step " << in.step
-                    << ", sub-step " << sub << ", " << nLeft - 1 << " more planned)" << nl
-                    << "Courant Number max: " << CoNum << nl << endl;
-
-                #include "solveFluid.H"
-
-                // The flow may have sped up within the sub-step: report the larger
-                stepMaxCo = max(stepMaxCo, courantNo(deltaT));
-                stepContErr += globalContErr;
-
-                runTime.write();
-            }
-
-            // Exactly where cfddem expects the fluid (the sum of the sub-steps is tEnd to round-off)
-            runTime.setTime(tEnd, runTime.timeIndex());
+            #include "subSteps.H"
         }
 
         // The fields cfddem takes the fluid-particle forces from, computed on this mesh
