@@ -8,7 +8,8 @@
 //! - a lid-driven cavity gives the same U and p as Debian's own pimpleFoam on the same case (same
 //!   mesh, schemes and solvers), which checks the volume-averaged equations at ε = 1 term by term;
 //! - the same cavity decomposed on 2 ranks (mpirun) gives the serial result to solver tolerance;
-//! - without cfddem and without -standalone the solver stops with a message naming the cause.
+//! - without cfddem and without -standalone the solver stops with a message naming the cause;
+//! - the adapter's C++ stays under 600 code lines.
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -350,4 +351,35 @@ fn cavity_on_two_ranks_matches_the_serial_run() {
     // The linear solvers converge to 1e-10 absolute; the decomposition changes only their path.
     assert!(du < 1e-6 * speed, "U on 2 ranks differs from serial by {du:e} m/s");
     assert!(dp < 1e-4, "p on 2 ranks differs from serial by {dp:e} Pa");
+}
+
+/// Code lines as adapters/openfoam/count-lines.sh counts them: not blank, not a `//` line, not in
+/// a `/* ... */` block.
+fn code_lines(text: &str) -> usize {
+    let mut in_block = false;
+    text.lines()
+        .map(str::trim)
+        .filter(|l| {
+            let comment = in_block || l.starts_with("/*");
+            if comment {
+                in_block = !l.contains("*/");
+            }
+            !(comment || l.is_empty() || l.starts_with("//"))
+        })
+        .count()
+}
+
+#[test]
+fn the_adapter_stays_under_600_code_lines() {
+    let dir = repo().join("adapters/openfoam");
+    let n: usize = fs::read_dir(dir.join("cfddemFoam"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| matches!(p.extension().and_then(|x| x.to_str()), Some("C" | "H")))
+        .map(|p| code_lines(&fs::read_to_string(p).unwrap()))
+        .sum();
+    let script = Command::new("sh").arg(dir.join("count-lines.sh")).output().unwrap();
+    let counted = String::from_utf8(script.stdout).unwrap();
+    assert_eq!(counted.trim(), n.to_string(), "count-lines.sh counts otherwise");
+    assert!(n < 600, "cfddemFoam/ has {n} code lines: keep the adapter under 600");
 }
