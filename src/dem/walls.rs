@@ -22,22 +22,23 @@ impl PlaneWall {
 
     /// The Hertz-Mindlin contact of a sphere of material `material` (centre `x`, radius `r`,
     /// mass `m`, velocity `v`, spin `w`) with the wall, or None when apart. `spring` is the
-    /// (sphere, wall) Mindlin spring, updated; apart, it is reset.
+    /// (sphere, wall) Mindlin spring, updated; apart, it is reset. (The values come by copy:
+    /// the sweep keeps them in registers.)
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     pub fn contact(
         &self,
         laws: &ContactTable,
         material: u16,
-        x: &Vec3,
+        x: Vec3,
         r: f64,
         m: f64,
-        v: &Vec3,
-        w: &Vec3,
+        v: Vec3,
+        w: Vec3,
         spring: &mut Vec3,
         dt: f64,
     ) -> Option<WallContact> {
-        let delta = self.overlap(x, r);
+        let delta = self.overlap(&x, r);
         if delta <= 0.0 {
             *spring = Vec3::zeros();
             return None;
@@ -48,17 +49,18 @@ impl PlaneWall {
         let cf = contact_force(law, r, m, delta, &n, &v_rel, spring, dt);
         Some(WallContact {
             force: n * cf.normal + cf.tangential,
-            torque: n.cross(&cf.tangential) * -r,
+            moment: n.cross(&cf.tangential) * r,
             overlap: delta,
         })
     }
 }
 
-/// A sphere's contact with a wall: the force and torque on the sphere, and the overlap δ > 0.
+/// A sphere's contact with a wall: the force on the sphere, n × F_t r (the torque on the
+/// sphere is minus it), and the overlap δ > 0.
 #[derive(Clone, Copy, Debug)]
 pub struct WallContact {
     pub force: Vec3,
-    pub torque: Vec3,
+    pub moment: Vec3,
     pub overlap: f64,
 }
 

@@ -17,13 +17,11 @@ pub(super) fn larger(a: f64, b: f64) -> f64 {
 
 /// What the drifts of a step measured, the largest over particles: `measure` for the list's
 /// rebuild test (distance² from the reference, or speed², as `Drift::exact`), `speed2` the
-/// largest speed² (for the near list); and `overlap`, the largest overlap over the smaller
-/// diameter of the contacts evaluated (`DemState::largest_overlap`).
+/// largest speed² (for the near list).
 #[derive(Clone, Copy, Debug, Default)]
 pub(super) struct Motion {
     pub(super) measure: f64,
     pub(super) speed2: f64,
-    pub(super) overlap: f64,
 }
 
 impl Motion {
@@ -32,7 +30,6 @@ impl Motion {
         Motion {
             measure: larger(self.measure, other.measure),
             speed2: larger(self.speed2, other.speed2),
-            overlap: larger(self.overlap, other.overlap),
         }
     }
 }

@@ -8,7 +8,6 @@ use super::arrays::{StepArrays, StepCtx};
 use super::near_list::{NearList, NearState};
 use super::pair_test::Place;
 use super::records::{Kin, PackedParticle, Share};
-use super::region::fold_peaks;
 use super::split::Split;
 use super::team;
 use crate::dem::effective::effective;
@@ -201,21 +200,22 @@ impl StepEngine {
             // SAFETY: the split is this list's (`prepare_pair_arrays`); each member resets only
             // its own particles, and nothing writes kin, positions or velocities before the
             // sweeps, which follow as in a step.
-            let mut motion = unsafe {
+            let mut peak = 0.0;
+            unsafe {
                 arrays.reset_sums(&ctx, split.range(m.index));
-                arrays.sweep_of_member(m, &ctx, kick, None, near_step, stamp)
-            };
+                arrays.sweep_of_member(m, &ctx, kick, None, near_step, stamp, &mut peak);
+            }
             let t2 = Instant::now();
             if split.any_deferred() {
                 m.sync();
                 // SAFETY: every sweep is done (the barrier above).
                 unsafe {
-                    motion = motion.max(arrays.finish_deferred(m, &ctx, kick, None, stamp));
-                    motion = motion.max(arrays.finish_late(m, &ctx, kick, None));
+                    arrays.finish_deferred(m, &ctx, kick, None, stamp);
+                    arrays.finish_late(m, &ctx, kick, None);
                 }
             }
             if let Some(p) = peaks.get(m.index) {
-                p.store(motion.overlap.to_bits(), Ordering::Relaxed);
+                p.store(peak.to_bits(), Ordering::Relaxed);
             }
             // SAFETY: the member's own particles (its deferred ones among them), all summed.
             unsafe { arrays.sync_sums(split.range(m.index)) };
@@ -225,7 +225,7 @@ impl StepEngine {
                 t.sums += t2.elapsed().as_secs_f64();
             }
         });
-        state.largest_overlap = fold_peaks(state.largest_overlap, &peaks);
+        self.fold_largest_overlap(state, &peaks);
         let t = times.into_inner().unwrap();
         self.phase_times.pairs += t.pairs;
         self.phase_times.sums += t.sums;

@@ -100,7 +100,12 @@ pub(crate) struct Batch {
     pub ftx: [f64; CAP],
     pub fty: [f64; CAP],
     pub ftz: [f64; CAP],
+    /// Per lane, 1 if it slides, hits the Coulomb limit or its overlap may exceed `largest`,
+    /// else 0.
     pub rare: [f64; CAP],
+    /// The largest overlap over the smaller diameter, δ / (2 min(r_i, r_j)), of the contacts
+    /// evaluated so far: set by the caller, raised by `compute`.
+    pub largest: f64,
 }
 
 impl Batch {
@@ -148,12 +153,14 @@ impl Batch {
             fty: z,
             ftz: z,
             rare: z,
+            largest: 0.0,
         }
     }
 
     /// Evaluates the contacts `0..len` (`uniform`: every lane uses that law, else `law[c]`)
     /// with the instructions of `simd` (the same bits at every level). Lanes past `len` up to
-    /// the next multiple of the vector width are computed on stale data and ignored.
+    /// the next multiple of the vector width are computed on stale data and ignored. Raises
+    /// `largest` to the largest overlap over the smaller diameter among them.
     pub fn compute(&mut self, dt: f64, uniform: Option<&LawLane>, simd: SimdLevel) {
         let none = LawLane::default();
         #[cfg(target_arch = "x86_64")]
@@ -181,17 +188,29 @@ impl Batch {
         self.fix_rare(simd);
     }
 
-    /// The lanes that slide or whose tangential force reaches the Coulomb limit (rare in a bed):
-    /// the vector pass left them the sticking force uncapped; this finishes them one by one
-    /// with the remaining operations of `contact_force`.
+    /// The rare lanes, one by one. Those that slide or whose tangential force reaches the
+    /// Coulomb limit (rare in a bed): the vector pass left them the sticking force uncapped;
+    /// this finishes them with the remaining operations of `contact_force`. Those whose overlap
+    /// may exceed `largest` (rare once it is near the run's largest): their ratio, divided out.
+    /// The vector pass flags the latter with a margin far above rounding, so that `largest`
+    /// becomes the exact maximum whatever value it started from (the same bits at every
+    /// thread count).
     fn fix_rare(&mut self, simd: SimdLevel) {
         let len = self.len.min(CAP);
+        let test = overlap_test(self.largest);
         // The rare lanes as bits, visited in lane order: a test per lane would mispredict on
         // about one contact in twelve.
         let mut rare = rare_lanes(&self.rare, len, simd);
         while rare != 0 {
             let c = rare.trailing_zeros() as usize;
             rare &= rare - 1;
+            let (ri, rj) = (self.ri[c], self.rj[c]);
+            if self.delta[c] > test * sel(ri < rj, ri, rj) {
+                let ratio = self.delta[c] / (2.0 * ri.min(rj));
+                if ratio > self.largest {
+                    self.largest = ratio;
+                }
+            }
             let (s_t, limit) = (self.s_t[c], self.limit[c]);
             let lim2 = limit * limit;
             let (xx, xy, xz) = (self.sx[c], self.sy[c], self.sz[c]);
@@ -210,6 +229,10 @@ impl Batch {
                 // Sticking, with the damped force capped at the limit.
                 let (hx, hy, hz) = (self.ftx[c], self.fty[c], self.ftz[c]);
                 let f2 = hx * hx + hy * hy + hz * hz;
+                if !(f2 > lim2) {
+                    // Flagged for its overlap alone: the vector pass's force stands.
+                    continue;
+                }
                 let k2 = limit / f2.sqrt();
                 (hx * k2, hy * k2, hz * k2)
             };
@@ -225,81 +248,11 @@ impl Batch {
     }
 }
 
-impl Batch {
-    /// The larger of `floor` and the largest overlap over the smaller diameter,
-    /// δ / (2 min(r_i, r_j)), of the contacts `0..len`. Only the contacts that may exceed
-    /// `floor` are divided out, found by a test with a margin far above rounding, so that the
-    /// result is the exact maximum whatever `floor` a thread started from (the same bits at
-    /// every thread count).
-    #[inline(always)]
-    pub fn largest_overlap(&self, floor: f64, simd: SimdLevel) -> f64 {
-        let len = self.len.min(CAP);
-        let test = 2.0 * floor * (1.0 - 1e-9);
-        let mut lanes = overlap_lanes(self, test, len, simd);
-        let mut best = floor;
-        while lanes != 0 {
-            let c = lanes.trailing_zeros() as usize;
-            lanes &= lanes - 1;
-            let ratio = self.delta[c] / (2.0 * self.ri[c].min(self.rj[c]));
-            if ratio > best {
-                best = ratio;
-            }
-        }
-        best
-    }
-}
-
-/// Bit c set where δ_c > `test` · min(r_i, r_j), for c < len.
+/// A lane's overlap δ may exceed `largest` if δ > this × min(r_i, r_j): 2 largest, less a
+/// margin far above the rounding of the ratio (`fix_rare`).
 #[inline(always)]
-fn overlap_lanes(b: &Batch, test: f64, len: usize, simd: SimdLevel) -> u64 {
-    #[cfg(target_arch = "x86_64")]
-    {
-        // SAFETY: the world runs a level only if the CPU has it.
-        match simd {
-            SimdLevel::Avx512 => return unsafe { overlap_lanes_avx512(b, test, len) },
-            SimdLevel::Avx2 => return unsafe { overlap_lanes_avx2(b, test, len) },
-            SimdLevel::Baseline => {}
-        }
-    }
-    let _ = simd;
-    (0..len).fold(0u64, |m, c| {
-        m | (((b.delta[c] > test * b.ri[c].min(b.rj[c])) as u64) << c)
-    })
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-unsafe fn overlap_lanes_avx512(b: &Batch, test: f64, len: usize) -> u64 {
-    use std::arch::x86_64::*;
-    let t = _mm512_set1_pd(test);
-    let mut bits = 0u64;
-    for block in 0..len.div_ceil(8) {
-        let at = |a: &[f64; CAP]| _mm512_loadu_pd(a.as_ptr().add(8 * block));
-        let limit = _mm512_mul_pd(t, _mm512_min_pd(at(&b.ri), at(&b.rj)));
-        bits |= (_mm512_cmp_pd_mask::<_CMP_GT_OQ>(at(&b.delta), limit) as u64) << (8 * block);
-    }
-    match len {
-        CAP => bits,
-        _ => bits & ((1u64 << len) - 1),
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn overlap_lanes_avx2(b: &Batch, test: f64, len: usize) -> u64 {
-    use std::arch::x86_64::*;
-    let t = _mm256_set1_pd(test);
-    let mut bits = 0u64;
-    for block in 0..len.div_ceil(4) {
-        let at = |a: &[f64; CAP]| _mm256_loadu_pd(a.as_ptr().add(4 * block));
-        let limit = _mm256_mul_pd(t, _mm256_min_pd(at(&b.ri), at(&b.rj)));
-        let above = _mm256_cmp_pd::<_CMP_GT_OQ>(at(&b.delta), limit);
-        bits |= (_mm256_movemask_pd(above) as u32 as u64) << (4 * block);
-    }
-    match len {
-        CAP => bits,
-        _ => bits & ((1u64 << len) - 1),
-    }
+fn overlap_test(largest: f64) -> f64 {
+    2.0 * largest * (1.0 - 1e-9)
 }
 
 /// Bit c set where `rare[c]` is not 0, for c < len.
@@ -366,6 +319,7 @@ fn compute_impl<const UNIFORM: bool, const LANES: usize>(b: &mut Batch, dt: f64,
     // Whole vectors only: the compiler then needs no scalar remainder loop.
     let n = b.len.div_ceil(LANES) * LANES;
     assert!(n <= CAP);
+    let test = overlap_test(b.largest);
     for c in 0..n {
         let law = if UNIFORM { *uniform } else { b.law[c] };
         let (dx, dy, dz, dist2) = (b.dx[c], b.dy[c], b.dz[c], b.dist2[c]);
@@ -431,7 +385,8 @@ fn compute_impl<const UNIFORM: bool, const LANES: usize>(b: &mut Batch, dt: f64,
         b.sx[c] = xx;
         b.sy[c] = xy;
         b.sz[c] = xz;
-        b.rare[c] = sel(slide | cap, 1.0, 0.0);
+        let over = delta > test * sel(ri < rj, ri, rj);
+        b.rare[c] = sel(slide | cap | over, 1.0, 0.0);
         b.nx[c] = nx;
         b.ny[c] = ny;
         b.nz[c] = nz;
@@ -462,30 +417,53 @@ mod tests {
     use crate::dem::{ContactLaw, Vec3};
     use rand::{Rng, SeedableRng};
 
-    /// The largest overlap of a batch is the exact maximum of δ / (2 min(r_i, r_j)) over its
-    /// contacts at every level, whatever floor below it the search starts from (and the floor
-    /// when no contact is above it), for every batch length.
+    /// `compute` raises `largest` to the exact maximum of δ / (2 min(r_i, r_j)) over the
+    /// batch's contacts at every level, whatever value below it it starts from (and leaves it
+    /// when no contact is above it), for every batch length; lanes past the length do not count,
+    /// and the forces do not depend on it.
     #[test]
-    fn the_largest_overlap_is_exact_from_any_floor() {
+    fn compute_raises_the_largest_overlap_exactly_from_any_start() {
         let mut rng = rand_pcg::Pcg64::seed_from_u64(3);
+        let lane = LawLane::new(&ContactLaw::from_moduli(
+            2.7e6,
+            1.1e6,
+            PairProps {
+                restitution: 0.9,
+                friction: 0.5,
+                rolling_friction: 0.0,
+            },
+            DampingModel::Liggghts,
+        ));
         for len in [1, 7, 8, 9, 33, CAP] {
             let mut b = Batch::new();
             b.len = len;
             for c in 0..CAP {
-                b.ri[c] = 1e-4 + 1e-3 * rng.gen::<f64>();
-                b.rj[c] = 1e-4 + 1e-3 * rng.gen::<f64>();
-                // Stale lanes past len hold large overlaps, which must not count.
-                b.delta[c] = if c < len { 1e-5 * rng.gen::<f64>() } else { 1.0 };
+                let (ri, rj) = (1e-4 + 1e-3 * rng.gen::<f64>(), 1e-4 + 1e-3 * rng.gen::<f64>());
+                // Stale lanes past len overlap by half their radii, which must not count.
+                let delta = if c < len {
+                    1e-5 * rng.gen::<f64>()
+                } else {
+                    0.5 * (ri + rj)
+                };
+                let dist = ri + rj - delta;
+                (b.dx[c], b.dy[c], b.dz[c], b.dist2[c]) = (dist, 0.0, 0.0, dist * dist);
+                (b.ri[c], b.rj[c], b.r_eff[c], b.m_eff[c]) = (ri, rj, effective(ri, rj), 1e-6);
             }
+            let inputs = b.clone();
+            b.compute(1e-5, Some(&lane), SimdLevel::Baseline);
             let exact = (0..len)
                 .map(|c| b.delta[c] / (2.0 * b.ri[c].min(b.rj[c])))
                 .fold(0.0, f64::max);
+            let forces = b.fx;
             for level in SimdLevel::ALL.into_iter().filter(|l| l.available()) {
-                for floor in [0.0, 0.5 * exact, exact * (1.0 - 1e-12), exact] {
-                    let got = b.largest_overlap(floor, level);
-                    assert_eq!(got.to_bits(), exact.to_bits(), "len {len} {level} floor {floor}");
+                for start in [0.0, 0.5 * exact, exact * (1.0 - 1e-12), exact, 2.0 * exact] {
+                    let mut b = inputs.clone();
+                    b.largest = start;
+                    b.compute(1e-5, Some(&lane), level);
+                    let want = if start > exact { start } else { exact };
+                    assert_eq!(b.largest.to_bits(), want.to_bits(), "len {len} {level} from {start}");
+                    assert!((0..len).all(|c| b.fx[c].to_bits() == forces[c].to_bits()), "{level}");
                 }
-                assert_eq!(b.largest_overlap(2.0 * exact, level), 2.0 * exact, "{level}");
             }
         }
     }

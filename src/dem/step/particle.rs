@@ -55,7 +55,6 @@ impl StepArrays {
     ) -> Motion {
         let p = c.p;
         let mut mask = c.candidates[q];
-        let mut overlap = 0.0;
         if mask != 0 {
             // The packed records hold this step's position and predicted velocities (and the
             // sweep reads nothing of q's from `Particles` that a region changes).
@@ -69,10 +68,12 @@ impl StepArrays {
                 let (Some(wall), Some(spring)) = (c.walls.get(w), hist.get_mut(w)) else {
                     break;
                 };
-                if let Some(contact) = wall.contact(c.laws, p.material[q], &xq, r, m, &v_q, &w_q, spring, c.dt) {
+                if let Some(contact) = wall.contact(c.laws, p.material[q], xq, r, m, v_q, w_q, spring, c.dt) {
                     f += contact.force;
-                    t += contact.torque;
-                    overlap = larger(overlap, contact.overlap / (2.0 * r));
+                    t -= contact.moment;
+                    // In the record's line the sums are in; δ, not δ/d: the fold divides once.
+                    let record = &mut *self.packed.0.add(q);
+                    record.wall_peak = larger(record.wall_peak, contact.overlap);
                 }
             }
         }
@@ -85,18 +86,12 @@ impl StepArrays {
             w += integrator::half_kick(t, half_dt, body.kin.inv_inertia);
         }
         if NEXT {
-            Motion {
-                overlap,
-                ..self.kick_drift::<false>(c, d, q, f, t, v, w)
-            }
+            self.kick_drift::<false>(c, d, q, f, t, v, w)
         } else {
             *self.velocity.0.add(q) = v;
             *self.spin.0.add(q) = w;
             *self.sums_at(q) = Sums { f, t };
-            Motion {
-                overlap,
-                ..Motion::default()
-            }
+            Motion::default()
         }
     }
 
@@ -160,11 +155,7 @@ impl StepArrays {
         } else {
             speed2
         };
-        Motion {
-            measure,
-            speed2,
-            overlap: 0.0,
-        }
+        Motion { measure, speed2 }
     }
 
     /// The largest distance² of `range`'s particles from where the list was built.

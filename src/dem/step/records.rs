@@ -55,9 +55,11 @@ pub(super) struct PackedParticle {
     /// 1/m, beside the sums it scales (one stream fewer than `Particles::inv_mass`; set by
     /// `pack` and by the region's first half-step, constant for the particle's life).
     pub(super) inv_mass: f64,
-    /// Always +0.0: `pair_scatter` adds a share to the whole 64-byte line of the sums, and
-    /// +0.0 to this slot and to `inv_mass` (so the record has no padding it would read).
-    pub(super) spare: f64,
+    /// The particle's largest wall overlap δ since the record was made (a running maximum;
+    /// over its diameter, folded into `DemState::largest_overlap` after each region). It shares
+    /// the line of the sums, which `pair_scatter` adds a share to whole: +0.0 to this slot and
+    /// to `inv_mass`, which leaves both as they are.
+    pub(super) wall_peak: f64,
 }
 
 const _: () = assert!(std::mem::size_of::<PackedParticle>() == 128 && std::mem::size_of::<Kin>() == 64);
@@ -76,5 +78,5 @@ const _: () = assert!(
         && std::mem::offset_of!(Sums, f) == 0
         && std::mem::offset_of!(Sums, t) == 24
         && std::mem::offset_of!(PackedParticle, inv_mass) == 8 * (SUMS + 6)
-        && std::mem::offset_of!(PackedParticle, spare) == 8 * (SUMS + 7)
+        && std::mem::offset_of!(PackedParticle, wall_peak) == 8 * (SUMS + 7)
 );

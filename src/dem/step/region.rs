@@ -7,6 +7,7 @@ use super::drift::{larger, Drift, DriftBound, Motion};
 use super::engine::{PhaseTimes, StepEngine};
 use super::team;
 use crate::dem::DemState;
+use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
@@ -131,7 +132,8 @@ impl StepEngine {
                 // SAFETY: every member's drift is done (the barrier above), and the split is
                 // this list's (`lists_ok`): see `sweep_of_member`.
                 let stamp = first_stamp + s;
-                let mut motion = unsafe { arrays.sweep_of_member(m, &ctx, Some(half_dt), next, near_step, stamp) };
+                let mut motion =
+                    unsafe { arrays.sweep_of_member(m, &ctx, Some(half_dt), next, near_step, stamp, &mut peak_here) };
                 let t2 = Instant::now();
                 local.pairs += (t2 - t1).as_secs_f64();
                 busy_here += (t2 - t1).as_secs_f64();
@@ -147,7 +149,6 @@ impl StepEngine {
                     late_here += (t5 - t4).as_secs_f64();
                     local.sums += (t5 - t2).as_secs_f64();
                 }
-                peak_here = larger(peak_here, motion.overlap);
                 if next.is_some() {
                     publish(s + 1, &motion);
                     // SAFETY: the member's own particles, all drifted (sweep and finish above).
@@ -174,7 +175,7 @@ impl StepEngine {
             }
         });
         self.near.keep(near_end.into_inner().unwrap());
-        state.largest_overlap = fold_peaks(state.largest_overlap, &peaks);
+        self.fold_largest_overlap(state, &peaks);
         let t = times.into_inner().unwrap();
         self.phase_times.integrate += t.integrate;
         self.phase_times.pairs += t.pairs;
@@ -209,10 +210,17 @@ impl StepEngine {
 /// wake-up of the team and a pass over the particles, a thousandth of this many steps.
 const REGION_STEPS: u64 = 1000;
 
-/// The larger of `so_far` and every member's largest overlap.
-pub(super) fn fold_peaks(so_far: f64, peaks: &[AtomicU64]) -> f64 {
-    peaks
-        .iter()
-        .map(|p| f64::from_bits(p.load(Ordering::Relaxed)))
-        .fold(so_far, larger)
+impl StepEngine {
+    /// `DemState::largest_overlap` with every member's largest pair overlap (`peaks`, f64
+    /// bits) and every particle's largest wall overlap over its diameter (the largest δ over
+    /// 2r: division by a positive number keeps the order, so this is the largest ratio).
+    pub(super) fn fold_largest_overlap(&self, state: &mut DemState, peaks: &[AtomicU64]) {
+        let pairs = peaks.iter().map(|p| f64::from_bits(p.load(Ordering::Relaxed)));
+        let radius = &state.particles.radius;
+        let walls = (self.packed.par_iter().zip(radius.par_iter()))
+            .with_min_len(4096)
+            .map(|(record, r)| record.wall_peak / (2.0 * r))
+            .reduce(|| 0.0, larger);
+        state.largest_overlap = pairs.fold(larger(state.largest_overlap, walls), larger);
+    }
 }

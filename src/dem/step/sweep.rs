@@ -21,7 +21,9 @@ impl StepArrays {
     /// as its pairs are (`complete`; the late ones after the barrier: `finish_late`). With
     /// `kick`, the final half kick; with `next`, then the next step's first half, and the
     /// largest of what its drift measures (`kick_drift`; else 0). `near` says which list the
-    /// contact test walks (the same contacts either way); `stamp` marks the kept shares.
+    /// contact test walks (the same contacts either way); `stamp` marks the kept shares; `peak`
+    /// becomes the larger of itself and the largest overlap over the smaller diameter of the
+    /// member's contacts.
     ///
     /// # Safety
     /// `c` is of the state and engine the arrays were taken from, with its split for this
@@ -38,6 +40,7 @@ impl StepArrays {
         next: Option<&Drift>,
         near: NearStep,
         stamp: u64,
+        peak: &mut f64,
     ) -> Motion {
         assert!(self.pairs_ok);
         let own = c.split.range(m.index);
@@ -57,8 +60,12 @@ impl StepArrays {
                 gap: 0.0,
             };
             return match with_next {
-                true => self.sweep::<true, { mode::LIST }>(c, d, kick, own, stop, &mut batch, &mut none, 0, stamp),
-                false => self.sweep::<false, { mode::LIST }>(c, d, kick, own, stop, &mut batch, &mut none, 0, stamp),
+                true => {
+                    self.sweep::<true, { mode::LIST }>(c, d, kick, own, stop, &mut batch, &mut none, 0, stamp, peak)
+                }
+                false => {
+                    self.sweep::<false, { mode::LIST }>(c, d, kick, own, stop, &mut batch, &mut none, 0, stamp, peak)
+                }
             };
         }
         // Member m's entries of the near list start at its first pair of the list (the arrays
@@ -74,26 +81,30 @@ impl StepArrays {
         };
         match (near, with_next) {
             (NearStep::Use, true) => {
-                self.sweep::<true, { mode::NEAR }>(c, d, kick, own, stop, &mut batch, &mut out, *len, stamp)
+                self.sweep::<true, { mode::NEAR }>(c, d, kick, own, stop, &mut batch, &mut out, *len, stamp, peak)
             }
             (NearStep::Use, false) => {
-                self.sweep::<false, { mode::NEAR }>(c, d, kick, own, stop, &mut batch, &mut out, *len, stamp)
+                self.sweep::<false, { mode::NEAR }>(c, d, kick, own, stop, &mut batch, &mut out, *len, stamp, peak)
             }
             (NearStep::Build(gap), with_next) => {
                 out.gap = gap;
                 let motion = if with_next {
-                    self.sweep::<true, { mode::LIST_AND_NEAR }>(c, d, kick, own, stop, &mut batch, &mut out, 0, stamp)
+                    self.sweep::<true, { mode::LIST_AND_NEAR }>(
+                        c, d, kick, own, stop, &mut batch, &mut out, 0, stamp, peak,
+                    )
                 } else {
-                    self.sweep::<false, { mode::LIST_AND_NEAR }>(c, d, kick, own, stop, &mut batch, &mut out, 0, stamp)
+                    self.sweep::<false, { mode::LIST_AND_NEAR }>(
+                        c, d, kick, own, stop, &mut batch, &mut out, 0, stamp, peak,
+                    )
                 };
                 *len = out.len;
                 motion
             }
             (NearStep::List, true) => {
-                self.sweep::<true, { mode::LIST }>(c, d, kick, own, stop, &mut batch, &mut out, 0, stamp)
+                self.sweep::<true, { mode::LIST }>(c, d, kick, own, stop, &mut batch, &mut out, 0, stamp, peak)
             }
             (NearStep::List, false) => {
-                self.sweep::<false, { mode::LIST }>(c, d, kick, own, stop, &mut batch, &mut out, 0, stamp)
+                self.sweep::<false, { mode::LIST }>(c, d, kick, own, stop, &mut batch, &mut out, 0, stamp, peak)
             }
         }
     }
@@ -117,6 +128,7 @@ impl StepArrays {
         near: &mut NearOut,
         near_len: usize,
         stamp: u64,
+        peak: &mut f64,
     ) -> Motion {
         let nl = c.nl;
         let (a, b) = (nl.offsets[own.start] as usize, nl.offsets[own.end] as usize);
@@ -141,7 +153,7 @@ impl StepArrays {
         };
         let mut done = own.start;
         let mut motion = Motion::default();
-        let mut peak = c.overlap_floor;
+        batch.largest = larger(*peak, c.overlap_floor);
         let mut e = a;
         while e < b {
             // SAFETY: entries a..b are this member's and hold pair indices of its pairs and
@@ -149,15 +161,14 @@ impl StepArrays {
             // last build for this list and split); the batch is empty after each flush;
             // `near` has room for the member's pairs.
             e = test_pairs::<MODE>(&inp, e, b, batch, near, &mut ahead, c.simd);
-            peak = self.flush(c, batch, stamp, peak);
+            self.flush(c, batch, stamp);
             let next_i = if e < b { *inp.pair_i.add(e) as usize } else { own.end };
             let upto = next_i.min(stop);
             motion = motion.max(self.complete::<NEXT>(c, d, kick, done..upto));
             done = done.max(upto);
         }
-        motion = motion.max(self.complete::<NEXT>(c, d, kick, done..stop));
-        motion.overlap = larger(motion.overlap, peak);
-        motion
+        *peak = batch.largest;
+        motion.max(self.complete::<NEXT>(c, d, kick, done..stop))
     }
 
     /// The member's late particles (see `split`), after every sweep of the step.
@@ -180,10 +191,9 @@ impl StepArrays {
 
     /// Gathers the rest of the inputs of the batch's contacts, evaluates them and adds the
     /// results to the sums of both particles (or keeps them, for a deferred one), in contact
-    /// order: the list's order. Returns the larger of `peak` and the batch's largest overlap
-    /// over the smaller diameter.
+    /// order: the list's order; `batch.largest` is raised to the largest overlap among them.
     #[inline(never)]
-    unsafe fn flush(&self, c: &StepCtx, batch: &mut Batch, stamp: u64, peak: f64) -> f64 {
+    unsafe fn flush(&self, c: &StepCtx, batch: &mut Batch, stamp: u64) {
         for &k in &batch.ended[..batch.ended_len.min(CAP)] {
             let k = k as usize;
             // SAFETY: pair k was queued by `sweep` for this member: see the argument there.
@@ -206,13 +216,12 @@ impl StepArrays {
             }
         }
         batch.compute(c.dt, c.uniform.as_ref(), c.simd);
-        let peak = batch.largest_overlap(peak, c.simd);
         let keep = c.split.any_deferred();
         let deferred = c.split.deferred();
         if c.rolling {
             self.hand_out_rolling(c, batch, stamp);
             batch.len = 0;
-            return peak;
+            return;
         }
         // The list pairs' springs and overlaps, and the shares of deferred particles (kept for
         // `finish_deferred`, with the torques as the hand-out makes them).
@@ -246,7 +255,6 @@ impl StepArrays {
         // (`finish_deferred` starts afresh).
         hand_out(batch, (self.packed.0 as *mut f64).add(SUMS), c.simd, keep_j);
         batch.len = 0;
-        peak
     }
 
     /// The hand-out with rolling resistance: the rolling torque of each contact added to its
