@@ -3,7 +3,7 @@
 
 use super::ctx::Ctx;
 use super::dem_settings::build_dem;
-use super::derived::{impact_speed, shortest_contact, smallest_rayleigh};
+use super::derived::{shortest_contact, smallest_rayleigh};
 use super::domain::build_domain;
 use super::fluid::build_fluid;
 use super::grid::Grid;
@@ -156,10 +156,10 @@ fn mixing_warnings(scene: &Scene, explicit: &[bool]) -> Option<String> {
 
 fn contact_warnings(scene: &Scene, dt: f64) -> Vec<String> {
     let mut out = Vec::new();
-    let (v, why) = impact_speed(scene);
-    let Some(c) = shortest_contact(scene, v) else {
+    let Some(c) = shortest_contact(scene) else {
         return out;
     };
+    let (v, why) = (c.impact_speed, c.impact_speed_from);
     let steps = c.duration / dt;
     if steps < MIN_STEPS_PER_CONTACT {
         out.push(format!(

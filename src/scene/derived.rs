@@ -1,7 +1,7 @@
 //! Numbers derived from a scene: the Rayleigh time that sets Δt, the characteristic impact and
 //! its Hertz contact duration. Shared by validation (warnings) and `cfddem check`.
 
-use super::model::{Material, ParticleSet, Scene, TimeStep};
+use super::model::{FluidBackend, Material, ParticleSet, Scene, TimeStep};
 use crate::dem::effective::{effective, effective_modulus};
 use crate::dem::time_step::{hertz_contact_duration, hertz_max_overlap, rayleigh_time};
 use std::f64::consts::PI;
@@ -60,22 +60,39 @@ impl Scene {
     }
 }
 
-/// The largest speed a particle can have, v_c = max(largest initial speed, √(2|g|H), 1e-3 m/s),
-/// H the height of the domain along g; and which of the three it is. Two particles can meet at
-/// twice it, a particle and a wall at it (`shortest_contact`).
-pub fn impact_speed(scene: &Scene) -> (f64, &'static str) {
-    let vmax = scene.particles.velocity.iter().map(|v| v.norm()).fold(0.0, f64::max);
+/// The largest speed a particle of material `material` can have, v_c = max(largest initial
+/// speed, √(2 g' H), 1e-3 m/s), H the height of the domain along g and g' = |g|·|1 − ρf/ρp| the
+/// gravity left after buoyancy in a liquid (|g| without one); and which of the three it is.
+/// The fall term is an energy bound: a particle released at rest gains at most (ρp − ρf) V |g| H
+/// of kinetic energy over the height H, as drag and the displaced liquid only take energy away.
+/// Two particles meet at up to the sum of their v_c, a particle and a wall at its v_c
+/// (`shortest_contact`).
+pub fn impact_speed(scene: &Scene, material: usize) -> (f64, &'static str) {
+    let vmax = (0..scene.particles.len())
+        .filter(|&i| scene.particles.material[i] as usize == material)
+        .map(|i| scene.particles.velocity[i].norm())
+        .fold(0.0, f64::max);
     let g = scene.gravity.norm();
     let height = if g > 0.0 {
         (scene.domain_max - scene.domain_min).dot(&scene.gravity.map(f64::abs)) / g
     } else {
         0.0
     };
-    let fall = (2.0 * g * height).sqrt();
+    let in_liquid = scene.fluid.backend != FluidBackend::None;
+    let reduced = match scene.materials.get(material) {
+        Some(m) if in_liquid => g * (1.0 - scene.fluid.density / m.density).abs(),
+        _ => g,
+    };
+    let fall = (2.0 * reduced * height).sqrt();
+    let fall_why = if in_liquid {
+        "fall over the domain height with buoyancy, sqrt(2|g||1 - rho_f/rho_p|H)"
+    } else {
+        "free fall over the domain height, sqrt(2|g|H)"
+    };
     if vmax >= fall && vmax >= MIN_IMPACT_SPEED {
         (vmax, "largest initial particle speed")
     } else if fall >= MIN_IMPACT_SPEED {
-        (fall, "free fall over the domain height, sqrt(2|g|H)")
+        (fall, fall_why)
     } else {
         (MIN_IMPACT_SPEED, "floor of 1e-3 m/s")
     }
@@ -85,9 +102,12 @@ pub fn impact_speed(scene: &Scene) -> (f64, &'static str) {
 #[derive(Clone, Debug, PartialEq)]
 pub struct ContactEstimate {
     pub duration: f64,
-    /// The approach speed of that contact, m/s: 2 v_c head-on between two particles, v_c
-    /// against a wall.
+    /// The approach speed of that contact, m/s: the sum of the two v_c head-on between two
+    /// particles, v_c against a wall.
     pub speed: f64,
+    /// The larger v_c of the contact's particles and which term of `impact_speed` set it.
+    pub impact_speed: f64,
+    pub impact_speed_from: &'static str,
     /// δ_max / d of the smaller sphere in that contact.
     pub max_overlap_fraction: f64,
     /// e.g. "glass d = 1 mm on glass d = 1 mm" or "glass d = 1 mm on wall steel".
@@ -95,9 +115,9 @@ pub struct ContactEstimate {
 }
 
 /// Over every pair of particle materials (each at its smallest diameter, the shortest contact)
-/// head-on at twice the largest particle speed `v`, and every particle material against every
-/// wall material at `v`: the fastest approach each kind of contact can have.
-pub fn shortest_contact(scene: &Scene, v: f64) -> Option<ContactEstimate> {
+/// head-on at the sum of their `impact_speed`s, and every particle material against every wall
+/// material at its own: the fastest approach each kind of contact can have.
+pub fn shortest_contact(scene: &Scene) -> Option<ContactEstimate> {
     let n = scene.materials.len();
     let mut smallest = vec![f64::INFINITY; n];
     for (&m, &d) in scene.particles.material.iter().zip(&scene.particles.diameter) {
@@ -108,13 +128,29 @@ pub fn shortest_contact(scene: &Scene, v: f64) -> Option<ContactEstimate> {
     let present: Vec<usize> = (0..n).filter(|&m| smallest[m].is_finite()).collect();
     let mass = |m: usize| scene.materials[m].density * PI * smallest[m].powi(3) / 6.0;
     let mut best: Option<ContactEstimate> = None;
-    let mut consider = |m_eff: f64, r_eff: f64, e_eff: f64, d_small: f64, v: f64, pair: String| {
+    let speeds: Vec<(f64, &'static str)> = (0..n).map(|m| impact_speed(scene, m)).collect();
+    let faster = |a: usize, b: usize| {
+        if speeds[a].0 >= speeds[b].0 {
+            speeds[a]
+        } else {
+            speeds[b]
+        }
+    };
+    let mut consider = |m_eff: f64,
+                        r_eff: f64,
+                        e_eff: f64,
+                        d_small: f64,
+                        v: f64,
+                        (impact_speed, impact_speed_from): (f64, &'static str),
+                        pair: String| {
         let t = hertz_contact_duration(m_eff, r_eff, e_eff, v);
         if t.is_finite() && best.as_ref().is_none_or(|b| t < b.duration) {
             let overlap = hertz_max_overlap(m_eff, r_eff, e_eff, v) / d_small;
             best = Some(ContactEstimate {
                 duration: t,
                 speed: v,
+                impact_speed,
+                impact_speed_from,
                 max_overlap_fraction: overlap,
                 pair,
             });
@@ -136,7 +172,8 @@ pub fn shortest_contact(scene: &Scene, v: f64) -> Option<ContactEstimate> {
                 effective(0.5 * smallest[a], 0.5 * smallest[b]),
                 effective_modulus(ma.youngs_modulus, ma.poisson_ratio, mb.youngs_modulus, mb.poisson_ratio),
                 smallest[a].min(smallest[b]),
-                2.0 * v,
+                speeds[a].0 + speeds[b].0,
+                faster(a, b),
                 format!("{} on {}", label(a), label(b)),
             );
         }
@@ -152,7 +189,8 @@ pub fn shortest_contact(scene: &Scene, v: f64) -> Option<ContactEstimate> {
                 0.5 * smallest[a],
                 effective_modulus(ma.youngs_modulus, ma.poisson_ratio, mw.youngs_modulus, mw.poisson_ratio),
                 smallest[a],
-                v,
+                speeds[a].0,
+                speeds[a],
                 format!("{} on wall material {}", label(a), mw.name),
             );
         }

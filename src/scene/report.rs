@@ -3,7 +3,7 @@
 use super::budget::{
     bytes, memory_estimate, MemoryEstimate, BYTES_PER_PAIR, PAIRS_PER_PARTICLE, STATE_BYTES_PER_PARTICLE,
 };
-use super::derived::{impact_speed, resolve_dt, shortest_contact, smallest_rayleigh};
+use super::derived::{resolve_dt, shortest_contact, smallest_rayleigh};
 use super::model::{Scene, TimeStep};
 use super::validate::num;
 use serde::Serialize;
@@ -32,11 +32,13 @@ pub struct RayleighReport {
 /// The characteristic Hertz impact.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ContactReport {
-    /// v_c, the largest speed a particle can have, m/s.
+    /// v_c, the largest speed a particle of the shortest contact can have, m/s (the larger of
+    /// the two between particles).
     pub impact_speed: f64,
-    /// Which term of max(largest initial speed, √(2|g|H), 1e-3 m/s) set v_c.
+    /// Which term of max(largest initial speed, √(2 g' H), 1e-3 m/s) set v_c.
     pub impact_speed_from: String,
-    /// The approach speed of the shortest contact, m/s: 2 v_c between particles, v_c on a wall.
+    /// The approach speed of the shortest contact, m/s: the sum of the two particles' v_c
+    /// between particles, v_c on a wall.
     pub approach_speed: f64,
     /// The pair of the shortest contact.
     pub pair: String,
@@ -108,10 +110,9 @@ pub fn report(scene: &Scene) -> CheckReport {
         (TimeStep::Fixed(dt), Some(r)) => format!("fixed {} s = {:.2} T_R", num(dt), dt / r.time),
         (TimeStep::Fixed(dt), None) => format!("fixed {} s", num(dt)),
     };
-    let (v, why) = impact_speed(scene);
-    let contact = shortest_contact(scene, v).map(|c| ContactReport {
-        impact_speed: v,
-        impact_speed_from: why.to_string(),
+    let contact = shortest_contact(scene).map(|c| ContactReport {
+        impact_speed: c.impact_speed,
+        impact_speed_from: c.impact_speed_from.to_string(),
         approach_speed: c.speed,
         pair: c.pair,
         duration: c.duration,
@@ -209,7 +210,7 @@ impl fmt::Display for CheckReport {
                 )?;
                 writeln!(
                     f,
-                    "impact speed    v_c = {} m/s  ({}; particles meet at up to 2 v_c, walls at v_c)",
+                    "impact speed    v_c = {} m/s  ({}; particles meet at up to the sum of their v_c, walls at v_c)",
                     num(c.impact_speed),
                     c.impact_speed_from
                 )?;

@@ -346,6 +346,35 @@ fn check_report_text_and_json() {
     }
 }
 
+/// In a liquid the fall bound is √(2|g||1 − ρf/ρp|H) per material (the energy a particle can
+/// gain against buoyancy), and two particles meet at the sum of their bounds: the shipped
+/// segregation case (heavy 2500, light 1500 kg/m³ in water, H its box height).
+#[test]
+fn in_a_liquid_the_impact_speed_is_the_buoyant_fall() {
+    let s = load(Path::new("openfoam-case/segregation")).unwrap();
+    assert_eq!(s.fluid.density, 1000.0);
+    let g = s.gravity.norm();
+    let h = (s.domain_max - s.domain_min).z;
+    let c = report::report(&s).contact.unwrap();
+    let bound = |rho: f64| (2.0 * g * (1.0 - 1000.0 / rho) * h).sqrt();
+    let (light, heavy) = (bound(1500.0), bound(2500.0));
+    assert!(c.pair.contains(" on "), "{}", c.pair);
+    let expected = if c.pair.contains("heavy") && c.pair.contains("light") {
+        light + heavy
+    } else if c.pair.contains("heavy") {
+        2.0 * heavy
+    } else {
+        2.0 * light
+    };
+    assert!(
+        rel(c.approach_speed, expected) < 1e-12,
+        "{} vs {expected}",
+        c.approach_speed
+    );
+    assert!(c.impact_speed_from.contains("buoyancy"), "{}", c.impact_speed_from);
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+}
+
 /// A two-particle case for the warning rules; `time` is spliced into `[time]` (with
 /// `end = 0.1` unless it sets `end`), `z2` places the second sphere.
 fn two(z2: f64, time: &str) -> Result<Scene, cfddem::scene::CaseError> {
