@@ -1,19 +1,17 @@
 //! `cargo bench`: the cost of one Hertz-Mindlin contact evaluation and of one DEM step of a
 //! small dense bed. The peer comparison lives in `cfddem bench dem --liggghts` (BENCHMARKS.md).
 
+use cfddem::dem::effective::{effective_modulus, effective_shear_modulus};
 use cfddem::dem::hertz_mindlin::contact_force;
-use cfddem::dem::{ContactLaw, ContactTable, DemWorld, Particles, Vec3};
-use cfddem::scene::{DampingModel, PairProps};
+use cfddem::dem::{ContactLaw, ContactTable, DampingModel, DemWorld, PairProps, Particles, Vec3};
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
 
 fn law() -> ContactLaw {
     let (e, nu) = (5.0e6, 0.3);
-    let e_star = e / (2.0 * (1.0 - nu * nu));
-    let g_star = e / (4.0 * (2.0 - nu) * (1.0 + nu));
     ContactLaw::from_moduli(
-        e_star,
-        g_star,
+        effective_modulus(e, nu, e, nu),
+        effective_shear_modulus(e, nu, e, nu),
         PairProps {
             restitution: 0.9,
             friction: 0.5,
