@@ -52,7 +52,7 @@ enum Command {
         #[arg(long, default_value_t = 1)]
         np: usize,
         /// Drag law, overriding the case file's [fluid.coupling] drag (di_felice,
-        /// schiller_naumann, gidaspow, beetstra).
+        /// schiller_naumann, gidaspow, beetstra, wen_yu, koch_hill, rong).
         #[arg(long)]
         drag: Option<String>,
         /// Do not write VTK frames.

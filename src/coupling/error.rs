@@ -4,7 +4,9 @@ use thiserror::Error;
 
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum CouplingError {
-    #[error("unknown drag law '{0}' (known: di_felice, schiller_naumann, gidaspow, beetstra)")]
+    #[error(
+        "unknown drag law '{0}' (known: di_felice, schiller_naumann, gidaspow, beetstra, wen_yu, koch_hill, rong)"
+    )]
     UnknownDragLaw(String),
     #[error("the mesh has no cells (every axis needs at least two faces)")]
     EmptyMesh,

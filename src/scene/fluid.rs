@@ -9,7 +9,15 @@ use super::validate::{finite, positive, Res};
 use crate::mesh::{RectilinearMesh, Vec3};
 
 /// Drag laws the coupling knows by name (src/coupling/drag).
-pub const DRAG_LAWS: [&str; 4] = ["di_felice", "schiller_naumann", "gidaspow", "beetstra"];
+pub const DRAG_LAWS: [&str; 7] = [
+    "di_felice",
+    "schiller_naumann",
+    "gidaspow",
+    "beetstra",
+    "wen_yu",
+    "koch_hill",
+    "rong",
+];
 pub const DEFAULT_MIN_VOID_FRACTION: f64 = 0.1;
 pub const DEFAULT_SAMPLES: usize = 5;
 pub const DEFAULT_BANDWIDTH: f64 = 2.0;

@@ -118,7 +118,7 @@ pub enum Interpolation {
 /// How the particles and the fluid exchange momentum (both back-ends).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CouplingSettings {
-    /// Drag law by name: di_felice, schiller_naumann, gidaspow, beetstra.
+    /// Drag law by name: di_felice, schiller_naumann, gidaspow, beetstra, wen_yu, koch_hill, rong.
     pub drag: String,
     pub void_fraction: VoidFractionSpec,
     /// Lower clamp on ε (documented in docs/case-file.md).

@@ -7,7 +7,7 @@
 
 #![allow(clippy::excessive_precision)] // reference values are printed with 17 digits on purpose
 
-use cfddem::coupling::drag::{Beetstra, DiFelice, Gidaspow, SchillerNaumann};
+use cfddem::coupling::drag::{rong_chi, Beetstra, DiFelice, Gidaspow, KochHill, Rong, SchillerNaumann, WenYu};
 use cfddem::coupling::*;
 use cfddem::dem::Particles;
 use cfddem::mesh::RectilinearMesh;
@@ -138,17 +138,122 @@ fn beetstra_matches_published_formula() {
 }
 
 #[test]
+fn wen_yu_matches_published_formula() {
+    let l = WenYu;
+    check_point(
+        &l,
+        input(1e-3, 1000.0, 1e-3, 0.45, [0.01, 0.0, -0.02]),
+        [1.35515528560827433e-06, 0.0, -2.71031057121654867e-06],
+    );
+    // Re = 2500: the Newton regime of its C_D.
+    check_point(
+        &l,
+        input(0.01, 1000.0, 1e-3, 0.5, [0.0, 0.5, 0.0]),
+        [0.0, 1.35566400094169395e-02, 0.0],
+    );
+    // Above ε = 0.8 it is Gidaspow's dilute branch: the same references as there, and the same
+    // bits; below, Gidaspow is Ergun and the two part.
+    for (eps, slip) in [
+        (0.9, [0.02, 0.0, 0.03]),
+        (0.999, [0.0, 0.0, 0.1]),
+        (1.0, [0.0, 0.0, 0.01]),
+    ] {
+        let q = input(1e-3, 1000.0, 1e-3, eps, slip);
+        assert_eq!(l.drag(&q), Gidaspow.drag(&q), "ε = {eps}");
+    }
+    check_point(
+        &l,
+        input(2e-3, 1200.0, 2e-3, 0.999, [0.0, 0.0, 0.1]),
+        [0.0, 0.0, 1.89739448422376279e-05],
+    );
+    let q = input(1e-3, 1000.0, 1e-3, 0.45, [0.01, 0.0, -0.02]);
+    assert!(rel(l.drag(&q).coefficient, Gidaspow.drag(&q).coefficient) > 0.1);
+}
+
+#[test]
+fn koch_hill_matches_published_formula() {
+    let l = KochHill;
+    // φ = 0.4: the dense branch F0 = 10 φ / ε³.
+    check_point(
+        &l,
+        input(1e-3, 1000.0, 1e-3, 0.6, [0.01, 0.0, -0.02]),
+        [7.30843641105177217e-07, 0.0, -1.46168728221035443e-06],
+    );
+    check_point(
+        &l,
+        input(1e-3, 1000.0, 1e-3, 0.9, [0.2, 0.1, 0.0]),
+        [2.39431768839940591e-05, 1.19715884419970295e-05, 0.0],
+    );
+    check_point(
+        &l,
+        input(3e-3, 1000.0, 1e-3, 0.45, [0.0, 0.0, 0.5]),
+        [0.0, 0.0, 1.56521854521192655e-03],
+    );
+    check_point(
+        &l,
+        input(2e-3, 1000.0, 1e-3, 0.7, [0.0, 0.05, 0.0]),
+        [0.0, 8.70524263348359235e-06, 0.0],
+    );
+    // Dense and creeping, the force on the liquid per bed volume with its pressure-gradient
+    // share (n D / ε, model B) is Carman-Kozeny's 180 μ φ² U / (ε³ d²) at superficial U = ε slip.
+    let (d, mu) = (1e-3, 1e-3);
+    for eps in [0.4, 0.5, 0.6] {
+        let u = 1e-9;
+        let out = l.drag(&input(d, 1000.0, mu, eps, [0.0, 0.0, u / eps]));
+        let phi = 1.0 - eps;
+        let n = phi / (PI * d * d * d / 6.0);
+        let carman_kozeny = 180.0 * mu * phi * phi * u / (eps * eps * eps * d * d);
+        assert!(rel(n * out.force.z / eps, carman_kozeny) < 1e-6, "ε = {eps}");
+    }
+}
+
+#[test]
+fn rong_matches_published_formula() {
+    let l = Rong;
+    check_point(
+        &l,
+        input(1e-3, 1000.0, 1e-3, 0.6, [0.01, 0.0, -0.02]),
+        [5.99573720924404758e-07, 0.0, -1.19914744184880952e-06],
+    );
+    check_point(
+        &l,
+        input(1e-3, 1000.0, 1e-3, 0.9, [0.2, 0.1, 0.0]),
+        [1.98531660864394770e-05, 9.92658304321973852e-06, 0.0],
+    );
+    check_point(
+        &l,
+        input(3e-3, 1000.0, 1e-3, 0.45, [0.0, 0.0, 0.5]),
+        [0.0, 0.0, 1.99126731297227366e-03],
+    );
+    // χ → 2.65 (ε + 1) as Re → 0; at ε = 1 the drag is Di Felice's single sphere.
+    for eps in [0.4, 0.7, 1.0] {
+        assert_eq!(rong_chi(eps, 0.0), 2.65 * (eps + 1.0));
+        assert!(rel(rong_chi(eps, 1e-12), 2.65 * (eps + 1.0)) < 1e-12);
+    }
+    let q = input(1e-3, 1000.0, 1e-3, 1.0, [0.0, 0.0, 0.05]);
+    assert!(rel(l.drag(&q).force.z, DiFelice.drag(&q).force.z) < 1e-14);
+}
+
+#[test]
 fn stokes_limit_at_vanishing_reynolds_number() {
     let (d, rho, mu) = (1e-3, 1000.0, 1e-3);
     let slip = 1e-9; // Re = 1e-9
     let stokes = 3.0 * PI * mu * d * slip;
-    for law in [&SchillerNaumann as &dyn DragLaw, &Gidaspow, &Beetstra] {
+    for law in [
+        &SchillerNaumann as &dyn DragLaw,
+        &Gidaspow,
+        &Beetstra,
+        &WenYu,
+        &KochHill,
+    ] {
         let f = law.drag(&input(d, rho, mu, 1.0, [slip, 0.0, 0.0])).force.x;
         assert!(rel(f, stokes) < 0.01, "{}: {f} vs Stokes {stokes}", law.name());
     }
-    // Di Felice: C_D·Re → 4.8² = 23.04, not 24, so the drag tends to 0.96 × Stokes.
-    let f = DiFelice.drag(&input(d, rho, mu, 1.0, [slip, 0.0, 0.0])).force.x;
-    assert!(rel(f, 0.96 * stokes) < 1e-3, "di_felice: {} × Stokes", f / stokes);
+    // Di Felice and Rong: C_D·Re → 4.8² = 23.04, not 24, so the drag tends to 0.96 × Stokes.
+    for law in [&DiFelice as &dyn DragLaw, &Rong] {
+        let f = law.drag(&input(d, rho, mu, 1.0, [slip, 0.0, 0.0])).force.x;
+        assert!(rel(f, 0.96 * stokes) < 1e-3, "{}: {} × Stokes", law.name(), f / stokes);
+    }
     // Zero slip: zero force but a finite coefficient for every law.
     for name in DRAG_LAW_NAMES {
         let law = drag_law_by_name(name).unwrap();

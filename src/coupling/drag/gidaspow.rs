@@ -6,7 +6,7 @@
 //! at superficial velocity U it is U/ε, which is how the Ergun branch reproduces Ergun's ΔP/L.
 //! The 1/(1−ε) is cancelled analytically (never divided), so ε = 1 is safe (Wen-Yu branch).
 
-use super::schiller_naumann::schiller_naumann_cd_re;
+use super::wen_yu::wen_yu_beta_over_solid;
 use super::{sanitise, DragInput, DragLaw, DragOutput};
 use std::f64::consts::PI;
 
@@ -31,8 +31,7 @@ impl DragLaw for Gidaspow {
             150.0 * (1.0 - eps) * mu / (eps * d * d) + 1.75 * rho * speed / d
         } else {
             let re = eps * rho * d * speed / mu;
-            // ¾ C_D ε ρ |slip| / d · ε^−2.65 with C_D |slip| = C_D Re · μ/(ε ρ d).
-            0.75 * schiller_naumann_cd_re(re) * mu / (d * d) * eps.powf(-2.65)
+            wen_yu_beta_over_solid(d, mu, eps, re)
         };
         DragOutput::from_coefficient(vp * beta_over_solid, q.slip)
     }

@@ -9,17 +9,31 @@
 mod beetstra;
 mod di_felice;
 mod gidaspow;
+mod koch_hill;
+mod rong;
 mod schiller_naumann;
+mod wen_yu;
 
 pub use beetstra::Beetstra;
 pub use di_felice::DiFelice;
 pub use gidaspow::Gidaspow;
+pub use koch_hill::{koch_hill_f, KochHill};
+pub use rong::{rong_chi, Rong};
 pub use schiller_naumann::{schiller_naumann_cd, SchillerNaumann};
+pub use wen_yu::WenYu;
 
 use super::{CouplingError, Vec3};
 
 /// The names `drag_law_by_name` accepts, default first.
-pub const DRAG_LAW_NAMES: [&str; 4] = ["di_felice", "schiller_naumann", "gidaspow", "beetstra"];
+pub const DRAG_LAW_NAMES: [&str; 7] = [
+    "di_felice",
+    "schiller_naumann",
+    "gidaspow",
+    "beetstra",
+    "wen_yu",
+    "koch_hill",
+    "rong",
+];
 pub const DEFAULT_DRAG_LAW: &str = "di_felice";
 
 /// Smallest void fraction a drag law will use: the void-fraction module clamps at ε_min (0.1 by
@@ -77,6 +91,9 @@ pub fn drag_law_by_name(name: &str) -> Result<Box<dyn DragLaw>, CouplingError> {
         "schiller_naumann" => Ok(Box::new(SchillerNaumann)),
         "gidaspow" => Ok(Box::new(Gidaspow)),
         "beetstra" => Ok(Box::new(Beetstra)),
+        "wen_yu" => Ok(Box::new(WenYu)),
+        "koch_hill" => Ok(Box::new(KochHill)),
+        "rong" => Ok(Box::new(Rong)),
         other => Err(CouplingError::UnknownDragLaw(other.to_string())),
     }
 }
