@@ -55,6 +55,10 @@ enum Command {
         /// schiller_naumann, gidaspow, beetstra, wen_yu, koch_hill, rong).
         #[arg(long)]
         drag: Option<String>,
+        /// Edit the case before it is read: PATH a dotted TOML path (array elements by index,
+        /// e.g. materials.0.density), VALUE a TOML literal; repeatable.
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        sets: Vec<String>,
         /// Do not write VTK frames.
         #[arg(long)]
         no_vtk: bool,
@@ -98,6 +102,10 @@ enum Command {
         /// Drag law, overriding the case file's (as for run).
         #[arg(long)]
         drag: Option<String>,
+        /// Edit the case before it is read: PATH a dotted TOML path (array elements by index,
+        /// e.g. materials.0.density), VALUE a TOML literal; repeatable.
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        sets: Vec<String>,
         /// Keep runs already finished in the report folder (same case, end time and c0).
         #[arg(long)]
         reuse: bool,
@@ -116,6 +124,10 @@ enum Command {
         /// Print the report as JSON.
         #[arg(long)]
         json: bool,
+        /// Edit the case before it is read: PATH a dotted TOML path (array elements by index,
+        /// e.g. materials.0.density), VALUE a TOML literal; repeatable.
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        sets: Vec<String>,
     },
     /// Benchmarks (see BENCHMARKS.md).
     Bench {
@@ -216,12 +228,13 @@ fn main() -> ExitCode {
             fluid,
             np,
             drag,
+            sets,
             no_vtk,
             quiet,
             restart,
             stop_at,
         } => {
-            let scene = match load_case(&case, drag) {
+            let (scene, text) = match load_case(&case, drag, &sets) {
                 Ok(s) => s,
                 Err(e) => return fail(&e, 2),
             };
@@ -234,6 +247,9 @@ fn main() -> ExitCode {
             let out_dir = out
                 .or(restart_dir)
                 .unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
+            if let Err(e) = write_edited_case(&scene, &sets, &text, &out_dir) {
+                return fail(&e, 2);
+            }
             catch_signals("run");
             let opts = RunOptions {
                 out_dir: out_dir.clone(),
@@ -282,15 +298,19 @@ fn main() -> ExitCode {
             mach_sweep,
             tolerance,
             drag,
+            sets,
             reuse,
             slices,
             quiet,
         } => {
-            let scene = match load_case(&case, drag) {
+            let (scene, text) = match load_case(&case, drag, &sets) {
                 Ok(s) => s,
                 Err(e) => return fail(&e, 2),
             };
             let out_dir = out.unwrap_or_else(|| PathBuf::from("out").join(format!("compare-{}", scene.name)));
+            if let Err(e) = write_edited_case(&scene, &sets, &text, &out_dir) {
+                return fail(&e, 2);
+            }
             let opts = cfddem::compare::CompareOptions {
                 out_dir: out_dir.clone(),
                 threads,
@@ -341,8 +361,8 @@ fn main() -> ExitCode {
                 Err(e) => fail(&e.to_string(), e.exit_code() as u8),
             }
         }
-        Command::Check { case, json } => match scene::load(&case) {
-            Ok(s) => {
+        Command::Check { case, json, sets } => match scene::load_with(&case, &sets) {
+            Ok((s, _)) => {
                 let report = scene::report::report(&s);
                 if json {
                     println!("{}", serde_json::to_string_pretty(&report).expect("report serialises"));
@@ -404,14 +424,42 @@ fn main() -> ExitCode {
     }
 }
 
-/// The case as `run` and `compare` use it: loaded, `--drag` applied, warnings printed.
-fn load_case(case: &std::path::Path, drag: Option<String>) -> Result<scene::Scene, String> {
-    let mut scene = scene::load(case).map_err(|e| e.to_string())?;
+/// The case as `run` and `compare` use it: `--set` applied, loaded, `--drag` applied, warnings
+/// printed; with the case text as edited.
+fn load_case(case: &std::path::Path, drag: Option<String>, sets: &[String]) -> Result<(scene::Scene, String), String> {
+    let (mut scene, text) = scene::load_with(case, sets).map_err(|e| e.to_string())?;
     set_drag(&mut scene, drag)?;
     for w in &scene.warnings {
         eprintln!("warning: {w}");
     }
-    Ok(scene)
+    Ok((scene, text))
+}
+
+/// With `--set`, the edited case goes to the output folder as case.toml, so that the folder
+/// says what was run (never over the case file itself).
+fn write_edited_case(
+    scene: &scene::Scene,
+    sets: &[String],
+    text: &str,
+    out_dir: &std::path::Path,
+) -> Result<(), String> {
+    if sets.is_empty() {
+        return Ok(());
+    }
+    let target = out_dir.join("case.toml");
+    let same = |a: &std::path::Path, b: &std::path::Path| match (a.canonicalize(), b.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    };
+    if same(&target, &scene.case_file) {
+        return Err(format!(
+            "--set with --out {}: the edited case would overwrite the case file; choose another output folder",
+            out_dir.display()
+        ));
+    }
+    std::fs::create_dir_all(out_dir)
+        .and_then(|()| std::fs::write(&target, text))
+        .map_err(|e| format!("cannot write {}: {e}", target.display()))
 }
 
 /// `--drag`: a known drag law replaces the case file's.

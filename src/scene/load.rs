@@ -10,6 +10,12 @@ use std::path::{Path, PathBuf};
 
 /// Loads a case: `path` is a case folder (read `<dir>/case.toml`) or a `.toml` file.
 pub fn load(path: &Path) -> Result<Scene, CaseError> {
+    load_with(path, &[]).map(|(scene, _)| scene)
+}
+
+/// `load` with the `--set PATH=VALUE` edits of `sets` applied to the text first
+/// (`overrides`); returns the scene and the edited text.
+pub fn load_with(path: &Path, sets: &[String]) -> Result<(Scene, String), CaseError> {
     let file: PathBuf = if path.is_dir() {
         path.join("case.toml")
     } else {
@@ -23,7 +29,20 @@ pub fn load(path: &Path) -> Result<Scene, CaseError> {
         };
         CaseError::new(&file, format!("cannot read the case file: {e}")).hint(hint)
     })?;
-    load_str(&text, &file)
+    let text = super::overrides::apply(&text, &file, sets)?;
+    let scene = load_str(&text, &file).map_err(|e| {
+        if sets.is_empty() {
+            return e;
+        }
+        // Line numbers are those of the edited text: say so.
+        let edits = format!("in the case as edited by --set {}", sets.join(" --set "));
+        let hint = match &e.hint {
+            Some(h) => format!("{h} ({edits})"),
+            None => edits,
+        };
+        e.hint(hint)
+    })?;
+    Ok((scene, text))
 }
 
 /// Loads a case from its text; `case_file` names it in messages and anchors relative paths.

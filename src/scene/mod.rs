@@ -26,6 +26,7 @@ mod locate;
 mod materials;
 mod model;
 mod origin;
+pub mod overrides;
 mod placement;
 mod precount;
 mod raw;
@@ -35,6 +36,6 @@ mod timing;
 mod validate;
 
 pub use error::CaseError;
-pub use load::{load, load_str};
+pub use load::{load, load_str, load_with};
 pub use materials::mixed as mixing_rule;
 pub use model::*;

@@ -120,3 +120,76 @@ fn run_writes_vtk_series_and_summary() {
     }
     let _ = std::fs::remove_dir_all(&out_dir);
 }
+
+/// `--set PATH=VALUE` edits the case before it is read: the run uses the edit (its summary
+/// shows the end time and the particles' mass changed), the edited case is written to the
+/// output folder, and a bad path or value is one clear line with exit code 2.
+#[test]
+fn set_edits_the_case_before_it_is_read() {
+    let out_dir = std::env::temp_dir().join(format!("cfddem-cli-set-{}", std::process::id()));
+    let case = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/cases/good/lattice");
+    let json = |args: &[&str]| -> serde_json::Value {
+        let out = cfddem(args);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let plain = json(&["check", case, "--json"]);
+    let edited = json(&[
+        "check",
+        case,
+        "--json",
+        "--set",
+        "materials.0.density=1250",
+        "--set",
+        "time.end=0.05",
+    ]);
+    let mass = |r: &serde_json::Value| r["total_mass"].as_f64().unwrap();
+    let steps = |r: &serde_json::Value| r["steps"].as_f64().unwrap();
+    // Every particle of the lattice is glass: half the density, half the mass.
+    assert!((mass(&edited) / mass(&plain) - 0.5).abs() < 1e-12);
+    assert!(
+        (steps(&edited) / steps(&plain) - 0.25).abs() < 1e-3,
+        "{} {}",
+        steps(&edited),
+        steps(&plain)
+    );
+
+    let out = cfddem(&[
+        "run",
+        case,
+        "--quiet",
+        "--no-vtk",
+        "--threads",
+        "1",
+        "--set",
+        "time.end=0.02",
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("summary.json")).unwrap()).unwrap();
+    assert!((s["simulated_seconds"].as_f64().unwrap() - 0.02).abs() < 2e-5, "{s}");
+    let written = std::fs::read_to_string(out_dir.join("case.toml")).unwrap();
+    assert!(written.contains("end = 0.02"), "{written}");
+    // The rest of the file as it was, comments included.
+    let original = std::fs::read_to_string(format!("{case}/case.toml")).unwrap();
+    assert_eq!(written.lines().count(), original.lines().count());
+    let _ = std::fs::remove_dir_all(&out_dir);
+
+    for (set, says) in [
+        ("materials.0.densty=1", "unknown field `densty`, expected one of"),
+        ("materials.7.density=1", "materials has 1 entry, not 8"),
+        ("time.end", "no '='"),
+        ("time.end=1e-3x", "is not a TOML value"),
+        ("time.end.x=1", "time.end is a value"),
+        ("time.end=-1", "time.end"),
+    ] {
+        let out = cfddem(&["check", case, "--set", set]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{set}: {err}");
+        assert!(err.contains(says), "{set}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{set}: {err}");
+        assert!(!err.contains("panicked"), "{set}: {err}");
+    }
+}
