@@ -13,15 +13,8 @@ base=${1:?usage: benches/bits.sh BASE_COMMIT [PARTICLES] [STEPS]}
 n=${2:-10000}
 steps=${3:-500}
 
-rev=$(git rev-parse --verify "$base^{commit}") || { echo "not a commit: $base" >&2; exit 1; }
-work=target/pairs
-mkdir -p "$work"
-tree="$work/$rev"
-if [ ! -x "$tree/target/release/cfddem" ]; then
-  [ -d "$tree" ] || git worktree add --detach "$tree" "$rev" >/dev/null
-  (cd "$tree" && cargo build --release --bin cfddem >&2)
-fi
-cargo build --release --bin cfddem >&2
+. benches/base-build.sh
+build_base "$base"
 snapshot="$work/settled-$n.bin"
 [ -f "$snapshot" ] || CFDDEM_DEM_SNAPSHOT="$snapshot" target/release/cfddem bench dem \
   --particles "$n" --steps 1 --repeat 1 >/dev/null 2>&1
@@ -32,7 +25,7 @@ grep -qw avx512f /proc/cpuinfo && levels+=(avx512)
 sums=()
 for who in HEAD base; do
   bin=target/release/cfddem label="HEAD $(git rev-parse --short HEAD)"
-  [ "$who" = base ] && bin="$tree/target/release/cfddem" label="base ${rev:0:7}"
+  [ "$who" = base ] && bin="$base_bin" label="base ${rev:0:7}"
   for level in "${levels[@]}"; do
     for threads in 1 2; do
       out="$work/final-$who-$level-$threads.bin"

@@ -21,17 +21,9 @@ default_steps=2000
 [ "$n" -ge 100000 ] && default_steps=500
 steps=${5:-$default_steps}
 
-rev=$(git rev-parse --verify "$base^{commit}") || { echo "not a commit: $base" >&2; exit 1; }
-work=target/pairs
-mkdir -p "$work"
-tree="$work/$rev"
-if [ ! -x "$tree/target/release/cfddem" ]; then
-  [ -d "$tree" ] || git worktree add --detach "$tree" "$rev" >/dev/null
-  (cd "$tree" && cargo build --release --bin cfddem >&2)
-fi
-cargo build --release --bin cfddem >&2
+. benches/base-build.sh
+build_base "$base"
 head_bin=target/release/cfddem
-base_bin="$tree/target/release/cfddem"
 snapshot="$work/settled-$n.bin"
 
 rate() { # binary [cpu list] → particle-steps/s of one timed block from the settled bed

@@ -15,15 +15,8 @@ base=${1:?usage: benches/series-bits.sh BASE_COMMIT [END_SECONDS] [THREADS]}
 end=${2:-0.1}
 threads=${3:-2}
 
-rev=$(git rev-parse --verify "$base^{commit}") || { echo "not a commit: $base" >&2; exit 1; }
-work=target/pairs
-mkdir -p "$work"
-tree="$work/$rev"
-if [ ! -x "$tree/target/release/cfddem" ]; then
-  [ -d "$tree" ] || git worktree add --detach "$tree" "$rev" >/dev/null
-  (cd "$tree" && cargo build --release --bin cfddem >&2)
-fi
-cargo build --release --bin cfddem >&2
+. benches/base-build.sh
+build_base "$base"
 root="$work/series"
 rm -rf "$root"
 status=0
@@ -32,7 +25,7 @@ for case_dir in openfoam-case/*/; do
   [ -f "$case_dir/case.toml" ] || continue
   for who in head base; do
     bin=target/release/cfddem
-    [ "$who" = base ] && bin="$tree/target/release/cfddem"
+    [ "$who" = base ] && bin="$base_bin"
     dir="$root/$who/$name"
     mkdir -p "$dir"
     cp -r "$case_dir"/. "$dir/case"
