@@ -30,11 +30,15 @@ impl DragLaw for DiFelice {
             return DragOutput::zero();
         };
         let re = rho * d * eps * speed / mu;
-        let chi = di_felice_chi(re);
-        // ½ C_D ρ A |slip| with C_D = (0.63√Re + 4.8)²/Re rewritten so that it stays finite at
-        // Re = 0 (a particle at rest relative to the fluid still has a finite β).
-        let a = 0.63 * re.sqrt() + 4.8;
-        let beta = std::f64::consts::PI * d * mu / 8.0 * a * a * eps.powf(1.0 - chi);
-        DragOutput::from_coefficient(beta, q.slip)
+        DragOutput::from_coefficient(voidage_beta(d, mu, eps, re, di_felice_chi(re)), q.slip)
     }
+}
+
+/// β of a law of Di Felice's form, D = ½ C_D ρ (π d²/4) ε^(2−χ) |slip| slip with
+/// C_D = (0.63 + 4.8/√Re)², for the exponent `chi` (Di Felice's, or Rong's).
+/// C_D = (0.63√Re + 4.8)²/Re is rewritten so that β stays finite at Re = 0 (a particle at rest
+/// relative to the fluid still has a finite β).
+pub(super) fn voidage_beta(d: f64, mu: f64, eps: f64, re: f64, chi: f64) -> f64 {
+    let a = 0.63 * re.sqrt() + 4.8;
+    std::f64::consts::PI * d * mu / 8.0 * a * a * eps.powf(1.0 - chi)
 }

@@ -6,6 +6,7 @@
 //! the slip interstitial (u − v). At Re → 0, χ → 2.65 (ε + 1); at ε = 1 the drag is Di Felice's
 //! single sphere (0.96 × Stokes as Re → 0, see di_felice.rs).
 
+use super::di_felice::voidage_beta;
 use super::{sanitise, DragInput, DragLaw, DragOutput};
 
 #[derive(Clone, Copy, Debug, Default)]
@@ -32,10 +33,6 @@ impl DragLaw for Rong {
             return DragOutput::zero();
         };
         let re = rho * d * eps * speed / mu;
-        let chi = rong_chi(eps, re);
-        // ½ C_D ρ A |slip| ε² with C_D = (0.63√Re + 4.8)²/Re, finite at Re = 0 (as Di Felice).
-        let a = 0.63 * re.sqrt() + 4.8;
-        let beta = std::f64::consts::PI * d * mu / 8.0 * a * a * eps.powf(1.0 - chi);
-        DragOutput::from_coefficient(beta, q.slip)
+        DragOutput::from_coefficient(voidage_beta(d, mu, eps, re, rong_chi(eps, re)), q.slip)
     }
 }
