@@ -60,18 +60,27 @@ impl Scene {
     }
 }
 
-/// The largest speed a particle of material `material` can have, v_c = max(largest initial
+/// Per material, the largest speed one of its particles can have, v_c = max(largest initial
 /// speed, √(2 g' H), 1e-3 m/s), H the height of the domain along g and g' = |g|·|1 − ρf/ρp| the
 /// gravity left after buoyancy in a liquid (|g| without one); and which of the three it is.
 /// The fall term is an energy bound: a particle released at rest gains at most (ρp − ρf) V |g| H
 /// of kinetic energy over the height H, as drag and the displaced liquid only take energy away.
 /// Two particles meet at up to the sum of their v_c, a particle and a wall at its v_c
 /// (`shortest_contact`).
-pub fn impact_speed(scene: &Scene, material: usize) -> (f64, &'static str) {
-    let vmax = (0..scene.particles.len())
-        .filter(|&i| scene.particles.material[i] as usize == material)
-        .map(|i| scene.particles.velocity[i].norm())
-        .fold(0.0, f64::max);
+pub fn impact_speeds(scene: &Scene) -> Vec<(f64, &'static str)> {
+    // One pass over the particles for every material's largest initial speed.
+    let mut vmax = vec![0.0f64; scene.materials.len()];
+    for (&m, v) in scene.particles.material.iter().zip(&scene.particles.velocity) {
+        if let Some(x) = vmax.get_mut(m as usize) {
+            *x = x.max(v.norm());
+        }
+    }
+    (0..scene.materials.len())
+        .map(|m| impact_speed(scene, m, vmax[m]))
+        .collect()
+}
+
+fn impact_speed(scene: &Scene, material: usize, vmax: f64) -> (f64, &'static str) {
     let g = scene.gravity.norm();
     let height = if g > 0.0 {
         (scene.domain_max - scene.domain_min).dot(&scene.gravity.map(f64::abs)) / g
@@ -128,7 +137,7 @@ pub fn shortest_contact(scene: &Scene) -> Option<ContactEstimate> {
     let present: Vec<usize> = (0..n).filter(|&m| smallest[m].is_finite()).collect();
     let mass = |m: usize| scene.materials[m].density * PI * smallest[m].powi(3) / 6.0;
     let mut best: Option<ContactEstimate> = None;
-    let speeds: Vec<(f64, &'static str)> = (0..n).map(|m| impact_speed(scene, m)).collect();
+    let speeds = impact_speeds(scene);
     let faster = |a: usize, b: usize| {
         if speeds[a].0 >= speeds[b].0 {
             speeds[a]

@@ -47,6 +47,14 @@ pub fn apply(text: &str, case_file: &Path, sets: &[String]) -> Result<String, Ca
     Ok(doc.to_string())
 }
 
+/// `new` with the spacing and comments around `old`, so an edit keeps the file's layout.
+fn keeping_decor(old: Option<&Value>, mut new: Value) -> Value {
+    if let Some(old) = old {
+        *new.decor_mut() = old.decor().clone();
+    }
+    new
+}
+
 fn entries(here: &str, len: usize, i: usize) -> String {
     let noun = if len == 1 { "entry" } else { "entries" };
     format!("{here} has {len} {noun}, not {}", i + 1)
@@ -93,10 +101,7 @@ fn set_in_table(t: &mut Table, path: &[&str], value: Value, at: usize) -> Result
         ));
     }
     if at + 1 == path.len() {
-        let mut value = value;
-        if let Some(old) = t.get(seg).and_then(Item::as_value) {
-            *value.decor_mut() = old.decor().clone();
-        }
+        let value = keeping_decor(t.get(seg).and_then(Item::as_value), value);
         t.insert(seg, Item::Value(value));
         return Ok(());
     }
@@ -122,10 +127,7 @@ fn set_in_value(v: &mut Value, path: &[&str], value: Value, at: usize) -> Result
         }
         Value::InlineTable(t) => {
             if last {
-                let mut value = value;
-                if let Some(old) = t.get(seg) {
-                    *value.decor_mut() = old.decor().clone();
-                }
+                let value = keeping_decor(t.get(seg), value);
                 t.insert(seg, value);
                 return Ok(());
             }
@@ -134,9 +136,7 @@ fn set_in_value(v: &mut Value, path: &[&str], value: Value, at: usize) -> Result
         _ => return Err(format!("{here} is a value, not a table or list: it has no {seg}")),
     };
     if last {
-        let decor = target.decor().clone();
-        *target = value;
-        *target.decor_mut() = decor;
+        *target = keeping_decor(Some(target), value);
         return Ok(());
     }
     set_in_value(target, path, value, at + 1)

@@ -153,6 +153,9 @@ fn set_edits_the_case_before_it_is_read() {
         steps(&edited),
         steps(&plain)
     );
+    // An element of an inline array (the box height), the other elements kept.
+    let taller = json(&["check", case, "--json", "--set", "domain.max.2=0.01"]);
+    assert_eq!(taller["domain_size"], serde_json::json!([0.0044, 0.0055, 0.01]));
 
     let out = cfddem(&[
         "run",
