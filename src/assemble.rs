@@ -7,9 +7,11 @@ use crate::coupling::{Coupler, CouplerSettings, FieldSampling, VoidFractionMetho
 use crate::dem::{ContactTable, DemWorld, Particles, PlaneWall};
 use crate::fluid::openfoam::case_dir::{aligned_write_interval, CaseSpec, PatchVelocity};
 use crate::fluid::openfoam::setup::{self, StartSpec};
-use crate::fluid::{FluidSolver, WallBc, WcConfig, WcSolver};
+use crate::fluid::{FluidSolver, InletBc, OutletBc, VelocitySchedule, WallBc, WcConfig, WcSolver};
 use crate::mesh::RectilinearMesh;
-use crate::scene::{FluidBackend, FluidWall, Interpolation, Material, ParticleSet, Scene, VoidFractionSpec};
+use crate::scene::{
+    FluidBackend, FluidFace, Interpolation, Material, OutletTreatment, ParticleSet, Scene, VoidFractionSpec,
+};
 use std::path::Path;
 
 /// The particles of a case: their diameters, materials and initial motion, each material's
@@ -94,10 +96,30 @@ pub fn exchange_settings(scene: &Scene) -> ExchangeSettings {
 /// The weakly-compressible solver's configuration.
 pub fn wc_config(scene: &Scene) -> WcConfig {
     let f = &scene.fluid;
-    let wall = |w: FluidWall| match w {
-        FluidWall::NoSlip => WallBc::STILL,
-        FluidWall::FreeSlip => WallBc::FreeSlip,
-    };
+    let mut inlets = Vec::new();
+    let mut walls = [[WallBc::STILL; 2]; 3];
+    for (axis, sides) in f.faces.iter().enumerate() {
+        for (side, face) in sides.iter().enumerate() {
+            walls[axis][side] = match face {
+                FluidFace::NoSlip => WallBc::STILL,
+                FluidFace::FreeSlip => WallBc::FreeSlip,
+                FluidFace::Periodic => WallBc::Periodic,
+                FluidFace::PressureOutlet { pressure } => WallBc::Outlet { pressure: *pressure },
+                FluidFace::VelocityInlet(v) => {
+                    // The case file checks that the velocity is normal to the face.
+                    inlets.push(InletBc {
+                        axis,
+                        upper: side == 1,
+                        velocity: VelocitySchedule {
+                            rows: v.rows.iter().map(|&(t, u)| (t, u[axis])).collect(),
+                            linear: v.linear,
+                        },
+                    });
+                    WallBc::Inlet
+                }
+            };
+        }
+    }
     WcConfig {
         rho0: f.density,
         p0: f.pressure,
@@ -108,7 +130,12 @@ pub fn wc_config(scene: &Scene) -> WcConfig {
         gravity: scene.gravity,
         cfl: f.cfl,
         dt: f.dt,
-        walls: f.walls.map(|a| a.map(wall)),
+        walls,
+        inlets,
+        outlet: match f.outlet {
+            OutletTreatment::Characteristic { relaxation } => OutletBc::Characteristic { relaxation },
+            OutletTreatment::FixedPressure => OutletBc::FixedPressure,
+        },
         max_mach: f.max_mach,
     }
 }
@@ -142,10 +169,22 @@ pub fn openfoam_case(scene: &Scene, coupling_dt: f64, end_time: f64) -> Result<C
         ));
     }
     let f = &scene.fluid;
-    let patch = |w: FluidWall| match w {
-        FluidWall::NoSlip => PatchVelocity::NoSlip,
-        FluidWall::FreeSlip => PatchVelocity::Slip,
-    };
+    let mut walls = [[PatchVelocity::NoSlip; 2]; 3];
+    for (axis, sides) in f.faces.iter().enumerate() {
+        for (side, face) in sides.iter().enumerate() {
+            walls[axis][side] = match face {
+                FluidFace::NoSlip => PatchVelocity::NoSlip,
+                FluidFace::FreeSlip => PatchVelocity::Slip,
+                _ => {
+                    return Err(format!(
+                        "the {}{} face is open or periodic, which the OpenFOAM back-end's case generator does not write yet: run this case with --fluid wc",
+                        ["x", "y", "z"][axis],
+                        if side == 1 { "+" } else { "-" }
+                    ))
+                }
+            };
+        }
+    }
     Ok(CaseSpec {
         min: scene.domain_min,
         max: scene.domain_max,
@@ -155,7 +194,7 @@ pub fn openfoam_case(scene: &Scene, coupling_dt: f64, end_time: f64) -> Result<C
         density: f.density,
         viscosity: f.viscosity,
         p0: f.pressure,
-        walls: f.walls.map(|a| a.map(patch)),
+        walls,
         dt: coupling_dt,
         end_time,
         write_interval: aligned_write_interval(scene.time.output_interval, coupling_dt, end_time),

@@ -9,7 +9,7 @@ pub mod openfoam;
 pub mod wc;
 
 pub use error::FluidError;
-pub use wc::{WallBc, WcConfig, WcSolver};
+pub use wc::{InletBc, OutletBc, VelocitySchedule, WallBc, WcConfig, WcSolver};
 
 pub use crate::mesh::{RectilinearMesh, Vec3};
 
@@ -57,6 +57,11 @@ pub trait FluidSolver: Send {
     fn viscous_stress_divergence(&self) -> &[Vec3];
     /// Σ ε ρ ΔV.
     fn total_mass(&self) -> f64;
+    /// The mass that came in through open faces since the start, kg (outflow counted negative):
+    /// `total_mass` − its initial value − this is zero for a conservative solver.
+    fn inflow_mass(&self) -> f64 {
+        0.0
+    }
     /// Σ ε ρ u ΔV.
     fn total_momentum(&self) -> Vec3;
     fn fluid_steps(&self) -> u64;

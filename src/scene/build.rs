@@ -5,12 +5,13 @@ use super::ctx::Ctx;
 use super::dem_settings::build_dem;
 use super::derived::{shortest_contact, smallest_rayleigh};
 use super::domain::build_domain;
+use super::faces::build_faces;
 use super::fluid::build_fluid;
 use super::grid::Grid;
 use super::materials::{build_materials, build_pairs, PairTable};
-use super::model::{OutputSettings, ParticleSet, Scene};
+use super::model::{FluidWall, OutputSettings, ParticleSet, Scene};
 use super::origin::Origins;
-use super::raw::RawCase;
+use super::raw::{RawCase, RawFluidWall};
 use super::timing::{build_time, check_dt};
 use super::validate::{num, Res};
 use super::{csv_file, fill, lattice, list, placement, precount};
@@ -28,7 +29,18 @@ pub fn build(ctx: &Ctx, raw: RawCase) -> Res<Scene> {
     let seed = raw.seed.unwrap_or(1);
     let materials = build_materials(ctx, &raw.materials)?;
     let PairTable { props: pairs, explicit } = build_pairs(ctx, &materials, &raw.interactions)?;
-    let domain = build_domain(ctx, &raw.domain, &raw.walls, &materials)?;
+    let closed = match raw.fluid.walls {
+        None | Some(RawFluidWall::NoSlip) => FluidWall::NoSlip,
+        Some(RawFluidWall::FreeSlip) => FluidWall::FreeSlip,
+    };
+    let faces = build_faces(
+        ctx,
+        &raw.faces,
+        raw.domain.box_walls.as_deref(),
+        closed,
+        raw.fluid.pressure.unwrap_or(0.0),
+    )?;
+    let domain = build_domain(ctx, &raw.domain, &raw.walls, &materials, &faces.particles)?;
     let time = build_time(ctx, &raw.time, &mut warnings)?;
 
     let csv_paths = (raw.particles.file.iter().enumerate())
@@ -75,7 +87,14 @@ pub fn build(ctx: &Ctx, raw: RawCase) -> Res<Scene> {
     let dem = build_dem(ctx, &raw.dem, largest, &materials, &pairs)?;
     let smallest = particles.diameter.iter().cloned().fold(f64::INFINITY, f64::min);
     let size = domain.max - domain.min;
-    let fluid = build_fluid(ctx, &raw.fluid, smallest, [size.x, size.y, size.z], &mut warnings)?;
+    let fluid = build_fluid(
+        ctx,
+        &raw.fluid,
+        faces.fluid,
+        smallest,
+        [size.x, size.y, size.z],
+        &mut warnings,
+    )?;
     let mut scene = Scene {
         name,
         case_file: ctx.file.to_path_buf(),
@@ -85,6 +104,7 @@ pub fn build(ctx: &Ctx, raw: RawCase) -> Res<Scene> {
         materials,
         pairs,
         walls: domain.walls,
+        particle_faces: faces.particles,
         particles,
         time,
         dem,

@@ -5,7 +5,7 @@
 
 use super::ctx::Ctx;
 use super::materials::{defined, material_index};
-use super::model::{Material, Vec3, Wall};
+use super::model::{Material, ParticleFace, Vec3, Wall};
 use super::raw::{BoxFace, RawDomain, RawWall};
 use super::validate::{num, vec3, Res};
 
@@ -34,7 +34,15 @@ impl Domain {
     }
 }
 
-pub fn build_domain(ctx: &Ctx, raw: &RawDomain, extra: &[RawWall], materials: &[Material]) -> Res<Domain> {
+/// `particle_faces` (from `[faces]`) decides which box faces are walls: those the particles see
+/// as walls, in the order of `domain.box_walls` (or x-, x+, y-, y+, z-, z+).
+pub fn build_domain(
+    ctx: &Ctx,
+    raw: &RawDomain,
+    extra: &[RawWall],
+    materials: &[Material],
+    particle_faces: &[[ParticleFace; 2]; 3],
+) -> Res<Domain> {
     let min = vec3(ctx, "domain.min", raw.min)?;
     let max = vec3(ctx, "domain.max", raw.max)?;
     for axis in 0..3 {
@@ -66,19 +74,24 @@ pub fn build_domain(ctx: &Ctx, raw: &RawDomain, extra: &[RawWall], materials: &[
             )
             .hint("gravity is in m/s2: [0.0, 0.0, -9.81]"));
     }
-    let faces = raw.box_walls.clone().unwrap_or_else(|| BoxFace::ALL.to_vec());
+    let listed = raw.box_walls.clone().unwrap_or_else(|| BoxFace::ALL.to_vec());
+    let is_wall = |f: &BoxFace| {
+        let (axis, upper) = f.axis();
+        particle_faces[axis][upper as usize] == ParticleFace::Wall
+    };
+    let any_wall = listed.iter().any(is_wall);
     let mut walls = Vec::new();
     let mut wall_keys = Vec::new();
     // A wall_material given for an open box is unused, but a misspelt name is still reported.
-    if let (true, Some(name)) = (faces.is_empty(), &raw.wall_material) {
+    if let (false, Some(name)) = (any_wall, &raw.wall_material) {
         material_index(ctx, materials, "domain.wall_material", name)?;
     }
-    if !faces.is_empty() {
+    if any_wall {
         let Some(name) = &raw.wall_material else {
             return Err(ctx
                 .err(
                     "domain.wall_material",
-                    "is required when box_walls is not empty (the default is all six faces)",
+                    "is required when some box face is a particle wall (by default all six are)",
                 )
                 .hint(format!(
                     "the box walls need a material: add wall_material = one of {}, or box_walls = [] for an open box",
@@ -86,14 +99,17 @@ pub fn build_domain(ctx: &Ctx, raw: &RawDomain, extra: &[RawWall], materials: &[
                 )));
         };
         let material = material_index(ctx, materials, "domain.wall_material", name)?;
-        for (i, &face) in faces.iter().enumerate() {
-            if faces[..i].contains(&face) {
+        for (i, &face) in listed.iter().enumerate() {
+            if listed[..i].contains(&face) {
                 return Err(ctx
                     .err(
                         &format!("domain.box_walls[{i}]"),
                         format!("the face \"{}\" is listed twice", face.name()),
                     )
                     .hint("list each of \"x-\", \"x+\", \"y-\", \"y+\", \"z-\", \"z+\" at most once"));
+            }
+            if !is_wall(&face) {
+                continue;
             }
             let (axis, upper) = face.axis();
             let mut normal = Vec3::zeros();

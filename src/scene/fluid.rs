@@ -1,9 +1,9 @@
 //! `[fluid]` and `[fluid.coupling]`: the back-end, the liquid, its mesh and the exchange options.
 
 use super::ctx::Ctx;
-use super::model::{CouplingSettings, FluidBackend, FluidSettings, FluidWall, Interpolation, VoidFractionSpec};
+use super::model::{CouplingSettings, FluidBackend, FluidFace, FluidSettings, Interpolation, OutletTreatment, VoidFractionSpec};
 use super::raw::{
-    RawBackend, RawDt, RawExchange, RawFluid, RawFluidWall, RawInterpolation, RawInterval, RawVoidFraction,
+    RawBackend, RawDt, RawExchange, RawFluid, RawInterpolation, RawInterval, RawOutlet, RawVoidFraction,
 };
 use super::validate::{finite, positive, Res};
 use crate::mesh::{RectilinearMesh, Vec3};
@@ -32,9 +32,14 @@ fn range(ctx: &Ctx, key: &str, v: f64, lo: f64, hi: f64, what: &str) -> Res<f64>
     Ok(v)
 }
 
+/// σ of the characteristic outlet (Poinsot & Lele 1992; Rudy & Strikwerda 1980 found about 0.27
+/// best): large enough to hold the mean pressure, small enough that sound passes.
+pub const DEFAULT_OUTLET_RELAXATION: f64 = 0.25;
+
 pub fn build_fluid(
     ctx: &Ctx,
     raw: &RawFluid,
+    faces: [[FluidFace; 2]; 3],
     smallest_diameter: f64,
     domain_size: [f64; 3],
     warnings: &mut Vec<String>,
@@ -135,9 +140,20 @@ pub fn build_fluid(
         }
         None => 1480.0,
     };
-    let wall = match raw.walls {
-        None | Some(RawFluidWall::NoSlip) => FluidWall::NoSlip,
-        Some(RawFluidWall::FreeSlip) => FluidWall::FreeSlip,
+    let relaxation = match raw.outlet_relaxation {
+        Some(s) => range(
+            ctx,
+            "fluid.outlet_relaxation",
+            s,
+            0.0,
+            10.0,
+            "σ of the characteristic outlet's pressure relaxation, e.g. 0.25 (0: no relaxation, the mean pressure may drift)",
+        )?,
+        None => DEFAULT_OUTLET_RELAXATION,
+    };
+    let outlet = match raw.outlet {
+        None | Some(RawOutlet::Characteristic) => OutletTreatment::Characteristic { relaxation },
+        Some(RawOutlet::FixedPressure) => OutletTreatment::FixedPressure,
     };
     let cfl = range(
         ctx,
@@ -238,7 +254,8 @@ pub fn build_fluid(
         pressure,
         tait_exponent,
         sound_speed,
-        walls: [[wall; 2]; 3],
+        faces,
+        outlet,
         cfl,
         dt,
         max_mach,

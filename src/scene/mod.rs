@@ -16,6 +16,7 @@ pub mod derived;
 mod diameter;
 mod domain;
 mod error;
+mod faces;
 mod fill;
 pub mod fluid;
 mod grid;

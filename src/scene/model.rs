@@ -92,11 +92,70 @@ impl FluidBackend {
     }
 }
 
-/// Velocity condition of the fluid at a box face.
+/// Velocity condition of the fluid at a closed box face (`[fluid] walls`, the default of every face).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum FluidWall {
     NoSlip,
     FreeSlip,
+}
+
+/// What the liquid sees at one box face (`[faces.<face>] fluid`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum FluidFace {
+    NoSlip,
+    FreeSlip,
+    /// A uniform superficial velocity: the mass flux ρf0·U·A is fixed whatever ε is at the face.
+    VelocityInlet(InletVelocity),
+    /// A fixed pressure (Pa) on the face.
+    PressureOutlet { pressure: f64 },
+    /// Both faces of the axis; the particles are periodic there too.
+    Periodic,
+}
+
+impl FluidFace {
+    pub fn is_open(&self) -> bool {
+        matches!(self, FluidFace::VelocityInlet(_) | FluidFace::PressureOutlet { .. })
+    }
+}
+
+/// The inlet's superficial velocity in time: (t, U) rows, t increasing; before the first row the
+/// first velocity holds, after the last the last.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct InletVelocity {
+    pub rows: Vec<(f64, Vec3)>,
+    /// Linear between rows (a ramp) or held until the next row (steps).
+    pub linear: bool,
+}
+
+impl InletVelocity {
+    pub fn constant(u: Vec3) -> Self {
+        InletVelocity {
+            rows: vec![(0.0, u)],
+            linear: true,
+        }
+    }
+}
+
+/// What the particles see at one box face.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ParticleFace {
+    /// A plane wall of `domain.wall_material`.
+    Wall,
+    /// Particles whose centre passes the face leave the run (deleted, counted in series.csv).
+    Open,
+    /// Particles wrap to the opposite face; contacts act across it.
+    Periodic,
+    /// No wall (left out of `domain.box_walls`): a particle past it stops the run.
+    Unbounded,
+}
+
+/// How the weakly-compressible solver treats its pressure outlets.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum OutletTreatment {
+    /// The incoming characteristic set from the outlet pressure, relaxed with σ: sound leaves.
+    Characteristic { relaxation: f64 },
+    /// The face pressure held fixed: sound reflects (for comparison).
+    FixedPressure,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -151,7 +210,9 @@ pub struct FluidSettings {
     /// c0, m/s: B = ρ0 c0² / n.
     pub sound_speed: f64,
     /// Per axis, the low and the high face.
-    pub walls: [[FluidWall; 2]; 3],
+    pub faces: [[FluidFace; 2]; 3],
+    /// The weakly-compressible solver's outlet treatment (OpenFOAM has its own patch types).
+    pub outlet: OutletTreatment,
     pub cfl: f64,
     /// Fixed fluid Δt (None: the stability limit × cfl).
     pub dt: Option<f64>,
@@ -181,6 +242,8 @@ pub struct Scene {
     /// Symmetric n × n table over material indices: `pairs[a * n + b]`.
     pub pairs: Vec<PairProps>,
     pub walls: Vec<Wall>,
+    /// Per axis, the low and the high face, as the particles see them.
+    pub particle_faces: [[ParticleFace; 2]; 3],
     pub particles: ParticleSet,
     pub time: TimeSettings,
     pub dem: DemSettings,
@@ -193,6 +256,11 @@ pub struct Scene {
 }
 
 impl Scene {
+    /// Per axis, whether it is periodic (for both the liquid and the particles).
+    pub fn periodic(&self) -> [bool; 3] {
+        self.particle_faces.map(|f| f[0] == ParticleFace::Periodic)
+    }
+
     pub fn pair(&self, a: usize, b: usize) -> PairProps {
         self.pairs[a * self.materials.len() + b]
     }

@@ -16,6 +16,8 @@ pub struct RawCase {
     pub seed: Option<u64>,
     pub domain: RawDomain,
     #[serde(default)]
+    pub faces: RawFaces,
+    #[serde(default)]
     pub walls: Vec<RawWall>,
     pub materials: Vec<RawMaterial>,
     #[serde(default)]
@@ -90,6 +92,75 @@ impl BoxFace {
             BoxFace::ZPlus => (2, true),
         }
     }
+}
+
+/// `[faces.x-]` … `[faces.z+]`: what the liquid and the particles see at each box face.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawFaces {
+    #[serde(rename = "x-")]
+    pub x_minus: Option<RawFace>,
+    #[serde(rename = "x+")]
+    pub x_plus: Option<RawFace>,
+    #[serde(rename = "y-")]
+    pub y_minus: Option<RawFace>,
+    #[serde(rename = "y+")]
+    pub y_plus: Option<RawFace>,
+    #[serde(rename = "z-")]
+    pub z_minus: Option<RawFace>,
+    #[serde(rename = "z+")]
+    pub z_plus: Option<RawFace>,
+}
+
+impl RawFaces {
+    /// Per axis, the low and the high face's table.
+    pub fn by_axis(&self) -> [[Option<&RawFace>; 2]; 3] {
+        [
+            [self.x_minus.as_ref(), self.x_plus.as_ref()],
+            [self.y_minus.as_ref(), self.y_plus.as_ref()],
+            [self.z_minus.as_ref(), self.z_plus.as_ref()],
+        ]
+    }
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawFace {
+    pub fluid: Option<RawFaceFluid>,
+    pub particles: Option<RawFaceParticles>,
+    /// velocity_inlet: the superficial velocity, m/s.
+    pub velocity: Option<RawVec3>,
+    /// velocity_inlet: rows [t, ux, uy, uz] instead of one velocity.
+    pub schedule: Option<Vec<[f64; 4]>>,
+    /// Between schedule rows: "linear" (a ramp) or "step" (held until the next row).
+    pub between: Option<RawBetween>,
+    /// pressure_outlet: the pressure on the face, Pa.
+    pub pressure: Option<f64>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RawFaceFluid {
+    Wall,
+    Slip,
+    VelocityInlet,
+    PressureOutlet,
+    Periodic,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RawFaceParticles {
+    Wall,
+    Open,
+    Periodic,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RawBetween {
+    Linear,
+    Step,
 }
 
 #[derive(Debug, Deserialize)]
@@ -264,6 +335,10 @@ pub struct RawFluid {
     pub cfl: Option<f64>,
     pub dt: Option<RawDt>,
     pub max_mach: Option<f64>,
+    /// How the weakly-compressible solver treats its pressure outlets.
+    pub outlet: Option<RawOutlet>,
+    /// σ of the characteristic outlet's pressure relaxation.
+    pub outlet_relaxation: Option<f64>,
     #[serde(default)]
     pub coupling: RawCoupling,
 }
@@ -273,6 +348,13 @@ pub struct RawFluid {
 pub enum RawFluidWall {
     NoSlip,
     FreeSlip,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RawOutlet {
+    Characteristic,
+    FixedPressure,
 }
 
 #[derive(Debug, Default, Deserialize)]

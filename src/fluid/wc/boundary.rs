@@ -34,7 +34,8 @@ impl Boundary {
     }
 
     /// Cell scalars (ε ρ, p): periodic wrap, otherwise zero gradient (only read when a wall
-    /// face forms a face average, where the wall face's zero momentum makes the value irrelevant).
+    /// face forms a face average, where the wall face's zero momentum makes the value irrelevant;
+    /// an outlet's pressure ghost is then set by open.rs).
     pub fn fill_cells(&self, g: &Grid, v: &mut [f64]) {
         for a in 0..3 {
             let side = if self.periodic(a) { Side::Periodic } else { Side::Copy };
@@ -57,8 +58,10 @@ impl Boundary {
             let sides = self.walls[a].map(|w| match w {
                 WallBc::Periodic => Side::Periodic,
                 _ if a == comp => Side::Skip,
-                WallBc::FreeSlip => Side::Copy,
+                WallBc::FreeSlip | WallBc::Outlet { .. } => Side::Copy,
                 WallBc::NoSlip { velocity } => Side::Mirror(velocity[comp]),
+                // A uniform inflow normal to the face: no tangential velocity on it.
+                WallBc::Inlet => Side::Mirror(0.0),
             });
             fill_axis(g, a, v, sides);
         }

@@ -15,6 +15,61 @@ pub enum WallBc {
     FreeSlip,
     /// Periodic: both faces of the axis must be periodic.
     Periodic,
+    /// A velocity inlet: the face's mass flux is ρ0 times the superficial velocity of its
+    /// `WcConfig::inlets` schedule, whatever ε and ρ are next to it; tangential velocity zero.
+    Inlet,
+    /// A pressure outlet at `pressure` (Pa), treated as `WcConfig::outlet` says.
+    Outlet { pressure: f64 },
+}
+
+/// An inlet's superficial velocity along +axis (m/s) in time: (t, U) rows, t increasing; the
+/// first row holds before it, the last after it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct VelocitySchedule {
+    pub rows: Vec<(f64, f64)>,
+    /// Linear between rows (a ramp), or each row held until the next (steps).
+    pub linear: bool,
+}
+
+impl VelocitySchedule {
+    pub fn constant(u: f64) -> Self {
+        VelocitySchedule {
+            rows: vec![(0.0, u)],
+            linear: true,
+        }
+    }
+
+    pub fn at(&self, t: f64) -> f64 {
+        let r = &self.rows;
+        let next = r.partition_point(|&(ti, _)| ti <= t);
+        match next {
+            0 => r[0].1,
+            n if n == r.len() => r[n - 1].1,
+            n if self.linear => {
+                let ((t0, u0), (t1, u1)) = (r[n - 1], r[n]);
+                u0 + (u1 - u0) * (t - t0) / (t1 - t0)
+            }
+            n => r[n - 1].1,
+        }
+    }
+}
+
+/// The velocity schedule of the inlet on face `upper` of `axis`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct InletBc {
+    pub axis: usize,
+    pub upper: bool,
+    pub velocity: VelocitySchedule,
+}
+
+/// How pressure outlets behave for sound.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum OutletBc {
+    /// Characteristic (Poinsot & Lele 1992): the outgoing wave leaves, the incoming one is
+    /// K (p − p_out) with K = σ c (1 − M²)/L, which holds the mean pressure without reflecting sound.
+    Characteristic { relaxation: f64 },
+    /// The face pressure held at p_out: a pressure-release end, sound reflects inverted.
+    FixedPressure,
 }
 
 impl WallBc {
@@ -44,6 +99,9 @@ pub struct WcConfig {
     pub dt: Option<f64>,
     /// Per axis (x, y, z), the low and the high face.
     pub walls: [[WallBc; 2]; 3],
+    /// One schedule per `WallBc::Inlet` face.
+    pub inlets: Vec<InletBc>,
+    pub outlet: OutletBc,
     /// The run stops with an error when |u|/c exceeds this.
     pub max_mach: f64,
 }
@@ -62,6 +120,8 @@ impl Default for WcConfig {
             cfl: 0.5,
             dt: None,
             walls: [[WallBc::STILL; 2]; 3],
+            inlets: Vec::new(),
+            outlet: OutletBc::Characteristic { relaxation: 0.25 },
             max_mach: 0.3,
         }
     }
@@ -107,7 +167,21 @@ impl WcConfig {
             if periodic[0] != periodic[1] {
                 return bad(format!("{} axis: periodic must be set on both faces", AXIS[a]));
             }
-            for s in sides {
+            for (side, s) in sides.iter().enumerate() {
+                let schedules = self.inlets.iter().filter(|i| i.axis == a && i.upper == (side == 1)).count();
+                let inlet = *s == WallBc::Inlet;
+                if schedules != inlet as usize {
+                    return bad(format!(
+                        "{} axis face {side}: {schedules} inlet schedules for a face that is {}an inlet",
+                        AXIS[a],
+                        if inlet { "" } else { "not " }
+                    ));
+                }
+                if let WallBc::Outlet { pressure } = s {
+                    if !pressure.is_finite() {
+                        return bad(format!("{} outlet pressure {pressure} must be finite", AXIS[a]));
+                    }
+                }
                 if let WallBc::NoSlip { velocity } = s {
                     if !velocity.iter().all(|v| v.is_finite()) {
                         return bad(format!("{} wall velocity {velocity:?} must be finite", AXIS[a]));
@@ -119,6 +193,22 @@ impl WcConfig {
                         ));
                     }
                 }
+            }
+        }
+        for i in &self.inlets {
+            let ok = !i.velocity.rows.is_empty()
+                && i.velocity.rows.iter().all(|r| r.0.is_finite() && r.1.is_finite())
+                && i.velocity.rows.windows(2).all(|w| w[0].0 < w[1].0);
+            if !ok {
+                return bad(format!(
+                    "the inlet schedule {:?} needs finite rows with increasing times",
+                    i.velocity.rows
+                ));
+            }
+        }
+        if let OutletBc::Characteristic { relaxation } = self.outlet {
+            if !(relaxation.is_finite() && relaxation >= 0.0) {
+                return bad(format!("outlet relaxation σ = {relaxation} must be finite and >= 0"));
             }
         }
         Ok(())

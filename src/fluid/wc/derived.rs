@@ -6,6 +6,7 @@
 
 use super::grid::{for_task_rows, run_tasks, Grid};
 use super::lanes::{blocks, eight_lanes, fill_row, run_task, Real, RowTask};
+use super::open::OpenState;
 use super::padded::Padded;
 use super::tait::Tait;
 
@@ -14,6 +15,8 @@ use super::tait::Tait;
 pub(crate) struct Cons {
     pub q: Vec<f64>,
     pub m: [Vec<f64>; 3],
+    /// Outlet pressures and the mass that came in (open.rs); empty in a closed box.
+    pub open: OpenState,
 }
 
 impl Cons {
@@ -21,6 +24,7 @@ impl Cons {
         Cons {
             q: vec![q; g.len],
             m: [vec![0.0; g.len], vec![0.0; g.len], vec![0.0; g.len]],
+            open: OpenState::default(),
         }
     }
 }

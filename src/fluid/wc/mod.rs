@@ -11,6 +11,7 @@ mod fluxes;
 mod grid;
 mod hydrostatic;
 mod lanes;
+mod open;
 mod outputs;
 mod padded;
 mod snapshot;
@@ -18,6 +19,6 @@ mod solver;
 pub mod tait;
 mod viscous;
 
-pub use config::{WallBc, WcConfig};
+pub use config::{InletBc, OutletBc, VelocitySchedule, WallBc, WcConfig};
 pub use solver::WcSolver;
 pub use tait::Tait;

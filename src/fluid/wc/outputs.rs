@@ -1,7 +1,7 @@
 //! The cell-centred fields the coupling reads, built after each advance from the staggered state:
-//! u = mean of the two faces; ∇p and ∇·τ = mean of the two face values, where a wall face (which
-//! has no momentum equation) takes the value of the interior face next to it, i.e. ∇p is central
-//! inside and one-sided at walls.
+//! u = mean of the two faces; ∇p and ∇·τ = mean of the two face values, where a wall or inlet
+//! face (which has no momentum equation) takes the value of the interior face next to it, i.e. ∇p
+//! is central inside and one-sided at walls.
 
 use rayon::prelude::*;
 
@@ -30,14 +30,16 @@ impl CellOutputs {
         }
     }
 
-    pub fn update(&mut self, g: &Grid, periodic: [bool; 3], d: &Derived) {
+    /// `live_ends[a]`: whether axis a's low and high boundary faces have a momentum equation
+    /// (periodic axes and outlets; walls and inlets do not).
+    pub fn update(&mut self, g: &Grid, live_ends: [[bool; 2]; 3], d: &Derived) {
         let [nx, ny, _] = g.n;
         let view = Faces {
             g,
             p: Padded::new(&d.p, g),
             u: Padded::three(&d.u, g),
             tau: Stresses::new(g, d),
-            periodic,
+            live_ends,
         };
         let rows = self
             .velocity
@@ -59,14 +61,15 @@ struct Faces<'a> {
     p: Padded<'a>,
     u: [Padded<'a>; 3],
     tau: Stresses<'a>,
-    periodic: [bool; 3],
+    live_ends: [[bool; 2]; 3],
 }
 
 impl Faces<'_> {
     /// Whether the face of axis a at padded position i carries a momentum equation.
     #[inline(always)]
     fn live(&self, a: usize, i: usize) -> bool {
-        self.periodic[a] || (i >= 2 && i <= self.g.n[a])
+        let n = self.g.n[a];
+        (i >= 2 && i <= n) || (i == 1 && self.live_ends[a][0]) || (i == n + 1 && self.live_ends[a][1])
     }
 
     /// (∇p, ∇·τ) along A on face f.

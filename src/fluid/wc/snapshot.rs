@@ -1,7 +1,8 @@
 //! The wc solver's state for a checkpoint: what the next `advance` reads, bit for bit, so that a
 //! restored run continues exactly as the uninterrupted one.
 //!
-//! Saved: the conserved state between sub-steps (q = ερ and the face momenta, ghosts included), ε
+//! Saved: the conserved state between sub-steps (q = ερ and the face momenta, ghosts included, the
+//! outlet pressures and the mass that came in through open faces), ε
 //! at both ends of the next advance, the exchange terms it holds, the cell outputs the coupling
 //! reads, the derived ρ, p, u the accessors report, and the counters. Not saved: the other two
 //! Runge-Kutta buffers and the viscous stresses, which every stage rewrites before reading, and
@@ -18,6 +19,8 @@ struct StateRef<'a> {
     cells: [usize; 3],
     q: &'a [f64],
     m: &'a [Vec<f64>; 3],
+    open_pb: &'a [f64],
+    open_mass_in: f64,
     eps: &'a [Vec<f64>; 2],
     ex_force: &'a [Vec<f64>; 3],
     ex_k: &'a [Vec<f64>; 3],
@@ -43,6 +46,8 @@ struct State {
     cells: [usize; 3],
     q: Vec<f64>,
     m: [Vec<f64>; 3],
+    open_pb: Vec<f64>,
+    open_mass_in: f64,
     eps: [Vec<f64>; 2],
     ex_force: [Vec<f64>; 3],
     ex_k: [Vec<f64>; 3],
@@ -69,6 +74,8 @@ impl WcSolver {
             cells: self.grid.n,
             q: &self.bufs[0].q,
             m: &self.bufs[0].m,
+            open_pb: &self.bufs[0].open.pb,
+            open_mass_in: self.bufs[0].open.mass_in,
             eps: &self.eps,
             ex_force: &self.ex.force,
             ex_k: &self.ex.k,
@@ -114,11 +121,13 @@ impl WcSolver {
             && [&s.out_velocity, &s.out_grad_p, &s.out_div_tau]
                 .iter()
                 .all(|v| v.len() == cells);
-        if !(padded && compact) {
+        if !(padded && compact && s.open_pb.len() == self.bufs[0].open.pb.len()) {
             return Err(FluidError::State("its field lengths do not match the mesh".into()));
         }
         self.bufs[0].q = s.q;
         self.bufs[0].m = s.m;
+        self.bufs[0].open.pb = s.open_pb;
+        self.bufs[0].open.mass_in = s.open_mass_in;
         self.eps = s.eps;
         self.ex.force = s.ex_force;
         self.ex.k = s.ex_k;

@@ -6,12 +6,13 @@
 //! the implicit drag stable and the mass sum exact.
 
 use super::boundary::Boundary;
-use super::config::WcConfig;
+use super::config::{WallBc, WcConfig};
 use super::derived::{derive, Cons, Derived, Stats};
 use super::exchange::FaceExchange;
 use super::fluxes::Kernel;
 use super::grid::Grid;
 use super::hydrostatic::hydrostatic_q;
+use super::open::OpenFaces;
 use super::outputs::CellOutputs;
 use super::tait::Tait;
 use super::viscous::{stresses, Viscosity};
@@ -27,8 +28,11 @@ pub struct WcSolver {
     tait: Tait,
     pub(super) grid: Grid,
     bnd: Boundary,
+    open: OpenFaces,
     visc: Viscosity,
     periodic: [bool; 3],
+    /// Per axis, whether the low and high boundary faces have a momentum equation (outputs.rs).
+    live_ends: [[bool; 2]; 3],
     first_face: [usize; 3],
     /// Runge-Kutta buffers; bufs[0] is the current state between sub-steps.
     pub(super) bufs: [Cons; 3],
@@ -56,20 +60,27 @@ impl WcSolver {
         let grid = Grid::from_mesh(&mesh)?;
         let tait = Tait::new(cfg.rho0, cfg.p0, cfg.n, cfg.sound_speed);
         let periodic = [cfg.periodic(0), cfg.periodic(1), cfg.periodic(2)];
+        let open = OpenFaces::new(&cfg, &grid);
+        let mut bufs = [
+            Cons::new(&grid, cfg.rho0),
+            Cons::new(&grid, cfg.rho0),
+            Cons::new(&grid, cfg.rho0),
+        ];
+        for b in &mut bufs {
+            b.open = open.initial();
+        }
         let mut s = WcSolver {
             tait,
             bnd: Boundary::new(&cfg),
+            open,
             visc: Viscosity {
                 mu: cfg.mu_s,
                 lambda: cfg.mu_b - 2.0 / 3.0 * cfg.mu_s,
             },
             periodic,
+            live_ends: cfg.walls.map(|a| a.map(|w| matches!(w, WallBc::Periodic | WallBc::Outlet { .. }))),
             first_face: periodic.map(|p| if p { 1 } else { 2 }),
-            bufs: [
-                Cons::new(&grid, cfg.rho0),
-                Cons::new(&grid, cfg.rho0),
-                Cons::new(&grid, cfg.rho0),
-            ],
+            bufs,
             der: Derived::new(&grid),
             ex: FaceExchange::new(&grid),
             eps: [vec![1.0; grid.len], vec![1.0; grid.len]],
@@ -246,20 +257,21 @@ impl WcSolver {
 
     /// Derived fields and cell outputs for the current state.
     fn sync(&mut self) -> Result<(), FluidError> {
-        let st = self.refresh(0, 0.0);
+        let st = self.refresh(0, 0.0, self.time);
         self.current = None;
         self.check(&st, self.time)?;
         self.last = st;
         self.current = Some(st);
-        self.out.update(&self.grid, self.periodic, &self.der);
+        self.out.update(&self.grid, self.live_ends, &self.der);
         Ok(())
     }
 
-    /// Ghosts, pass 1 and pass 2 for buffer `buf` at ε(θ).
-    fn refresh(&mut self, buf: usize, theta: f64) -> Stats {
+    /// Inlets, ghosts, pass 1 and pass 2 for buffer `buf` at time `time`, ε(θ).
+    fn refresh(&mut self, buf: usize, theta: f64, time: f64) -> Stats {
         let WcSolver {
             grid,
             bnd,
+            open,
             tait,
             visc,
             bufs,
@@ -276,6 +288,7 @@ impl WcSolver {
         } else {
             ([&eps[0], &eps[1]], theta)
         };
+        open.set_inlets(grid, time, c);
         bnd.fill_cells(grid, &mut c.q);
         for m in &mut c.m {
             bnd.fill_periodic(grid, m);
@@ -285,6 +298,7 @@ impl WcSolver {
             return s1;
         }
         bnd.fill_cells(grid, &mut der.p);
+        open.after_derive(grid, c, der);
         bnd.fill_periodic(grid, &mut der.div_m);
         for (a, u) in der.u.iter_mut().enumerate() {
             bnd.fill_velocity(grid, a, u);
@@ -400,6 +414,9 @@ impl WcSolver {
             b,
         }
         .run(out);
+        if !self.open.is_empty() {
+            self.open.update(&self.grid, &self.tait, b0, inp, &self.der, h, a, b, out);
+        }
     }
 
     /// One SSP-RK3 sub-step from t; stage 0's derived fields are already current.
@@ -407,7 +424,7 @@ impl WcSolver {
         self.update(0, h);
         for stage in 1..3 {
             let ts = t + STAGES[stage].2 * h;
-            let st = self.refresh(stage, (ts - t0) / span);
+            let st = self.refresh(stage, (ts - t0) / span, ts);
             self.check(&st, ts)?;
             self.note(&st, rep);
             self.update(stage, h);
@@ -460,7 +477,7 @@ impl FluidSolver for WcSolver {
             // The first sub-step starts from the state the last advance (or `sync`) refreshed.
             let st = match reuse.take() {
                 Some(st) => st,
-                None => self.refresh(0, (t - t0) / dt),
+                None => self.refresh(0, (t - t0) / dt, t),
             };
             self.check(&st, t)?;
             self.note(&st, &mut rep);
@@ -487,14 +504,14 @@ impl FluidSolver for WcSolver {
             t += h;
         }
         self.time = t_end;
-        let st = self.refresh(0, 1.0);
+        let st = self.refresh(0, 1.0, t_end);
         self.check(&st, t_end)?;
         self.note(&st, &mut rep);
         self.last = st;
         let [e0, e1] = &mut self.eps;
         e0.copy_from_slice(e1);
         self.current = Some(st);
-        self.out.update(&self.grid, self.periodic, &self.der);
+        self.out.update(&self.grid, self.live_ends, &self.der);
         Ok(rep)
     }
 
@@ -532,6 +549,10 @@ impl FluidSolver for WcSolver {
         let mut sum = 0.0;
         self.grid.for_cells(|_, f| sum += q[f]);
         sum * self.grid.cell_volume()
+    }
+
+    fn inflow_mass(&self) -> f64 {
+        self.bufs[0].open.mass_in
     }
 
     fn total_momentum(&self) -> Vec3 {
