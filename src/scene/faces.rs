@@ -35,20 +35,23 @@ pub fn build_faces(
         FluidWall::NoSlip => FluidFace::NoSlip,
         FluidWall::FreeSlip => FluidFace::FreeSlip,
     };
-    let listed = |axis: usize, upper: bool| {
-        box_walls.is_none_or(|list| list.iter().any(|f| f.axis() == (axis, upper)))
-    };
+    let listed = |axis: usize, upper: bool| box_walls.is_none_or(|list| list.iter().any(|f| f.axis() == (axis, upper)));
     let mut fluid: [[FluidFace; 2]; 3] = std::array::from_fn(|_| [closed.clone(), closed.clone()]);
     let mut particles = [[ParticleFace::Wall; 2]; 3];
     for axis in 0..3 {
         let periodic = tables[axis].map(|t| {
-            t.is_some_and(|t| t.fluid == Some(RawFaceFluid::Periodic) || t.particles == Some(RawFaceParticles::Periodic))
+            t.is_some_and(|t| {
+                t.fluid == Some(RawFaceFluid::Periodic) || t.particles == Some(RawFaceParticles::Periodic)
+            })
         });
         if periodic[0] != periodic[1] {
             let (is, other) = if periodic[0] { (0, 1) } else { (1, 0) };
             let (is, other) = (face_name(axis, is == 1), face_name(axis, other == 1));
             return Err(ctx
-                .err(&format!("faces.{is}"), format!("the face {is} is periodic but its partner {other} is not"))
+                .err(
+                    &format!("faces.{is}"),
+                    format!("the face {is} is periodic but its partner {other} is not"),
+                )
                 .hint(format!(
                     "a periodic axis has both faces periodic: add [faces.{other}] with fluid = \"periodic\""
                 )));
@@ -59,7 +62,11 @@ pub fn build_faces(
             let key = format!("faces.{name}");
             let in_box_walls = listed(axis, upper);
             let Some(t) = tables[axis][side] else {
-                particles[axis][side] = if in_box_walls { ParticleFace::Wall } else { ParticleFace::Unbounded };
+                particles[axis][side] = if in_box_walls {
+                    ParticleFace::Wall
+                } else {
+                    ParticleFace::Unbounded
+                };
                 continue;
             };
             if periodic[side] {
@@ -85,13 +92,21 @@ pub fn build_faces(
                 None => ParticleFace::Unbounded,
                 Some(RawFaceParticles::Wall) if !in_box_walls => {
                     return Err(ctx
-                        .err(&format!("{key}.particles"), format!("is \"wall\" but domain.box_walls leaves {name} out"))
-                        .hint(format!("add \"{name}\" to domain.box_walls, or leave box_walls out (all six faces)")))
+                        .err(
+                            &format!("{key}.particles"),
+                            format!("is \"wall\" but domain.box_walls leaves {name} out"),
+                        )
+                        .hint(format!(
+                            "add \"{name}\" to domain.box_walls, or leave box_walls out (all six faces)"
+                        )))
                 }
                 Some(RawFaceParticles::Wall) => ParticleFace::Wall,
                 Some(RawFaceParticles::Open) if box_walls.is_some() && in_box_walls => {
                     return Err(ctx
-                        .err(&format!("{key}.particles"), format!("is \"open\" but domain.box_walls lists {name} as a wall"))
+                        .err(
+                            &format!("{key}.particles"),
+                            format!("is \"open\" but domain.box_walls lists {name} as a wall"),
+                        )
                         .hint(format!("remove \"{name}\" from domain.box_walls")))
                 }
                 Some(RawFaceParticles::Open) => ParticleFace::Open,
@@ -104,13 +119,26 @@ pub fn build_faces(
             }
         }
     }
-    let inlets = fluid.iter().flatten().filter(|f| matches!(f, FluidFace::VelocityInlet(_))).count();
-    let outlets = fluid.iter().flatten().filter(|f| matches!(f, FluidFace::PressureOutlet { .. })).count();
+    let inlets = fluid
+        .iter()
+        .flatten()
+        .filter(|f| matches!(f, FluidFace::VelocityInlet(_)))
+        .count();
+    let outlets = fluid
+        .iter()
+        .flatten()
+        .filter(|f| matches!(f, FluidFace::PressureOutlet { .. }))
+        .count();
     if inlets > 0 && outlets == 0 {
-        let first = (0..6).find(|&k| matches!(fluid[k / 2][k % 2], FluidFace::VelocityInlet(_))).unwrap();
+        let first = (0..6)
+            .find(|&k| matches!(fluid[k / 2][k % 2], FluidFace::VelocityInlet(_)))
+            .unwrap();
         let name = face_name(first / 2, first % 2 == 1);
         return Err(ctx
-            .err(&format!("faces.{name}.fluid"), "a velocity inlet needs a pressure outlet: the liquid has nowhere to go")
+            .err(
+                &format!("faces.{name}.fluid"),
+                "a velocity inlet needs a pressure outlet: the liquid has nowhere to go",
+            )
             .hint("add a face with fluid = \"pressure_outlet\", e.g. [faces.z+] opposite a z- inlet"));
     }
     Ok(Faces { fluid, particles })
@@ -163,12 +191,24 @@ fn inlet(ctx: &Ctx, key: &str, t: &RawFace, axis: usize, upper: bool) -> Res<Inl
         if (0..3).any(|b| b != axis && u[b] != 0.0) {
             return Err(ctx
                 .err(k, format!("has a component along the {name} face"))
-                .hint(format!("an inlet's velocity is normal to its face: only the {} component may be non-zero", AXES[axis])));
+                .hint(format!(
+                    "an inlet's velocity is normal to its face: only the {} component may be non-zero",
+                    AXES[axis]
+                )));
         }
         if u[axis] * inward < 0.0 {
             return Err(ctx
-                .err(k, format!("points out of the box through {name} (component {} m/s along {})", num(u[axis]), AXES[axis]))
-                .hint(format!("an inlet's superficial velocity points into the box: {into} for the {name} face")));
+                .err(
+                    k,
+                    format!(
+                        "points out of the box through {name} (component {} m/s along {})",
+                        num(u[axis]),
+                        AXES[axis]
+                    ),
+                )
+                .hint(format!(
+                    "an inlet's superficial velocity points into the box: {into} for the {name} face"
+                )));
         }
         Ok(u)
     };

@@ -1,10 +1,10 @@
 //! `[fluid]` and `[fluid.coupling]`: the back-end, the liquid, its mesh and the exchange options.
 
 use super::ctx::Ctx;
-use super::model::{CouplingSettings, FluidBackend, FluidFace, FluidSettings, Interpolation, OutletTreatment, VoidFractionSpec};
-use super::raw::{
-    RawBackend, RawDt, RawExchange, RawFluid, RawInterpolation, RawInterval, RawOutlet, RawVoidFraction,
+use super::model::{
+    CouplingSettings, FluidBackend, FluidFace, FluidSettings, Interpolation, OutletTreatment, VoidFractionSpec,
 };
+use super::raw::{RawBackend, RawDt, RawExchange, RawFluid, RawInterpolation, RawInterval, RawOutlet, RawVoidFraction};
 use super::validate::{finite, positive, Res};
 use crate::mesh::{RectilinearMesh, Vec3};
 

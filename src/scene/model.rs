@@ -107,7 +107,9 @@ pub enum FluidFace {
     /// A uniform superficial velocity: the mass flux ρf0·U·A is fixed whatever ε is at the face.
     VelocityInlet(InletVelocity),
     /// A fixed pressure (Pa) on the face.
-    PressureOutlet { pressure: f64 },
+    PressureOutlet {
+        pressure: f64,
+    },
     /// Both faces of the axis; the particles are periodic there too.
     Periodic,
 }

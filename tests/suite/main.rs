@@ -32,3 +32,4 @@ mod pour;
 mod reference_stepper;
 mod segregation;
 mod ten_cate;
+mod wc_open_faces;

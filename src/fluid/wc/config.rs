@@ -168,7 +168,11 @@ impl WcConfig {
                 return bad(format!("{} axis: periodic must be set on both faces", AXIS[a]));
             }
             for (side, s) in sides.iter().enumerate() {
-                let schedules = self.inlets.iter().filter(|i| i.axis == a && i.upper == (side == 1)).count();
+                let schedules = self
+                    .inlets
+                    .iter()
+                    .filter(|i| i.axis == a && i.upper == (side == 1))
+                    .count();
                 let inlet = *s == WallBc::Inlet;
                 if schedules != inlet as usize {
                     return bad(format!(

@@ -4,19 +4,23 @@
 //! its schedule, so the mass flux is fixed whatever ε or ρ is next to it (a bed resting on a
 //! distributor does not cut the flow).
 //!
-//! An outlet face carries two unknowns, its momentum m_b and its pressure p_b, advanced with the
-//! Runge-Kutta stages like the interior:
-//! - m_b by the momentum equation over the half cell between the last cell centre and the face
-//!   (pressure difference over h/2, gravity on the mean of the two ε ρ, the normal momentum flux
-//!   one-sided; no viscous or exchange term: the outlet takes those as a wall does). At rest this
-//!   is exactly the first step of the discrete hydrostatic march, so a column at rest stays at rest.
-//! - p_b by the characteristic (LODI) form of the 1-D equations normal to the face (Thompson 1987,
-//!   Poinsot & Lele 1992): with P' = ∂p/∂n − ε ρ g_n and u_n the outward velocity,
-//!     L_out = (u_n + c) (P' + ρ c ∂u_n/∂n),   ∂p_b/∂t = −½ (L_out + L_in) − u_n ε ρ g_n,
-//!   L_out from one-sided differences inside, and the incoming L_in = K (p_b − p_out),
-//!   K = σ c (1 − M²)/L: the outgoing wave leaves, the mean pressure relaxes to p_out over
-//!   L/(σ c). `OutletBc::FixedPressure` holds p_b = p_out instead, the plain condition, which
-//!   reflects a sound wave whole (inverted).
+//! An outlet face carries its momentum m_b, advanced with the Runge-Kutta stages like the interior
+//! by the momentum equation over the half cell between the last cell centre and the face
+//! (pressure difference over h/2, gravity on the mean of the two ε ρ, the normal momentum flux
+//! one-sided, zero normal viscous stress on the face and the shear of the edges in its plane; no
+//! exchange term: the outlet takes it as a wall does). At rest this is exactly the first step of
+//! the discrete hydrostatic march, so a column at rest stays at rest.
+//!
+//! The face pressure p_b closes it. `OutletBc::Characteristic` sets the incoming acoustic Riemann
+//! invariant from the boundary values and lets the outgoing one come from inside (the momentum
+//! equation): with u_n the outward velocity and Z = ρ c at p_out,
+//!     p_b − Z u_n = p_out − Z ū_n,   i.e.  p_b = p_out + Z (u_n − ū_n),
+//! the impedance of an infinite duct, so a plane wave leaves without reflection. ū_n follows u_n
+//! slowly, dū_n/dt = K (u_n − ū_n) with K = σ c / L (L the box length along the normal), which
+//! brings the mean pressure back to p_out over L/(σ c) (the role of Poinsot & Lele's relaxation)
+//! while sound, much faster, passes. The condition absorbs energy (p_b − p_out has the sign of the
+//! velocity change), which keeps it stable in 3-D. `OutletBc::FixedPressure` holds p_b = p_out,
+//! the plain condition, a pressure-release end that reflects a sound wave whole (inverted).
 //!
 //! The mass that crossed the open faces is integrated with the same Runge-Kutta combination as
 //! the cells, so mass(t) − mass(0) − inflow(t) is zero to round-off.
@@ -26,11 +30,11 @@ use super::derived::{Cons, Derived};
 use super::grid::Grid;
 use super::tait::Tait;
 
-/// What lives on the open faces besides the face momenta: one pressure per outlet face, and
-/// the mass that came in through all open faces (kg, out counted negative).
+/// What lives on the open faces besides the face momenta: the slow mean outward velocity ū_n of
+/// each outlet face, and the mass that came in through all open faces (kg, out counted negative).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub(crate) struct OpenState {
-    pub pb: Vec<f64>,
+    pub u_mean: Vec<f64>,
     pub mass_in: f64,
 }
 
@@ -39,10 +43,8 @@ struct Face {
     axis: usize,
     upper: bool,
     kind: Kind,
-    /// Index of the face's first pressure in `OpenState::pb` (outlets).
+    /// Index of the face's first value in `OpenState::u_mean` (outlets).
     first: usize,
-    /// Mesh faces in the plane.
-    len: usize,
 }
 
 #[derive(Clone, Debug)]
@@ -57,7 +59,7 @@ pub(crate) struct OpenFaces {
     outlet: Option<OutletBc>,
     rho0: f64,
     gravity: [f64; 3],
-    /// Outlet pressures in all: the length of `OpenState::pb`.
+    /// Outlet faces in all: the length of `OpenState::u_mean`.
     pressures: usize,
 }
 
@@ -109,7 +111,6 @@ impl OpenFaces {
                     upper,
                     kind,
                     first,
-                    len,
                 });
             }
         }
@@ -120,15 +121,23 @@ impl OpenFaces {
         self.faces.is_empty()
     }
 
-    /// The starting state: every outlet face at its outlet pressure, nothing came in yet.
+    /// The starting state: the liquid at rest at the outlets, nothing came in yet.
     pub fn initial(&self) -> OpenState {
-        let mut pb = vec![0.0; self.pressures];
-        for f in &self.faces {
-            if let Kind::Outlet { pressure } = f.kind {
-                pb[f.first..f.first + f.len].iter_mut().for_each(|p| *p = pressure);
-            }
+        OpenState {
+            u_mean: vec![0.0; self.pressures],
+            mass_in: 0.0,
         }
-        OpenState { pb, mass_in: 0.0 }
+    }
+
+    /// The pressure on an outlet face with outward velocity `un` and mean `u_mean`.
+    fn face_pressure(&self, tait: &Tait, pressure: f64, un: f64, u_mean: f64) -> f64 {
+        match self.outlet {
+            Some(OutletBc::Characteristic { .. }) => {
+                let rho = tait.density(pressure).unwrap_or(tait.rho0);
+                pressure + rho * tait.sound_speed_sq(rho).sqrt() * (un - u_mean)
+            }
+            _ => pressure,
+        }
     }
 
     /// Inlet face momenta at time t (before the ghosts and pass 1 read them).
@@ -144,17 +153,18 @@ impl OpenFaces {
 
     /// After pass 1 and the cell ghosts: the open faces' velocities (pass 1 leaves the top z plane
     /// out) and, on outlets, the ghost pressure that puts p_b on the face.
-    pub fn after_derive(&self, g: &Grid, c: &Cons, d: &mut Derived) {
+    pub fn after_derive(&self, g: &Grid, tait: &Tait, c: &Cons, d: &mut Derived) {
         for f in &self.faces {
             let (m, u) = (&c.m[f.axis], &mut d.u[f.axis]);
             plane(g, f.axis, f.upper, |face, cell, _| u[face] = m[face] / c.q[cell]);
-            if matches!(f.kind, Kind::Outlet { .. }) {
-                let sa = g.s[f.axis];
+            if let Kind::Outlet { pressure } = f.kind {
+                let (sa, sg) = (g.s[f.axis], if f.upper { 1.0 } else { -1.0 });
                 let mut k = f.first;
-                let p = &mut d.p;
+                let (p, u) = (&mut d.p, &d.u[f.axis]);
                 plane(g, f.axis, f.upper, |face, cell, _| {
                     let ghost = if f.upper { face } else { face - sa };
-                    p[ghost] = 2.0 * c.open.pb[k] - p[cell];
+                    let pb = self.face_pressure(tait, pressure, sg * u[face], c.open.u_mean[k]);
+                    p[ghost] = 2.0 * pb - p[cell];
                     k += 1;
                 });
             }
@@ -164,7 +174,18 @@ impl OpenFaces {
     /// The open faces' part of one Runge-Kutta stage W = a U0 + b (U + h L(U)): outlet momenta and
     /// pressures, and the mass that came in. `inp` is U, refreshed into `d`.
     #[allow(clippy::too_many_arguments)]
-    pub fn update(&self, g: &Grid, tait: &Tait, start: &Cons, inp: &Cons, d: &Derived, h: f64, a: f64, b: f64, out: &mut Cons) {
+    pub fn update(
+        &self,
+        g: &Grid,
+        tait: &Tait,
+        start: &Cons,
+        inp: &Cons,
+        d: &Derived,
+        h: f64,
+        a: f64,
+        b: f64,
+        out: &mut Cons,
+    ) {
         let mut inflow = 0.0;
         for f in &self.faces {
             let (axis, sg) = (f.axis, if f.upper { 1.0 } else { -1.0 });
@@ -177,39 +198,39 @@ impl OpenFaces {
             let Kind::Outlet { pressure } = f.kind else {
                 continue;
             };
-            let outlet = self.outlet.expect("an outlet sets it");
-            let (half, ih) = (0.5 * g.h[axis], g.ih[axis]);
-            let length = g.n[axis] as f64 * g.h[axis];
-            let gn = sg * self.gravity[axis];
+            let relax = match self.outlet {
+                Some(OutletBc::Characteristic { relaxation }) => {
+                    let rho = tait.density(pressure).unwrap_or(tait.rho0);
+                    relaxation * tait.sound_speed_sq(rho).sqrt() / (g.n[axis] as f64 * g.h[axis])
+                }
+                _ => 0.0,
+            };
+            let half = 0.5 * g.h[axis];
+            let sa = g.s[axis];
             let mut k = f.first;
             let (m0, mo) = (&start.m[axis], &mut out.m[axis]);
-            let (pb0, pbo) = (&start.open.pb, &mut out.open.pb);
+            let (um0, umo) = (&start.open.u_mean, &mut out.open.u_mean);
             plane(g, axis, f.upper, |face, cell, inner| {
                 let (q_n, p_n, rho_n) = (inp.q[cell], d.p[cell], d.rho[cell]);
-                let pb = inp.open.pb[k];
+                let ghost = if f.upper { face } else { face - sa };
+                let pb = 0.5 * (d.p[ghost] + p_n);
                 let rho_b = tait.density(pb).unwrap_or(rho_n);
-                let c = tait.sound_speed_sq(rho_b).sqrt();
                 let q_bar = 0.5 * (q_n / rho_n * rho_b + q_n);
                 let (ub, ui) = (m[face] / q_n, d.u[axis][inner]);
-                // Outward normal velocities and derivatives.
-                let (un, un_in) = (sg * ub, sg * ui);
-                let dp = pb - p_n;
-                let p_prime = dp / half - gn * q_bar;
-                let l_out = (un + c) * (p_prime + rho_b * c * (un - un_in) * ih);
-                let dpb = match outlet {
-                    OutletBc::Characteristic { relaxation } => {
-                        let mach = (un / c).min(1.0);
-                        let l_in = relaxation * c * (1.0 - mach * mach) / length * (pb - pressure);
-                        -0.5 * (l_out + l_in) - un * gn * q_bar
-                    }
-                    OutletBc::FixedPressure => 0.0,
-                };
                 // Momentum flux at the cell centre (the kernel's product of means) and on the face.
                 let f_n = 0.25 * (m[face] + m[inner]) * (ub + ui);
                 let f_b = m[face] * ub;
-                let dm = -sg * (dp + f_b - f_n) / half + q_bar * self.gravity[axis];
+                // The viscous stress: no normal viscous stress on the face (its traction is the
+                // outlet pressure), the shear of the edges in the face's plane.
+                let mut visc = -sg * d.tau_d[axis][cell] / half;
+                for b in (0..3).filter(|&b| b != axis) {
+                    let t = &d.tau_o[3 - axis - b];
+                    visc += (t[face + g.s[b]] - t[face]) * g.ih[b];
+                }
+                let dm = -sg * (pb - p_n + f_b - f_n) / half + q_bar * self.gravity[axis] + visc;
                 mo[face] = a * m0[face] + b * (m[face] + h * dm);
-                pbo[k] = a * pb0[k] + b * (pb + h * dpb);
+                let um = inp.open.u_mean[k];
+                umo[k] = a * um0[k] + b * (um + h * relax * (sg * ub - um));
                 k += 1;
             });
         }

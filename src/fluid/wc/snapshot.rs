@@ -2,7 +2,7 @@
 //! restored run continues exactly as the uninterrupted one.
 //!
 //! Saved: the conserved state between sub-steps (q = ερ and the face momenta, ghosts included, the
-//! outlet pressures and the mass that came in through open faces), ε
+//! outlets' mean velocities and the mass that came in through open faces), ε
 //! at both ends of the next advance, the exchange terms it holds, the cell outputs the coupling
 //! reads, the derived ρ, p, u the accessors report, and the counters. Not saved: the other two
 //! Runge-Kutta buffers and the viscous stresses, which every stage rewrites before reading, and
@@ -19,7 +19,7 @@ struct StateRef<'a> {
     cells: [usize; 3],
     q: &'a [f64],
     m: &'a [Vec<f64>; 3],
-    open_pb: &'a [f64],
+    open_u_mean: &'a [f64],
     open_mass_in: f64,
     eps: &'a [Vec<f64>; 2],
     ex_force: &'a [Vec<f64>; 3],
@@ -46,7 +46,7 @@ struct State {
     cells: [usize; 3],
     q: Vec<f64>,
     m: [Vec<f64>; 3],
-    open_pb: Vec<f64>,
+    open_u_mean: Vec<f64>,
     open_mass_in: f64,
     eps: [Vec<f64>; 2],
     ex_force: [Vec<f64>; 3],
@@ -74,7 +74,7 @@ impl WcSolver {
             cells: self.grid.n,
             q: &self.bufs[0].q,
             m: &self.bufs[0].m,
-            open_pb: &self.bufs[0].open.pb,
+            open_u_mean: &self.bufs[0].open.u_mean,
             open_mass_in: self.bufs[0].open.mass_in,
             eps: &self.eps,
             ex_force: &self.ex.force,
@@ -121,12 +121,12 @@ impl WcSolver {
             && [&s.out_velocity, &s.out_grad_p, &s.out_div_tau]
                 .iter()
                 .all(|v| v.len() == cells);
-        if !(padded && compact && s.open_pb.len() == self.bufs[0].open.pb.len()) {
+        if !(padded && compact && s.open_u_mean.len() == self.bufs[0].open.u_mean.len()) {
             return Err(FluidError::State("its field lengths do not match the mesh".into()));
         }
         self.bufs[0].q = s.q;
         self.bufs[0].m = s.m;
-        self.bufs[0].open.pb = s.open_pb;
+        self.bufs[0].open.u_mean = s.open_u_mean;
         self.bufs[0].open.mass_in = s.open_mass_in;
         self.eps = s.eps;
         self.ex.force = s.ex_force;

@@ -78,7 +78,9 @@ impl WcSolver {
                 lambda: cfg.mu_b - 2.0 / 3.0 * cfg.mu_s,
             },
             periodic,
-            live_ends: cfg.walls.map(|a| a.map(|w| matches!(w, WallBc::Periodic | WallBc::Outlet { .. }))),
+            live_ends: cfg
+                .walls
+                .map(|a| a.map(|w| matches!(w, WallBc::Periodic | WallBc::Outlet { .. }))),
             first_face: periodic.map(|p| if p { 1 } else { 2 }),
             bufs,
             der: Derived::new(&grid),
@@ -298,7 +300,7 @@ impl WcSolver {
             return s1;
         }
         bnd.fill_cells(grid, &mut der.p);
-        open.after_derive(grid, c, der);
+        open.after_derive(grid, tait, c, der);
         bnd.fill_periodic(grid, &mut der.div_m);
         for (a, u) in der.u.iter_mut().enumerate() {
             bnd.fill_velocity(grid, a, u);
@@ -415,7 +417,8 @@ impl WcSolver {
         }
         .run(out);
         if !self.open.is_empty() {
-            self.open.update(&self.grid, &self.tait, b0, inp, &self.der, h, a, b, out);
+            self.open
+                .update(&self.grid, &self.tait, b0, inp, &self.der, h, a, b, out);
         }
     }
 
