@@ -17,7 +17,13 @@ pub struct Faces {
 
 const AXES: [&str; 3] = ["x", "y", "z"];
 
+/// The face's key under `[faces]`: x_min … z_max.
 fn face_name(axis: usize, upper: bool) -> String {
+    format!("{}_{}", AXES[axis], if upper { "max" } else { "min" })
+}
+
+/// The face's name in `domain.box_walls`: x- … z+.
+fn wall_name(axis: usize, upper: bool) -> String {
     format!("{}{}", AXES[axis], if upper { "+" } else { "-" })
 }
 
@@ -59,6 +65,7 @@ pub fn build_faces(
         for side in 0..2 {
             let upper = side == 1;
             let name = face_name(axis, upper);
+            let wall = wall_name(axis, upper);
             let key = format!("faces.{name}");
             let in_box_walls = listed(axis, upper);
             let Some(t) = tables[axis][side] else {
@@ -94,10 +101,10 @@ pub fn build_faces(
                     return Err(ctx
                         .err(
                             &format!("{key}.particles"),
-                            format!("is \"wall\" but domain.box_walls leaves {name} out"),
+                            format!("is \"wall\" but domain.box_walls leaves {wall} out"),
                         )
                         .hint(format!(
-                            "add \"{name}\" to domain.box_walls, or leave box_walls out (all six faces)"
+                            "add \"{wall}\" to domain.box_walls, or leave box_walls out (all six faces)"
                         )))
                 }
                 Some(RawFaceParticles::Wall) => ParticleFace::Wall,
@@ -105,9 +112,9 @@ pub fn build_faces(
                     return Err(ctx
                         .err(
                             &format!("{key}.particles"),
-                            format!("is \"open\" but domain.box_walls lists {name} as a wall"),
+                            format!("is \"open\" but domain.box_walls lists {wall} as a wall"),
                         )
-                        .hint(format!("remove \"{name}\" from domain.box_walls")))
+                        .hint(format!("remove \"{wall}\" from domain.box_walls")))
                 }
                 Some(RawFaceParticles::Open) => ParticleFace::Open,
                 Some(RawFaceParticles::Periodic) => unreachable!("handled above"),
@@ -139,7 +146,7 @@ pub fn build_faces(
                 &format!("faces.{name}.fluid"),
                 "a velocity inlet needs a pressure outlet: the liquid has nowhere to go",
             )
-            .hint("add a face with fluid = \"pressure_outlet\", e.g. [faces.z+] opposite a z- inlet"));
+            .hint("add a face with fluid = \"pressure_outlet\", e.g. [faces.z_max] opposite a z_min inlet"));
     }
     Ok(Faces { fluid, particles })
 }

@@ -94,31 +94,25 @@ impl BoxFace {
     }
 }
 
-/// `[faces.x-]` … `[faces.z+]`: what the liquid and the particles see at each box face.
+/// `[faces.x_min]` … `[faces.z_max]` (TOML bare keys cannot hold a `+`): what the liquid and the particles see at each box face.
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawFaces {
-    #[serde(rename = "x-")]
-    pub x_minus: Option<RawFace>,
-    #[serde(rename = "x+")]
-    pub x_plus: Option<RawFace>,
-    #[serde(rename = "y-")]
-    pub y_minus: Option<RawFace>,
-    #[serde(rename = "y+")]
-    pub y_plus: Option<RawFace>,
-    #[serde(rename = "z-")]
-    pub z_minus: Option<RawFace>,
-    #[serde(rename = "z+")]
-    pub z_plus: Option<RawFace>,
+    pub x_min: Option<RawFace>,
+    pub x_max: Option<RawFace>,
+    pub y_min: Option<RawFace>,
+    pub y_max: Option<RawFace>,
+    pub z_min: Option<RawFace>,
+    pub z_max: Option<RawFace>,
 }
 
 impl RawFaces {
     /// Per axis, the low and the high face's table.
     pub fn by_axis(&self) -> [[Option<&RawFace>; 2]; 3] {
         [
-            [self.x_minus.as_ref(), self.x_plus.as_ref()],
-            [self.y_minus.as_ref(), self.y_plus.as_ref()],
-            [self.z_minus.as_ref(), self.z_plus.as_ref()],
+            [self.x_min.as_ref(), self.x_max.as_ref()],
+            [self.y_min.as_ref(), self.y_max.as_ref()],
+            [self.z_min.as_ref(), self.z_max.as_ref()],
         ]
     }
 }

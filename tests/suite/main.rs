@@ -7,6 +7,7 @@ mod shipped;
 
 mod acoustic_interval;
 mod case_errors;
+mod case_faces;
 mod case_files;
 mod checkpoint;
 mod cli;
