@@ -10,7 +10,7 @@ use crate::dem::diagnostics::diagnostics;
 use crate::dem::{DemWorld, StepFault};
 use crate::output::figures::Figures;
 use crate::output::{FrameSeries, ParticleFrame, SeriesWriter, Summary};
-use crate::scene::{FluidBackend, Scene};
+use crate::scene::{FluidBackend, ParticleFace, Scene};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -101,6 +101,19 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, RunError> {
         return Err(RunError::Case(format!(
             "--np {} is for the OpenFOAM back-end (MPI ranks, at least 1); the DEM and the wc solver use --threads",
             opts.np
+        )));
+    }
+    // The case file takes open and periodic particle faces; the DEM's wrap, image contacts and
+    // deletion are not in this build yet, and a run that silently kept the particles in would lie.
+    if let Some((axis, side)) = (0..6)
+        .map(|k| (k / 2, k % 2))
+        .find(|&(a, s)| matches!(scene.particle_faces[a][s], ParticleFace::Open | ParticleFace::Periodic))
+    {
+        return Err(RunError::Case(format!(
+            "faces.{}_{}: particles = \"{}\" is accepted by the case file but not yet run by the DEM of this build (open and periodic particle faces come with issue 26's DEM part); make the face a particle wall for now",
+            ["x", "y", "z"][axis],
+            if side == 1 { "max" } else { "min" },
+            if scene.particle_faces[axis][side] == ParticleFace::Open { "open" } else { "periodic" }
         )));
     }
     let threads = opts
