@@ -26,10 +26,15 @@ pub fn check(state: &DemState) -> Result<(), StepFault> {
         )));
     }
     let (lo, hi) = (state.bounds_lo, state.bounds_hi);
+    // Past a periodic face a particle is wrapped at the next list build, so it may be up to
+    // half the skin beyond it before.
+    let slack = state
+        .periodic
+        .map(|p| if p { 0.5 * state.neighbours.skin } else { 0.0 });
     let outside = (0..p.len()).into_par_iter().find_first(|&i| {
         let x = p.position[i];
         let tol = p.radius[i];
-        (0..3).any(|k| x[k] < lo[k] - tol || x[k] > hi[k] + tol)
+        (0..3).any(|k| x[k] < lo[k] - tol - slack[k] || x[k] > hi[k] + tol + slack[k])
     });
     if let Some(i) = outside {
         return Err(StepFault(format!(

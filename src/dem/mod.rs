@@ -17,6 +17,7 @@ pub mod integrator;
 pub mod material;
 pub mod neighbour;
 pub mod particles;
+pub mod periodic;
 pub mod reference;
 pub mod restitution;
 pub mod simd;

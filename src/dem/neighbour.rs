@@ -5,8 +5,12 @@
 //!   then its own pairs), whoever computes them: the same bits whatever the thread count;
 //! - the history of the old list carries over to the new one by a merge of sorted segments.
 //! The list is rebuilt only when some particle has moved more than half the skin.
+//!
+//! Along periodic axes (`periodic`) the cells tile the period exactly and wrap around, and a
+//! pair found through a face keeps its shift code in `pair_shift` (empty for a closed box).
 
 use super::huge_pages;
+use super::periodic::{self, Axes};
 use super::Vec3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -18,6 +22,9 @@ pub struct NeighbourList {
     pub offsets: Vec<u32>,
     pub pair_i: Vec<u32>,
     pub pair_j: Vec<u32>,
+    /// With a periodic axis, each pair's image of j (`periodic::shift_code`: the periods added
+    /// to x_j); empty for a closed box.
+    pub pair_shift: Vec<u8>,
     /// Mindlin tangential spring of each pair (zero when not in contact).
     pub history: Vec<Vec3>,
     /// The pairs where particle j is the second member: `j_pairs[j_offsets[j]..j_offsets[j + 1]]`.
@@ -44,6 +51,9 @@ struct Scratch {
     history: Vec<Vec3>,
     /// The pairs found by each block of `BUILD_BLOCK` particles, in list order.
     blocks: Vec<Vec<u32>>,
+    /// The same with a periodic axis: j << 5 | shift code.
+    periodic_blocks: Vec<Vec<u64>>,
+    pair_shift: Vec<u8>,
 }
 
 /// The particles of one parallel task of a build.
@@ -69,7 +79,8 @@ impl<T> SharedMut<T> {
 
 struct Grid {
     origin: Vec3,
-    inv_cell: f64,
+    /// Per axis: the closed axes share one cube's size, a periodic one tiles its period.
+    inv_cell: [f64; 3],
     dims: [usize; 3],
 }
 
@@ -78,7 +89,7 @@ impl Grid {
     fn coords(&self, x: &Vec3) -> [usize; 3] {
         let mut c = [0usize; 3];
         for k in 0..3 {
-            let f = ((x[k] - self.origin[k]) * self.inv_cell).floor();
+            let f = ((x[k] - self.origin[k]) * self.inv_cell[k]).floor();
             // Particles outside the box land in the border cells: still found, never out of bounds.
             c[k] = if f < 0.0 { 0 } else { (f as usize).min(self.dims[k] - 1) };
         }
@@ -123,6 +134,12 @@ impl NeighbourList {
         &self.reference
     }
 
+    /// Drops the positions of the last build, so that the next force evaluation rebuilds the
+    /// list (the pairs and their springs stay until then, and carry over).
+    pub fn forget_positions(&mut self) {
+        self.reference.clear();
+    }
+
     pub fn pair_count(&self) -> usize {
         self.pair_j.len()
     }
@@ -142,6 +159,13 @@ impl NeighbourList {
 
     /// Rebuild from the positions; `lo`, `hi` bound the region the cells cover.
     pub fn build(&mut self, position: &[Vec3], radius: &[f64], lo: &Vec3, hi: &Vec3) {
+        self.build_periodic(position, radius, lo, hi, [false; 3]);
+    }
+
+    /// As `build`, with `lo..hi` the period along each axis of `periodic` (the positions
+    /// inside it or near: see `periodic`). A period must be at least twice the reach
+    /// (`periodic::check_period`).
+    pub fn build_periodic(&mut self, position: &[Vec3], radius: &[f64], lo: &Vec3, hi: &Vec3, periodic: Axes) {
         let n = position.len();
         let r_max = radius.iter().cloned().fold(0.0, f64::max);
         let cutoff = 2.0 * r_max + self.skin;
@@ -157,9 +181,20 @@ impl NeighbourList {
             }
         }
         let cell = (0..3).map(|k| span[k] / dims[k] as f64).fold(0.0, f64::max).max(cutoff);
+        let mut inv_cell = [1.0 / cell; 3];
+        for k in 0..3 {
+            if periodic[k] {
+                assert!(
+                    span[k] >= 2.0 * cutoff,
+                    "a period of {:e} m along axis {k} is below twice the reach {cutoff:e} m",
+                    span[k]
+                );
+                inv_cell[k] = dims[k] as f64 / span[k];
+            }
+        }
         let grid = Grid {
             origin: *lo,
-            inv_cell: 1.0 / cell,
+            inv_cell,
             dims,
         };
         let n_cells = dims[0] * dims[1] * dims[2];
@@ -211,25 +246,97 @@ impl NeighbourList {
             }
         };
 
+        // Along periodic axes the candidates of particle i are the 27 cells around its own,
+        // wrapped, each with the shift of j's image (cells of a row are not contiguous then).
+        let periodic_any = periodic::any(periodic);
+        let table = periodic::shift_table(lo, hi);
+        let visit_periodic = |i: usize, out: &mut dyn FnMut(u64)| {
+            let xi = position[i];
+            let ri = radius[i];
+            let c = grid.coords(&xi);
+            // Per axis the (cell, periods added to j) of the offsets −1, 0, +1 that exist.
+            let mut near = [[(0usize, 0i8); 3]; 3];
+            let mut count = [0usize; 3];
+            for k in 0..3 {
+                let d = dims[k] as i64;
+                for o in -1i64..=1 {
+                    let q = c[k] as i64 + o;
+                    let cell = if !periodic[k] {
+                        (0..d).contains(&q).then_some((q, 0))
+                    } else if q < 0 {
+                        Some((q + d, -1))
+                    } else if q >= d {
+                        Some((q - d, 1))
+                    } else {
+                        Some((q, 0))
+                    };
+                    if let Some((q, shift)) = cell {
+                        near[k][count[k]] = (q as usize, shift);
+                        count[k] += 1;
+                    }
+                }
+            }
+            for &(z, sz) in &near[2][..count[2]] {
+                for &(y, sy) in &near[1][..count[1]] {
+                    for &(x, sx) in &near[0][..count[0]] {
+                        let code = periodic::shift_code([sx, sy, sz]);
+                        let t = &table[code as usize];
+                        let cell = grid.index([x, y, z]);
+                        let (a, b) = (s.cell_start[cell] as usize, s.cell_start[cell + 1] as usize);
+                        for (&j, xj) in s.cell_items[a..b].iter().zip(&s.sorted[a..b]) {
+                            if (j as usize) <= i {
+                                continue;
+                            }
+                            // As the contact test computes it: x_i − (x_j + t).
+                            let reach = ri + xj[3] + skin;
+                            let d = xi - Vec3::new(xj[0] + t[0], xj[1] + t[1], xj[2] + t[2]);
+                            if d.norm_squared() < reach * reach {
+                                out((j as u64) << 5 | code as u64);
+                            }
+                        }
+                    }
+                }
+            }
+        };
+
         // One visit per particle: each block of particles writes its pairs, each particle's
         // sorted by j, into its own buffer (kept between builds), and the blocks are then
         // copied to their place in the list. Counting first and filling in a second visit
         // would run the cell search twice (a build is ~2 % of a settled 100,000 bed).
         s.counts.resize(n, 0);
-        s.blocks.resize_with(n.div_ceil(BUILD_BLOCK), Vec::new);
-        s.blocks
-            .par_iter_mut()
-            .zip(s.counts.par_chunks_mut(BUILD_BLOCK))
-            .enumerate()
-            .for_each(|(b, (pairs, counts))| {
-                pairs.clear();
-                for (t, count) in counts.iter_mut().enumerate() {
-                    let first = pairs.len();
-                    visit(b * BUILD_BLOCK + t, &mut |j| pairs.push(j));
-                    pairs[first..].sort_unstable();
-                    *count = (pairs.len() - first) as u32;
-                }
-            });
+        if periodic_any {
+            s.periodic_blocks.resize_with(n.div_ceil(BUILD_BLOCK), Vec::new);
+            s.periodic_blocks
+                .par_iter_mut()
+                .zip(s.counts.par_chunks_mut(BUILD_BLOCK))
+                .enumerate()
+                .for_each(|(b, (pairs, counts))| {
+                    pairs.clear();
+                    for (t, count) in counts.iter_mut().enumerate() {
+                        let first = pairs.len();
+                        visit_periodic(b * BUILD_BLOCK + t, &mut |key| pairs.push(key));
+                        // By j: a pair has one image within reach (the period is at least
+                        // twice the reach), so j is unique.
+                        pairs[first..].sort_unstable();
+                        *count = (pairs.len() - first) as u32;
+                    }
+                });
+        } else {
+            s.blocks.resize_with(n.div_ceil(BUILD_BLOCK), Vec::new);
+            s.blocks
+                .par_iter_mut()
+                .zip(s.counts.par_chunks_mut(BUILD_BLOCK))
+                .enumerate()
+                .for_each(|(b, (pairs, counts))| {
+                    pairs.clear();
+                    for (t, count) in counts.iter_mut().enumerate() {
+                        let first = pairs.len();
+                        visit(b * BUILD_BLOCK + t, &mut |j| pairs.push(j));
+                        pairs[first..].sort_unstable();
+                        *count = (pairs.len() - first) as u32;
+                    }
+                });
+        }
         s.offsets.clear();
         s.offsets.resize(n + 1, 0);
         for i in 0..n {
@@ -237,7 +344,24 @@ impl NeighbourList {
         }
         let total = s.offsets[n] as usize;
         huge_pages::resize(&mut s.pair_j, total, 0);
-        {
+        if periodic_any {
+            s.pair_shift.clear();
+            s.pair_shift.resize(total, periodic::NO_SHIFT);
+            let ptr = SharedMut(s.pair_j.as_mut_ptr());
+            let shift = SharedMut(s.pair_shift.as_mut_ptr());
+            let offsets = &s.offsets;
+            s.periodic_blocks.par_iter().enumerate().for_each(|(b, pairs)| {
+                let (ptr, shift) = (ptr, shift);
+                let start = offsets[b * BUILD_BLOCK] as usize;
+                // SAFETY: as below.
+                let (seg, codes) = unsafe { (ptr.slice(start, pairs.len()), shift.slice(start, pairs.len())) };
+                for ((j, code), &key) in seg.iter_mut().zip(codes.iter_mut()).zip(pairs) {
+                    *j = (key >> 5) as u32;
+                    *code = (key & 31) as u8;
+                }
+            });
+        } else {
+            s.pair_shift.clear();
             let ptr = SharedMut(s.pair_j.as_mut_ptr());
             let offsets = &s.offsets;
             s.blocks.par_iter().enumerate().for_each(|(b, pairs)| {
@@ -285,6 +409,7 @@ impl NeighbourList {
         std::mem::swap(&mut self.offsets, &mut s.offsets);
         std::mem::swap(&mut self.pair_j, &mut s.pair_j);
         std::mem::swap(&mut self.history, &mut s.history);
+        std::mem::swap(&mut self.pair_shift, &mut s.pair_shift);
 
         huge_pages::resize(&mut self.pair_i, total, 0);
         {

@@ -3,6 +3,7 @@
 
 use super::huge_pages;
 use super::neighbour::NeighbourList;
+use super::periodic::{self, Axes};
 use super::{ContactTable, Particles, PlaneWall, Vec3};
 use serde::{Deserialize, Serialize};
 
@@ -26,6 +27,9 @@ pub struct DemState {
     /// The box the cell list covers (the domain); particles beyond it are a fault.
     pub bounds_lo: Vec3,
     pub bounds_hi: Vec3,
+    /// Per axis, whether `bounds_lo..bounds_hi` is a period (see `periodic`; set with
+    /// `set_periodic`). No wall belongs on a periodic face.
+    pub periodic: Axes,
     /// Fault limit on δ/d.
     pub max_overlap_fraction: f64,
     /// The largest overlap over the smaller diameter of any contact (particle or wall) at any
@@ -65,10 +69,30 @@ impl DemState {
             pair_overlap: Vec::new(),
             bounds_lo,
             bounds_hi,
+            periodic: [false; 3],
             max_overlap_fraction: 0.1,
             largest_overlap: 0.0,
             forces_ready: false,
         }
+    }
+
+    /// Makes the axes of `axes` periodic over the box (and the others closed). Refused when a
+    /// period is shorter than twice the largest diameter plus the skin
+    /// (`periodic::check_period`). The next force evaluation builds the neighbour list anew,
+    /// keeping every pair's spring.
+    pub fn set_periodic(&mut self, axes: Axes) -> Result<(), String> {
+        periodic::check_period(
+            &self.bounds_lo,
+            &self.bounds_hi,
+            axes,
+            self.particles.max_radius(),
+            self.neighbours.skin,
+        )?;
+        if axes != self.periodic {
+            self.periodic = axes;
+            self.neighbours.forget_positions();
+        }
+        Ok(())
     }
 
     /// Contacts in the last force evaluation (particle-particle).

@@ -8,7 +8,7 @@ use super::pair_test::Place;
 use super::records::{Kin, PackedParticle, Share, Sums};
 use super::split::Split;
 use crate::dem::neighbour::{NeighbourList, SharedMut};
-use crate::dem::{ContactLaw, ContactTable, DemState, Particles, PlaneWall, SimdLevel, Vec3};
+use crate::dem::{periodic, ContactLaw, ContactTable, DemState, Particles, PlaneWall, SimdLevel, Vec3};
 
 /// The arrays a step writes, as raw pointers: in a `team` region each member writes only its
 /// own particles' entries (and its own pairs'), and reads other members' entries only where no
@@ -61,6 +61,8 @@ pub(super) struct StepCtx<'a> {
     /// The largest overlap over the smaller diameter so far (`DemState::largest_overlap`): a
     /// contact below it need not be divided out.
     pub(super) overlap_floor: f64,
+    /// The shift of each periodic shift code (`periodic::shift_table`; all zero when closed).
+    pub(super) shifts: [[f64; 4]; 27],
 }
 
 impl<'a> StepCtx<'a> {
@@ -84,6 +86,7 @@ impl<'a> StepCtx<'a> {
                 .iter()
                 .any(|a| a.iter().any(|v| v.iter().any(|c| c.to_bits() != 0))),
             overlap_floor: state.largest_overlap,
+            shifts: periodic::shift_table(&state.bounds_lo, &state.bounds_hi),
         }
     }
 
@@ -137,6 +140,7 @@ impl StepArrays {
         assert!(p.external_torque.len() == n && state.wall_history.len() == n * nw);
         assert!(p.mass.len() == n && p.inv_mass.len() == n && p.inv_inertia.len() == n && p.radius.len() == n);
         let pairs_ok = state.pair_overlap.len() == np
+            && (nl.pair_shift.is_empty() || nl.pair_shift.len() == np)
             && e.pair_eff.len() == np
             && nl.history.len() == np
             && nl.pair_i.len() == np

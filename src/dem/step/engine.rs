@@ -11,7 +11,7 @@ use super::records::{Kin, PackedParticle, Share};
 use super::split::Split;
 use super::team;
 use crate::dem::effective::effective;
-use crate::dem::{huge_pages, DemState, SimdLevel, Vec3};
+use crate::dem::{huge_pages, periodic, DemState, SimdLevel, Vec3};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
@@ -160,12 +160,24 @@ impl StepEngine {
         if rebuild {
             // Cells cover the box with a margin, so a particle pushed slightly through a wall is
             // still found; a particle far outside is reported by `check_faults`.
-            let margin = Vec3::repeat(2.0 * state.particles.max_radius() + state.neighbours.skin);
-            state.neighbours.build(
+            let mut margin = Vec3::repeat(2.0 * state.particles.max_radius() + state.neighbours.skin);
+            if periodic::any(state.periodic) {
+                // A periodic axis has no margin: its cells tile the period, and the particles
+                // that drifted past a face since the last build come back into it (with the
+                // packed positions the contact test reads).
+                for k in 0..3 {
+                    if state.periodic[k] {
+                        margin[k] = 0.0;
+                    }
+                }
+                self.wrap_positions(state);
+            }
+            state.neighbours.build_periodic(
                 &state.particles.position,
                 &state.particles.radius,
                 &(state.bounds_lo - margin),
                 &(state.bounds_hi + margin),
+                state.periodic,
             );
             // A pair whose spring carried over was in contact: a positive overlap makes the
             // pair kernel reset the spring if the two are apart now (else it would wait, stale,
@@ -306,6 +318,24 @@ impl StepEngine {
         if self.split.any_deferred() && (self.kept_i.len() < np || self.kept_j.len() < np) {
             huge_pages::resize(&mut self.kept_i, np, Share::default());
             huge_pages::resize(&mut self.kept_j, np, Share::default());
+        }
+    }
+
+    /// Wraps the positions into the box along the periodic axes, in `Particles` and in the
+    /// packed records (which hold them when a region ends), before a list build.
+    fn wrap_positions(&mut self, state: &mut DemState) {
+        let (lo, hi, axes) = (state.bounds_lo, state.bounds_hi, state.periodic);
+        let p = &mut state.particles;
+        p.position
+            .par_iter_mut()
+            .with_min_len(4096)
+            .for_each(|x| *x = periodic::wrap(x, &lo, &hi, axes));
+        if self.place.len() == p.len() {
+            self.place
+                .par_iter_mut()
+                .zip(p.position.par_iter())
+                .with_min_len(4096)
+                .for_each(|(pl, x)| pl.x = *x);
         }
     }
 

@@ -59,6 +59,10 @@ pub(crate) struct PairInputs {
     /// radius and mass), for `Ahead`.
     pub springs: *const u8,
     pub eff: *const u8,
+    /// With a periodic axis, each list pair's shift code (`NeighbourList::pair_shift`) and the
+    /// shift of each code (`periodic::shift_table`); null for a closed box.
+    pub shift: *const u8,
+    pub shifts: *const [f64; 4],
 }
 
 /// Per-list-pair arrays read in list order: the overlaps (by the test), the springs and the
@@ -159,6 +163,11 @@ pub(crate) unsafe fn test_pairs<const MODE: u8>(
     simd: SimdLevel,
 ) -> usize {
     debug_assert!(batch.len <= CAP - ROOM && batch.ended_len <= CAP - ROOM);
+    if !inp.shift.is_null() {
+        // A periodic box: one pair at a time at every level (the same batch, so the same bits;
+        // the closed box keeps its code as it was).
+        return test_pairs_scalar::<MODE, true>(inp, from, to, batch, near);
+    }
     #[cfg(target_arch = "x86_64")]
     {
         if simd == SimdLevel::Avx512 {
@@ -166,7 +175,7 @@ pub(crate) unsafe fn test_pairs<const MODE: u8>(
         }
     }
     let _ = (simd, ahead);
-    test_pairs_scalar::<MODE>(inp, from, to, batch, near)
+    test_pairs_scalar::<MODE, false>(inp, from, to, batch, near)
 }
 
 /// Asks the cache for the line at `p` (a hint: no fault, no effect on results).
@@ -184,9 +193,9 @@ pub(crate) fn prefetch(p: *const u8) {
 /// One pair at a time. Each pair is written into the batch's next slot and the slot kept only
 /// if the two touch (no branch on the contact test, which would mispredict half the time);
 /// the counts stay in registers (kept in the struct, each pair would wait for the store of
-/// the one before).
+/// the one before). With PERIODIC, j's position is its image x_j + t, t the pair's shift.
 #[inline(never)]
-unsafe fn test_pairs_scalar<const MODE: u8>(
+unsafe fn test_pairs_scalar<const MODE: u8, const PERIODIC: bool>(
     inp: &PairInputs,
     from: usize,
     to: usize,
@@ -207,7 +216,13 @@ unsafe fn test_pairs_scalar<const MODE: u8>(
             inp.prefetch_partner(*inp.pair_j.add(e + PREFETCH_PAIRS_AHEAD) as usize);
         }
         let (pi, pj, overlap) = (&*inp.place.add(i), &*inp.place.add(j), *inp.overlaps.add(k));
-        let (dx, dy, dz) = (pi.x.x - pj.x.x, pi.x.y - pj.x.y, pi.x.z - pj.x.z);
+        let (xj, yj, zj) = if PERIODIC {
+            let t = &*inp.shifts.add(*inp.shift.add(k) as usize);
+            (pj.x.x + t[0], pj.x.y + t[1], pj.x.z + t[2])
+        } else {
+            (pj.x.x, pj.x.y, pj.x.z)
+        };
+        let (dx, dy, dz) = (pi.x.x - xj, pi.x.y - yj, pi.x.z - zj);
         let dist2 = dx * dx + dy * dy + dz * dz;
         let sum_r = pi.r + pj.r;
         let apart = dist2 >= sum_r * sum_r;

@@ -142,6 +142,12 @@ impl StepArrays {
             kin_size: std::mem::size_of::<PackedParticle>(),
             springs: self.springs.0 as *const u8,
             eff: self.pair_eff.0 as *const u8,
+            shift: if nl.pair_shift.is_empty() {
+                std::ptr::null()
+            } else {
+                nl.pair_shift.as_ptr()
+            },
+            shifts: c.shifts.as_ptr(),
         };
         let mut ahead = Ahead::for_pairs(nl.pair_j.len());
         let (a, b) = if MODE == mode::NEAR {
