@@ -1,5 +1,6 @@
-//! The discrete element method for spheres: Hertz-Mindlin contacts, plane walls, a Verlet
-//! neighbour list and velocity-Verlet integration. Knows nothing of fluids or of the case
+//! The discrete element method for spheres: Hertz-Mindlin contacts, plane walls, periodic
+//! axes, particles leaving through open faces and inserted between steps, a Verlet neighbour
+//! list and velocity-Verlet integration. Knows nothing of fluids or of the case
 //! file: the coupling talks to it only through the per-particle external force and torque,
 //! and `assemble` builds it from plain values.
 //!
@@ -13,9 +14,11 @@ pub mod effective;
 pub mod faults;
 pub mod hertz_mindlin;
 mod huge_pages;
+pub mod inflow;
 pub mod integrator;
 pub mod material;
 pub mod neighbour;
+pub mod outflow;
 pub mod particles;
 pub mod periodic;
 pub mod reference;
@@ -29,7 +32,9 @@ pub mod world;
 
 pub use contact_law::{ContactLaw, ContactTable};
 pub use faults::StepFault;
+pub use inflow::NewParticle;
 pub use material::{DampingModel, Material, PairProps};
+pub use outflow::{BoxFace, Outflow};
 pub use particles::Particles;
 pub use simd::SimdLevel;
 pub use state::DemState;

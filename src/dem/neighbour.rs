@@ -140,6 +140,88 @@ impl NeighbourList {
         self.reference.clear();
     }
 
+    /// After particles were removed: `new_index[i]` is particle i's new index (`u32::MAX`:
+    /// removed). The pairs of two remaining particles stay, with their springs, shifts and
+    /// `overlap` (one per pair, or empty), renumbered: the order (by i, then j) is kept, since
+    /// the numbering keeps the particles' order. A list not built for these particles is
+    /// dropped.
+    pub fn retain_particles(&mut self, new_index: &[u32], overlap: &mut Vec<f64>) {
+        let n = new_index.len();
+        let np = self.pair_j.len();
+        let m = new_index.iter().filter(|&&q| q != u32::MAX).count();
+        if self.offsets.len() != n + 1 || self.pair_i.len() != np || self.history.len() != np {
+            let skin = self.skin;
+            let builds = self.builds;
+            *self = NeighbourList::new(skin);
+            self.builds = builds;
+            overlap.clear();
+            return;
+        }
+        let with_overlap = overlap.len() == np;
+        let with_shift = self.pair_shift.len() == np;
+        let mut offsets = vec![0u32; m + 1];
+        let mut w = 0;
+        for k in 0..np {
+            let (i, j) = (new_index[self.pair_i[k] as usize], new_index[self.pair_j[k] as usize]);
+            if i == u32::MAX || j == u32::MAX {
+                continue;
+            }
+            self.pair_i[w] = i;
+            self.pair_j[w] = j;
+            self.history[w] = self.history[k];
+            if with_shift {
+                self.pair_shift[w] = self.pair_shift[k];
+            }
+            if with_overlap {
+                overlap[w] = overlap[k];
+            }
+            offsets[i as usize + 1] += 1;
+            w += 1;
+        }
+        for i in 0..m {
+            offsets[i + 1] += offsets[i];
+        }
+        self.pair_i.truncate(w);
+        self.pair_j.truncate(w);
+        self.history.truncate(w);
+        if with_shift {
+            self.pair_shift.truncate(w);
+        }
+        if with_overlap {
+            overlap.truncate(w);
+        } else {
+            overlap.clear();
+        }
+        self.offsets = offsets;
+        counting_sort(
+            &self.pair_j,
+            m,
+            &mut self.j_offsets,
+            &mut self.j_pairs,
+            &mut self.scratch.counts,
+        );
+        if self.reference.len() == n {
+            let mut q = new_index.iter();
+            self.reference.retain(|_| q.next() != Some(&u32::MAX));
+        } else {
+            self.reference.clear();
+        }
+    }
+
+    /// After `added` particles were appended: they have no pairs until the next build, which
+    /// the next force evaluation makes (the positions of the last one are dropped); the
+    /// springs of the others carry over it.
+    pub fn append_particles(&mut self, added: usize) {
+        if self.offsets.is_empty() {
+            return;
+        }
+        let last = *self.offsets.last().unwrap_or(&0);
+        self.offsets.extend(std::iter::repeat_n(last, added));
+        let last = *self.j_offsets.last().unwrap_or(&0);
+        self.j_offsets.extend(std::iter::repeat_n(last, added));
+        self.reference.clear();
+    }
+
     pub fn pair_count(&self) -> usize {
         self.pair_j.len()
     }
@@ -506,5 +588,145 @@ mod tests {
             let kept = first.binary_search(&p).is_ok();
             assert_eq!(*h, if kept { tag(p) } else { Vec3::zeros() }, "pair {p:?}");
         }
+    }
+
+    /// With x and z periodic (z only two cells long, so that two offsets reach the same cell
+    /// through different faces), the list holds exactly the pairs i < j whose nearest image is
+    /// nearer than r_i + r_j + skin, each with that image's shift; a rebuild after the
+    /// particles moved and were wrapped keeps the springs of the pairs still listed, whatever
+    /// their image now.
+    #[test]
+    fn a_periodic_list_is_every_nearest_image_within_reach() {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(11);
+        let n = 500;
+        let (lo, hi) = (Vec3::new(-1.0, 0.0, 0.0), Vec3::new(5.0, 5.0, 2.2));
+        let axes = [true, false, true];
+        let r: Vec<f64> = (0..n).map(|_| rng.gen_range(0.15..0.3)).collect();
+        let skin = 0.1;
+        let mut x: Vec<Vec3> = (0..n)
+            .map(|_| {
+                Vec3::new(
+                    rng.gen_range(-1.0..5.0),
+                    rng.gen_range(-0.3..5.3),
+                    rng.gen_range(0.0..2.2),
+                )
+            })
+            .collect();
+        let expected = |x: &[Vec3]| -> Vec<(u32, u32, u8)> {
+            let mut v = Vec::new();
+            for i in 0..n {
+                for j in i + 1..n {
+                    let d = x[i] - x[j];
+                    let s = periodic::nearest_image_shift(&d, &lo, &hi, axes);
+                    let t = periodic::shift_table(&lo, &hi)[periodic::shift_code(s) as usize];
+                    let d = x[i] - Vec3::new(x[j].x + t[0], x[j].y + t[1], x[j].z + t[2]);
+                    let reach = r[i] + r[j] + skin;
+                    if d.norm_squared() < reach * reach {
+                        v.push((i as u32, j as u32, periodic::shift_code(s)));
+                    }
+                }
+            }
+            v
+        };
+        let listed = |nl: &NeighbourList| -> Vec<(u32, u32, u8)> {
+            (0..nl.pair_count())
+                .map(|k| (nl.pair_i[k], nl.pair_j[k], nl.pair_shift[k]))
+                .collect()
+        };
+        let mut nl = NeighbourList::new(skin);
+        nl.build_periodic(&x, &r, &lo, &hi, axes);
+        let first = expected(&x);
+        let across = first.iter().filter(|p| p.2 != periodic::NO_SHIFT).count();
+        assert!(
+            first.len() > n && across > 50,
+            "{} pairs, {across} across a face",
+            first.len()
+        );
+        assert_eq!(listed(&nl), first);
+        let tag = |(i, j, _): (u32, u32, u8)| Vec3::new(i as f64, j as f64, 1.0);
+        for (h, &p) in nl.history.iter_mut().zip(&first) {
+            *h = tag(p);
+        }
+        for xi in &mut x {
+            *xi += Vec3::new(
+                rng.gen_range(-0.2..0.2),
+                rng.gen_range(-0.2..0.2),
+                rng.gen_range(-0.2..0.2),
+            );
+            *xi = periodic::wrap(xi, &lo, &hi, axes);
+        }
+        nl.build_periodic(&x, &r, &lo, &hi, axes);
+        let second = expected(&x);
+        assert_eq!(listed(&nl), second);
+        let mut kept = 0;
+        for (h, &p) in nl.history.iter().zip(&second) {
+            let old = first.iter().find(|q| (q.0, q.1) == (p.0, p.1));
+            kept += old.is_some() as usize;
+            assert_eq!(*h, old.map_or(Vec3::zeros(), |&q| tag(q)), "pair {p:?}");
+        }
+        let changed = second
+            .iter()
+            .filter(|p| first.iter().any(|q| (q.0, q.1) == (p.0, p.1) && q.2 != p.2))
+            .count();
+        assert!(
+            kept > n / 2 && changed > 0,
+            "{kept} springs kept, {changed} pairs changed image"
+        );
+    }
+
+    /// Removing particles keeps exactly the pairs of two remaining ones, renumbered, with
+    /// their springs and overlaps, in list order, and a consistent transpose.
+    #[test]
+    fn retaining_particles_keeps_the_remaining_pairs() {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(3);
+        let n = 300;
+        let x: Vec<Vec3> = (0..n)
+            .map(|_| {
+                Vec3::new(
+                    rng.gen_range(0.0..4.0),
+                    rng.gen_range(0.0..4.0),
+                    rng.gen_range(0.0..4.0),
+                )
+            })
+            .collect();
+        let r = vec![0.3; n];
+        let mut nl = NeighbourList::new(0.1);
+        nl.build(&x, &r, &Vec3::zeros(), &Vec3::repeat(4.0));
+        let tag = |i: u32, j: u32| Vec3::new(i as f64, j as f64, 2.0);
+        let before: Vec<(u32, u32)> = (0..nl.pair_count()).map(|k| (nl.pair_i[k], nl.pair_j[k])).collect();
+        for (k, h) in nl.history.iter_mut().enumerate() {
+            *h = tag(before[k].0, before[k].1);
+        }
+        let mut overlap: Vec<f64> = before.iter().map(|&(i, j)| (i * 1000 + j) as f64).collect();
+        let keep: Vec<bool> = (0..n).map(|i| i % 3 != 1).collect();
+        let mut new_index = vec![u32::MAX; n];
+        let mut old_of = Vec::new();
+        for i in 0..n {
+            if keep[i] {
+                new_index[i] = old_of.len() as u32;
+                old_of.push(i as u32);
+            }
+        }
+        nl.retain_particles(&new_index, &mut overlap);
+        let expected: Vec<(u32, u32)> = before
+            .iter()
+            .filter(|&&(i, j)| keep[i as usize] && keep[j as usize])
+            .map(|&(i, j)| (new_index[i as usize], new_index[j as usize]))
+            .collect();
+        let after: Vec<(u32, u32)> = (0..nl.pair_count()).map(|k| (nl.pair_i[k], nl.pair_j[k])).collect();
+        assert!(after.len() > 100 && after == expected);
+        let m = old_of.len();
+        assert_eq!(nl.offsets.len(), m + 1);
+        for (k, &(i, j)) in after.iter().enumerate() {
+            let (oi, oj) = (old_of[i as usize], old_of[j as usize]);
+            assert_eq!(nl.history[k], tag(oi, oj));
+            assert_eq!(overlap[k], (oi * 1000 + oj) as f64);
+            assert!((nl.offsets[i as usize] as usize..nl.offsets[i as usize + 1] as usize).contains(&k));
+        }
+        for j in 0..m {
+            let ks = &nl.j_pairs[nl.j_offsets[j] as usize..nl.j_offsets[j + 1] as usize];
+            assert!(ks.windows(2).all(|w| w[0] < w[1]) && ks.iter().all(|&k| nl.pair_j[k as usize] as usize == j));
+        }
+        assert_eq!(nl.reference().len(), m);
     }
 }

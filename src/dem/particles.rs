@@ -55,6 +55,29 @@ impl Particles {
         self.material.push(material);
     }
 
+    /// Keeps the particles with `keep[i]` (every array alike), in their order.
+    pub fn retain(&mut self, keep: &[bool]) {
+        fn cut<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
+            let mut k = keep.iter();
+            v.retain(|_| *k.next().unwrap_or(&true));
+        }
+        assert_eq!(keep.len(), self.len());
+        cut(&mut self.position, keep);
+        cut(&mut self.velocity, keep);
+        cut(&mut self.spin, keep);
+        cut(&mut self.force, keep);
+        cut(&mut self.torque, keep);
+        cut(&mut self.velocity_predicted, keep);
+        cut(&mut self.spin_predicted, keep);
+        cut(&mut self.external_force, keep);
+        cut(&mut self.external_torque, keep);
+        cut(&mut self.radius, keep);
+        cut(&mut self.mass, keep);
+        cut(&mut self.inv_mass, keep);
+        cut(&mut self.inv_inertia, keep);
+        cut(&mut self.material, keep);
+    }
+
     pub fn volume(&self, i: usize) -> f64 {
         4.0 / 3.0 * std::f64::consts::PI * self.radius[i].powi(3)
     }

@@ -13,8 +13,14 @@
 //! Pairs are found by testing all of them: the oracle must not share a failure mode with the
 //! engine's neighbour and near lists, and the systems it checks (up to a few thousand spheres)
 //! cost a few million distance tests per step.
+//!
+//! With periodic axes (`ReferenceStepper::periodic`) each pair is taken at its nearest image
+//! (`periodic::nearest_image_shift`, the distance vector x_i − (x_j + t) as the engine forms
+//! it), and every particle is wrapped into the box after each drift (the engine wraps at its
+//! list builds only: compare positions modulo the period).
 
 use super::hertz_mindlin::{contact_force, rolling_torque};
+use super::periodic::{self, Axes};
 use super::{ContactTable, Particles, PlaneWall, Vec3};
 use std::collections::HashMap;
 
@@ -33,11 +39,25 @@ pub struct ReferenceStepper {
     /// Whether `Particles::force` and `torque` hold the forces of the current state: as in
     /// `DemWorld::run_steps`, the first step computes them before its first kick.
     forces_ready: bool,
+    /// The periodic axes and the box they wrap in (none: a closed box).
+    periodic: Axes,
+    lo: Vec3,
+    hi: Vec3,
 }
 
 impl ReferenceStepper {
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// A stepper for a box `lo..hi` periodic along `axes` (as `DemState::periodic`).
+    pub fn periodic(lo: Vec3, hi: Vec3, axes: Axes) -> Self {
+        ReferenceStepper {
+            periodic: axes,
+            lo,
+            hi,
+            ..Self::default()
+        }
     }
 
     /// Particle-particle contacts in the last force evaluation.
@@ -59,6 +79,7 @@ impl ReferenceStepper {
             p.velocity_predicted[i] = p.velocity[i] + dv;
             p.spin_predicted[i] = p.spin[i] + dw;
             p.position[i] += p.velocity[i] * dt;
+            p.position[i] = periodic::wrap(&p.position[i], &self.lo, &self.hi, self.periodic);
         }
         self.compute_forces(p, walls, laws, gravity, dt);
         for i in 0..p.len() {
@@ -84,9 +105,16 @@ impl ReferenceStepper {
         }
         let mut springs = HashMap::new();
         self.sliding = 0;
+        let table = periodic::shift_table(&self.lo, &self.hi);
         for i in 0..n {
             for j in i + 1..n {
-                let d = p.position[i] - p.position[j];
+                let mut d = p.position[i] - p.position[j];
+                if periodic::any(self.periodic) {
+                    let s = periodic::nearest_image_shift(&d, &self.lo, &self.hi, self.periodic);
+                    let t = table[periodic::shift_code(s) as usize];
+                    let xj = p.position[j];
+                    d = p.position[i] - Vec3::new(xj.x + t[0], xj.y + t[1], xj.z + t[2]);
+                }
                 let sum_r = p.radius[i] + p.radius[j];
                 if d.norm_squared() >= sum_r * sum_r {
                     continue;

@@ -4,9 +4,11 @@
 //! checkpoint holds the state alone.
 
 use super::faults::{self, StepFault};
+use super::periodic::Axes;
 use super::step::{PhaseTimes, StepEngine};
-use super::{ContactTable, DemState, Particles, PlaneWall, SimdLevel, Vec3};
+use super::{BoxFace, ContactTable, DemState, NewParticle, Outflow, Particles, PlaneWall, SimdLevel, Vec3};
 use rayon::prelude::*;
+use std::ops::Range;
 
 #[derive(Debug)]
 pub struct DemWorld {
@@ -86,6 +88,33 @@ impl DemWorld {
                 *f += ef[i] - old_force[i];
                 *t += et[i] - old_torque[i];
             });
+    }
+
+    /// Makes the axes of `axes` periodic over the box (`DemState::set_periodic`).
+    pub fn set_periodic(&mut self, axes: Axes) -> Result<(), String> {
+        self.state.set_periodic(axes)?;
+        self.engine = self.engine.fresh();
+        Ok(())
+    }
+
+    /// Removes every particle whose centre has passed one of the open `faces`, between steps
+    /// (`DemState::remove_past`: what left, per material).
+    pub fn remove_past(&mut self, faces: &[BoxFace]) -> Outflow {
+        let out = self.state.remove_past(faces);
+        if !out.removed.is_empty() {
+            // Its records, split, near list and kept shares are of the old particles.
+            self.engine = self.engine.fresh();
+        }
+        out
+    }
+
+    /// Appends new particles between steps (`DemState::insert`); returns their indices.
+    pub fn insert(&mut self, new: &[NewParticle]) -> Result<Range<usize>, String> {
+        let added = self.state.insert(new)?;
+        if !added.is_empty() {
+            self.engine = self.engine.fresh();
+        }
+        Ok(added)
     }
 
     /// NaN/Inf, particles outside the box, overlaps beyond the limit: the first one found.

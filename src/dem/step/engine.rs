@@ -90,6 +90,17 @@ impl Default for StepEngine {
 }
 
 impl StepEngine {
+    /// A new engine with this one's choices (instruction set, near list) and timers, for a
+    /// state whose particles changed (everything else is derived again from the state).
+    pub(crate) fn fresh(&self) -> StepEngine {
+        StepEngine {
+            near_list: self.near_list,
+            phase_times: self.phase_times,
+            simd: self.simd,
+            ..StepEngine::default()
+        }
+    }
+
     pub(crate) fn set_simd(&mut self, level: SimdLevel) -> Result<(), String> {
         if !level.available() {
             return Err(format!("this CPU cannot run the DEM's {level} kernels"));
