@@ -74,6 +74,7 @@ pub fn coupler_settings(scene: &Scene) -> CouplerSettings {
             Interpolation::Cell => FieldSampling::CellValue,
         },
         semi_implicit: c.semi_implicit,
+        periodic: [false; 3],
     }
 }
 

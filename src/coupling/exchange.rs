@@ -18,7 +18,7 @@
 use super::drag::{DragInput, DragLaw};
 use super::interpolate::{CellInterpolator, Stencil};
 use super::void_fraction::{
-    mesh_has_cells, nearest_cell, sphere_volume, VoidFraction, VoidFractionMethod, DEFAULT_EPS_MIN,
+    mesh_has_cells, nearest_cell, sphere_volume, wrap_point, VoidFraction, VoidFractionMethod, DEFAULT_EPS_MIN,
 };
 use super::{drag_law_by_name, CouplingError, Vec3};
 use crate::cell_fields::{CellScalar, ExchangeFields, FluidFields};
@@ -46,6 +46,10 @@ pub struct CouplerSettings {
     pub sampling: FieldSampling,
     /// Carry the drag implicitly on the fluid side through K_c and v̄_c.
     pub semi_implicit: bool,
+    /// The mesh's periodic axes (x, y, z): the void fraction and the interpolation wrap across
+    /// them (`void_fraction`, `interpolate`).
+    #[serde(default)]
+    pub periodic: [bool; 3],
 }
 
 impl Default for CouplerSettings {
@@ -55,6 +59,7 @@ impl Default for CouplerSettings {
             eps_min: DEFAULT_EPS_MIN,
             sampling: FieldSampling::default(),
             semi_implicit: false,
+            periodic: [false; 3],
         }
     }
 }
@@ -90,10 +95,10 @@ pub struct Coupler {
 impl Coupler {
     pub fn new(settings: CouplerSettings, law: Box<dyn DragLaw>) -> Self {
         Coupler {
-            void_fraction: VoidFraction::new(settings.void_fraction, settings.eps_min),
+            void_fraction: VoidFraction::new(settings.void_fraction, settings.eps_min).with_periodic(settings.periodic),
             settings,
             law,
-            interpolator: CellInterpolator::default(),
+            interpolator: CellInterpolator::default().with_periodic(settings.periodic),
             stencil: Vec::new(),
             fluid_force: Vec::new(),
             drag_force: Vec::new(),
@@ -182,6 +187,7 @@ impl Coupler {
         let pos = &particles.position;
         let vel = &particles.velocity;
         let rad = &particles.radius;
+        let axes = self.settings.periodic;
         self.stencil
             .par_iter_mut()
             .zip(self.fluid_force.par_iter_mut())
@@ -189,7 +195,7 @@ impl Coupler {
             .zip(self.drag_coefficient.par_iter_mut())
             .enumerate()
             .for_each(|(i, (((st, f), dr), beta))| {
-                let cell = nearest_cell(mesh, &pos[i]);
+                let cell = nearest_cell(mesh, &wrap_point(mesh, &pos[i], axes));
                 *st = match sampling {
                     FieldSampling::Interpolated => interp.stencil(mesh, &pos[i]),
                     FieldSampling::CellValue => Stencil::single(cell),

@@ -2,9 +2,15 @@
 //! rectilinear (possibly graded) mesh. Outside the hull of the centres (the half cell next to a
 //! wall) the coordinate is clamped to the boundary cells' centres: constant extrapolation, which
 //! never overshoots and needs no boundary values from the fluid solver.
+//!
+//! Along a periodic axis (`CellInterpolator::with_periodic`) there is no wall: the point is
+//! wrapped into the mesh, and between the last cell's centre and the first's (across the
+//! periodic face) it is interpolated between those two cells, the first at its image one
+//! period on.
 
 use super::void_fraction::mesh_has_cells;
 use super::Vec3;
+use crate::dem::periodic::{self, Axes};
 use crate::mesh::RectilinearMesh;
 
 /// Eight cells and their weights (summing to 1); duplicate cells carry the split weight.
@@ -50,6 +56,9 @@ impl Stencil {
 #[derive(Clone, Debug, Default)]
 pub struct CellInterpolator {
     centres: [Vec<f64>; 3],
+    /// The mesh's periodic axes, and per axis its first and last face (from `rebuild`).
+    periodic: Axes,
+    ends: [(f64, f64); 3],
 }
 
 impl CellInterpolator {
@@ -59,17 +68,31 @@ impl CellInterpolator {
         s
     }
 
+    /// The same, with the mesh periodic along `axes` (see the module doc).
+    pub fn with_periodic(mut self, axes: Axes) -> Self {
+        self.periodic = axes;
+        self
+    }
+
     /// Refresh the centres (cheap: O(nx + ny + nz), no allocation once sized).
     pub fn rebuild(&mut self, mesh: &RectilinearMesh) {
         for a in 0..3 {
             let c = &mut self.centres[a];
             c.clear();
             c.extend(mesh.faces[a].windows(2).map(|f| 0.5 * (f[0] + f[1])));
+            let f = &mesh.faces[a];
+            self.ends[a] = match (f.first(), f.last()) {
+                (Some(&lo), Some(&hi)) => (lo, hi),
+                _ => (0.0, 0.0),
+            };
         }
     }
 
     /// Lower index and weight of the upper neighbour along one axis.
     fn axis(&self, a: usize, x: f64) -> (usize, usize, f64) {
+        if self.periodic[a] {
+            return self.periodic_axis(a, x);
+        }
         let c = &self.centres[a];
         let n = c.len();
         if n < 2 || x.is_nan() || x <= c[0] {
@@ -77,6 +100,30 @@ impl CellInterpolator {
         }
         if x >= c[n - 1] {
             return (n - 1, n - 1, 0.0);
+        }
+        let i = c.partition_point(|&v| v <= x).saturating_sub(1).min(n - 2);
+        let t = ((x - c[i]) / (c[i + 1] - c[i])).clamp(0.0, 1.0);
+        (i, i + 1, t)
+    }
+
+    /// `axis` along a periodic axis: across the periodic face, between the last cell (at its
+    /// centre, or its image one period back) and the first (at its image one period on, or
+    /// its centre).
+    fn periodic_axis(&self, a: usize, x: f64) -> (usize, usize, f64) {
+        let c = &self.centres[a];
+        let n = c.len();
+        let (lo, hi) = self.ends[a];
+        let period = hi - lo;
+        if n < 2 || x.is_nan() || !(period > 0.0) {
+            return (0, 0, 0.0);
+        }
+        let x = periodic::wrap_coordinate(x, lo, hi);
+        let across = |from: f64, to: f64| ((x - from) / (to - from)).clamp(0.0, 1.0);
+        if x < c[0] {
+            return (n - 1, 0, across(c[n - 1] - period, c[0]));
+        }
+        if x >= c[n - 1] {
+            return (n - 1, 0, across(c[n - 1], c[0] + period));
         }
         let i = c.partition_point(|&v| v <= x).saturating_sub(1).min(n - 2);
         let t = ((x - c[i]) / (c[i + 1] - c[i])).clamp(0.0, 1.0);

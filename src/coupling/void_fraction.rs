@@ -5,8 +5,14 @@
 //! the same weights (a particle's reaction goes where its volume went). Volume that would fall
 //! outside the mesh goes to the nearest cell inside (particles touch the walls), so
 //! Σ_c (1 − ε_c) ΔV_c = Σ_i V_i before clamping.
+//!
+//! Along a periodic axis of the mesh (`VoidFraction::with_periodic`) nothing is outside: a
+//! centre, a sample point or a kernel's cell beyond one face is taken at its image inside the
+//! other (a particle straddling the face puts its volume on both sides), and a kernel wider
+//! than the period wraps onto itself. A closed axis is computed as it always was.
 
 use super::Vec3;
+use crate::dem::periodic::{self, Axes};
 use crate::mesh::RectilinearMesh;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -86,6 +92,14 @@ pub fn nearest_cell(mesh: &RectilinearMesh, x: &Vec3) -> usize {
     )
 }
 
+/// `x` wrapped into the mesh along its periodic `axes` (`[min, max)`); the others as they are.
+pub fn wrap_point(mesh: &RectilinearMesh, x: &Vec3, axes: Axes) -> Vec3 {
+    if !periodic::any(axes) {
+        return *x;
+    }
+    periodic::wrap(x, &mesh.min(), &mesh.max(), axes)
+}
+
 #[derive(Clone, Debug)]
 pub struct VoidFraction {
     method: VoidFractionMethod,
@@ -101,6 +115,8 @@ pub struct VoidFraction {
     weights: Vec<Vec<(usize, f64)>>,
     /// Divided: the sample points in units of the radius, inside the unit sphere.
     unit_samples: Vec<Vec3>,
+    /// The mesh's periodic axes.
+    periodic: Axes,
     /// The inputs of the last `compute`: called again with the same bits (a coupling interval
     /// asks for ε before the fluid step and again for the exchange after it, with the particles
     /// not moved in between), it keeps its results instead of redoing them.
@@ -128,8 +144,20 @@ impl VoidFraction {
             min_unclamped_eps: 1.0,
             weights: Vec::new(),
             unit_samples,
+            periodic: [false; 3],
             computed_for: None,
         }
+    }
+
+    /// The same, with the mesh periodic along `axes` (see the module doc).
+    pub fn with_periodic(mut self, axes: Axes) -> Self {
+        self.periodic = axes;
+        self.computed_for = None;
+        self
+    }
+
+    pub fn periodic(&self) -> Axes {
+        self.periodic
     }
 
     pub fn method(&self) -> VoidFractionMethod {
@@ -191,9 +219,20 @@ impl VoidFraction {
         self.weights.resize_with(n, Vec::new);
         let method = self.method;
         let samples = &self.unit_samples;
+        let axes = self.periodic;
+        let wraps = periodic::any(axes);
         self.weights.par_iter_mut().enumerate().for_each(|(i, w)| {
             w.clear();
             let r = if radius[i].is_finite() { radius[i].max(0.0) } else { 0.0 };
+            if wraps {
+                let x = wrap_point(mesh, &position[i], axes);
+                match method {
+                    VoidFractionMethod::Centre => w.push((nearest_cell(mesh, &x), 1.0)),
+                    VoidFractionMethod::Divided { .. } => divided_periodic(mesh, &x, r, samples, axes, w),
+                    VoidFractionMethod::Kernel { bandwidth } => kernel_periodic(mesh, &x, r, bandwidth, axes, w),
+                }
+                return;
+            }
             match method {
                 VoidFractionMethod::Centre => w.push((nearest_cell(mesh, &position[i]), 1.0)),
                 VoidFractionMethod::Divided { .. } => divided(mesh, &position[i], r, samples, w),
@@ -308,6 +347,131 @@ fn divided(mesh: &RectilinearMesh, x: &Vec3, r: f64, samples: &[Vec3], w: &mut V
     }
     // Equal weights: the count per cell over the number of points (so the shares sum to 1).
     let inv = 1.0 / samples.len() as f64;
+    w.iter_mut().for_each(|e| e.1 *= inv);
+}
+
+/// `divided` on a mesh periodic along `axes`, for a centre `x` inside it (wrapped): each sample
+/// point is wrapped, and one exactly on a periodic face is split between the cells on its two
+/// sides as on an interior face.
+fn divided_periodic(mesh: &RectilinearMesh, x: &Vec3, r: f64, samples: &[Vec3], axes: Axes, w: &mut Vec<(usize, f64)>) {
+    let at = |q: &Vec3| nearest_cell(mesh, &wrap_point(mesh, q, axes));
+    let lo = at(&(x - Vec3::repeat(r)));
+    let hi = at(&(x + Vec3::repeat(r)));
+    if lo == hi || samples.is_empty() {
+        w.push((lo, 1.0));
+        return;
+    }
+    for s in samples {
+        let q = wrap_point(mesh, &(x + s * r), axes);
+        let split = |a: usize| {
+            let i = nearest_axis(mesh, a, q[a]);
+            let last = mesh.faces[a].len() - 2;
+            if i > 0 && q[a] == mesh.faces[a][i] {
+                [(i - 1, 0.5), (i, 0.5)]
+            } else if axes[a] && i == 0 && last > 0 && q[a] == mesh.faces[a][0] {
+                [(last, 0.5), (0, 0.5)]
+            } else {
+                [(i, 1.0), (i, 0.0)]
+            }
+        };
+        let (sx, sy, sz) = (split(0), split(1), split(2));
+        for (k, wz) in sz {
+            for (j, wy) in sy {
+                for (i, wx) in sx {
+                    let share = wx * wy * wz;
+                    if share > 0.0 {
+                        add_share(w, mesh.index(i, j, k), share);
+                    }
+                }
+            }
+        }
+    }
+    let inv = 1.0 / samples.len() as f64;
+    w.iter_mut().for_each(|e| e.1 *= inv);
+}
+
+/// Along one axis, the cells a kernel at `x` reaches (within `reach`, by the nearest faces as
+/// `kernel` bounds them): (cell, centre − x, width), along a periodic axis at every image of
+/// the cell within reach.
+fn kernel_axis(mesh: &RectilinearMesh, a: usize, x: f64, reach: f64, wraps: bool, out: &mut Vec<(usize, f64, f64)>) {
+    out.clear();
+    let f = &mesh.faces[a];
+    let n = f.len() - 1;
+    let period = f[n] - f[0];
+    let images = if wraps && period > 0.0 {
+        let m = |y: f64| ((y - f[0]) / period).floor();
+        (m(x - reach) as i64, m(x + reach) as i64)
+    } else {
+        (0, 0)
+    };
+    for m in images.0..=images.1 {
+        let shift = m as f64 * period;
+        let (lo, hi) = (
+            nearest_axis(mesh, a, x - reach - shift),
+            nearest_axis(mesh, a, x + reach - shift),
+        );
+        for i in lo..=hi {
+            out.push((i, 0.5 * (f[i] + f[i + 1]) + shift - x, f[i + 1] - f[i]));
+        }
+    }
+}
+
+/// `kernel` on a mesh periodic along `axes`, for a centre `x` inside it: the Gaussian at every
+/// image of every cell within reach (axis by axis, as `kernel`'s product form), the shares of
+/// a cell reached through several images summed, normalised over the cells reached.
+fn kernel_periodic(mesh: &RectilinearMesh, x: &Vec3, r: f64, bandwidth: f64, axes: Axes, w: &mut Vec<(usize, f64)>) {
+    let sigma = bandwidth * 2.0 * r;
+    let centre_cell = nearest_cell(mesh, x);
+    if !(sigma > 0.0 && sigma.is_finite() && x.iter().all(|v| v.is_finite())) {
+        w.push((centre_cell, 1.0));
+        return;
+    }
+    let reach = 3.0 * sigma;
+    let inv_two_var = 1.0 / (2.0 * sigma * sigma);
+    let mut along: [Vec<(usize, f64, f64)>; 3] = Default::default();
+    for a in 0..3 {
+        kernel_axis(mesh, a, x[a], reach, axes[a], &mut along[a]);
+    }
+    let e: [Vec<f64>; 3] = [0, 1, 2].map(|a| {
+        along[a]
+            .iter()
+            .map(|&(_, d, _)| (-(d * d) * inv_two_var).exp())
+            .collect()
+    });
+    let reach2 = reach * reach;
+    let mut total = 0.0;
+    for (tk, &(k, dz, wz)) in along[2].iter().enumerate() {
+        for (tj, &(j, dy, wy)) in along[1].iter().enumerate() {
+            let eyz = e[1][tj] * e[2][tk];
+            for (ti, &(i, dx, wx)) in along[0].iter().enumerate() {
+                if dx * dx + dy * dy + dz * dz <= reach2 {
+                    let g = e[0][ti] * eyz * (wx * wy * wz);
+                    if g > 0.0 && g.is_finite() {
+                        w.push((mesh.index(i, j, k), g));
+                        total += g;
+                    }
+                }
+            }
+        }
+    }
+    if !(total > 0.0 && total.is_finite()) {
+        w.clear();
+        w.push((centre_cell, 1.0));
+        return;
+    }
+    let dims = mesh.dims();
+    if (0..3).any(|a| along[a].len() > dims[a]) {
+        // Some cell was reached through two images: one entry per cell, in cell order.
+        w.sort_by_key(|e| e.0);
+        w.dedup_by(|b, a| {
+            let same = a.0 == b.0;
+            if same {
+                a.1 += b.1;
+            }
+            same
+        });
+    }
+    let inv = 1.0 / total;
     w.iter_mut().for_each(|e| e.1 *= inv);
 }
 

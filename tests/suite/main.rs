@@ -16,6 +16,7 @@ mod contact_impacts;
 mod coupled_conservation;
 mod coupled_settling;
 mod coupling_laws;
+mod coupling_periodic;
 mod dem_bed_case;
 mod dkt;
 mod fluid_single_phase;
