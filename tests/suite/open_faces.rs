@@ -10,8 +10,9 @@ use std::collections::HashMap;
 
 const R: f64 = 0.5e-3;
 
-/// A frictional bed of 144 spheres (on a lattice, slightly overlapping) collapsing in a box closed but for its x-max face, a sphere
-/// sliding on the floor apart from it (index 1), and one sphere past the open face (index 0).
+/// A frictional bed of 144 spheres (on a lattice, slightly overlapping) collapsing in a box
+/// periodic in y, closed in z and at x-min, open at its x-max face; a sphere sliding on the
+/// floor apart from it (index 1), and one sphere past the open face (index 0).
 fn bed_with_a_slider() -> DemWorld {
     let (lat, hi) = lattice([6, 6, 4], 0.999e-3, 1.0e-3, 0.2, 9, 2);
     let hi = Vec3::new(3.0 * hi.x, hi.y, hi.z);
@@ -37,9 +38,9 @@ fn bed_with_a_slider() -> DemWorld {
     }
     let walls: Vec<PlaneWall> = cfddem::dem::walls::box_walls(Vec3::zeros(), hi, 0)
         .into_iter()
-        .filter(|w| w.normal.x >= 0.0)
+        .filter(|w| w.normal.x >= 0.0 && w.normal.y == 0.0)
         .collect();
-    DemWorld::new(
+    let mut w = DemWorld::new(
         p,
         walls,
         ContactTable::uniform(soft_glass(0.5, 0.5)),
@@ -48,7 +49,9 @@ fn bed_with_a_slider() -> DemWorld {
         Vec3::zeros(),
         hi,
         2.0e-4,
-    )
+    );
+    w.set_periodic([false, true, false]).unwrap();
+    w
 }
 
 /// Every pair's spring by the pair, with `index` renumbering the particles.
@@ -121,6 +124,11 @@ fn removal_and_insertion_leave_the_other_particles_and_their_histories_alone() {
             "particle {i} after an insertion"
         );
     }
+    let nl = &base.state.neighbours;
+    let across = (0..nl.pair_count())
+        .filter(|&k| base.state.pair_overlap[k] > 0.0 && nl.pair_shift[k] != cfddem::dem::periodic::NO_SHIFT)
+        .count();
+    assert!(across > 0, "{across} contacts through the periodic y faces");
     let base_springs = springs(&base, |i| i);
     assert!(base_springs.len() > 50, "{} springs", base_springs.len());
     let without_0: HashMap<_, _> = base_springs

@@ -317,7 +317,7 @@ fn a_periodic_bed_agrees_with_the_reference() {
     let builds = engines[0].state.neighbours.builds - builds0;
     eprintln!("largest difference {worst:e}; {across} contacts through faces, {sliding} sliding, {builds} list builds");
     assert!(
-        across > 50 && sliding > 100 && builds >= 1,
+        across > 50 && sliding > 100 && builds >= 4,
         "{across} through faces, {sliding} sliding, {builds} builds"
     );
 }
