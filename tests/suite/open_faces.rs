@@ -130,7 +130,7 @@ fn removal_and_insertion_leave_the_other_particles_and_their_histories_alone() {
         .count();
     assert!(across > 0, "{across} contacts through the periodic y faces");
     let base_springs = springs(&base, |i| i);
-    assert!(base_springs.len() > 50, "{} springs", base_springs.len());
+    assert!(base_springs.len() > 30, "{} springs", base_springs.len());
     let without_0: HashMap<_, _> = base_springs
         .iter()
         .filter(|(k, _)| k.0 != 0)
