@@ -114,7 +114,7 @@ impl CellInterpolator {
         let n = c.len();
         let (lo, hi) = self.ends[a];
         let period = hi - lo;
-        if n < 2 || x.is_nan() || !(period > 0.0) {
+        if n < 2 || x.is_nan() || period.is_nan() || period <= 0.0 {
             return (0, 0, 0.0);
         }
         let x = periodic::wrap_coordinate(x, lo, hi);

@@ -92,7 +92,7 @@ pub fn check_period(lo: &Vec3, hi: &Vec3, axes: Axes, max_radius: f64, skin: f64
     let reach = 2.0 * max_radius + skin;
     for k in 0..3 {
         let period = hi[k] - lo[k];
-        if axes[k] && !(period >= 2.0 * reach) {
+        if axes[k] && (period.is_nan() || period < 2.0 * reach) {
             return Err(format!(
                 "the period along {} ({period:e} m) is below twice the largest diameter plus the skin ({:e} m): the box must be at least that long along a periodic axis",
                 ["x", "y", "z"][k],
