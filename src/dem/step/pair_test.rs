@@ -146,14 +146,16 @@ impl PairInputs {
 const PREFETCH_PAIRS_AHEAD: usize = 16;
 
 /// Tests entries `from..to` (see the module doc) of the list `MODE` says, eight at a time at
-/// `SimdLevel::Avx512`, one at a time below. Returns the first entry not tested.
+/// `SimdLevel::Avx512`, one at a time below; with PERIODIC (image pairs: `inp.shift` and
+/// `inp.shifts` valid for every list pair of the entries) one at a time. Returns the first
+/// entry not tested.
 ///
 /// # Safety
 /// The pointers of `inp` are valid for every entry of `from..to` and every pair and particle
 /// index they hold; with `mode::LIST_AND_NEAR`, those of `near` too (see `NearOut`); the
 /// list's pair count is at most `i32::MAX` (the vector test's pair lanes); `batch.len` and `batch.ended_len` are at most `CAP - ROOM`; `simd` is available on this CPU.
 #[inline(always)]
-pub(crate) unsafe fn test_pairs<const MODE: u8>(
+pub(crate) unsafe fn test_pairs<const MODE: u8, const PERIODIC: bool>(
     inp: &PairInputs,
     from: usize,
     to: usize,
@@ -163,9 +165,8 @@ pub(crate) unsafe fn test_pairs<const MODE: u8>(
     simd: SimdLevel,
 ) -> usize {
     debug_assert!(batch.len <= CAP - ROOM && batch.ended_len <= CAP - ROOM);
-    if !inp.shift.is_null() {
-        // A periodic box: one pair at a time at every level (the same batch, so the same bits;
-        // the closed box keeps its code as it was).
+    if PERIODIC {
+        // Image pairs: one pair at a time at every level (the same batch, so the same bits).
         return test_pairs_scalar::<MODE, true>(inp, from, to, batch, near);
     }
     #[cfg(target_arch = "x86_64")]

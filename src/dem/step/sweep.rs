@@ -114,10 +114,34 @@ impl StepArrays {
     /// list is sorted by i, and a partner's pairs with lower particles come before) and are
     /// completed. MODE says which list the test walks: the list's pairs of `own`, or the
     /// member's `near_len` entries of the near list (a subset in the same order), or the list
-    /// while writing the near list to `near`.
-    #[inline(never)]
+    /// while writing the near list to `near`. A list with image pairs (periodic axes) takes
+    /// its own instance, so that the closed box's sweep is the code it always was.
+    #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     unsafe fn sweep<const NEXT: bool, const MODE: u8>(
+        &self,
+        c: &StepCtx,
+        d: &Drift,
+        kick: Option<f64>,
+        own: Range<usize>,
+        stop: usize,
+        batch: &mut Batch,
+        near: &mut NearOut,
+        near_len: usize,
+        stamp: u64,
+        peak: &mut f64,
+    ) -> Motion {
+        if c.nl.pair_shift.is_empty() {
+            self.sweep_in::<NEXT, MODE, false>(c, d, kick, own, stop, batch, near, near_len, stamp, peak)
+        } else {
+            self.sweep_in::<NEXT, MODE, true>(c, d, kick, own, stop, batch, near, near_len, stamp, peak)
+        }
+    }
+
+    /// `sweep`, with PERIODIC the contact test of image pairs.
+    #[inline(never)]
+    #[allow(clippy::too_many_arguments)]
+    unsafe fn sweep_in<const NEXT: bool, const MODE: u8, const PERIODIC: bool>(
         &self,
         c: &StepCtx,
         d: &Drift,
@@ -142,12 +166,12 @@ impl StepArrays {
             kin_size: std::mem::size_of::<PackedParticle>(),
             springs: self.springs.0 as *const u8,
             eff: self.pair_eff.0 as *const u8,
-            shift: if nl.pair_shift.is_empty() {
-                std::ptr::null()
-            } else {
+            shift: if PERIODIC {
                 nl.pair_shift.as_ptr()
+            } else {
+                std::ptr::null()
             },
-            shifts: c.shifts.as_ptr(),
+            shifts: if PERIODIC { c.shifts.as_ptr() } else { std::ptr::null() },
         };
         let mut ahead = Ahead::for_pairs(nl.pair_j.len());
         let (a, b) = if MODE == mode::NEAR {
@@ -163,10 +187,11 @@ impl StepArrays {
         let mut e = a;
         while e < b {
             // SAFETY: entries a..b are this member's and hold pair indices of its pairs and
-            // particle indices < n (`pairs_ok`; the near list was written by this member's
-            // last build for this list and split); the batch is empty after each flush;
-            // `near` has room for the member's pairs.
-            e = test_pairs::<MODE>(&inp, e, b, batch, near, &mut ahead, c.simd);
+            // particle indices < n (`pairs_ok`, which also holds the shift codes to one per
+            // pair; the near list was written by this member's last build for this list and
+            // split); the batch is empty after each flush; `near` has room for the member's
+            // pairs.
+            e = test_pairs::<MODE, PERIODIC>(&inp, e, b, batch, near, &mut ahead, c.simd);
             self.flush(c, batch, stamp);
             let next_i = if e < b { *inp.pair_i.add(e) as usize } else { own.end };
             let upto = next_i.min(stop);
