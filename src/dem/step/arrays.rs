@@ -8,7 +8,7 @@ use super::pair_test::Place;
 use super::records::{Kin, PackedParticle, Share, Sums};
 use super::split::Split;
 use crate::dem::neighbour::{NeighbourList, SharedMut};
-use crate::dem::{periodic, ContactLaw, ContactTable, DemState, Particles, PlaneWall, SimdLevel, Vec3};
+use crate::dem::{ContactLaw, ContactTable, DemState, Particles, PlaneWall, SimdLevel, Vec3};
 
 /// The arrays a step writes, as raw pointers: in a `team` region each member writes only its
 /// own particles' entries (and its own pairs'), and reads other members' entries only where no
@@ -61,8 +61,8 @@ pub(super) struct StepCtx<'a> {
     /// The largest overlap over the smaller diameter so far (`DemState::largest_overlap`): a
     /// contact below it need not be divided out.
     pub(super) overlap_floor: f64,
-    /// The shift of each periodic shift code (`periodic::shift_table`; all zero when closed).
-    pub(super) shifts: [[f64; 4]; 27],
+    /// The shift of each periodic shift code (`StepEngine::shifts`).
+    pub(super) shifts: &'a [[f64; 4]; 27],
 }
 
 impl<'a> StepCtx<'a> {
@@ -86,7 +86,7 @@ impl<'a> StepCtx<'a> {
                 .iter()
                 .any(|a| a.iter().any(|v| v.iter().any(|c| c.to_bits() != 0))),
             overlap_floor: state.largest_overlap,
-            shifts: periodic::shift_table(&state.bounds_lo, &state.bounds_hi),
+            shifts: &e.shifts,
         }
     }
 

@@ -66,6 +66,9 @@ pub struct StepEngine {
     pub phase_times: PhaseTimes,
     /// The instruction set of the hot loops (the same bits at every level).
     pub(super) simd: SimdLevel,
+    /// The shift of each periodic shift code for the state's box (`periodic::shift_table`),
+    /// set with the packed arrays.
+    pub(super) shifts: [[f64; 4]; 27],
 }
 
 impl Default for StepEngine {
@@ -85,6 +88,7 @@ impl Default for StepEngine {
             wall_candidates: Vec::new(),
             phase_times: PhaseTimes::default(),
             simd: SimdLevel::best(),
+            shifts: [[0.0; 4]; 27],
         }
     }
 }
@@ -109,7 +113,8 @@ impl StepEngine {
         Ok(())
     }
 
-    /// The packed per-particle arrays (`packed`, `place`) at the particle count.
+    /// The packed per-particle arrays (`packed`, `place`) at the particle count, and the shifts
+    /// of the box.
     pub(super) fn fit_packed(&mut self, state: &mut DemState) {
         let n = state.particles.len();
         if self.packed.len() != n {
@@ -131,6 +136,7 @@ impl StepEngine {
         }
         huge_pages::resize(&mut self.packed, n, PackedParticle::default());
         huge_pages::resize(&mut self.place, n, Place::default());
+        self.shifts = periodic::shift_table(&state.bounds_lo, &state.bounds_hi);
     }
 
     fn pack(&mut self, state: &mut DemState) {
