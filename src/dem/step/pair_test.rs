@@ -167,7 +167,7 @@ pub(crate) unsafe fn test_pairs<const MODE: u8, const PERIODIC: bool>(
     debug_assert!(batch.len <= CAP - ROOM && batch.ended_len <= CAP - ROOM);
     if PERIODIC {
         // Image pairs: one pair at a time at every level (the same batch, so the same bits).
-        return test_pairs_scalar::<MODE, true>(inp, from, to, batch, near);
+        return test_pairs_periodic::<MODE>(inp, from, to, batch, near);
     }
     #[cfg(target_arch = "x86_64")]
     {
@@ -176,7 +176,7 @@ pub(crate) unsafe fn test_pairs<const MODE: u8, const PERIODIC: bool>(
         }
     }
     let _ = (simd, ahead);
-    test_pairs_scalar::<MODE, false>(inp, from, to, batch, near)
+    test_pairs_closed::<MODE>(inp, from, to, batch, near)
 }
 
 /// Asks the cache for the line at `p` (a hint: no fault, no effect on results).
@@ -191,11 +191,37 @@ pub(crate) fn prefetch(p: *const u8) {
     let _ = p;
 }
 
+/// `test_pairs_scalar` of a closed box.
+#[inline(never)]
+unsafe fn test_pairs_closed<const MODE: u8>(
+    inp: &PairInputs,
+    from: usize,
+    to: usize,
+    batch: &mut Batch,
+    near: &mut NearOut,
+) -> usize {
+    test_pairs_scalar::<MODE, false>(inp, from, to, batch, near)
+}
+
+/// `test_pairs_scalar` of image pairs, kept apart from the closed box's hot code (`cold`
+/// places it elsewhere in the binary).
+#[cold]
+#[inline(never)]
+unsafe fn test_pairs_periodic<const MODE: u8>(
+    inp: &PairInputs,
+    from: usize,
+    to: usize,
+    batch: &mut Batch,
+    near: &mut NearOut,
+) -> usize {
+    test_pairs_scalar::<MODE, true>(inp, from, to, batch, near)
+}
+
 /// One pair at a time. Each pair is written into the batch's next slot and the slot kept only
 /// if the two touch (no branch on the contact test, which would mispredict half the time);
 /// the counts stay in registers (kept in the struct, each pair would wait for the store of
 /// the one before). With PERIODIC, j's position is its image x_j + t, t the pair's shift.
-#[inline(never)]
+#[inline(always)]
 unsafe fn test_pairs_scalar<const MODE: u8, const PERIODIC: bool>(
     inp: &PairInputs,
     from: usize,

@@ -132,14 +132,54 @@ impl StepArrays {
         peak: &mut f64,
     ) -> Motion {
         if c.nl.pair_shift.is_empty() {
-            self.sweep_in::<NEXT, MODE, false>(c, d, kick, own, stop, batch, near, near_len, stamp, peak)
+            self.sweep_closed::<NEXT, MODE>(c, d, kick, own, stop, batch, near, near_len, stamp, peak)
         } else {
-            self.sweep_in::<NEXT, MODE, true>(c, d, kick, own, stop, batch, near, near_len, stamp, peak)
+            self.sweep_periodic::<NEXT, MODE>(c, d, kick, own, stop, batch, near, near_len, stamp, peak)
         }
     }
 
-    /// `sweep`, with PERIODIC the contact test of image pairs.
+    /// `sweep_in` for a closed box.
     #[inline(never)]
+    #[allow(clippy::too_many_arguments)]
+    unsafe fn sweep_closed<const NEXT: bool, const MODE: u8>(
+        &self,
+        c: &StepCtx,
+        d: &Drift,
+        kick: Option<f64>,
+        own: Range<usize>,
+        stop: usize,
+        batch: &mut Batch,
+        near: &mut NearOut,
+        near_len: usize,
+        stamp: u64,
+        peak: &mut f64,
+    ) -> Motion {
+        self.sweep_in::<NEXT, MODE, false>(c, d, kick, own, stop, batch, near, near_len, stamp, peak)
+    }
+
+    /// `sweep_in` with image pairs, kept apart from the hot code of the closed box (`cold`
+    /// places it elsewhere in the binary; it is as fast when it runs).
+    #[cold]
+    #[inline(never)]
+    #[allow(clippy::too_many_arguments)]
+    unsafe fn sweep_periodic<const NEXT: bool, const MODE: u8>(
+        &self,
+        c: &StepCtx,
+        d: &Drift,
+        kick: Option<f64>,
+        own: Range<usize>,
+        stop: usize,
+        batch: &mut Batch,
+        near: &mut NearOut,
+        near_len: usize,
+        stamp: u64,
+        peak: &mut f64,
+    ) -> Motion {
+        self.sweep_in::<NEXT, MODE, true>(c, d, kick, own, stop, batch, near, near_len, stamp, peak)
+    }
+
+    /// `sweep`, with PERIODIC the contact test of image pairs.
+    #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     unsafe fn sweep_in<const NEXT: bool, const MODE: u8, const PERIODIC: bool>(
         &self,
