@@ -5,8 +5,12 @@
 //!   then its own pairs), whoever computes them: the same bits whatever the thread count;
 //! - the history of the old list carries over to the new one by a merge of sorted segments.
 //! The list is rebuilt only when some particle has moved more than half the skin.
+//!
+//! Along periodic axes (`periodic`) the cells tile the period exactly and wrap around, and a
+//! pair found through a face keeps its shift code in `pair_shift` (empty for a closed box).
 
 use super::huge_pages;
+use super::periodic::{self, Axes};
 use super::Vec3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -18,6 +22,9 @@ pub struct NeighbourList {
     pub offsets: Vec<u32>,
     pub pair_i: Vec<u32>,
     pub pair_j: Vec<u32>,
+    /// With a periodic axis, each pair's image of j (`periodic::shift_code`: the periods added
+    /// to x_j); empty for a closed box.
+    pub pair_shift: Vec<u8>,
     /// Mindlin tangential spring of each pair (zero when not in contact).
     pub history: Vec<Vec3>,
     /// The pairs where particle j is the second member: `j_pairs[j_offsets[j]..j_offsets[j + 1]]`.
@@ -44,6 +51,9 @@ struct Scratch {
     history: Vec<Vec3>,
     /// The pairs found by each block of `BUILD_BLOCK` particles, in list order.
     blocks: Vec<Vec<u32>>,
+    /// The same with a periodic axis: j << 5 | shift code.
+    periodic_blocks: Vec<Vec<u64>>,
+    pair_shift: Vec<u8>,
 }
 
 /// The particles of one parallel task of a build.
@@ -69,7 +79,8 @@ impl<T> SharedMut<T> {
 
 struct Grid {
     origin: Vec3,
-    inv_cell: f64,
+    /// Per axis: the closed axes share one cube's size, a periodic one tiles its period.
+    inv_cell: [f64; 3],
     dims: [usize; 3],
 }
 
@@ -78,7 +89,7 @@ impl Grid {
     fn coords(&self, x: &Vec3) -> [usize; 3] {
         let mut c = [0usize; 3];
         for k in 0..3 {
-            let f = ((x[k] - self.origin[k]) * self.inv_cell).floor();
+            let f = ((x[k] - self.origin[k]) * self.inv_cell[k]).floor();
             // Particles outside the box land in the border cells: still found, never out of bounds.
             c[k] = if f < 0.0 { 0 } else { (f as usize).min(self.dims[k] - 1) };
         }
@@ -123,6 +134,94 @@ impl NeighbourList {
         &self.reference
     }
 
+    /// Drops the positions of the last build, so that the next force evaluation rebuilds the
+    /// list (the pairs and their springs stay until then, and carry over).
+    pub fn forget_positions(&mut self) {
+        self.reference.clear();
+    }
+
+    /// After particles were removed: `new_index[i]` is particle i's new index (`u32::MAX`:
+    /// removed). The pairs of two remaining particles stay, with their springs, shifts and
+    /// `overlap` (one per pair, or empty), renumbered: the order (by i, then j) is kept, since
+    /// the numbering keeps the particles' order. A list not built for these particles is
+    /// dropped.
+    pub fn retain_particles(&mut self, new_index: &[u32], overlap: &mut Vec<f64>) {
+        let n = new_index.len();
+        let np = self.pair_j.len();
+        let m = new_index.iter().filter(|&&q| q != u32::MAX).count();
+        if self.offsets.len() != n + 1 || self.pair_i.len() != np || self.history.len() != np {
+            let skin = self.skin;
+            let builds = self.builds;
+            *self = NeighbourList::new(skin);
+            self.builds = builds;
+            overlap.clear();
+            return;
+        }
+        let with_overlap = overlap.len() == np;
+        let with_shift = self.pair_shift.len() == np;
+        let mut offsets = vec![0u32; m + 1];
+        let mut w = 0;
+        for k in 0..np {
+            let (i, j) = (new_index[self.pair_i[k] as usize], new_index[self.pair_j[k] as usize]);
+            if i == u32::MAX || j == u32::MAX {
+                continue;
+            }
+            self.pair_i[w] = i;
+            self.pair_j[w] = j;
+            self.history[w] = self.history[k];
+            if with_shift {
+                self.pair_shift[w] = self.pair_shift[k];
+            }
+            if with_overlap {
+                overlap[w] = overlap[k];
+            }
+            offsets[i as usize + 1] += 1;
+            w += 1;
+        }
+        for i in 0..m {
+            offsets[i + 1] += offsets[i];
+        }
+        self.pair_i.truncate(w);
+        self.pair_j.truncate(w);
+        self.history.truncate(w);
+        if with_shift {
+            self.pair_shift.truncate(w);
+        }
+        if with_overlap {
+            overlap.truncate(w);
+        } else {
+            overlap.clear();
+        }
+        self.offsets = offsets;
+        counting_sort(
+            &self.pair_j,
+            m,
+            &mut self.j_offsets,
+            &mut self.j_pairs,
+            &mut self.scratch.counts,
+        );
+        if self.reference.len() == n {
+            let mut q = new_index.iter();
+            self.reference.retain(|_| q.next() != Some(&u32::MAX));
+        } else {
+            self.reference.clear();
+        }
+    }
+
+    /// After `added` particles were appended: they have no pairs until the next build, which
+    /// the next force evaluation makes (the positions of the last one are dropped); the
+    /// springs of the others carry over it.
+    pub fn append_particles(&mut self, added: usize) {
+        if self.offsets.is_empty() {
+            return;
+        }
+        let last = *self.offsets.last().unwrap_or(&0);
+        self.offsets.extend(std::iter::repeat_n(last, added));
+        let last = *self.j_offsets.last().unwrap_or(&0);
+        self.j_offsets.extend(std::iter::repeat_n(last, added));
+        self.reference.clear();
+    }
+
     pub fn pair_count(&self) -> usize {
         self.pair_j.len()
     }
@@ -142,6 +241,13 @@ impl NeighbourList {
 
     /// Rebuild from the positions; `lo`, `hi` bound the region the cells cover.
     pub fn build(&mut self, position: &[Vec3], radius: &[f64], lo: &Vec3, hi: &Vec3) {
+        self.build_periodic(position, radius, lo, hi, [false; 3]);
+    }
+
+    /// As `build`, with `lo..hi` the period along each axis of `periodic` (the positions
+    /// inside it or near: see `periodic`). A period must be at least twice the reach
+    /// (`periodic::check_period`).
+    pub fn build_periodic(&mut self, position: &[Vec3], radius: &[f64], lo: &Vec3, hi: &Vec3, periodic: Axes) {
         let n = position.len();
         let r_max = radius.iter().cloned().fold(0.0, f64::max);
         let cutoff = 2.0 * r_max + self.skin;
@@ -157,9 +263,20 @@ impl NeighbourList {
             }
         }
         let cell = (0..3).map(|k| span[k] / dims[k] as f64).fold(0.0, f64::max).max(cutoff);
+        let mut inv_cell = [1.0 / cell; 3];
+        for k in 0..3 {
+            if periodic[k] {
+                assert!(
+                    span[k] >= 2.0 * cutoff,
+                    "a period of {:e} m along axis {k} is below twice the reach {cutoff:e} m",
+                    span[k]
+                );
+                inv_cell[k] = dims[k] as f64 / span[k];
+            }
+        }
         let grid = Grid {
             origin: *lo,
-            inv_cell: 1.0 / cell,
+            inv_cell,
             dims,
         };
         let n_cells = dims[0] * dims[1] * dims[2];
@@ -211,25 +328,97 @@ impl NeighbourList {
             }
         };
 
+        // Along periodic axes the candidates of particle i are the 27 cells around its own,
+        // wrapped, each with the shift of j's image (cells of a row are not contiguous then).
+        let periodic_any = periodic::any(periodic);
+        let table = periodic::shift_table(lo, hi);
+        let visit_periodic = |i: usize, out: &mut dyn FnMut(u64)| {
+            let xi = position[i];
+            let ri = radius[i];
+            let c = grid.coords(&xi);
+            // Per axis the (cell, periods added to j) of the offsets −1, 0, +1 that exist.
+            let mut near = [[(0usize, 0i8); 3]; 3];
+            let mut count = [0usize; 3];
+            for k in 0..3 {
+                let d = dims[k] as i64;
+                for o in -1i64..=1 {
+                    let q = c[k] as i64 + o;
+                    let cell = if !periodic[k] {
+                        (0..d).contains(&q).then_some((q, 0))
+                    } else if q < 0 {
+                        Some((q + d, -1))
+                    } else if q >= d {
+                        Some((q - d, 1))
+                    } else {
+                        Some((q, 0))
+                    };
+                    if let Some((q, shift)) = cell {
+                        near[k][count[k]] = (q as usize, shift);
+                        count[k] += 1;
+                    }
+                }
+            }
+            for &(z, sz) in &near[2][..count[2]] {
+                for &(y, sy) in &near[1][..count[1]] {
+                    for &(x, sx) in &near[0][..count[0]] {
+                        let code = periodic::shift_code([sx, sy, sz]);
+                        let t = &table[code as usize];
+                        let cell = grid.index([x, y, z]);
+                        let (a, b) = (s.cell_start[cell] as usize, s.cell_start[cell + 1] as usize);
+                        for (&j, xj) in s.cell_items[a..b].iter().zip(&s.sorted[a..b]) {
+                            if (j as usize) <= i {
+                                continue;
+                            }
+                            // As the contact test computes it: x_i − (x_j + t).
+                            let reach = ri + xj[3] + skin;
+                            let d = xi - Vec3::new(xj[0] + t[0], xj[1] + t[1], xj[2] + t[2]);
+                            if d.norm_squared() < reach * reach {
+                                out((j as u64) << 5 | code as u64);
+                            }
+                        }
+                    }
+                }
+            }
+        };
+
         // One visit per particle: each block of particles writes its pairs, each particle's
         // sorted by j, into its own buffer (kept between builds), and the blocks are then
         // copied to their place in the list. Counting first and filling in a second visit
         // would run the cell search twice (a build is ~2 % of a settled 100,000 bed).
         s.counts.resize(n, 0);
-        s.blocks.resize_with(n.div_ceil(BUILD_BLOCK), Vec::new);
-        s.blocks
-            .par_iter_mut()
-            .zip(s.counts.par_chunks_mut(BUILD_BLOCK))
-            .enumerate()
-            .for_each(|(b, (pairs, counts))| {
-                pairs.clear();
-                for (t, count) in counts.iter_mut().enumerate() {
-                    let first = pairs.len();
-                    visit(b * BUILD_BLOCK + t, &mut |j| pairs.push(j));
-                    pairs[first..].sort_unstable();
-                    *count = (pairs.len() - first) as u32;
-                }
-            });
+        if periodic_any {
+            s.periodic_blocks.resize_with(n.div_ceil(BUILD_BLOCK), Vec::new);
+            s.periodic_blocks
+                .par_iter_mut()
+                .zip(s.counts.par_chunks_mut(BUILD_BLOCK))
+                .enumerate()
+                .for_each(|(b, (pairs, counts))| {
+                    pairs.clear();
+                    for (t, count) in counts.iter_mut().enumerate() {
+                        let first = pairs.len();
+                        visit_periodic(b * BUILD_BLOCK + t, &mut |key| pairs.push(key));
+                        // By j: a pair has one image within reach (the period is at least
+                        // twice the reach), so j is unique.
+                        pairs[first..].sort_unstable();
+                        *count = (pairs.len() - first) as u32;
+                    }
+                });
+        } else {
+            s.blocks.resize_with(n.div_ceil(BUILD_BLOCK), Vec::new);
+            s.blocks
+                .par_iter_mut()
+                .zip(s.counts.par_chunks_mut(BUILD_BLOCK))
+                .enumerate()
+                .for_each(|(b, (pairs, counts))| {
+                    pairs.clear();
+                    for (t, count) in counts.iter_mut().enumerate() {
+                        let first = pairs.len();
+                        visit(b * BUILD_BLOCK + t, &mut |j| pairs.push(j));
+                        pairs[first..].sort_unstable();
+                        *count = (pairs.len() - first) as u32;
+                    }
+                });
+        }
         s.offsets.clear();
         s.offsets.resize(n + 1, 0);
         for i in 0..n {
@@ -237,7 +426,24 @@ impl NeighbourList {
         }
         let total = s.offsets[n] as usize;
         huge_pages::resize(&mut s.pair_j, total, 0);
-        {
+        if periodic_any {
+            s.pair_shift.clear();
+            s.pair_shift.resize(total, periodic::NO_SHIFT);
+            let ptr = SharedMut(s.pair_j.as_mut_ptr());
+            let shift = SharedMut(s.pair_shift.as_mut_ptr());
+            let offsets = &s.offsets;
+            s.periodic_blocks.par_iter().enumerate().for_each(|(b, pairs)| {
+                let (ptr, shift) = (ptr, shift);
+                let start = offsets[b * BUILD_BLOCK] as usize;
+                // SAFETY: as below.
+                let (seg, codes) = unsafe { (ptr.slice(start, pairs.len()), shift.slice(start, pairs.len())) };
+                for ((j, code), &key) in seg.iter_mut().zip(codes.iter_mut()).zip(pairs) {
+                    *j = (key >> 5) as u32;
+                    *code = (key & 31) as u8;
+                }
+            });
+        } else {
+            s.pair_shift.clear();
             let ptr = SharedMut(s.pair_j.as_mut_ptr());
             let offsets = &s.offsets;
             s.blocks.par_iter().enumerate().for_each(|(b, pairs)| {
@@ -285,6 +491,7 @@ impl NeighbourList {
         std::mem::swap(&mut self.offsets, &mut s.offsets);
         std::mem::swap(&mut self.pair_j, &mut s.pair_j);
         std::mem::swap(&mut self.history, &mut s.history);
+        std::mem::swap(&mut self.pair_shift, &mut s.pair_shift);
 
         huge_pages::resize(&mut self.pair_i, total, 0);
         {
@@ -381,5 +588,145 @@ mod tests {
             let kept = first.binary_search(&p).is_ok();
             assert_eq!(*h, if kept { tag(p) } else { Vec3::zeros() }, "pair {p:?}");
         }
+    }
+
+    /// With x and z periodic (z only two cells long, so that two offsets reach the same cell
+    /// through different faces), the list holds exactly the pairs i < j whose nearest image is
+    /// nearer than r_i + r_j + skin, each with that image's shift; a rebuild after the
+    /// particles moved and were wrapped keeps the springs of the pairs still listed, whatever
+    /// their image now.
+    #[test]
+    fn a_periodic_list_is_every_nearest_image_within_reach() {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(11);
+        let n = 500;
+        let (lo, hi) = (Vec3::new(-1.0, 0.0, 0.0), Vec3::new(5.0, 5.0, 2.2));
+        let axes = [true, false, true];
+        let r: Vec<f64> = (0..n).map(|_| rng.gen_range(0.15..0.3)).collect();
+        let skin = 0.1;
+        let mut x: Vec<Vec3> = (0..n)
+            .map(|_| {
+                Vec3::new(
+                    rng.gen_range(-1.0..5.0),
+                    rng.gen_range(-0.3..5.3),
+                    rng.gen_range(0.0..2.2),
+                )
+            })
+            .collect();
+        let expected = |x: &[Vec3]| -> Vec<(u32, u32, u8)> {
+            let mut v = Vec::new();
+            for i in 0..n {
+                for j in i + 1..n {
+                    let d = x[i] - x[j];
+                    let s = periodic::nearest_image_shift(&d, &lo, &hi, axes);
+                    let t = periodic::shift_table(&lo, &hi)[periodic::shift_code(s) as usize];
+                    let d = x[i] - Vec3::new(x[j].x + t[0], x[j].y + t[1], x[j].z + t[2]);
+                    let reach = r[i] + r[j] + skin;
+                    if d.norm_squared() < reach * reach {
+                        v.push((i as u32, j as u32, periodic::shift_code(s)));
+                    }
+                }
+            }
+            v
+        };
+        let listed = |nl: &NeighbourList| -> Vec<(u32, u32, u8)> {
+            (0..nl.pair_count())
+                .map(|k| (nl.pair_i[k], nl.pair_j[k], nl.pair_shift[k]))
+                .collect()
+        };
+        let mut nl = NeighbourList::new(skin);
+        nl.build_periodic(&x, &r, &lo, &hi, axes);
+        let first = expected(&x);
+        let across = first.iter().filter(|p| p.2 != periodic::NO_SHIFT).count();
+        assert!(
+            first.len() > n && across > 50,
+            "{} pairs, {across} across a face",
+            first.len()
+        );
+        assert_eq!(listed(&nl), first);
+        let tag = |(i, j, _): (u32, u32, u8)| Vec3::new(i as f64, j as f64, 1.0);
+        for (h, &p) in nl.history.iter_mut().zip(&first) {
+            *h = tag(p);
+        }
+        for xi in &mut x {
+            *xi += Vec3::new(
+                rng.gen_range(-0.2..0.2),
+                rng.gen_range(-0.2..0.2),
+                rng.gen_range(-0.2..0.2),
+            );
+            *xi = periodic::wrap(xi, &lo, &hi, axes);
+        }
+        nl.build_periodic(&x, &r, &lo, &hi, axes);
+        let second = expected(&x);
+        assert_eq!(listed(&nl), second);
+        let mut kept = 0;
+        for (h, &p) in nl.history.iter().zip(&second) {
+            let old = first.iter().find(|q| (q.0, q.1) == (p.0, p.1));
+            kept += old.is_some() as usize;
+            assert_eq!(*h, old.map_or(Vec3::zeros(), |&q| tag(q)), "pair {p:?}");
+        }
+        let changed = second
+            .iter()
+            .filter(|p| first.iter().any(|q| (q.0, q.1) == (p.0, p.1) && q.2 != p.2))
+            .count();
+        assert!(
+            kept > n / 2 && changed > 0,
+            "{kept} springs kept, {changed} pairs changed image"
+        );
+    }
+
+    /// Removing particles keeps exactly the pairs of two remaining ones, renumbered, with
+    /// their springs and overlaps, in list order, and a consistent transpose.
+    #[test]
+    fn retaining_particles_keeps_the_remaining_pairs() {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(3);
+        let n = 300;
+        let x: Vec<Vec3> = (0..n)
+            .map(|_| {
+                Vec3::new(
+                    rng.gen_range(0.0..4.0),
+                    rng.gen_range(0.0..4.0),
+                    rng.gen_range(0.0..4.0),
+                )
+            })
+            .collect();
+        let r = vec![0.3; n];
+        let mut nl = NeighbourList::new(0.1);
+        nl.build(&x, &r, &Vec3::zeros(), &Vec3::repeat(4.0));
+        let tag = |i: u32, j: u32| Vec3::new(i as f64, j as f64, 2.0);
+        let before: Vec<(u32, u32)> = (0..nl.pair_count()).map(|k| (nl.pair_i[k], nl.pair_j[k])).collect();
+        for (k, h) in nl.history.iter_mut().enumerate() {
+            *h = tag(before[k].0, before[k].1);
+        }
+        let mut overlap: Vec<f64> = before.iter().map(|&(i, j)| (i * 1000 + j) as f64).collect();
+        let keep: Vec<bool> = (0..n).map(|i| i % 3 != 1).collect();
+        let mut new_index = vec![u32::MAX; n];
+        let mut old_of = Vec::new();
+        for i in 0..n {
+            if keep[i] {
+                new_index[i] = old_of.len() as u32;
+                old_of.push(i as u32);
+            }
+        }
+        nl.retain_particles(&new_index, &mut overlap);
+        let expected: Vec<(u32, u32)> = before
+            .iter()
+            .filter(|&&(i, j)| keep[i as usize] && keep[j as usize])
+            .map(|&(i, j)| (new_index[i as usize], new_index[j as usize]))
+            .collect();
+        let after: Vec<(u32, u32)> = (0..nl.pair_count()).map(|k| (nl.pair_i[k], nl.pair_j[k])).collect();
+        assert!(after.len() > 100 && after == expected);
+        let m = old_of.len();
+        assert_eq!(nl.offsets.len(), m + 1);
+        for (k, &(i, j)) in after.iter().enumerate() {
+            let (oi, oj) = (old_of[i as usize], old_of[j as usize]);
+            assert_eq!(nl.history[k], tag(oi, oj));
+            assert_eq!(overlap[k], (oi * 1000 + oj) as f64);
+            assert!((nl.offsets[i as usize] as usize..nl.offsets[i as usize + 1] as usize).contains(&k));
+        }
+        for j in 0..m {
+            let ks = &nl.j_pairs[nl.j_offsets[j] as usize..nl.j_offsets[j + 1] as usize];
+            assert!(ks.windows(2).all(|w| w[0] < w[1]) && ks.iter().all(|&k| nl.pair_j[k as usize] as usize == j));
+        }
+        assert_eq!(nl.reference().len(), m);
     }
 }

@@ -61,6 +61,8 @@ pub(super) struct StepCtx<'a> {
     /// The largest overlap over the smaller diameter so far (`DemState::largest_overlap`): a
     /// contact below it need not be divided out.
     pub(super) overlap_floor: f64,
+    /// The shift of each periodic shift code (`StepEngine::shifts`).
+    pub(super) shifts: &'a [[f64; 4]; 27],
 }
 
 impl<'a> StepCtx<'a> {
@@ -84,6 +86,7 @@ impl<'a> StepCtx<'a> {
                 .iter()
                 .any(|a| a.iter().any(|v| v.iter().any(|c| c.to_bits() != 0))),
             overlap_floor: state.largest_overlap,
+            shifts: &e.shifts,
         }
     }
 
@@ -137,6 +140,7 @@ impl StepArrays {
         assert!(p.external_torque.len() == n && state.wall_history.len() == n * nw);
         assert!(p.mass.len() == n && p.inv_mass.len() == n && p.inv_inertia.len() == n && p.radius.len() == n);
         let pairs_ok = state.pair_overlap.len() == np
+            && (nl.pair_shift.is_empty() || nl.pair_shift.len() == np)
             && e.pair_eff.len() == np
             && nl.history.len() == np
             && nl.pair_i.len() == np

@@ -11,7 +11,7 @@ use super::records::{Kin, PackedParticle, Share};
 use super::split::Split;
 use super::team;
 use crate::dem::effective::effective;
-use crate::dem::{huge_pages, DemState, SimdLevel, Vec3};
+use crate::dem::{huge_pages, periodic, DemState, SimdLevel, Vec3};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
@@ -66,6 +66,9 @@ pub struct StepEngine {
     pub phase_times: PhaseTimes,
     /// The instruction set of the hot loops (the same bits at every level).
     pub(super) simd: SimdLevel,
+    /// The shift of each periodic shift code for the state's box (`periodic::shift_table`),
+    /// set with the packed arrays.
+    pub(super) shifts: [[f64; 4]; 27],
 }
 
 impl Default for StepEngine {
@@ -85,11 +88,23 @@ impl Default for StepEngine {
             wall_candidates: Vec::new(),
             phase_times: PhaseTimes::default(),
             simd: SimdLevel::best(),
+            shifts: [[0.0; 4]; 27],
         }
     }
 }
 
 impl StepEngine {
+    /// A new engine with this one's choices (instruction set, near list) and timers, for a
+    /// state whose particles changed (everything else is derived again from the state).
+    pub(crate) fn fresh(&self) -> StepEngine {
+        StepEngine {
+            near_list: self.near_list,
+            phase_times: self.phase_times,
+            simd: self.simd,
+            ..StepEngine::default()
+        }
+    }
+
     pub(crate) fn set_simd(&mut self, level: SimdLevel) -> Result<(), String> {
         if !level.available() {
             return Err(format!("this CPU cannot run the DEM's {level} kernels"));
@@ -98,7 +113,8 @@ impl StepEngine {
         Ok(())
     }
 
-    /// The packed per-particle arrays (`packed`, `place`) at the particle count.
+    /// The packed per-particle arrays (`packed`, `place`) at the particle count, and the shifts
+    /// of the box.
     pub(super) fn fit_packed(&mut self, state: &mut DemState) {
         let n = state.particles.len();
         if self.packed.len() != n {
@@ -120,6 +136,7 @@ impl StepEngine {
         }
         huge_pages::resize(&mut self.packed, n, PackedParticle::default());
         huge_pages::resize(&mut self.place, n, Place::default());
+        self.shifts = periodic::shift_table(&state.bounds_lo, &state.bounds_hi);
     }
 
     fn pack(&mut self, state: &mut DemState) {
@@ -160,12 +177,24 @@ impl StepEngine {
         if rebuild {
             // Cells cover the box with a margin, so a particle pushed slightly through a wall is
             // still found; a particle far outside is reported by `check_faults`.
-            let margin = Vec3::repeat(2.0 * state.particles.max_radius() + state.neighbours.skin);
-            state.neighbours.build(
+            let mut margin = Vec3::repeat(2.0 * state.particles.max_radius() + state.neighbours.skin);
+            if periodic::any(state.periodic) {
+                // A periodic axis has no margin: its cells tile the period, and the particles
+                // that drifted past a face since the last build come back into it (with the
+                // packed positions the contact test reads).
+                for k in 0..3 {
+                    if state.periodic[k] {
+                        margin[k] = 0.0;
+                    }
+                }
+                self.wrap_positions(state);
+            }
+            state.neighbours.build_periodic(
                 &state.particles.position,
                 &state.particles.radius,
                 &(state.bounds_lo - margin),
                 &(state.bounds_hi + margin),
+                state.periodic,
             );
             // A pair whose spring carried over was in contact: a positive overlap makes the
             // pair kernel reset the spring if the two are apart now (else it would wait, stale,
@@ -306,6 +335,24 @@ impl StepEngine {
         if self.split.any_deferred() && (self.kept_i.len() < np || self.kept_j.len() < np) {
             huge_pages::resize(&mut self.kept_i, np, Share::default());
             huge_pages::resize(&mut self.kept_j, np, Share::default());
+        }
+    }
+
+    /// Wraps the positions into the box along the periodic axes, in `Particles` and in the
+    /// packed records (which hold them when a region ends), before a list build.
+    fn wrap_positions(&mut self, state: &mut DemState) {
+        let (lo, hi, axes) = (state.bounds_lo, state.bounds_hi, state.periodic);
+        let p = &mut state.particles;
+        p.position
+            .par_iter_mut()
+            .with_min_len(4096)
+            .for_each(|x| *x = periodic::wrap(x, &lo, &hi, axes));
+        if self.place.len() == p.len() {
+            self.place
+                .par_iter_mut()
+                .zip(p.position.par_iter())
+                .with_min_len(4096)
+                .for_each(|(pl, x)| pl.x = *x);
         }
     }
 
