@@ -153,14 +153,14 @@ pub fn build_faces(
 
 /// A periodic face: both views periodic, no inlet or outlet values, not a box wall.
 fn check_periodic(ctx: &Ctx, key: &str, t: &RawFace, listed_as_wall: bool) -> Res<()> {
-    if let Some(f) = t.fluid.filter(|&f| f != RawFaceFluid::Periodic) {
+    if t.fluid.is_some_and(|f| f != RawFaceFluid::Periodic) {
         return Err(ctx
-            .err(&format!("{key}.fluid"), format!("is {f:?} on a face the particles see as periodic"))
+            .err(&format!("{key}.fluid"), "is not \"periodic\" on a face the particles see as periodic")
             .hint("a periodic axis is periodic for the liquid and the particles: set fluid = \"periodic\" or leave it out"));
     }
-    if let Some(p) = t.particles.filter(|&p| p != RawFaceParticles::Periodic) {
+    if t.particles.is_some_and(|p| p != RawFaceParticles::Periodic) {
         return Err(ctx
-            .err(&format!("{key}.particles"), format!("is {p:?} on a face the liquid sees as periodic"))
+            .err(&format!("{key}.particles"), "is not \"periodic\" on a face the liquid sees as periodic")
             .hint("a periodic axis is periodic for the liquid and the particles: set particles = \"periodic\" or leave it out"));
     }
     if listed_as_wall {

@@ -222,3 +222,29 @@ impl WcConfig {
         self.walls[axis][0] == WallBc::Periodic
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::VelocitySchedule;
+
+    /// The inlet schedule: the first row before it, the last after it, a ramp or steps between.
+    #[test]
+    fn an_inlet_schedule_ramps_or_steps_between_its_rows() {
+        let rows = vec![(1.0, 0.002), (3.0, 0.006)];
+        let ramp = VelocitySchedule {
+            rows: rows.clone(),
+            linear: true,
+        };
+        let steps = VelocitySchedule { rows, linear: false };
+        for s in [&ramp, &steps] {
+            assert_eq!(s.at(0.0), 0.002);
+            assert_eq!(s.at(1.0), 0.002);
+            assert_eq!(s.at(3.0), 0.006);
+            assert_eq!(s.at(9.0), 0.006);
+        }
+        assert!((ramp.at(2.0) - 0.004).abs() < 1e-15);
+        assert!((ramp.at(2.5) - 0.005).abs() < 1e-15);
+        assert_eq!(steps.at(2.999), 0.002);
+        assert_eq!(VelocitySchedule::constant(0.01).at(5.0), 0.01);
+    }
+}
