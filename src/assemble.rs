@@ -4,13 +4,14 @@
 
 use crate::coupled_fluid::{self, CoupledFluid, CouplingFailure, ExchangeSettings};
 use crate::coupling::{Coupler, CouplerSettings, FieldSampling, VoidFractionMethod};
-use crate::dem::{ContactTable, DemWorld, Particles, PlaneWall};
+use crate::dem::{BoxFace, ContactTable, DemWorld, Particles, PlaneWall};
 use crate::fluid::openfoam::case_dir::{aligned_write_interval, CaseSpec, PatchVelocity};
 use crate::fluid::openfoam::setup::{self, StartSpec};
 use crate::fluid::{FluidSolver, InletBc, OutletBc, VelocitySchedule, WallBc, WcConfig, WcSolver};
 use crate::mesh::RectilinearMesh;
 use crate::scene::{
-    FluidBackend, FluidFace, Interpolation, Material, OutletTreatment, ParticleSet, Scene, VoidFractionSpec,
+    FluidBackend, FluidFace, Interpolation, Material, OutletTreatment, ParticleFace, ParticleSet, Scene,
+    VoidFractionSpec,
 };
 use std::path::Path;
 
@@ -33,8 +34,9 @@ pub fn particles(set: &ParticleSet, materials: &[Material]) -> Particles {
 }
 
 /// The DEM world of a case with time step `dt`: particles, walls, the contact laws of every
-/// pair of materials, gravity and the box the neighbour search covers.
-pub fn dem_world(scene: &Scene, dt: f64) -> DemWorld {
+/// pair of materials, gravity, the box the neighbour search covers and its periodic axes.
+/// Fails only where the case file's own check would (a period too short for the particles).
+pub fn dem_world(scene: &Scene, dt: f64) -> Result<DemWorld, String> {
     let walls = scene
         .walls
         .iter()
@@ -56,7 +58,16 @@ pub fn dem_world(scene: &Scene, dt: f64) -> DemWorld {
         scene.dem.skin,
     );
     world.state.max_overlap_fraction = scene.dem.max_overlap_fraction;
-    world
+    world.set_periodic(scene.periodic())?;
+    Ok(world)
+}
+
+/// The box faces particles leave through (deleted when their centre has passed one).
+pub fn open_particle_faces(scene: &Scene) -> Vec<BoxFace> {
+    BoxFace::ALL
+        .into_iter()
+        .filter(|f| scene.particle_faces[f.axis()][f.is_max() as usize] == ParticleFace::Open)
+        .collect()
 }
 
 /// The coupler's settings: void fraction, clamp, sampling and exchange mode.
@@ -76,7 +87,7 @@ pub fn coupler_settings(scene: &Scene) -> CouplerSettings {
             Interpolation::Cell => FieldSampling::CellValue,
         },
         semi_implicit: c.semi_implicit,
-        periodic: [false; 3],
+        periodic: scene.periodic(),
     }
 }
 

@@ -9,8 +9,8 @@ use crate::coupled_fluid::{CoupledFluid, CouplingFailure};
 use crate::dem::diagnostics::diagnostics;
 use crate::dem::{DemWorld, StepFault};
 use crate::output::figures::Figures;
-use crate::output::{FrameSeries, ParticleFrame, SeriesWriter, Summary};
-use crate::scene::{FluidBackend, ParticleFace, Scene};
+use crate::output::{FrameSeries, ParticleFlow, ParticleFrame, SeriesWriter, Summary};
+use crate::scene::{FluidBackend, Scene};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -103,19 +103,6 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, RunError> {
             opts.np
         )));
     }
-    // The case file takes open and periodic particle faces; the DEM's wrap, image contacts and
-    // deletion are not in this build yet, and a run that silently kept the particles in would lie.
-    if let Some((axis, side)) = (0..6)
-        .map(|k| (k / 2, k % 2))
-        .find(|&(a, s)| matches!(scene.particle_faces[a][s], ParticleFace::Open | ParticleFace::Periodic))
-    {
-        return Err(RunError::Case(format!(
-            "faces.{}_{}: particles = \"{}\" is accepted by the case file but not yet run by the DEM of this build (open and periodic particle faces come with issue 26's DEM part); make the face a particle wall for now",
-            ["x", "y", "z"][axis],
-            if side == 1 { "max" } else { "min" },
-            if scene.particle_faces[axis][side] == ParticleFace::Open { "open" } else { "periodic" }
-        )));
-    }
     let threads = opts
         .threads
         .unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
@@ -148,8 +135,16 @@ struct Outputs {
     /// The fluid's frames, when there is a fluid.
     fluid_frames: Option<FrameSeries>,
     figures: Figures,
+    /// Particles deleted and inserted so far.
+    flow: ParticleFlow,
     vtk: bool,
     z0: f64,
+}
+
+/// Whether the case exchanges particles with its surroundings (open faces, insertion): its
+/// series then counts them.
+fn exchanges_particles(scene: &Scene) -> bool {
+    !assemble::open_particle_faces(scene).is_empty()
 }
 
 impl Outputs {
@@ -157,7 +152,8 @@ impl Outputs {
         let dir = opts.out_dir.clone();
         std::fs::create_dir_all(&dir).map_err(io("the output folder", &dir))?;
         let series_path = dir.join("series.csv");
-        let series = SeriesWriter::create(&series_path, &species(scene)).map_err(io("the series", &series_path))?;
+        let series = SeriesWriter::create(&series_path, &species(scene), exchanges_particles(scene))
+            .map_err(io("the series", &series_path))?;
         let frames = FrameSeries::new(&dir, "particles").map_err(io("VTK frames in", &dir))?;
         let fluid_frames = match fluid {
             true => Some(FrameSeries::new(&dir, "fluid").map_err(io("VTK frames in", &dir))?),
@@ -171,6 +167,7 @@ impl Outputs {
             frames,
             fluid_frames,
             figures,
+            flow: ParticleFlow::new(scene.materials.len()),
             vtk: opts.vtk && scene.output.vtk,
             z0: scene.domain_min.z,
         })
@@ -180,8 +177,13 @@ impl Outputs {
     fn resume(scene: &Scene, opts: &RunOptions, state: checkpoint::OutputState) -> Result<Self, RunError> {
         let dir = opts.out_dir.clone();
         let series_path = dir.join("series.csv");
-        let series = SeriesWriter::resume(&series_path, state.series_bytes, &species(scene))
-            .map_err(|e| RunError::Case(format!("cannot continue the series {}: {e}", series_path.display())))?;
+        let series = SeriesWriter::resume(
+            &series_path,
+            state.series_bytes,
+            &species(scene),
+            exchanges_particles(scene),
+        )
+        .map_err(|e| RunError::Case(format!("cannot continue the series {}: {e}", series_path.display())))?;
         let frames = FrameSeries::resume(&dir, "particles", state.frames).map_err(io("VTK frames in", &dir))?;
         let fluid_frames = state
             .fluid_frames
@@ -194,6 +196,7 @@ impl Outputs {
             frames,
             fluid_frames,
             figures: state.figures,
+            flow: state.flow,
             vtk: opts.vtk && scene.output.vtk,
             z0: scene.domain_min.z,
         })
@@ -205,12 +208,13 @@ impl Outputs {
             frames: self.frames.frames(),
             fluid_frames: self.fluid_frames.as_ref().map(|f| f.frames()),
             figures: &self.figures,
+            flow: &self.flow,
         })
     }
 
     fn write(&mut self, world: &DemWorld, coupling: Option<&CoupledFluid>) -> Result<(), RunError> {
         self.series
-            .row(&diagnostics(&world.state))
+            .row(&diagnostics(&world.state), &self.flow)
             .map_err(io("the series in", &self.dir))?;
         self.figures.record(world.state.time, &world.state.particles, self.z0);
         if self.vtk {
@@ -247,7 +251,7 @@ struct Start {
 }
 
 fn fresh(scene: &Scene, opts: &RunOptions, backend: FluidBackend, dt: f64) -> Result<Start, RunError> {
-    let mut world = assemble::dem_world(scene, dt);
+    let mut world = assemble::dem_world(scene, dt).map_err(RunError::Case)?;
     let mut outputs = Outputs::new(scene, opts, &world, backend != FluidBackend::None)?;
     let store = checkpoint::Store::new(&opts.out_dir);
     store.discard_after(None).map_err(|e| {
@@ -396,6 +400,7 @@ fn run_case(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBack
     let total_steps = (scene.time.end / dt).round().max(1.0) as u64;
     let steps_per_output = (scene.time.output_interval / dt).round().max(1.0) as u64;
     let fingerprint = Fingerprint::of(scene, backend);
+    let open_faces = assemble::open_particle_faces(scene);
     let Start {
         mut world,
         mut coupling,
@@ -453,6 +458,11 @@ fn run_case(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBack
             }
             let k = plan.steps_to_next(s, first_step, world.state.time, world.state.dt, k);
             world.run_steps(k);
+            if !open_faces.is_empty() {
+                // Before the exchange and the fault check: a particle past an open face has left.
+                let out = world.remove_past(&open_faces);
+                outputs.flow.record_outflow(&out);
+            }
             if let Some(w) = coupling.as_mut() {
                 // Also at output times, so that the fluid frames show the fluid at the particles' time.
                 let output_due = world.state.steps % steps_per_output == 0;
@@ -650,6 +660,15 @@ fn summarize(
     }
     if coupling.is_some() {
         figures.insert("drag".into(), serde_json::json!(scene.fluid.coupling.drag));
+    }
+    if exchanges_particles(scene) {
+        let f = &outputs.flow;
+        figures.insert("particles_deleted".into(), serde_json::json!(f.total_deleted()));
+        figures.insert("particles_inserted".into(), serde_json::json!(f.total_inserted()));
+        figures.insert(
+            "particles_deleted_mass".into(),
+            serde_json::json!(f.deleted_mass.iter().sum::<f64>()),
+        );
     }
     let (coupling_seconds, fluid_seconds) = (counters.coupling_seconds, counters.fluid_seconds);
     if let Some(w) = coupling {

@@ -113,7 +113,7 @@ pub fn measure(
         .build()
         .map_err(|e| e.to_string())?;
     pool.install(|| {
-        let mut world = assemble::dem_world(&scene, scene.time_step());
+        let mut world = assemble::dem_world(&scene, scene.time_step())?;
         // CFDDEM_DEM_SNAPSHOT=file: the settled state is read from the file if it exists (no
         // settling), else settled and written there. For instruction counts under callgrind: the
         // timed steps then start from the same bed whatever the code version (contact springs

@@ -4,12 +4,14 @@
 pub mod fault_cells;
 pub mod figures;
 pub mod fluid_vtk;
+pub mod particle_flow;
 pub mod plot;
 pub mod series;
 pub mod summary;
 pub mod vtk;
 
 pub use fluid_vtk::FluidFrame;
+pub use particle_flow::ParticleFlow;
 pub use series::SeriesWriter;
 pub use summary::Summary;
 pub use vtk::{FrameSeries, ParticleFrame, VtuFrame};

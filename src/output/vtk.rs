@@ -26,10 +26,20 @@ fn flat(v: &[Vec3]) -> Vec<f64> {
 
 impl ParticleFrame {
     pub fn from_world(world: &DemWorld) -> Self {
-        let p = &world.state.particles;
+        let (p, st) = (&world.state.particles, &world.state);
+        // Between list builds a particle may be up to half the skin past a periodic face: shown
+        // where it is, inside the box.
+        let position = match crate::dem::periodic::any(st.periodic) {
+            false => flat(&p.position),
+            true => flat(
+                &(p.position.iter())
+                    .map(|x| crate::dem::periodic::wrap(x, &st.bounds_lo, &st.bounds_hi, st.periodic))
+                    .collect::<Vec<_>>(),
+            ),
+        };
         ParticleFrame {
             time: world.state.time,
-            position: flat(&p.position),
+            position,
             diameter: p.radius.iter().map(|r| 2.0 * r).collect(),
             mass: p.mass.clone(),
             velocity: flat(&p.velocity),

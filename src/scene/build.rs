@@ -9,7 +9,7 @@ use super::faces::build_faces;
 use super::fluid::build_fluid;
 use super::grid::Grid;
 use super::materials::{build_materials, build_pairs, PairTable};
-use super::model::{FluidWall, OutputSettings, ParticleSet, Scene};
+use super::model::{FluidWall, OutputSettings, ParticleFace, ParticleSet, Scene};
 use super::origin::Origins;
 use super::raw::{RawCase, RawFluidWall};
 use super::timing::{build_time, check_dt};
@@ -85,6 +85,11 @@ pub fn build(ctx: &Ctx, raw: RawCase) -> Res<Scene> {
     };
     let dt = check_dt(ctx, &time, &rayleigh, &materials, &mut warnings)?;
     let dem = build_dem(ctx, &raw.dem, largest, &materials, &pairs)?;
+    let periodic = faces.particles.map(|f| f[0] == ParticleFace::Periodic);
+    crate::dem::periodic::check_period(&domain.min, &domain.max, periodic, 0.5 * largest, dem.skin).map_err(|m| {
+        ctx.err("faces", m)
+            .hint("lengthen the box along that axis, or make its faces walls")
+    })?;
     let smallest = particles.diameter.iter().cloned().fold(f64::INFINITY, f64::min);
     let size = domain.max - domain.min;
     let fluid = build_fluid(

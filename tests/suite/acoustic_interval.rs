@@ -85,7 +85,7 @@ fn the_automatic_interval_is_within_the_crossing_time_at_the_initial_void_fracti
     use cfddem::fluid::FluidSolver;
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("openfoam-case/segregation/case.toml");
     let s = cfddem::scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
-    let mut world = cfddem::assemble::dem_world(&s, s.time_step());
+    let mut world = cfddem::assemble::dem_world(&s, s.time_step()).unwrap();
     let at_c0 = cfddem::assemble::wc_solver(&s)
         .unwrap()
         .acoustic_crossing_time()

@@ -103,7 +103,7 @@ diameter = 0.0005"#;
         2.0,
         "void_fraction = \"divided\"",
     ));
-    let mut world = assemble::dem_world(&s, s.time_step());
+    let mut world = assemble::dem_world(&s, s.time_step()).unwrap();
     let mut c = wc_coupling(&s, &mut world);
     let m0 = c.fluid.total_mass();
     let mut worst: f64 = 0.0;
@@ -142,7 +142,7 @@ fn every_exchange_gives_the_fluid_minus_the_particles_momentum() {
         2.0,
         "void_fraction = \"divided\"",
     ));
-    let mut world = assemble::dem_world(&s, s.time_step());
+    let mut world = assemble::dem_world(&s, s.time_step()).unwrap();
     let fluid = periodic_solver(&s, Vec3::zeros());
     let mut c = coupling_with(&s, &mut world, fluid);
     let p0 = particle_momentum(&world) + c.fluid.total_momentum();
@@ -201,7 +201,7 @@ position = [0.00525, 0.00525, 0.00825]"#;
     let cell = fluid.mesh().locate(&Vec3::new(0.00525, 0.00525, 0.00825)).unwrap();
     let rho_here = fluid.density()[cell];
     s.materials[0].density = rho_here * (1.0 + excess);
-    let mut world = assemble::dem_world(&s, s.time_step());
+    let mut world = assemble::dem_world(&s, s.time_step()).unwrap();
     let mut c = wc_coupling(&s, &mut world);
     let x0 = world.state.particles.position[0];
     let mut vmax: f64 = 0.0;
@@ -258,7 +258,7 @@ fn fixed_bed_gives_the_ergun_pressure_drop_with_gidaspow_drag() {
     )
     .replace("viscosity = 1.0e-3", "viscosity = 1.0e-2");
     let s = scene(&text);
-    let mut world = assemble::dem_world(&s, s.time_step());
+    let mut world = assemble::dem_world(&s, s.time_step()).unwrap();
     let fluid = periodic_solver(&s, s.gravity);
     let mut c = coupling_with(&s, &mut world, fluid);
     assert!(c.coupler.void_fraction().eps().iter().all(|e| (e - eps).abs() < 1e-12));

@@ -25,6 +25,7 @@ mod fuzz_case_parser;
 mod layering;
 mod numerical_faults;
 mod open_faces;
+mod open_run;
 mod openfoam_checkpoint;
 mod openfoam_coupled;
 mod openfoam_faults;

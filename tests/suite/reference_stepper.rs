@@ -140,7 +140,7 @@ fn scene(text: &str) -> Scene {
 }
 
 fn world(scene: &Scene) -> DemWorld {
-    cfddem::assemble::dem_world(scene, scene.time_step())
+    cfddem::assemble::dem_world(scene, scene.time_step()).unwrap()
 }
 
 /// The particles in the order `order` (so that index order is no longer spatial order).
