@@ -4,14 +4,13 @@
 
 use crate::coupled_fluid::{self, CoupledFluid, CouplingFailure, ExchangeSettings};
 use crate::coupling::{Coupler, CouplerSettings, FieldSampling, VoidFractionMethod};
-use crate::dem::{BoxFace, ContactTable, DemWorld, Particles, PlaneWall};
+use crate::dem::{ContactTable, DemWorld, Particles, PlaneWall};
 use crate::fluid::openfoam::case_dir::{aligned_write_interval, CaseSpec, PatchVelocity};
 use crate::fluid::openfoam::setup::{self, StartSpec};
 use crate::fluid::{FluidSolver, InletBc, OutletBc, VelocitySchedule, WallBc, WcConfig, WcSolver};
 use crate::mesh::RectilinearMesh;
 use crate::scene::{
-    FluidBackend, FluidFace, Interpolation, Material, OutletTreatment, ParticleFace, ParticleSet, Scene,
-    VoidFractionSpec,
+    FluidBackend, FluidFace, Interpolation, Material, OutletTreatment, ParticleSet, Scene, VoidFractionSpec,
 };
 use std::path::Path;
 
@@ -60,14 +59,6 @@ pub fn dem_world(scene: &Scene, dt: f64) -> Result<DemWorld, String> {
     world.state.max_overlap_fraction = scene.dem.max_overlap_fraction;
     world.set_periodic(scene.periodic())?;
     Ok(world)
-}
-
-/// The box faces particles leave through (deleted when their centre has passed one).
-pub fn open_particle_faces(scene: &Scene) -> Vec<BoxFace> {
-    BoxFace::ALL
-        .into_iter()
-        .filter(|f| scene.particle_faces[f.axis()][f.is_max() as usize] == ParticleFace::Open)
-        .collect()
 }
 
 /// The coupler's settings: void fraction, clamp, sampling and exchange mode.

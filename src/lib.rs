@@ -16,6 +16,7 @@ pub mod dem;
 pub mod fluid;
 pub mod mesh;
 pub mod output;
+pub mod particle_exchange;
 pub mod run;
 pub mod scene;
 pub mod transport;

@@ -10,6 +10,7 @@ use crate::dem::diagnostics::diagnostics;
 use crate::dem::{DemWorld, StepFault};
 use crate::output::figures::Figures;
 use crate::output::{FrameSeries, ParticleFlow, ParticleFrame, SeriesWriter, Summary};
+use crate::particle_exchange::ParticleExchange;
 use crate::scene::{FluidBackend, Scene};
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -116,7 +117,7 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, RunError> {
 /// The materials the particles are made of (index, name), for the series' columns.
 fn species(scene: &Scene) -> Vec<(usize, String)> {
     let mut used = vec![false; scene.materials.len()];
-    for &m in &scene.particles.material {
+    for m in (scene.particles.material.iter().copied()).chain(scene.inserts.iter().map(|s| s.material)) {
         if let Some(u) = used.get_mut(m as usize) {
             *u = true;
         }
@@ -144,7 +145,7 @@ struct Outputs {
 /// Whether the case exchanges particles with its surroundings (open faces, insertion): its
 /// series then counts them.
 fn exchanges_particles(scene: &Scene) -> bool {
-    !assemble::open_particle_faces(scene).is_empty()
+    ParticleExchange::new(scene).is_active()
 }
 
 impl Outputs {
@@ -400,7 +401,7 @@ fn run_case(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBack
     let total_steps = (scene.time.end / dt).round().max(1.0) as u64;
     let steps_per_output = (scene.time.output_interval / dt).round().max(1.0) as u64;
     let fingerprint = Fingerprint::of(scene, backend);
-    let open_faces = assemble::open_particle_faces(scene);
+    let particle_exchange = ParticleExchange::new(scene);
     let Start {
         mut world,
         mut coupling,
@@ -458,10 +459,15 @@ fn run_case(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBack
             }
             let k = plan.steps_to_next(s, first_step, world.state.time, world.state.dt, k);
             world.run_steps(k);
-            if !open_faces.is_empty() {
-                // Before the exchange and the fault check: a particle past an open face has left.
-                let out = world.remove_past(&open_faces);
-                outputs.flow.record_outflow(&out);
+            let s = world.state.steps;
+            let exchange_due = coupling.as_ref().is_some_and(|w| s - last_exchange == w.interval);
+            let regular = s % FAULT_CHECK_INTERVAL == 0 || s % steps_per_output == 0 || s == total_steps;
+            if particle_exchange.is_active() && (regular || exchange_due) {
+                // Before the exchange, the fault check and the output: a particle past an open
+                // face has left; and only at the boundaries every run has (not at a stop's).
+                particle_exchange
+                    .apply(&mut world, &mut outputs.flow)
+                    .map_err(RunError::Case)?;
             }
             if let Some(w) = coupling.as_mut() {
                 // Also at output times, so that the fluid frames show the fluid at the particles' time.
@@ -591,6 +597,12 @@ fn run_case(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBack
     let mut summary = summarize(scene, backend, &world, &coupling, &outputs, &c, threads, dt, out)?;
     summary.checkpoint = plan.last.as_ref().map(|p| p.display().to_string());
     write_summary(&summary, out)?;
+    for s in particle_exchange.shortfalls(&outputs.flow, world.state.time) {
+        eprintln!(
+            "warning: particles.insert[{}] placed {} of the {} particles due by the end: its region had no room for the rest (summary.json: insert_shortfall); enlarge the region or lower the rate",
+            s.entry, s.placed, s.due
+        );
+    }
     Ok(summary)
 }
 
@@ -669,6 +681,15 @@ fn summarize(
             "particles_deleted_mass".into(),
             serde_json::json!(f.deleted_mass.iter().sum::<f64>()),
         );
+        let short = ParticleExchange::new(scene).shortfalls(f, world.state.time);
+        if !short.is_empty() {
+            // Not silent: the summary lists every entry whose region ran out of room.
+            let list: Vec<serde_json::Value> = short
+                .iter()
+                .map(|s| serde_json::json!({"entry": s.entry, "due": s.due, "placed": s.placed}))
+                .collect();
+            figures.insert("insert_shortfall".into(), serde_json::json!(list));
+        }
     }
     let (coupling_seconds, fluid_seconds) = (counters.coupling_seconds, counters.fluid_seconds);
     if let Some(w) = coupling {

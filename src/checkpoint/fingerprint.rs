@@ -27,13 +27,22 @@ impl Fingerprint {
         let sections = vec![
             (
                 "[domain] (box, gravity, walls)",
-                hash(&(&scene.domain_min, &scene.domain_max, &scene.gravity, &scene.walls)),
+                hash(&(
+                    &scene.domain_min,
+                    &scene.domain_max,
+                    &scene.gravity,
+                    &scene.walls,
+                    &scene.particle_faces,
+                )),
             ),
             (
                 "[[materials]] / [[interactions]]",
                 hash(&(&scene.materials, &scene.pairs)),
             ),
-            ("[particles] / seed", hash(&(&scene.particles, scene.seed))),
+            (
+                "[particles] / seed",
+                hash(&(&scene.particles, &scene.inserts, scene.seed)),
+            ),
             ("[time] dt / output_interval", hash(&(&t.dt, t.output_interval))),
             ("[dem]", hash(&scene.dem)),
             ("[fluid] (or --fluid / --drag)", hash(&(&scene.fluid, backend))),

@@ -228,7 +228,9 @@ impl NeighbourList {
 
     /// Whether any particle has moved more than skin/2 since the last build (or none was made).
     pub fn needs_rebuild(&self, position: &[Vec3]) -> bool {
-        if self.reference.len() != position.len() {
+        // No list yet for these particles (none built, or built before an insertion; an empty
+        // box still needs its empty list, which inserted particles then extend).
+        if self.reference.len() != position.len() || self.offsets.len() != position.len() + 1 {
             return true;
         }
         let half = 0.5 * self.skin;

@@ -13,6 +13,8 @@ pub struct ParticleFlow {
     /// Per material index: particles inserted so far, and their mass in kg.
     pub inserted: Vec<u64>,
     pub inserted_mass: Vec<f64>,
+    /// Per `[[particles.insert]]` entry: particles it has placed so far.
+    pub placed_by_source: Vec<u64>,
 }
 
 impl ParticleFlow {
@@ -23,6 +25,7 @@ impl ParticleFlow {
             deleted_mass: vec![0.0; materials],
             inserted: vec![0; materials],
             inserted_mass: vec![0.0; materials],
+            placed_by_source: Vec::new(),
         }
     }
 
@@ -44,11 +47,21 @@ impl ParticleFlow {
         }
     }
 
-    /// Counts one inserted particle of material `material` and mass `mass`.
-    pub fn record_inserted(&mut self, material: usize, mass: f64) {
+    /// Counts one particle of material `material` and mass `mass` that insertion entry
+    /// `source` placed.
+    pub fn record_inserted(&mut self, source: usize, material: usize, mass: f64) {
         self.grow(material + 1);
         self.inserted[material] += 1;
         self.inserted_mass[material] += mass;
+        if self.placed_by_source.len() <= source {
+            self.placed_by_source.resize(source + 1, 0);
+        }
+        self.placed_by_source[source] += 1;
+    }
+
+    /// Particles insertion entry `source` has placed so far.
+    pub fn placed(&self, source: usize) -> u64 {
+        self.placed_by_source.get(source).copied().unwrap_or(0)
     }
 
     /// Particles deleted so far, all materials.
@@ -91,12 +104,13 @@ mod tests {
             momentum: Vec3::zeros(),
             removed: vec![7],
         });
-        f.record_inserted(2, 4e-7);
+        f.record_inserted(1, 2, 4e-7);
         assert_eq!(f.deleted, vec![3, 1, 0]);
         assert_eq!(f.deleted_mass, vec![3e-6, 5e-7, 0.0]);
         assert_eq!(f.inserted, vec![0, 0, 1]);
         assert_eq!((f.total_deleted(), f.total_inserted()), (4, 1));
         assert_eq!(f.of(1), (1, 5e-7, 0));
         assert_eq!(f.of(9), (0, 0.0, 0));
+        assert_eq!((f.placed(0), f.placed(1), f.placed(5)), (0, 1, 0));
     }
 }

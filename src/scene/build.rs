@@ -14,7 +14,7 @@ use super::origin::Origins;
 use super::raw::{RawCase, RawFluidWall};
 use super::timing::{build_time, check_dt};
 use super::validate::{num, Res};
-use super::{csv_file, fill, lattice, list, placement, precount};
+use super::{csv_file, fill, insert, lattice, list, placement, precount};
 use std::path::Path;
 
 /// Fewer Δt per shortest contact than this resolve the contact force poorly. With our
@@ -50,6 +50,9 @@ pub fn build(ctx: &Ctx, raw: RawCase) -> Res<Scene> {
     let fills = (raw.particles.fill.iter().enumerate())
         .map(|(i, f)| fill::validate(ctx, i, f, seed, &materials, &domain))
         .collect::<Res<Vec<_>>>()?;
+    let inserts = (raw.particles.insert.iter().enumerate())
+        .map(|(i, f)| insert::validate(ctx, i, f, seed, &materials, &domain, time.end))
+        .collect::<Res<Vec<_>>>()?;
 
     let side = domain.smallest_side();
     let mut particles = ParticleSet::default();
@@ -70,6 +73,7 @@ pub fn build(ctx: &Ctx, raw: RawCase) -> Res<Scene> {
         .iter()
         .copied()
         .chain(fills.iter().map(fill::Fill::max_diameter))
+        .chain(inserts.iter().map(|s| insert::diameter_bounds(s).1))
         .fold(0.0, f64::max);
     let expected = particles.len() + fills.iter().map(|f| f.count() as usize).sum::<usize>();
     let mut grid = Grid::new(domain.min, domain.max, largest, expected);
@@ -78,10 +82,10 @@ pub fn build(ctx: &Ctx, raw: RawCase) -> Res<Scene> {
         fill::place(ctx, f, &domain, &mut particles, &mut origins, &mut grid)?;
     }
 
-    let Some(rayleigh) = smallest_rayleigh(&materials, &particles) else {
+    let Some(rayleigh) = smallest_rayleigh(&materials, &particles, &inserts) else {
         return Err(ctx
             .err("particles", "the case has no particles")
-            .hint("add [[particles.list]], [[particles.file]], [[particles.lattice]] or [[particles.fill]] entries"));
+            .hint("add [[particles.list]], [[particles.file]], [[particles.lattice]], [[particles.fill]] or [[particles.insert]] entries"));
     };
     let dt = check_dt(ctx, &time, &rayleigh, &materials, &mut warnings)?;
     let dem = build_dem(ctx, &raw.dem, largest, &materials, &pairs)?;
@@ -90,7 +94,9 @@ pub fn build(ctx: &Ctx, raw: RawCase) -> Res<Scene> {
         ctx.err("faces", m)
             .hint("lengthen the box along that axis, or make its faces walls")
     })?;
-    let smallest = particles.diameter.iter().cloned().fold(f64::INFINITY, f64::min);
+    let smallest = (particles.diameter.iter().cloned())
+        .chain(inserts.iter().map(|s| insert::diameter_bounds(s).0))
+        .fold(f64::INFINITY, f64::min);
     let size = domain.max - domain.min;
     let fluid = build_fluid(
         ctx,
@@ -111,6 +117,7 @@ pub fn build(ctx: &Ctx, raw: RawCase) -> Res<Scene> {
         walls: domain.walls,
         particle_faces: faces.particles,
         particles,
+        inserts,
         time,
         dem,
         fluid,

@@ -1,7 +1,7 @@
 //! Numbers derived from a scene: the Rayleigh time that sets Δt, the characteristic impact and
 //! its Hertz contact duration. Shared by validation (warnings) and `cfddem check`.
 
-use super::model::{FluidBackend, Material, ParticleSet, Scene, TimeStep};
+use super::model::{FluidBackend, InsertSource, Material, ParticleSet, Scene, TimeStep};
 use crate::dem::effective::{effective, effective_modulus};
 use crate::dem::time_step::{hertz_contact_duration, hertz_max_overlap, rayleigh_time};
 use std::f64::consts::PI;
@@ -14,13 +14,46 @@ pub const MIN_IMPACT_SPEED: f64 = 1e-3;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RayleighMin {
     pub time: f64,
+    /// The particle's index, or with `insert` the insertion entry's smallest particle.
     pub particle: usize,
+    pub insert: Option<usize>,
     pub material: usize,
     pub diameter: f64,
 }
 
-pub fn smallest_rayleigh(materials: &[Material], particles: &ParticleSet) -> Option<RayleighMin> {
+impl RayleighMin {
+    /// Where it comes from, for messages: `particle 12` or `particles.insert[0]`.
+    pub fn source(&self) -> String {
+        match self.insert {
+            Some(k) => format!("particles.insert[{k}]"),
+            None => format!("particle {}", self.particle),
+        }
+    }
+}
+
+pub fn smallest_rayleigh(
+    materials: &[Material],
+    particles: &ParticleSet,
+    inserts: &[InsertSource],
+) -> Option<RayleighMin> {
     let mut best: Option<RayleighMin> = None;
+    // The particles a run inserts must be stable at Δt too: their smallest diameter counts.
+    for s in inserts {
+        let Some(mat) = materials.get(s.material as usize) else {
+            continue;
+        };
+        let d = super::insert::diameter_bounds(s).0;
+        let t = rayleigh_time(0.5 * d, mat.density, mat.youngs_modulus, mat.poisson_ratio);
+        if best.is_none_or(|b| t < b.time) {
+            best = Some(RayleighMin {
+                time: t,
+                particle: 0,
+                insert: Some(s.entry),
+                material: s.material as usize,
+                diameter: d,
+            });
+        }
+    }
     for i in 0..particles.len() {
         let m = particles.material[i] as usize;
         let Some(mat) = materials.get(m) else {
@@ -32,6 +65,7 @@ pub fn smallest_rayleigh(materials: &[Material], particles: &ParticleSet) -> Opt
             best = Some(RayleighMin {
                 time: t,
                 particle: i,
+                insert: None,
                 material: m,
                 diameter: d,
             });
@@ -55,7 +89,7 @@ impl Scene {
     pub fn time_step(&self) -> f64 {
         resolve_dt(
             self.time.dt,
-            smallest_rayleigh(&self.materials, &self.particles).as_ref(),
+            smallest_rayleigh(&self.materials, &self.particles, &self.inserts).as_ref(),
         )
     }
 }

@@ -20,6 +20,7 @@ mod faces;
 mod fill;
 pub mod fluid;
 mod grid;
+pub mod insert;
 mod lattice;
 mod list;
 mod load;

@@ -138,6 +138,41 @@ impl InletVelocity {
     }
 }
 
+/// `[[particles.insert]]` after validation: particles added during the run, at `rate` per
+/// second from `start` to `end` (at most `count`), at random places in a region clear of the
+/// other particles and the walls.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct InsertSource {
+    pub entry: usize,
+    pub material: u16,
+    pub diameter: super::raw::DiameterSpec,
+    /// The region intersected with the domain box.
+    pub lo: Vec3,
+    pub hi: Vec3,
+    /// Particles per second.
+    pub rate: f64,
+    /// The most it inserts (None: as many as the rate gives by `end`).
+    pub count: Option<u64>,
+    pub start: f64,
+    pub end: f64,
+    pub velocity: Vec3,
+    pub seed: u64,
+}
+
+impl InsertSource {
+    /// How many particles it should have inserted by time `t` (those already in included).
+    pub fn due_by(&self, t: f64) -> u64 {
+        if t < self.start {
+            return 0;
+        }
+        // The small allowance keeps count/(end − start) × (end − start) from rounding below count.
+        let n = (self.rate * (t.min(self.end) - self.start) * (1.0 + 1e-12))
+            .floor()
+            .max(0.0) as u64;
+        self.count.map_or(n, |c| n.min(c))
+    }
+}
+
 /// What the particles see at one box face.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum ParticleFace {
@@ -247,6 +282,8 @@ pub struct Scene {
     /// Per axis, the low and the high face, as the particles see them.
     pub particle_faces: [[ParticleFace; 2]; 3],
     pub particles: ParticleSet,
+    /// Particles added during the run.
+    pub inserts: Vec<InsertSource>,
     pub time: TimeSettings,
     pub dem: DemSettings,
     pub fluid: FluidSettings,

@@ -198,6 +198,24 @@ pub struct RawParticles {
     pub lattice: Vec<RawLattice>,
     #[serde(default)]
     pub fill: Vec<RawFill>,
+    #[serde(default)]
+    pub insert: Vec<RawInsert>,
+}
+
+/// `[[particles.insert]]`: particles added during the run (docs/case-file.md).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawInsert {
+    pub material: String,
+    pub diameter: DiameterSpec,
+    pub region_min: RawVec3,
+    pub region_max: RawVec3,
+    pub rate: Option<f64>,
+    pub count: Option<u64>,
+    pub start: Option<f64>,
+    pub end: Option<f64>,
+    pub velocity: Option<RawVec3>,
+    pub seed: Option<u64>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -247,14 +265,15 @@ pub struct RawSpecies {
 }
 
 /// `diameter = 0.001` or `diameter = { distribution = "...", ... }`.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+#[serde(untagged)]
 pub enum DiameterSpec {
     Fixed(f64),
     Distribution(Distribution),
 }
 
 /// Size distributions; all in metres. Normal and lognormal are truncated to `[min, max]`.
-#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Deserialize, serde::Serialize)]
 #[serde(tag = "distribution", rename_all = "lowercase", deny_unknown_fields)]
 pub enum Distribution {
     Uniform {

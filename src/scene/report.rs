@@ -24,6 +24,9 @@ pub struct RayleighReport {
     /// s
     pub time: f64,
     pub particle: usize,
+    /// Set when the smallest is a particle that `[[particles.insert]]` entry adds.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub insert: Option<usize>,
     pub material: String,
     /// m
     pub diameter: f64,
@@ -103,7 +106,7 @@ pub fn report(scene: &Scene) -> CheckReport {
     per_material.retain(|m| m.count > 0);
     let size = scene.domain_max - scene.domain_min;
     let domain_volume = size.x * size.y * size.z;
-    let rayleigh = smallest_rayleigh(&scene.materials, p);
+    let rayleigh = smallest_rayleigh(&scene.materials, p, &scene.inserts);
     let dt = resolve_dt(scene.time.dt, rayleigh.as_ref());
     let dt_rule = match (scene.time.dt, &rayleigh) {
         (TimeStep::Auto { fraction }, _) => format!("auto: {fraction:.2} × T_R"),
@@ -145,6 +148,7 @@ pub fn report(scene: &Scene) -> CheckReport {
         rayleigh: rayleigh.map(|r| RayleighReport {
             time: r.time,
             particle: r.particle,
+            insert: r.insert,
             material: scene
                 .materials
                 .get(r.material)
@@ -188,9 +192,12 @@ impl fmt::Display for CheckReport {
         match &self.rayleigh {
             Some(r) => writeln!(
                 f,
-                "Rayleigh time   T_R = {} s  (smallest: particle {}, {}, d = {} m)",
+                "Rayleigh time   T_R = {} s  (smallest: {}, {}, d = {} m)",
                 num(r.time),
-                r.particle,
+                match r.insert {
+                    Some(k) => format!("particles.insert[{k}]"),
+                    None => format!("particle {}", r.particle),
+                },
                 r.material,
                 num(r.diameter)
             )?,

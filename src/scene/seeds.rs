@@ -9,6 +9,7 @@ use rand_pcg::Pcg64;
 
 pub const FILL_STREAM: u64 = 0x6669_6c6c; // "fill"
 pub const LATTICE_STREAM: u64 = 0x006c_6174_7469_6365; // "lattice"
+pub const INSERT_STREAM: u64 = 0x0069_6e73_6572_74; // "insert"
 
 /// SplitMix64 finaliser: decorrelates nearby inputs (seed 1 and seed 2).
 fn mix(mut z: u64) -> u64 {

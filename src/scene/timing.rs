@@ -75,9 +75,9 @@ pub fn check_dt(
     let dt = resolve_dt(time.dt, Some(rayleigh));
     let tr = rayleigh.time;
     let source = format!(
-        "smallest Rayleigh time T_R = {} s, particle {} ({}, d = {} m)",
+        "smallest Rayleigh time T_R = {} s, {} ({}, d = {} m)",
         num(tr),
-        rayleigh.particle,
+        rayleigh.source(),
         materials.get(rayleigh.material).map_or("?", |m| m.name.as_str()),
         num(rayleigh.diameter)
     );

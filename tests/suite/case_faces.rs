@@ -203,3 +203,73 @@ output_interval = 0.005
         ],
     );
 }
+
+#[test]
+fn an_insertion_is_checked_like_the_other_sources_and_a_short_period_is_refused() {
+    let insert = |keys: &str| format!("[[particles.insert]]\nmaterial = \"glass\"\ndiameter = 0.001\n{keys}\n");
+    let s = case(&insert(
+        "region_min = [0.0, 0.0, 0.03]\nregion_max = [0.01, 0.01, 0.04]\ncount = 50\nstart = 0.002",
+    ))
+    .unwrap();
+    let src = &s.inserts[0];
+    // A count alone is spread over start..end, end being the run's.
+    assert_eq!((src.start, src.end, src.count), (0.002, 0.01, Some(50)));
+    assert!((src.rate - 50.0 / 0.008).abs() < 1e-9);
+    assert_eq!(src.due_by(0.01), 50);
+    has(
+        &error(&insert(
+            "region_min = [0.0, 0.0, 0.03]\nregion_max = [0.01, 0.01, 0.04]",
+        )),
+        &["particles.insert[0].rate", "a rate or a count"],
+    );
+    has(
+        &error(&insert(
+            "region_min = [0.0, 0.0, 0.05]\nregion_max = [0.01, 0.01, 0.06]\nrate = 10.0",
+        )),
+        &["particles.insert[0].region_min", "does not overlap the domain box"],
+    );
+    has(
+        &error(&insert(
+            "region_min = [0.0, 0.0, 0.03]\nregion_max = [0.01, 0.01, 0.04]\nrate = 10.0\nstart = 0.005\nend = 0.004",
+        )),
+        &["particles.insert[0].end", "must come after start"],
+    );
+    has(
+        &error(&insert(
+            "region_min = [0.0, 0.0, 0.03]\nregion_max = [0.01, 0.01, 0.0305]\nrate = 10.0",
+        )),
+        &["particles.insert[0].diameter", "thinner than the largest diameter"],
+    );
+    // A period must hold twice the list's reach (d + skin = 1.2 mm): 2 mm is too short.
+    let short = "[faces.x_min]\nfluid = \"periodic\"\n[faces.x_max]\nfluid = \"periodic\"\n";
+    let text = |max_x: f64| {
+        format!(
+            r#"
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [{max_x}, 0.01, 0.01]
+wall_material = "glass"
+box_walls = ["y-", "y+", "z-", "z+"]
+[[materials]]
+name = "glass"
+density = 2500.0
+youngs_modulus = 5e6
+poisson_ratio = 0.3
+restitution = 0.9
+friction = 0.3
+[[particles.list]]
+material = "glass"
+diameter = 0.001
+position = [0.001, 0.005, 0.005]
+[time]
+end = 0.01
+output_interval = 0.005
+{short}"#
+        )
+    };
+    let e = load_str(&text(0.002), Path::new("faces/case.toml"))
+        .unwrap_err()
+        .to_string();
+    has(&e, &["faces", "period along x", "lengthen the box"]);
+    assert!(load_str(&text(0.006), Path::new("faces/case.toml")).is_ok());
+}

@@ -282,3 +282,121 @@ fn spheres_collide_across_a_periodic_face_with_the_laws_restitution() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+fn insert_case(dir: &Path, name: &str, insert: &str, gravity: f64, end: f64) -> PathBuf {
+    let mut text = format!(
+        r#"name = "{name}"
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [0.01, 0.01, 0.03]
+gravity = [0.0, 0.0, {gravity}]
+wall_material = "glass"
+
+[time]
+end = {end}
+dt = "auto"
+output_interval = 0.005
+checkpoint_interval = 0.02
+
+[[particles.insert]]
+material = "glass"
+diameter = {D}
+{insert}
+"#
+    );
+    text += MATERIAL;
+    let path = dir.join(format!("{name}.toml"));
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn an_insertion_adds_what_its_rate_makes_due_and_a_restart_places_the_same_particles() {
+    let dir = out_dir("insert");
+    let case = insert_case(
+        &dir,
+        "rain",
+        "region_min = [0.0, 0.0, 0.02]\nregion_max = [0.01, 0.01, 0.028]\nrate = 4000.0\nend = 0.05\nvelocity = [0.0, 0.0, -0.2]",
+        -9.81,
+        0.1,
+    );
+    let (a, b) = (dir.join("a"), dir.join("b"));
+    let run = |out: &Path, extra: &[&str]| {
+        let mut args = vec!["run", case.to_str().unwrap(), "--quiet", "--out", out.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        cfddem(&args)
+    };
+    let o = run(&a, &[]);
+    assert_ok(&o, "the run");
+    assert!(
+        !String::from_utf8_lossy(&o.stderr).contains("particles.insert[0] placed"),
+        "a shortfall where the region has room"
+    );
+    for r in series(&a) {
+        // Insertion happens before every output: the count is the rate's, to the particle.
+        let t = r["time"];
+        let due = ((4000.0 * t.min(0.05) * (1.0 + 1e-12)).floor()).min(200.0);
+        assert_eq!(r["inserted_glass"], due, "inserted by t = {t}");
+        assert_eq!(r["particles_glass"], due, "in the box at t = {t}");
+    }
+    let s = summary(&a);
+    assert_eq!(s["particles_inserted"], serde_json::json!(200));
+    assert_eq!(s["particles"], serde_json::json!(200));
+    assert!(s.get("insert_shortfall").is_none(), "{s}");
+    // The rain lands on the floor at about 0.8 m/s, where a Hertz impact of these soft spheres
+    // overlaps by about 4 % of d; a placement on top of another particle would start at up to
+    // a whole diameter.
+    let overlap = s["max_overlap_over_d"].as_f64().unwrap();
+    assert!(overlap < 0.1, "largest overlap {overlap} d");
+
+    let o = run(&b, &["--stop-at", "0.032"]);
+    assert_ok(&o, "the stopped run");
+    let o = cfddem(&[
+        "run",
+        case.to_str().unwrap(),
+        "--quiet",
+        "--restart",
+        b.to_str().unwrap(),
+    ]);
+    assert_ok(&o, "the restarted run");
+    assert!(
+        std::fs::read(a.join("series.csv")).unwrap() == std::fs::read(b.join("series.csv")).unwrap(),
+        "series.csv differs after the restart"
+    );
+    let (ca, cb) = (final_state(&a), final_state(&b));
+    assert!(ca == cb, "the final DEM states differ after the restart");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn final_state(out: &Path) -> Vec<u8> {
+    let (file, _) = cfddem::checkpoint::store::resolve(out).unwrap();
+    postcard::to_allocvec(&cfddem::checkpoint::Checkpoint::read(&file).unwrap().dem).unwrap()
+}
+
+#[test]
+fn an_insertion_without_room_says_how_many_it_could_not_place() {
+    let dir = out_dir("full");
+    // 100 spheres of 1 mm at once into a 3 mm cube at rest: random addition fits about 15.
+    let case = insert_case(
+        &dir,
+        "crowd",
+        "region_min = [0.0, 0.0, 0.0]\nregion_max = [0.003, 0.003, 0.003]\ncount = 100\nrate = 1.0e7",
+        0.0,
+        0.01,
+    );
+    let out = dir.join("run");
+    let o = cfddem(&["run", case.to_str().unwrap(), "--quiet", "--out", out.to_str().unwrap()]);
+    assert_ok(&o, "the run");
+    let err = String::from_utf8_lossy(&o.stderr);
+    let s = summary(&out);
+    let short = &s["insert_shortfall"][0];
+    let placed = short["placed"].as_u64().unwrap();
+    assert_eq!(short["due"], serde_json::json!(100), "{s}");
+    assert!((5..40).contains(&placed), "placed {placed}");
+    assert_eq!(s["particles_inserted"], serde_json::json!(placed));
+    assert!(
+        err.contains(&format!("particles.insert[0] placed {placed} of the 100")),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
