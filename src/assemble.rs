@@ -8,9 +8,10 @@ use crate::dem::{ContactTable, DemWorld, Particles, PlaneWall};
 use crate::fluid::openfoam::case_dir::{aligned_write_interval, CaseSpec, PatchVelocity};
 use crate::fluid::openfoam::setup::{self, StartSpec};
 use crate::fluid::{FluidSolver, InletBc, OutletBc, VelocitySchedule, WallBc, WcConfig, WcSolver};
-use crate::mesh::RectilinearMesh;
+use crate::mesh::{RectilinearMesh, Vec3};
 use crate::scene::{
-    FluidBackend, FluidFace, Interpolation, Material, OutletTreatment, ParticleSet, Scene, VoidFractionSpec,
+    FluidBackend, FluidFace, Interpolation, Material, MeanPressureGradient, OutletTreatment, ParticleSet, Scene,
+    VoidFractionSpec,
 };
 use std::path::Path;
 
@@ -96,6 +97,30 @@ pub fn exchange_settings(scene: &Scene) -> ExchangeSettings {
     }
 }
 
+/// G, Pa/m: the mean pressure gradient imposed along the periodic axes. For `mixture_weight`,
+/// ρ_mix g there, ρ_mix = (particle mass + ρf0 × the volume they leave) / box volume of the
+/// initial particles (particles a run inserts or deletes later do not change it).
+pub fn mean_pressure_gradient(scene: &Scene) -> Vec3 {
+    match scene.fluid.mean_pressure_gradient {
+        MeanPressureGradient::None => Vec3::zeros(),
+        MeanPressureGradient::Fixed(g) => g,
+        MeanPressureGradient::MixtureWeight => {
+            let size = scene.domain_max - scene.domain_min;
+            let volume = size.x * size.y * size.z;
+            let p = &scene.particles;
+            let (mut mass, mut solid) = (0.0, 0.0);
+            for k in 0..p.len() {
+                let v = std::f64::consts::PI * p.diameter[k].powi(3) / 6.0;
+                solid += v;
+                mass += v * scene.materials[p.material[k] as usize].density;
+            }
+            let rho_mix = (mass + scene.fluid.density * (volume - solid)) / volume;
+            let periodic = scene.periodic();
+            Vec3::from_fn(|a, _| if periodic[a] { rho_mix * scene.gravity[a] } else { 0.0 })
+        }
+    }
+}
+
 /// The weakly-compressible solver's configuration.
 pub fn wc_config(scene: &Scene) -> WcConfig {
     let f = &scene.fluid;
@@ -140,6 +165,7 @@ pub fn wc_config(scene: &Scene) -> WcConfig {
             OutletTreatment::FixedPressure => OutletBc::FixedPressure,
         },
         max_mach: f.max_mach,
+        mean_pressure_gradient: mean_pressure_gradient(scene),
     }
 }
 
@@ -187,6 +213,11 @@ pub fn openfoam_case(scene: &Scene, coupling_dt: f64, end_time: f64) -> Result<C
                 }
             };
         }
+    }
+    if mean_pressure_gradient(scene) != Vec3::zeros() {
+        return Err(
+            "[fluid] mean_pressure_gradient: the OpenFOAM back-end's case generator does not impose a mean pressure gradient yet: run this case with --fluid wc".into(),
+        );
     }
     Ok(CaseSpec {
         min: scene.domain_min,

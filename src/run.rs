@@ -701,6 +701,11 @@ fn summarize(
             );
         }
         figures.insert("coupling_interval".into(), serde_json::json!(w.interval));
+        let g = assemble::mean_pressure_gradient(scene);
+        if g != crate::mesh::Vec3::zeros() {
+            // The imposed drive of a periodic liquid, stated: it is part of the case's physics.
+            figures.insert("mean_pressure_gradient".into(), serde_json::json!([g.x, g.y, g.z]));
+        }
         if let Some((solve, pressure)) = w.fluid.solver_seconds() {
             // The external solver's own time inside fluid_seconds; the rest is the exchange.
             figures.insert("fluid_solver_seconds".into(), serde_json::json!(solve));

@@ -15,11 +15,22 @@ const TOLERANCE: f64 = 1e-12;
 /// with the speed. Returns NaN for inputs with no meaningful answer (non-finite, d ≤ 0, μ ≤ 0, or a
 /// law whose drag never reaches the weight).
 pub fn terminal_velocity(law: &dyn DragLaw, d: f64, rho_p: f64, rho_f: f64, mu: f64, g: f64) -> f64 {
-    let inputs_ok = [d, rho_p, rho_f, mu, g].iter().all(|v| v.is_finite()) && d > 0.0 && mu > 0.0;
+    suspension_slip(law, d, rho_p, rho_f, mu, g, 1.0)
+}
+
+/// The slip velocity (fluid minus particle, along g: positive when the particles sink) of a
+/// uniform suspension at void fraction `eps` whose weight the mean pressure gradient carries
+/// (∇p = ρ_mix g, as at the bottom of a container or imposed on a periodic box): there the
+/// drag balances the particle's weight less the mixture's pressure force, ε (ρp − ρf) V g
+/// (model A, docs/physics.md §2). At ε = 1 it is the terminal velocity. Solved as
+/// `terminal_velocity` is.
+pub fn suspension_slip(law: &dyn DragLaw, d: f64, rho_p: f64, rho_f: f64, mu: f64, g: f64, eps: f64) -> f64 {
+    let inputs_ok =
+        [d, rho_p, rho_f, mu, g, eps].iter().all(|v| v.is_finite()) && d > 0.0 && mu > 0.0 && eps > 0.0 && eps <= 1.0;
     if !inputs_ok {
         return f64::NAN;
     }
-    let weight = (rho_p - rho_f) * PI * d * d * d / 6.0 * g;
+    let weight = eps * (rho_p - rho_f) * PI * d * d * d / 6.0 * g;
     if weight == 0.0 {
         return 0.0;
     }
@@ -30,7 +41,7 @@ pub fn terminal_velocity(law: &dyn DragLaw, d: f64, rho_p: f64, rho_f: f64, mu: 
             diameter: d,
             rho_f,
             mu,
-            eps: 1.0,
+            eps,
             slip: Vec3::new(0.0, 0.0, u),
         })
         .force

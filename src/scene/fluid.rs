@@ -2,9 +2,13 @@
 
 use super::ctx::Ctx;
 use super::model::{
-    CouplingSettings, FluidBackend, FluidFace, FluidSettings, Interpolation, OutletTreatment, VoidFractionSpec,
+    CouplingSettings, FluidBackend, FluidFace, FluidSettings, Interpolation, MeanPressureGradient, OutletTreatment,
+    VoidFractionSpec,
 };
-use super::raw::{RawBackend, RawDt, RawExchange, RawFluid, RawInterpolation, RawInterval, RawOutlet, RawVoidFraction};
+use super::raw::{
+    RawBackend, RawDt, RawExchange, RawFluid, RawInterpolation, RawInterval, RawMeanGradient, RawOutlet,
+    RawVoidFraction,
+};
 use super::validate::{finite, positive, Res};
 use crate::mesh::{RectilinearMesh, Vec3};
 
@@ -176,6 +180,41 @@ pub fn build_fluid(
         "the run stops above this Mach number, e.g. 0.3",
     )?;
 
+    let periodic = [0, 1, 2].map(|a| faces[a][0] == FluidFace::Periodic);
+    let mean_pressure_gradient = match &raw.mean_pressure_gradient {
+        None => MeanPressureGradient::None,
+        Some(RawMeanGradient::Named(n)) if n == "mixture_weight" => {
+            if !periodic.iter().any(|&p| p) {
+                return Err(ctx
+                    .err("fluid.mean_pressure_gradient", "\"mixture_weight\" needs a periodic axis")
+                    .hint("make the faces along gravity periodic ([faces.z_min] and [faces.z_max] fluid = \"periodic\"), or leave the key out: walls carry the weight"));
+            }
+            MeanPressureGradient::MixtureWeight
+        }
+        Some(RawMeanGradient::Named(n)) => {
+            return Err(ctx
+                .err("fluid.mean_pressure_gradient", format!("unknown value \"{n}\""))
+                .hint("\"mixture_weight\", or a vector [gx, gy, gz] in Pa/m along the periodic axes"))
+        }
+        Some(RawMeanGradient::Vector(v)) => {
+            for a in 0..3 {
+                let key = format!("fluid.mean_pressure_gradient[{a}]");
+                finite(ctx, &key, v[a])?;
+                if v[a] != 0.0 && !periodic[a] {
+                    return Err(ctx
+                        .err(
+                            &key,
+                            format!(
+                                "the {} axis is not periodic: its walls or open faces set the pressure there",
+                                ["x", "y", "z"][a]
+                            ),
+                        )
+                        .hint("give a mean gradient only along periodic axes (0 elsewhere)"));
+                }
+            }
+            MeanPressureGradient::Fixed(Vec3::new(v[0], v[1], v[2]))
+        }
+    };
     let c = &raw.coupling;
     let drag = c.drag.clone().unwrap_or_else(|| "di_felice".into());
     if !DRAG_LAWS.contains(&drag.as_str()) {
@@ -259,6 +298,7 @@ pub fn build_fluid(
         cfl,
         dt,
         max_mach,
+        mean_pressure_gradient,
         coupling: CouplingSettings {
             drag,
             void_fraction,

@@ -255,7 +255,21 @@ pub struct FluidSettings {
     pub dt: Option<f64>,
     /// The run stops above this Mach number.
     pub max_mach: f64,
+    /// A mean pressure gradient imposed along periodic axes.
+    pub mean_pressure_gradient: MeanPressureGradient,
     pub coupling: CouplingSettings,
+}
+
+/// `[fluid] mean_pressure_gradient`: what drives or holds a periodic liquid along its periodic
+/// axes, where its periodic pressure cannot hold a mean gradient.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum MeanPressureGradient {
+    None,
+    /// G, Pa/m (zero along axes that are not periodic).
+    Fixed(Vec3),
+    /// G = ρ_mix g along the periodic axes, ρ_mix the mean density of liquid and particles:
+    /// the weight of the whole suspension is carried, as a container's bottom would.
+    MixtureWeight,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

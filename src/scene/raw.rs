@@ -352,8 +352,17 @@ pub struct RawFluid {
     pub outlet: Option<RawOutlet>,
     /// σ of the characteristic outlet's pressure relaxation.
     pub outlet_relaxation: Option<f64>,
+    /// Along periodic axes: [gx, gy, gz] Pa/m, or "mixture_weight".
+    pub mean_pressure_gradient: Option<RawMeanGradient>,
     #[serde(default)]
     pub coupling: RawCoupling,
+}
+
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(untagged)]
+pub enum RawMeanGradient {
+    Vector([f64; 3]),
+    Named(String),
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]

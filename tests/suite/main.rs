@@ -33,6 +33,7 @@ mod openfoam_graded;
 mod openfoam_solver;
 mod outputs;
 mod periodic;
+mod periodic_suspension;
 mod pour;
 mod reference_stepper;
 mod segregation;

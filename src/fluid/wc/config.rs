@@ -104,6 +104,10 @@ pub struct WcConfig {
     pub outlet: OutletBc,
     /// The run stops with an error when |u|/c exceeds this.
     pub max_mach: f64,
+    /// G, Pa/m: a mean pressure gradient imposed along periodic axes, where the periodic
+    /// pressure cannot hold one. The pressure is p' + G·x with p' periodic: the liquid's
+    /// momentum gets −G, and `pressure_gradient` reports ∇p' + G (what the particles feel).
+    pub mean_pressure_gradient: Vec3,
 }
 
 impl Default for WcConfig {
@@ -123,6 +127,7 @@ impl Default for WcConfig {
             inlets: Vec::new(),
             outlet: OutletBc::Characteristic { relaxation: 0.25 },
             max_mach: 0.3,
+            mean_pressure_gradient: Vec3::zeros(),
         }
     }
 }
@@ -155,6 +160,16 @@ impl WcConfig {
         }
         if !self.gravity.iter().all(|g| g.is_finite()) {
             return bad(format!("gravity {:?} must be finite", self.gravity));
+        }
+        for a in 0..3 {
+            let g = self.mean_pressure_gradient[a];
+            if !g.is_finite() || (g != 0.0 && !self.periodic(a)) {
+                return bad(format!(
+                    "mean_pressure_gradient {:?}: a mean gradient is imposed only along periodic axes ({} is not)",
+                    self.mean_pressure_gradient.as_slice(),
+                    ["x", "y", "z"][a]
+                ));
+            }
         }
         if let Some(dt) = self.dt {
             if !(dt.is_finite() && dt > 0.0) {

@@ -15,6 +15,9 @@ pub(crate) struct FaceExchange {
     pub s: [Vec<f64>; 3],
     /// Any K > 0: the update kernel skips the implicit step otherwise.
     pub has_drag: bool,
+    /// −G, the imposed mean pressure gradient as a force per volume on every face of its
+    /// (periodic) axes, added to the coupling's.
+    drive: [f64; 3],
 }
 
 impl FaceExchange {
@@ -25,7 +28,21 @@ impl FaceExchange {
             k: z(),
             s: z(),
             has_drag: false,
+            drive: [0.0; 3],
         }
+    }
+
+    /// Sets the drive −G on every face of the axes where it is not zero (periodic axes: the
+    /// configuration checks it), before and after every `set`.
+    pub fn set_drive(&mut self, g: &Grid, drive: [f64; 3]) {
+        self.drive = drive;
+        g.for_cells(|_, f| {
+            for a in 0..3 {
+                if drive[a] != 0.0 {
+                    self.force[a][f] = drive[a];
+                }
+            }
+        });
     }
 
     pub fn set(&mut self, g: &Grid, periodic: [bool; 3], ex: &ExchangeFields) -> Result<(), FluidError> {
@@ -71,6 +88,9 @@ impl FaceExchange {
                 };
                 let (kl, kr) = (ex.implicit_coefficient[left], ex.implicit_coefficient[c]);
                 self.force[a][f] = 0.5 * (ex.force_density[left][a] + ex.force_density[c][a]);
+                if self.drive[a] != 0.0 {
+                    self.force[a][f] += self.drive[a];
+                }
                 self.k[a][f] = 0.5 * (kl + kr);
                 self.s[a][f] = 0.5 * (kl * ex.particle_velocity[left][a] + kr * ex.particle_velocity[c][a]);
                 has_drag |= kl > 0.0 || kr > 0.0;

@@ -98,6 +98,10 @@ impl WcSolver {
             cfg,
             grid,
         };
+        let g = s.cfg.mean_pressure_gradient;
+        if g != Vec3::zeros() {
+            s.ex.set_drive(&s.grid, [-g.x, -g.y, -g.z]);
+        }
         s.sync()?;
         if let Some(dt) = s.cfg.dt {
             s.check_fixed_dt(dt, &s.last)?;
@@ -116,7 +120,10 @@ impl WcSolver {
     /// Initial state at rest in exact discrete hydrostatic balance with the configured gravity
     /// (which must point along a mesh axis), p = p0 at the top face of the box.
     pub fn set_hydrostatic(&mut self) -> Result<(), FluidError> {
-        let g = [self.cfg.gravity.x, self.cfg.gravity.y, self.cfg.gravity.z];
+        // A periodic axis holds no hydrostatic stratification (its pressure is periodic): the
+        // liquid starts at uniform pressure along it, its weight balanced by the mean gradient
+        // (`mean_pressure_gradient`) or not at all.
+        let g = [0, 1, 2].map(|a| if self.periodic[a] { 0.0 } else { self.cfg.gravity[a] });
         hydrostatic_q(&self.grid, &self.tait, g, &self.eps[0], &mut self.bufs[0].q)?;
         for m in &mut self.bufs[0].m {
             m.iter_mut().for_each(|v| *v = 0.0);
@@ -257,6 +264,16 @@ impl WcSolver {
         self.sync()
     }
 
+    /// The cell outputs of the current derived fields; the pressure gradient with the imposed
+    /// mean one, which the periodic pressure field does not hold.
+    fn update_outputs(&mut self) {
+        self.out.update(&self.grid, self.live_ends, &self.der);
+        let g = self.cfg.mean_pressure_gradient;
+        if g != Vec3::zeros() {
+            self.out.grad_p.iter_mut().for_each(|x| *x += g);
+        }
+    }
+
     /// Derived fields and cell outputs for the current state.
     fn sync(&mut self) -> Result<(), FluidError> {
         let st = self.refresh(0, 0.0, self.time);
@@ -264,7 +281,7 @@ impl WcSolver {
         self.check(&st, self.time)?;
         self.last = st;
         self.current = Some(st);
-        self.out.update(&self.grid, self.live_ends, &self.der);
+        self.update_outputs();
         Ok(())
     }
 
@@ -514,7 +531,7 @@ impl FluidSolver for WcSolver {
         let [e0, e1] = &mut self.eps;
         e0.copy_from_slice(e1);
         self.current = Some(st);
-        self.out.update(&self.grid, self.live_ends, &self.der);
+        self.update_outputs();
         Ok(rep)
     }
 
