@@ -9,6 +9,7 @@ use crate::fluid::openfoam::case_dir::{aligned_write_interval, CaseSpec, PatchVe
 use crate::fluid::openfoam::setup::{self, StartSpec};
 use crate::fluid::{FluidSolver, InletBc, OutletBc, VelocitySchedule, WallBc, WcConfig, WcSolver};
 use crate::mesh::RectilinearMesh;
+use crate::output::bed::{BedColumn, BedRecorder};
 use crate::scene::{
     FluidBackend, FluidFace, Interpolation, Material, OutletTreatment, ParticleSet, Scene, VoidFractionSpec,
 };
@@ -288,6 +289,41 @@ pub fn restored_coupled_fluid(
         }
     };
     Ok(Some(CoupledFluid::restored(coupler, &settings, fluid, interval)))
+}
+
+/// The bed recorder of a case whose column has one velocity inlet (the distributor) and a
+/// pressure outlet on the opposite face; None for any other case (closed boxes keep their
+/// outputs).
+pub fn bed_recorder(scene: &Scene) -> Option<BedRecorder> {
+    let f = &scene.fluid;
+    let mut inlets = (0..6).filter_map(|k| match &f.faces[k / 2][k % 2] {
+        FluidFace::VelocityInlet(v) => Some((k / 2, k % 2 == 1, v)),
+        _ => None,
+    });
+    let (axis, upper, v) = inlets.next()?;
+    if inlets.next().is_some() || !matches!(f.faces[axis][usize::from(!upper)], FluidFace::PressureOutlet { .. }) {
+        return None;
+    }
+    let (lo, hi) = (scene.domain_min, scene.domain_max);
+    let side = |a: usize| hi[a] - lo[a];
+    let sign = if upper { -1.0 } else { 1.0 };
+    Some(BedRecorder::new(
+        BedColumn {
+            axis,
+            inlet_upper: upper,
+            inlet: if upper { hi[axis] } else { lo[axis] },
+            length: side(axis),
+            area: side((axis + 1) % 3) * side((axis + 2) % 3),
+            schedule: VelocitySchedule {
+                rows: v.rows.iter().map(|&(t, u)| (t, sign * u[axis])).collect(),
+                linear: v.linear,
+            },
+            fluid_density: f.density,
+            viscosity: f.viscosity,
+            gravity: scene.gravity.norm(),
+        },
+        scene.time.end,
+    ))
 }
 
 /// The acoustic cell-crossing time of the wc back-end for this case at the initial ε (as

@@ -8,6 +8,7 @@ use crate::checkpoint::{
 use crate::coupled_fluid::{CoupledFluid, CouplingFailure};
 use crate::dem::diagnostics::diagnostics;
 use crate::dem::{DemWorld, StepFault};
+use crate::output::bed::BedRecorder;
 use crate::output::figures::Figures;
 use crate::output::{FrameSeries, ParticleFrame, SeriesWriter, Summary};
 use crate::scene::{FluidBackend, ParticleFace, Scene};
@@ -148,6 +149,8 @@ struct Outputs {
     /// The fluid's frames, when there is a fluid.
     fluid_frames: Option<FrameSeries>,
     figures: Figures,
+    /// The bed figures of a column with a velocity inlet (output/bed).
+    bed: Option<BedRecorder>,
     vtk: bool,
     z0: f64,
 }
@@ -171,6 +174,7 @@ impl Outputs {
             frames,
             fluid_frames,
             figures,
+            bed: assemble::bed_recorder(scene).filter(|_| fluid),
             vtk: opts.vtk && scene.output.vtk,
             z0: scene.domain_min.z,
         })
@@ -194,6 +198,7 @@ impl Outputs {
             frames,
             fluid_frames,
             figures: state.figures,
+            bed: state.bed,
             vtk: opts.vtk && scene.output.vtk,
             z0: scene.domain_min.z,
         })
@@ -205,6 +210,7 @@ impl Outputs {
             frames: self.frames.frames(),
             fluid_frames: self.fluid_frames.as_ref().map(|f| f.frames()),
             figures: &self.figures,
+            bed: self.bed.as_ref(),
         })
     }
 
@@ -213,6 +219,10 @@ impl Outputs {
             .row(&diagnostics(&world.state))
             .map_err(io("the series in", &self.dir))?;
         self.figures.record(world.state.time, &world.state.particles, self.z0);
+        if let (Some(bed), Some(c)) = (self.bed.as_mut(), coupling) {
+            let eps = c.coupler.void_fraction().eps();
+            bed.record(world.state.time, &world.state.particles, c.fluid.as_ref(), eps);
+        }
         if self.vtk {
             self.frames
                 .write(ParticleFrame::from_world(world))
@@ -629,6 +639,12 @@ fn summarize(
         .figures
         .finish(out, &world.state.particles, scene.output.experiment_terminal_velocity)
         .map_err(io("the figures in", out))?;
+    if let Some(bed) = &outputs.bed {
+        figures.extend(
+            bed.finish(out, &world.state.particles)
+                .map_err(io("the bed figures in", out))?,
+        );
+    }
     if let Some(u) = scene.output.experiment_terminal_velocity {
         figures.insert("experiment_terminal_velocity".into(), serde_json::json!(u));
     }

@@ -7,7 +7,8 @@
 //! - the fluid solver's state as its own bytes (`FluidSolver::save_state`);
 //! - the loop's counters (step of the last exchange, the exchange interval, wall times so far);
 //! - the output recorders: the length of series.csv, the frames of the .pvd, and the figure
-//!   recorder (so that summary.json covers the whole run, not only the part after the restart).
+//!   recorder and the bed recorder (so that summary.json covers the whole run, not only the part
+//!   after the restart).
 //!
 //! The case's random generators run only while the scene is built (fills, random velocities):
 //! the run draws no random numbers, so there is no generator state to save; the seed is kept.
@@ -17,6 +18,7 @@
 
 use super::{file, CheckpointError, Fingerprint};
 use crate::dem::DemState;
+use crate::output::bed::BedRecorder;
 use crate::output::figures::Figures;
 use crate::scene::FluidBackend;
 use serde::{Deserialize, Serialize};
@@ -60,6 +62,8 @@ pub struct OutputState {
     /// The same for the fluid's frames (coupled runs).
     pub fluid_frames: Option<Vec<(f64, String)>>,
     pub figures: Figures,
+    /// The bed recorder of a column with a velocity inlet.
+    pub bed: Option<BedRecorder>,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -68,6 +72,7 @@ pub struct OutputStateRef<'a> {
     pub frames: &'a [(f64, String)],
     pub fluid_frames: Option<&'a [(f64, String)]>,
     pub figures: &'a Figures,
+    pub bed: Option<&'a BedRecorder>,
 }
 
 #[derive(Serialize)]

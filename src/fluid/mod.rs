@@ -51,6 +51,11 @@ pub trait FluidSolver: Send {
     /// Cell-centred fluid velocity u.
     fn velocity(&self) -> &[Vec3];
     fn pressure(&self) -> &[f64];
+    /// Cell-centred pressure of the pure liquid (ε = 1) at rest in this solver's own equation of
+    /// state, with the pressure level the solver sets at the top: what a bed's pressure drop is
+    /// measured against (p minus this is the part the flow and the particles make). None when
+    /// the solver has no such state (gravity not along a mesh axis).
+    fn rest_pressure(&self) -> Option<Vec<f64>>;
     /// Cell-centred ∇p.
     fn pressure_gradient(&self) -> &[Vec3];
     /// Cell-centred ∇·τ.

@@ -1,6 +1,7 @@
 //! What a run leaves behind: ParaView-ready VTK frames with a .pvd series, a CSV of global
 //! series, and `summary.json` (keys listed in docs/cases.md; keep them stable).
 
+pub mod bed;
 pub mod fault_cells;
 pub mod figures;
 pub mod fluid_vtk;

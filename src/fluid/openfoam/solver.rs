@@ -23,6 +23,10 @@ pub struct OpenFoamConfig {
     /// sub-steps inside an exchange).
     pub coupling_dt: f64,
     pub semi_implicit: bool,
+    /// Gravity and the pressure p0 at the top of the box of the generated case: its liquid at
+    /// rest (`FluidSolver::rest_pressure`).
+    pub gravity: Vec3,
+    pub p0: f64,
     /// The longest silence (no message, no heartbeat) of a peer before it is reported as hung.
     pub timeout: Duration,
     /// How long the solver may take from launch to its handshake (mpirun, reading the case).
@@ -39,6 +43,8 @@ impl OpenFoamConfig {
             end_time,
             coupling_dt,
             semi_implicit: false,
+            gravity: Vec3::zeros(),
+            p0: 0.0,
             timeout: DEFAULT_TIMEOUT,
             startup_timeout: Duration::from_secs(120),
             stop_timeout: Duration::from_secs(60),
@@ -52,6 +58,8 @@ pub struct OpenFoamSolver {
     process: SolverProcess,
     pub(super) map: MeshMap,
     density: f64,
+    gravity: Vec3,
+    p0: f64,
     pub(super) coupling_dt: f64,
     eps: Vec<f64>,
     pub(super) exchange: ExchangeFields,
@@ -102,6 +110,8 @@ impl OpenFoamSolver {
             process,
             map,
             density: config.density,
+            gravity: config.gravity,
+            p0: config.p0,
             coupling_dt: config.coupling_dt,
             eps: vec![1.0; n],
             exchange: ExchangeFields::default(),
@@ -359,6 +369,15 @@ impl FluidSolver for OpenFoamSolver {
 
     fn pressure(&self) -> &[f64] {
         &self.pressure
+    }
+
+    fn rest_pressure(&self) -> Option<Vec<f64>> {
+        Some(super::rest_column::rest_pressure(
+            &self.map.mesh,
+            self.density,
+            self.gravity,
+            self.p0,
+        ))
     }
 
     fn pressure_gradient(&self) -> &[Vec3] {

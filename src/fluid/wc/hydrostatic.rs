@@ -1,17 +1,19 @@
 //! The initial state in exact discrete hydrostatic balance: with u = 0 the face momentum equation
 //! reduces to (p_R − p_L)/h = g (q_L + q_R)/2, q = ε ρ(p). Marching from the top (the face the
-//! gravity points away from, where p = p0) one cell at a time, each step solves that relation for
+//! gravity points away from, where p = p_top) one cell at a time, each step solves that relation for
 //! the next pressure by Newton; the solver then starts with zero acceleration to round-off.
 
 use super::grid::Grid;
 use super::tait::Tait;
 use crate::fluid::FluidError;
 
-/// Fills `q` (padded, interior cells) for gravity `g` given ε (padded, interior cells).
+/// Fills `q` (padded, interior cells) for gravity `g` given ε (padded, interior cells), with
+/// `p_top` on the top face.
 pub(crate) fn hydrostatic_q(
     grid: &Grid,
     tait: &Tait,
     gravity: [f64; 3],
+    p_top: f64,
     eps: &[f64],
     q: &mut [f64],
 ) -> Result<(), FluidError> {
@@ -29,7 +31,7 @@ pub(crate) fn hydrostatic_q(
     let (b, c) = ((a + 1) % 3, (a + 2) % 3);
     // Cells in marching order: from the top (against g) downwards.
     let down = |m: usize| if gravity[a] < 0.0 { n - 1 - m } else { m };
-    let rho0_top = tait.density(tait.p0).unwrap_or(tait.rho0);
+    let rho0_top = tait.density(p_top).unwrap_or(tait.rho0);
     for jb in 0..grid.n[b] {
         for jc in 0..grid.n[c] {
             let idx = |m: usize| {
@@ -39,8 +41,8 @@ pub(crate) fn hydrostatic_q(
                 ijk[c] = jc;
                 grid.cell(ijk[0], ijk[1], ijk[2])
             };
-            // Face (p0, ρ(p0), ε of the top cell) to the first centre over h/2, then centre to centre over h.
-            let (mut p_prev, mut q_prev, mut dist) = (tait.p0, eps[idx(0)] * rho0_top, 0.5 * h);
+            // Face (p_top, ρ(p_top), ε of the top cell) to the first centre over h/2, then centre to centre over h.
+            let (mut p_prev, mut q_prev, mut dist) = (p_top, eps[idx(0)] * rho0_top, 0.5 * h);
             for m in 0..n {
                 let f = idx(m);
                 let e = eps[f];

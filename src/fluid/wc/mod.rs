@@ -14,6 +14,7 @@ mod lanes;
 mod open;
 mod outputs;
 mod padded;
+mod rest;
 mod snapshot;
 mod solver;
 pub mod tait;

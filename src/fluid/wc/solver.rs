@@ -117,7 +117,14 @@ impl WcSolver {
     /// (which must point along a mesh axis), p = p0 at the top face of the box.
     pub fn set_hydrostatic(&mut self) -> Result<(), FluidError> {
         let g = [self.cfg.gravity.x, self.cfg.gravity.y, self.cfg.gravity.z];
-        hydrostatic_q(&self.grid, &self.tait, g, &self.eps[0], &mut self.bufs[0].q)?;
+        hydrostatic_q(
+            &self.grid,
+            &self.tait,
+            g,
+            self.tait.p0,
+            &self.eps[0],
+            &mut self.bufs[0].q,
+        )?;
         for m in &mut self.bufs[0].m {
             m.iter_mut().for_each(|v| *v = 0.0);
         }
@@ -537,6 +544,10 @@ impl FluidSolver for WcSolver {
 
     fn pressure(&self) -> &[f64] {
         &self.out.pressure
+    }
+
+    fn rest_pressure(&self) -> Option<Vec<f64>> {
+        super::rest::rest_pressure(&self.grid, &self.tait, &self.cfg).ok()
     }
 
     fn pressure_gradient(&self) -> &[Vec3] {
