@@ -20,6 +20,7 @@ mod coupling_laws;
 mod coupling_periodic;
 mod dem_bed_case;
 mod dkt;
+mod ergun;
 mod fluid_single_phase;
 mod fuzz_case_parser;
 mod layering;
