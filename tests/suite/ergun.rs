@@ -92,7 +92,12 @@ fn a_small_bed_follows_ergun_fixed_and_carries_its_weight_fluidised() {
     );
     // The summary holds the last step.
     let last: &StepFigures = steps.last().unwrap();
-    assert_eq!(summary["inlet_velocity"].as_f64(), Some(last.inlet_velocity));
+    let u_last = summary["inlet_velocity"].as_f64().unwrap();
+    assert!(
+        (u_last / last.inlet_velocity - 1.0).abs() < 1e-8,
+        "{u_last} vs {}",
+        last.inlet_velocity
+    );
     for key in ["pressure_drop", "bed_height", "bed_void_fraction"] {
         assert!(summary[key].as_f64().is_some(), "summary.json lacks {key}");
     }

@@ -130,7 +130,8 @@ impl BedRecorder {
                 StepFigures {
                     start: st.start,
                     end: st.end,
-                    inlet_velocity: if s.samples > 0 { m(0) } else { st.velocity },
+                    // The schedule's own value: the mean of equal samples can differ in the last bit.
+                    inlet_velocity: st.velocity,
                     pressure_drop: m(1),
                     bed_height: m(2),
                     bed_void_fraction: m(3),
@@ -190,8 +191,7 @@ impl BedRecorder {
         writeln!(f, "step,inlet_velocity,height,pressure")?;
         for (k, (st, s)) in self.steps.iter().zip(&self.sums).enumerate() {
             for (h, v) in self.heights.iter().zip(&s.profile) {
-                let u = s.values[0] / s.samples.max(1) as f64;
-                let u = if s.samples > 0 { u } else { st.velocity };
+                let u = st.velocity;
                 writeln!(f, "{k},{u:.9e},{h:.9e},{:.9e}", v / s.samples.max(1) as f64)?;
             }
         }
