@@ -33,3 +33,43 @@ pub(crate) fn rest_pressure(grid: &Grid, tait: &Tait, cfg: &WcConfig) -> Result<
     grid.for_cells(|c, f| p[c] = tait.pressure(q[f]));
     Ok(p)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::{RectilinearMesh, Vec3};
+
+    /// The exact Tait column: with P = p + B, dP/ds = g ρ0 (P/k)^(1/n) down the depth s, so
+    /// P(s)^(1−1/n) = P_top^(1−1/n) + (1 − 1/n) g ρ0 k^(−1/n) s, k = ρ0 c0²/n.
+    #[test]
+    fn the_rest_state_is_the_tait_column_from_the_outlet_pressure_down() {
+        let cfg = WcConfig {
+            sound_speed: 10.0,
+            walls: [
+                [WallBc::STILL; 2],
+                [WallBc::STILL; 2],
+                [WallBc::STILL, WallBc::Outlet { pressure: 50.0 }],
+            ],
+            ..WcConfig::default()
+        };
+        let mesh = RectilinearMesh::uniform(Vec3::zeros(), Vec3::new(0.02, 0.02, 0.06), [2, 2, 24]);
+        let grid = Grid::from_mesh(&mesh).unwrap();
+        let tait = Tait::new(cfg.rho0, cfg.p0, cfg.n, cfg.sound_speed);
+        let p = rest_pressure(&grid, &tait, &cfg).unwrap();
+        let (n, k) = (cfg.n, cfg.rho0 * cfg.sound_speed * cfg.sound_speed / cfg.n);
+        let e = 1.0 - 1.0 / n;
+        for (c, pc) in p.iter().enumerate() {
+            let s = 0.06 - mesh.centre(c).z;
+            let exact = ((50.0 + tait.b).powf(e) + e * 9.81 * cfg.rho0 * k.powf(-1.0 / n) * s).powf(1.0 / e) - tait.b;
+            // The trapezoidal march is second order in the cell: far below a Pa here.
+            assert!(
+                (pc - exact).abs() < 1e-6 * exact.abs().max(1.0),
+                "cell {c}: {pc} vs {exact}"
+            );
+        }
+        // The compression shows: the bottom is above ρ0 g H by 0.3 % of it (gH/2c0²).
+        let bottom = p[0] - 50.0;
+        let rho_g_s = 1000.0 * 9.81 * (0.06 - mesh.centre(0).z);
+        assert!(bottom / rho_g_s - 1.0 > 0.002);
+    }
+}
