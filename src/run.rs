@@ -8,6 +8,7 @@ use crate::checkpoint::{
 use crate::coupled_fluid::{CoupledFluid, CouplingFailure};
 use crate::dem::diagnostics::diagnostics;
 use crate::dem::{DemWorld, StepFault};
+use crate::output::bed::BedRecorder;
 use crate::output::figures::Figures;
 use crate::output::{FrameSeries, ParticleFlow, ParticleFrame, SeriesWriter, Summary};
 use crate::particle_exchange::ParticleExchange;
@@ -138,6 +139,8 @@ struct Outputs {
     figures: Figures,
     /// Particles deleted and inserted so far.
     flow: ParticleFlow,
+    /// The bed figures of a column with a velocity inlet (output/bed).
+    bed: Option<BedRecorder>,
     vtk: bool,
     z0: f64,
 }
@@ -169,6 +172,7 @@ impl Outputs {
             fluid_frames,
             figures,
             flow: ParticleFlow::new(scene.materials.len()),
+            bed: assemble::bed_recorder(scene).filter(|_| fluid),
             vtk: opts.vtk && scene.output.vtk,
             z0: scene.domain_min.z,
         })
@@ -198,6 +202,7 @@ impl Outputs {
             fluid_frames,
             figures: state.figures,
             flow: state.flow,
+            bed: state.bed,
             vtk: opts.vtk && scene.output.vtk,
             z0: scene.domain_min.z,
         })
@@ -210,6 +215,7 @@ impl Outputs {
             fluid_frames: self.fluid_frames.as_ref().map(|f| f.frames()),
             figures: &self.figures,
             flow: &self.flow,
+            bed: self.bed.as_ref(),
         })
     }
 
@@ -218,6 +224,10 @@ impl Outputs {
             .row(&diagnostics(&world.state), &self.flow)
             .map_err(io("the series in", &self.dir))?;
         self.figures.record(world.state.time, &world.state.particles, self.z0);
+        if let (Some(bed), Some(c)) = (self.bed.as_mut(), coupling) {
+            let eps = c.coupler.void_fraction().eps();
+            bed.record(world.state.time, &world.state.particles, c.fluid.as_ref(), eps);
+        }
         if self.vtk {
             self.frames
                 .write(ParticleFrame::from_world(world))
@@ -651,6 +661,12 @@ fn summarize(
         .figures
         .finish(out, &world.state.particles, scene.output.experiment_terminal_velocity)
         .map_err(io("the figures in", out))?;
+    if let Some(bed) = &outputs.bed {
+        figures.extend(
+            bed.finish(out, &world.state.particles)
+                .map_err(io("the bed figures in", out))?,
+        );
+    }
     if let Some(u) = scene.output.experiment_terminal_velocity {
         figures.insert("experiment_terminal_velocity".into(), serde_json::json!(u));
     }

@@ -7,8 +7,8 @@
 //! - the fluid solver's state as its own bytes (`FluidSolver::save_state`);
 //! - the loop's counters (step of the last exchange, the exchange interval, wall times so far);
 //! - the output recorders: the length of series.csv, the frames of the .pvd, and the figure
-//!   recorder (so that summary.json covers the whole run, not only the part after the restart),
-//!   and the count of particles deleted and inserted.
+//!   recorder and the bed recorder (so that summary.json covers the whole run, not only the part
+//!   after the restart), and the count of particles deleted and inserted.
 //!
 //! The case's random generators run only while the scene is built (fills, random velocities):
 //! the run draws no random numbers, so there is no generator state to save; the seed is kept.
@@ -18,6 +18,7 @@
 
 use super::{file, CheckpointError, Fingerprint};
 use crate::dem::DemState;
+use crate::output::bed::BedRecorder;
 use crate::output::figures::Figures;
 use crate::output::ParticleFlow;
 use crate::scene::FluidBackend;
@@ -64,6 +65,8 @@ pub struct OutputState {
     pub figures: Figures,
     /// Particles deleted and inserted so far.
     pub flow: ParticleFlow,
+    /// The bed recorder of a column with a velocity inlet.
+    pub bed: Option<BedRecorder>,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -73,6 +76,7 @@ pub struct OutputStateRef<'a> {
     pub fluid_frames: Option<&'a [(f64, String)]>,
     pub figures: &'a Figures,
     pub flow: &'a ParticleFlow,
+    pub bed: Option<&'a BedRecorder>,
 }
 
 #[derive(Serialize)]

@@ -124,7 +124,14 @@ impl WcSolver {
         // liquid starts at uniform pressure along it, its weight balanced by the mean gradient
         // (`mean_pressure_gradient`) or not at all.
         let g = [0, 1, 2].map(|a| if self.periodic[a] { 0.0 } else { self.cfg.gravity[a] });
-        hydrostatic_q(&self.grid, &self.tait, g, &self.eps[0], &mut self.bufs[0].q)?;
+        hydrostatic_q(
+            &self.grid,
+            &self.tait,
+            g,
+            self.tait.p0,
+            &self.eps[0],
+            &mut self.bufs[0].q,
+        )?;
         for m in &mut self.bufs[0].m {
             m.iter_mut().for_each(|v| *v = 0.0);
         }
@@ -554,6 +561,10 @@ impl FluidSolver for WcSolver {
 
     fn pressure(&self) -> &[f64] {
         &self.out.pressure
+    }
+
+    fn rest_pressure(&self) -> Option<Vec<f64>> {
+        super::rest::rest_pressure(&self.grid, &self.tait, &self.cfg).ok()
     }
 
     fn pressure_gradient(&self) -> &[Vec3] {
