@@ -8,6 +8,7 @@
 pub mod assemble;
 pub mod bench;
 pub mod cell_fields;
+pub mod check;
 pub mod checkpoint;
 pub mod compare;
 pub mod coupled_fluid;

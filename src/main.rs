@@ -364,10 +364,15 @@ fn main() -> ExitCode {
         Command::Check { case, json, sets } => match scene::load_with(&case, &sets) {
             Ok((s, _)) => {
                 let report = scene::report::report(&s);
+                let flow = cfddem::check::flow_report(&s);
                 if json {
-                    println!("{}", serde_json::to_string_pretty(&report).expect("report serialises"));
+                    let mut v = serde_json::to_value(&report).expect("report serialises");
+                    if let (Some(m), false) = (v.as_object_mut(), flow.faces.is_empty()) {
+                        m.insert("flow".into(), serde_json::to_value(&flow).expect("report serialises"));
+                    }
+                    println!("{}", serde_json::to_string_pretty(&v).expect("report serialises"));
                 } else {
-                    print!("{report}");
+                    print!("{report}{flow}");
                 }
                 ExitCode::SUCCESS
             }
