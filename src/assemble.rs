@@ -5,7 +5,8 @@
 use crate::coupled_fluid::{self, CoupledFluid, CouplingFailure, ExchangeSettings};
 use crate::coupling::{Coupler, CouplerSettings, FieldSampling, VoidFractionMethod};
 use crate::dem::{ContactTable, DemWorld, Particles, PlaneWall};
-use crate::fluid::openfoam::case_dir::{aligned_write_interval, CaseSpec, PatchVelocity};
+use crate::fluid::openfoam::case_dir::{aligned_write_interval, CaseSpec};
+use crate::fluid::openfoam::patches::FacePatch;
 use crate::fluid::openfoam::setup::{self, StartSpec};
 use crate::fluid::{FluidSolver, InletBc, OutletBc, VelocitySchedule, WallBc, WcConfig, WcSolver};
 use crate::mesh::RectilinearMesh;
@@ -170,18 +171,31 @@ pub fn openfoam_case(scene: &Scene, coupling_dt: f64, end_time: f64) -> Result<C
         ));
     }
     let f = &scene.fluid;
-    let mut walls = [[PatchVelocity::NoSlip; 2]; 3];
+    let mut faces: [[FacePatch; 2]; 3] = std::array::from_fn(|_| [FacePatch::NoSlip, FacePatch::NoSlip]);
     for (axis, sides) in f.faces.iter().enumerate() {
         for (side, face) in sides.iter().enumerate() {
-            walls[axis][side] = match face {
-                FluidFace::NoSlip => PatchVelocity::NoSlip,
-                FluidFace::FreeSlip => PatchVelocity::Slip,
-                _ => {
-                    return Err(format!(
-                        "the {}{} face is open or periodic, which the OpenFOAM back-end's case generator does not write yet: run this case with --fluid wc",
-                        ["x", "y", "z"][axis],
-                        if side == 1 { "+" } else { "-" }
-                    ))
+            faces[axis][side] = match face {
+                FluidFace::NoSlip => FacePatch::NoSlip,
+                FluidFace::FreeSlip => FacePatch::Slip,
+                FluidFace::Periodic => FacePatch::Cyclic,
+                FluidFace::VelocityInlet(v) => FacePatch::VelocityInlet {
+                    rows: v.rows.clone(),
+                    linear: v.linear,
+                },
+                FluidFace::PressureOutlet { pressure } => {
+                    // p_rgh is uniform on the face only where g·h is: OpenFOAM's fixedValue
+                    // here is one number, and prghPressure needs a density field cfddemFoam's
+                    // kinematic equations do not have.
+                    let g = scene.gravity;
+                    if (0..3).any(|b| b != axis && g[b] != 0.0) {
+                        return Err(format!(
+                            "the pressure outlet on the {}{} face lies along gravity {:?} m/s²: the OpenFOAM back-end writes an outlet only on a face gravity is normal to (or without gravity), where the hydrostatic pressure is the same over the face; put the outlet on a face gravity is normal to, or run this case with --fluid wc",
+                            ["x", "y", "z"][axis],
+                            if side == 1 { "+" } else { "-" },
+                            [g[0], g[1], g[2]]
+                        ));
+                    }
+                    FacePatch::PressureOutlet { pressure: *pressure }
                 }
             };
         }
@@ -195,7 +209,7 @@ pub fn openfoam_case(scene: &Scene, coupling_dt: f64, end_time: f64) -> Result<C
         density: f.density,
         viscosity: f.viscosity,
         p0: f.pressure,
-        walls,
+        faces,
         dt: coupling_dt,
         end_time,
         write_interval: aligned_write_interval(scene.time.output_interval, coupling_dt, end_time),
@@ -343,7 +357,7 @@ walls = "free_slip"
             (scene.domain_min, scene.domain_max, [8, 6, 24])
         );
         assert_eq!((s.density, s.viscosity, s.p0), (998.0, 1.002e-3, 101325.0));
-        assert_eq!(s.walls, [[PatchVelocity::Slip; 2]; 3]);
+        assert!(s.faces.iter().flatten().all(|f| *f == FacePatch::Slip));
         assert_eq!((s.dt, s.end_time, s.write_interval), (2.5e-4, 0.5, 0.05));
         assert!(openfoam_case(&scene, 0.0, 0.5).is_err());
         assert!(openfoam_case(&scene, 1e-3, f64::NAN).is_err());

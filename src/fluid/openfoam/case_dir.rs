@@ -1,18 +1,19 @@
 //! The OpenFOAM case of a cfddem case: the dictionaries cfddemFoam (and, at ε = 1, Debian's own
 //! pimpleFoam) reads, written from a [`CaseSpec`] (which `assemble::openfoam_case` makes from the
-//! case file's `[domain]` and `[fluid]`) — or checked against it, so that a case folder holding
-//! hand-edited dictionaries cannot drift from its case file.
+//! case file's `[domain]`, `[faces]` and `[fluid]`) — or checked against it, so that a case folder
+//! holding hand-edited dictionaries cannot drift from its case file.
 //!
 //! The mesh is one blockMesh block over the domain box, cells numbered x fastest (the order of
-//! [`crate::mesh::RectilinearMesh`]); one patch per box face (`xmin` … `zmax`), each a wall whose
-//! velocity condition follows `CaseSpec::walls` (`noSlip` or `slip`). The pressure solved for is the
-//! kinematic p_rgh = p/ρ − g·h with `fixedFluxPressure` walls; cfddemFoam reports the full
-//! p = p0 + ρ (p_rgh + g·h) with g·h = 0 at the top of the box (`constant/hRef`), which is where the
-//! built-in solver puts p0 too.
+//! [`crate::mesh::RectilinearMesh`]); one patch per box face (`xmin` … `zmax`), a wall, an inlet,
+//! an outlet or one of a cyclic pair, with the field conditions of [`super::patches`]. The
+//! pressure solved for is the kinematic p_rgh = p/ρ − g·h; cfddemFoam reports the full
+//! p = p0 + ρ (p_rgh + g·h) with g·h = 0 at the top of the box (`constant/hRef`), which is where
+//! the built-in solver puts p0 too.
 
 use std::fs;
 use std::path::{Path, PathBuf};
 
+use super::patches::{self, FacePatch};
 use crate::mesh::Vec3;
 
 /// Patch names, per axis the low and the high face.
@@ -36,13 +37,6 @@ impl CaseDir {
     }
 }
 
-/// Velocity condition of the liquid at a box face.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum PatchVelocity {
-    NoSlip,
-    Slip,
-}
-
 /// What the OpenFOAM case holds (all in SI units): made from the case file by
 /// `assemble::openfoam_case`, whose checks it relies on.
 #[derive(Clone, Debug, PartialEq)]
@@ -55,8 +49,8 @@ pub struct CaseSpec {
     pub density: f64,
     pub viscosity: f64,
     pub p0: f64,
-    /// Per axis, the low and the high face.
-    pub walls: [[PatchVelocity; 2]; 3],
+    /// What the liquid sees at each face: per axis, the low and the high face.
+    pub faces: [[FacePatch; 2]; 3],
     /// controlDict deltaT: the coupling interval (the standalone time step).
     pub dt: f64,
     pub end_time: f64,
@@ -89,6 +83,24 @@ impl CaseSpec {
         let top = Vec3::from_fn(|a, _| if g[a] > 0.0 { self.min[a] } else { self.max[a] });
         let d = g.abs() / gn;
         g.dot(&top) / g.dot(&d)
+    }
+
+    /// g·h on the plane `upper` of `axis` (gh.H: g·x − ghRef), where gravity is normal to that
+    /// face or zero (`assemble::openfoam_case` refuses an outlet elsewhere): one value for the face.
+    fn gh_on_face(&self, axis: usize, upper: bool) -> f64 {
+        let g = self.gravity;
+        let gn = g.norm();
+        if gn == 0.0 {
+            return 0.0;
+        }
+        let x = if upper { self.max[axis] } else { self.min[axis] };
+        let d = g.abs() / gn;
+        g[axis] * x - g.dot(&d) * self.h_ref()
+    }
+
+    /// The kinematic p_rgh = (p − p0)/ρ − g·h an outlet at `pressure` holds on its face.
+    fn outlet_p_rgh(&self, axis: usize, upper: bool, pressure: f64) -> f64 {
+        (pressure - self.p0) / self.density - self.gh_on_face(axis, upper)
     }
 
     /// The point whose cell fixes the pressure level in the closed box: the centre of the cell at
@@ -178,8 +190,8 @@ fn fv_solution(s: &CaseSpec) -> String {
            tolerance       1e-10;\n        relTol          0.01;\n    }\n\n    \"(p|p_rgh)Final\"\n    {\n        \
            $p_rgh;\n        relTol          0;\n    }\n\n    \"(U|UFinal)\"\n    {\n        solver          smoothSolver;\n        \
            smoother        symGaussSeidel;\n        tolerance       1e-10;\n        relTol          0;\n    }\n}\n\n\
-           // A closed box: the pressure level is fixed in the top corner cell, under the field's name\n\
-           // (setRefCell): p_rgh for cfddemFoam, p for pimpleFoam.\n"
+           // Without an outlet the pressure level is fixed in the top corner cell, under the field's\n\
+           // name (setRefCell): p_rgh for cfddemFoam, p for pimpleFoam; an outlet fixes it itself.\n"
         + &format!(
             "PIMPLE\n{{\n    momentumPredictor yes;\n    nOuterCorrectors 1;\n    nCorrectors     2;\n    \
              nNonOrthogonalCorrectors 0;\n    p_rghRefPoint   {r};\n    p_rghRefValue   0;\n    pRefPoint       {r};\n    \
@@ -220,7 +232,8 @@ fn block_mesh_dict(s: &CaseSpec) -> String {
     for (a, names) in PATCHES.iter().enumerate() {
         for (side, name) in names.iter().enumerate() {
             t += &format!(
-                "    {name}\n    {{\n        type wall;\n        faces ({});\n    }}\n",
+                "    {name}\n    {{\n{}        faces ({});\n    }}\n",
+                patches::mesh_entry(&s.faces[a][side], names[1 - side]),
                 quads[a][side]
             );
         }
@@ -266,11 +279,12 @@ fn turbulence_properties() -> String {
         + "// Read by pimpleFoam only (cfddemFoam is laminar): the same equations at eps = 1.\nsimulationType  laminar;\n"
 }
 
-fn boundary_field(s: &CaseSpec, per_wall: impl Fn(PatchVelocity) -> &'static str) -> String {
+/// `entry(face patch, axis, upper)` gives each patch's lines.
+fn boundary_field(s: &CaseSpec, entry: impl Fn(&FacePatch, usize, bool) -> String) -> String {
     let mut t = String::from("boundaryField\n{\n");
     for (a, names) in PATCHES.iter().enumerate() {
         for (side, name) in names.iter().enumerate() {
-            t += &format!("    {name}\n    {{\n{}    }}\n", per_wall(s.walls[a][side]));
+            t += &format!("    {name}\n    {{\n{}    }}\n", entry(&s.faces[a][side], a, side == 1));
         }
     }
     t + "}\n"
@@ -278,27 +292,29 @@ fn boundary_field(s: &CaseSpec, per_wall: impl Fn(PatchVelocity) -> &'static str
 
 fn field_u(s: &CaseSpec) -> String {
     header("volVectorField", "0", "U")
-        + "dimensions      [0 1 -1 0 0 0 0];\n\ninternalField   uniform (0 0 0);\n\n"
-        + &boundary_field(s, |w| match w {
-            PatchVelocity::NoSlip => "        type            noSlip;\n",
-            PatchVelocity::Slip => "        type            slip;\n",
-        })
+        + "// Interstitial velocity; an inlet holds the superficial one (epsilon = 1 on its face).\n\
+           dimensions      [0 1 -1 0 0 0 0];\n\ninternalField   uniform (0 0 0);\n\n"
+        + &boundary_field(s, |f, _, _| patches::u_entry(f))
 }
 
 fn field_p_rgh(s: &CaseSpec) -> String {
     header("volScalarField", "0", "p_rgh")
-        + "// Kinematic p_rgh = p/rho - g.h, m^2/s^2: uniform at rest.\n\
+        + "// Kinematic p_rgh = (p - p0)/rho - g.h, m^2/s^2: uniform at rest; an outlet holds its pressure.\n\
            dimensions      [0 2 -2 0 0 0 0];\n\ninternalField   uniform 0;\n\n"
-        + &boundary_field(s, |_| {
-            "        type            fixedFluxPressure;\n        value           uniform 0;\n"
+        + &boundary_field(s, |f, axis, upper| {
+            let p_rgh = match f {
+                FacePatch::PressureOutlet { pressure } => s.outlet_p_rgh(axis, upper, *pressure),
+                _ => 0.0,
+            };
+            patches::p_rgh_entry(f, p_rgh)
         })
 }
 
 fn field_epsilon(s: &CaseSpec) -> String {
     header("volScalarField", "0", "epsilon")
-        + "// Fluid volume fraction: cfddem sends it at every exchange.\n\
+        + "// Fluid volume fraction: cfddem sends it at every exchange; 1 on an inlet (pure liquid enters).\n\
            dimensions      [0 0 0 0 0 0 0];\n\ninternalField   uniform 1;\n\n"
-        + &boundary_field(s, |_| "        type            zeroGradient;\n")
+        + &boundary_field(s, |f, _, _| patches::epsilon_entry(f))
 }
 
 fn files(s: &CaseSpec) -> Vec<(&'static str, String)> {
@@ -559,7 +575,7 @@ mod tests {
             density: 998.0,
             viscosity: 1.002e-3,
             p0: 101325.0,
-            walls: [[PatchVelocity::Slip; 2]; 3],
+            faces: std::array::from_fn(|_| [FacePatch::Slip, FacePatch::Slip]),
             dt,
             end_time,
             write_interval: aligned_write_interval(0.05, dt, end_time),
@@ -636,7 +652,7 @@ mod tests {
     #[test]
     fn walls_become_velocity_conditions_per_face() {
         let mut s = spec(1.0e-3, 0.5);
-        s.walls[2][1] = PatchVelocity::NoSlip;
+        s.faces[2][1] = FacePatch::NoSlip;
         let files = case_files(&s);
         let u = file(&files, "0/U");
         assert_eq!(
@@ -650,6 +666,67 @@ mod tests {
         let p = file(&files, "0/p_rgh");
         assert_eq!(p.get("boundaryField/zmin/type").word(), "fixedFluxPressure");
         assert_eq!(file(&files, "0/epsilon").get("internalField").number(), 1.0);
+    }
+
+    #[test]
+    fn open_and_periodic_faces_get_their_patches_in_every_file() {
+        let mut s = spec(1.0e-3, 0.5);
+        s.faces[0] = [FacePatch::Cyclic, FacePatch::Cyclic];
+        s.faces[2] = [
+            FacePatch::VelocityInlet {
+                rows: vec![(0.0, Vec3::new(0.0, 0.0, 0.002)), (1.0, Vec3::new(0.0, 0.0, 0.004))],
+                linear: false,
+            },
+            FacePatch::PressureOutlet {
+                pressure: 101325.0 + 998.0,
+            },
+        ];
+        let files = case_files(&s);
+        let b = file(&files, "system/blockMeshDict");
+        let boundary = b.get("boundary").words().join(" ");
+        assert!(
+            boundary.contains("xmin { type cyclic ; neighbourPatch xmax ;"),
+            "{boundary}"
+        );
+        assert!(
+            boundary.contains("xmax { type cyclic ; neighbourPatch xmin ;"),
+            "{boundary}"
+        );
+        assert!(boundary.contains("zmin { type patch ;") && boundary.contains("zmax { type patch ;"));
+        assert!(boundary.contains("ymin { type wall ;"));
+        let u = file(&files, "0/U");
+        let p = file(&files, "0/p_rgh");
+        let e = file(&files, "0/epsilon");
+        for name in ["xmin", "xmax"] {
+            for f in [&u, &p, &e] {
+                assert_eq!(f.get(&format!("boundaryField/{name}/type")).word(), "cyclic");
+            }
+        }
+        assert_eq!(u.get("boundaryField/zmin/type").word(), "uniformFixedValue");
+        // The step at t = 1 s: two rows a hair apart.
+        let table = u.get("boundaryField/zmin/uniformValue").numbers();
+        assert_eq!(table.len(), 3 * 4, "{table:?}");
+        assert_eq!(&table[4..8], &[1.0 - 1.0e-9, 0.0, 0.0, 0.002]);
+        assert_eq!(&table[8..12], &[1.0, 0.0, 0.0, 0.004]);
+        assert_eq!(p.get("boundaryField/zmin/type").word(), "fixedFluxPressure");
+        assert_eq!(e.get("boundaryField/zmin/type").word(), "fixedValue");
+        assert_eq!(e.get("boundaryField/zmin/value").number(), 1.0);
+        assert_eq!(u.get("boundaryField/zmax/type").word(), "inletOutlet");
+        // p = p0 + rho (p_rgh + g.h) with g.h = 0 at the top: 1 m of water above p0 is p_rgh = 1.
+        assert_eq!(p.get("boundaryField/zmax/type").word(), "fixedValue");
+        assert!((p.get("boundaryField/zmax/value").number() - 1.0).abs() < 1e-12);
+        assert_eq!(e.get("boundaryField/zmax/type").word(), "zeroGradient");
+    }
+
+    #[test]
+    fn an_outlet_at_the_bottom_holds_its_pressure_through_g_h() {
+        let mut s = spec(1.0e-3, 0.5);
+        s.faces[2][0] = FacePatch::PressureOutlet { pressure: 101325.0 };
+        // The bottom is 0.06 m below the top, g.h = 9.81 * 0.06 there: p = p0 needs p_rgh = -g.h.
+        assert!((s.outlet_p_rgh(2, false, 101325.0) + 9.81 * 0.06).abs() < 1e-12);
+        assert!(s.outlet_p_rgh(2, true, 101325.0).abs() < 1e-12);
+        s.gravity = Vec3::zeros();
+        assert_eq!(s.outlet_p_rgh(2, false, 101325.0 + 998.0), 1.0);
     }
 
     #[test]

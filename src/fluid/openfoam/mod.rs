@@ -8,6 +8,7 @@ mod field_copy;
 pub mod foam_tools;
 pub mod launch;
 pub mod mesh_map;
+pub mod patches;
 pub mod restart;
 pub mod setup;
 pub mod solver;
