@@ -29,6 +29,7 @@ mod openfoam_checkpoint;
 mod openfoam_coupled;
 mod openfoam_faults;
 mod openfoam_graded;
+mod openfoam_open_faces;
 mod openfoam_solver;
 mod outputs;
 mod periodic;

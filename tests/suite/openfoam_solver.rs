@@ -36,7 +36,7 @@ fn target_dir() -> PathBuf {
 }
 
 /// Builds cfddemFoam once per test binary (build.sh does nothing when it is up to date).
-fn solver() -> &'static Path {
+pub fn solver() -> &'static Path {
     static BIN: OnceLock<PathBuf> = OnceLock::new();
     BIN.get_or_init(|| {
         let target = target_dir();
