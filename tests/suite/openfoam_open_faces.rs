@@ -1,4 +1,4 @@
-//! Open and periodic faces on the real OpenFOAM back-end (issue 26 §3; docs/fluid-openfoam.md):
+//! Open and periodic faces on the real OpenFOAM back-end (issue 26 §3; adapters/openfoam/README.md, "Open and periodic faces"):
 //! the case file's `[faces]` become inlet, outlet and cyclic patches of the generated case, and
 //! cfddemFoam (built by adapters/openfoam/build.sh) solves them. The fluid is driven through the
 //! `FluidSolver` trait with prescribed void fractions and exchange fields, as the coupling drives
@@ -30,7 +30,18 @@ fn work_dir(tag: &str) -> PathBuf {
 
 /// A case file of one box of liquid (one particle, which the fluid-only drive leaves out): the
 /// domain, the fluid cells and properties, and the `[faces]` tables as TOML.
-fn scene(max: [f64; 3], cells: [usize; 3], mu: f64, gravity: [f64; 3], end: f64, faces: &str) -> Scene {
+/// `domain` and `fluid` are more keys of those tables.
+#[allow(clippy::too_many_arguments)]
+fn scene(
+    max: [f64; 3],
+    cells: [usize; 3],
+    mu: f64,
+    gravity: [f64; 3],
+    end: f64,
+    faces: &str,
+    domain: &str,
+    fluid: &str,
+) -> Scene {
     let text = format!(
         r#"
 [domain]
@@ -38,6 +49,7 @@ min = [0.0, 0.0, 0.0]
 max = [{:?}, {:?}, {:?}]
 gravity = [{:?}, {:?}, {:?}]
 wall_material = "glass"
+{domain}
 [[materials]]
 name = "glass"
 density = 2500.0
@@ -59,6 +71,7 @@ cells = [{}, {}, {}]
 density = 1000.0
 viscosity = {mu:?}
 pressure = 0.0
+{fluid}
 {faces}
 "#,
         max[0],
@@ -151,7 +164,16 @@ const RHO: f64 = 1000.0;
 fn column(bed: bool, tag: &str) -> (f64, f64, Option<(f64, f64)>) {
     let (u_s, end, dt, mu) = (0.005, 0.2, 0.005, 1.0e-3);
     let faces = "[faces.z_min]\nfluid = \"velocity_inlet\"\nvelocity = [0.0, 0.0, 0.005]\n[faces.z_max]\nfluid = \"pressure_outlet\"\n";
-    let sc = scene([0.01, 0.01, 0.04], [4, 4, 16], mu, [0.0, 0.0, -9.81], end, faces);
+    let sc = scene(
+        [0.01, 0.01, 0.04],
+        [4, 4, 16],
+        mu,
+        [0.0, 0.0, -9.81],
+        end,
+        faces,
+        "",
+        "",
+    );
     let dir = work_dir(tag);
     let n = 4 * 4 * 16;
     let (eps_bed, d) = (0.4, 1.0e-3);
@@ -230,4 +252,261 @@ fn openfoam_an_inlet_fixes_the_superficial_mass_flux_through_a_packed_layer() {
         }
     }
     eprintln!("column runs: {:.1} s", t0.elapsed().as_secs_f64());
+}
+
+/// u_z of fully developed laminar flow in a square duct of side `a` at mean velocity `u_mean`, at
+/// (x, y) from the duct's centre (White, Viscous Fluid Flow, eq. 3-48, 40 terms), and the pressure
+/// gradient −dp/dz that drives it.
+fn square_duct(a: f64, u_mean: f64, mu: f64, x: f64, y: f64) -> (f64, f64) {
+    let b = 0.5 * a;
+    let pi = std::f64::consts::PI;
+    let odd = (0..40).map(|k| (2 * k + 1) as f64);
+    let mean_factor = 1.0 - 192.0 / pi.powi(5) * odd.clone().map(|i| (0.5 * i * pi).tanh() / i.powi(5)).sum::<f64>();
+    let g = 3.0 * mu * u_mean / (b * b * mean_factor);
+    let u: f64 = odd
+        .enumerate()
+        .map(|(k, i)| {
+            let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+            sign / i.powi(3)
+                * (1.0 - (i * pi * y / (2.0 * b)).cosh() / (i * pi / 2.0).cosh())
+                * (i * pi * x / (2.0 * b)).cos()
+        })
+        .sum();
+    (16.0 * b * b * g / (mu * pi.powi(3)) * u, g)
+}
+
+/// Per back-end: the mean pressure of the layer of cells at index `k` along z.
+fn layer_mean(mesh: &cfddem::mesh::RectilinearMesh, values: impl Fn(usize) -> f64, k: usize) -> f64 {
+    let cells: Vec<usize> = (0..mesh.n_cells()).filter(|&c| mesh.ijk(c)[2] == k).collect();
+    cells.iter().map(|&c| values(c)).sum::<f64>() / cells.len() as f64
+}
+
+/// §2's pipe comparison: a 10 × 10 × 60 mm square duct (10 × 10 × 60 cells, no-slip sides) of a
+/// viscous liquid (ρ 1000, μ 0.1 Pa s: Re = 2, entry length under a side, viscous settling time
+/// a²/(2π²ν) = 0.05 s), the inlet ramped to 20 mm/s over 0.05 s, run to 0.6 s, no gravity (the
+/// flow alone), on the weakly-compressible back-end (c0 = 5 m/s: Mach 0.009; the density varies
+/// by at most 0.5 %, in the start-up)
+/// and on OpenFOAM. Over the developed part (cell layers at z = 20.5 and 49.5 mm) the pressure
+/// drop, and across the section at z = 35.5 mm the velocity profile, agree within 2 % (the
+/// issue's bound); against the laminar square-duct solution each is within 5 % (10 cells across:
+/// the wall cells' one-sided gradient is the larger error).
+#[test]
+fn openfoam_a_long_duct_gives_the_wc_pressure_drop_and_profile() {
+    let t0 = std::time::Instant::now();
+    let (a, len, mu, u_mean, end) = (0.01, 0.06, 0.1, 0.02, 0.6);
+    let faces = "[faces.z_min]\nfluid = \"velocity_inlet\"\nschedule = [[0.0, 0.0, 0.0, 0.0], [0.05, 0.0, 0.0, 0.02]]\n[faces.z_max]\nfluid = \"pressure_outlet\"\n";
+    let sc = scene(
+        [a, a, len],
+        [10, 10, 60],
+        mu,
+        [0.0, 0.0, 0.0],
+        end,
+        faces,
+        "",
+        "sound_speed = 5.0",
+    );
+    let n = 10 * 10 * 60;
+    let (k_in, k_out, k_profile) = (20, 49, 35);
+
+    let mut wc = cfddem::assemble::wc_solver(&sc).unwrap();
+    advance_to(&mut wc, end, 0.01);
+    let t_wc = t0.elapsed().as_secs_f64();
+    let mesh = wc.mesh().clone();
+    let dz = mesh.centre(mesh.index(0, 0, k_out))[2] - mesh.centre(mesh.index(0, 0, k_in))[2];
+    let drop_wc = (layer_mean(&mesh, |c| wc.pressure()[c], k_in) - layer_mean(&mesh, |c| wc.pressure()[c], k_out)) / dz;
+    let profile_wc: Vec<f64> = (0..n)
+        .filter(|&c| mesh.ijk(c)[2] == k_profile)
+        .map(|c| wc.velocity()[c][2])
+        .collect();
+    eprintln!(
+        "wc: max Mach {:.2e}, max density variation {:.2e}",
+        wc.max_mach(),
+        wc.max_density_variation()
+    );
+    assert!(wc.max_mach() <= 0.1, "Mach {}", wc.max_mach());
+
+    let dir = work_dir("duct");
+    let mut of = start(&sc, 0.01, 1, false, &vec![1.0; n], &dir);
+    advance_to(&mut of, end, 0.01);
+    assert_eq!(of.mesh().n_cells(), n);
+    let drop_of = (layer_mean(&mesh, |c| of.pressure()[c], k_in) - layer_mean(&mesh, |c| of.pressure()[c], k_out)) / dz;
+    let profile_of: Vec<f64> = (0..n)
+        .filter(|&c| mesh.ijk(c)[2] == k_profile)
+        .map(|c| of.velocity()[c][2])
+        .collect();
+    FluidSolver::finish(&mut of).unwrap();
+    let _ = fs::remove_dir_all(&dir);
+
+    // The analytic profile at the same cell centres, and its pressure gradient.
+    let section: Vec<usize> = (0..n).filter(|&c| mesh.ijk(c)[2] == k_profile).collect();
+    let analytic: Vec<f64> = section
+        .iter()
+        .map(|&c| {
+            let x = mesh.centre(c);
+            square_duct(a, u_mean, mu, x[0] - 0.5 * a, x[1] - 0.5 * a).0
+        })
+        .collect();
+    let drop_exact = square_duct(a, u_mean, mu, 0.0, 0.0).1;
+    let u_max = analytic.iter().cloned().fold(0.0, f64::max);
+    let worst = |p: &[f64], q: &[f64]| p.iter().zip(q).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max) / u_max;
+    // The centre: the mean of the four cells around the axis.
+    let centre = |p: &[f64]| {
+        section
+            .iter()
+            .zip(p)
+            .filter(|(&c, _)| (4..6).contains(&mesh.ijk(c)[0]) && (4..6).contains(&mesh.ijk(c)[1]))
+            .map(|(_, u)| u)
+            .sum::<f64>()
+            / 4.0
+    };
+    let (c_wc, c_of, c_ex) = (centre(&profile_wc), centre(&profile_of), centre(&analytic));
+    eprintln!(
+        "duct: -dp/dz wc {drop_wc:.3} Pa/m, OpenFOAM {drop_of:.3}, laminar {drop_exact:.3}: wc/OF {:+.2} %, wc/exact {:+.2} %, OF/exact {:+.2} %",
+        100.0 * (drop_wc / drop_of - 1.0),
+        100.0 * (drop_wc / drop_exact - 1.0),
+        100.0 * (drop_of / drop_exact - 1.0)
+    );
+    eprintln!(
+        "duct: centre u wc {c_wc:.5} m/s, OpenFOAM {c_of:.5}, laminar {c_ex:.5}; section max |wc - OF| {:.2} %, |wc - exact| {:.2} %, |OF - exact| {:.2} % of the peak",
+        100.0 * worst(&profile_wc, &profile_of),
+        100.0 * worst(&profile_wc, &analytic),
+        100.0 * worst(&profile_of, &analytic)
+    );
+    eprintln!(
+        "duct runs: wc {t_wc:.1} s, OpenFOAM {:.1} s",
+        t0.elapsed().as_secs_f64() - t_wc
+    );
+    assert!(
+        (drop_wc / drop_of - 1.0).abs() <= 0.02,
+        "pressure drop wc {drop_wc} vs OpenFOAM {drop_of} Pa/m"
+    );
+    assert!(
+        worst(&profile_wc, &profile_of) <= 0.02,
+        "profiles differ by more than 2 % of the peak"
+    );
+    for (name, d, p) in [("wc", drop_wc, &profile_wc), ("OpenFOAM", drop_of, &profile_of)] {
+        assert!(
+            (d / drop_exact - 1.0).abs() <= 0.05,
+            "{name}: -dp/dz {d} vs laminar {drop_exact}"
+        );
+        assert!(worst(p, &analytic) <= 0.05, "{name}: profile vs laminar");
+    }
+}
+
+/// A channel periodic along x (16 × 2 × 10 cells over 16 × 2 × 10 mm, no-slip walls at z, free
+/// slip at y; ρ 1000, μ 0.1) driven by a uniform body force f along x (as an exchange force):
+/// `blob` adds a downward force on the cells on both sides of the periodic plane (a settling
+/// particle's reaction across it). Returns the layer means of u_x at t = 0.1 s (mid-transient)
+/// and at `end`, and every cell's velocity at `end`.
+fn channel(np: usize, blob: bool, end: f64, tag: &str) -> (Vec<f64>, Vec<f64>, Vec<Vec3>) {
+    let faces = "[faces.x_min]\nfluid = \"periodic\"\n[faces.x_max]\nfluid = \"periodic\"\n[faces.y_min]\nfluid = \"slip\"\n[faces.y_max]\nfluid = \"slip\"\n";
+    let sc = scene(
+        [0.016, 0.002, 0.01],
+        [16, 2, 10],
+        0.1,
+        [0.0, 0.0, -9.81],
+        end,
+        faces,
+        "box_walls = [\"y-\", \"y+\", \"z-\", \"z+\"]",
+        "",
+    );
+    let n = 16 * 2 * 10;
+    let dir = work_dir(tag);
+    let (dt, f) = (0.01, 80.0);
+    let mut s = start(&sc, dt, np, false, &vec![1.0; n], &dir);
+    let mesh = s.mesh().clone();
+    let force: Vec<Vec3> = (0..n)
+        .map(|c| {
+            let [i, _, k] = mesh.ijk(c);
+            let across = blob && (i == 0 || i == 15) && (4..6).contains(&k);
+            Vec3::new(f, 0.0, if across { -2000.0 } else { 0.0 })
+        })
+        .collect();
+    s.set_exchange(&ExchangeFields {
+        force_density: force,
+        implicit_coefficient: vec![0.0; n],
+        particle_velocity: vec![Vec3::zeros(); n],
+    });
+    s.set_void_fraction(&vec![1.0; n]);
+    let layers =
+        |s: &OpenFoamSolver| -> Vec<f64> { (0..10).map(|k| layer_mean(&mesh, |c| s.velocity()[c][0], k)).collect() };
+    advance_to(&mut s, 0.1, dt);
+    let early = layers(&s);
+    advance_to(&mut s, end, dt);
+    let late = layers(&s);
+    let u = s.velocity().to_vec();
+    FluidSolver::finish(&mut s).unwrap();
+    let _ = fs::remove_dir_all(&dir);
+    (early, late, u)
+}
+
+/// The steady discrete solution of the channel: the cells' μ (u_{k+1} − 2 u_k + u_{k−1})/h² = −f,
+/// the wall cells' gradient to the wall over h/2 (what OpenFOAM's noSlip laplacian takes), solved
+/// as a tridiagonal system (Thomas).
+fn discrete_channel(n: usize, h: f64, mu: f64, f: f64) -> Vec<f64> {
+    let (mut a, mut b, mut c) = (vec![1.0; n], vec![-2.0; n], vec![1.0; n]);
+    let mut d = vec![-f * h * h / mu; n];
+    a[0] = 0.0;
+    b[0] = -3.0;
+    c[n - 1] = 0.0;
+    b[n - 1] = -3.0;
+    for k in 1..n {
+        let m = a[k] / b[k - 1];
+        b[k] -= m * c[k - 1];
+        d[k] -= m * d[k - 1];
+    }
+    let mut u = vec![0.0; n];
+    u[n - 1] = d[n - 1] / b[n - 1];
+    for k in (0..n - 1).rev() {
+        u[k] = (d[k] - c[k] * u[k + 1]) / b[k];
+    }
+    u
+}
+
+/// The flow through a periodic axis: driven by a uniform force, the channel reaches the discrete
+/// steady solution within 1e-3 of its peak after 1 s (10 viscous times H²/(π²ν); what is left of
+/// the start-up is e^-10), the plane-Poiseuille mean f H²/(12 μ) within 2 %; with the cross-flow
+/// across the periodic plane, `--np 2` (the cyclic pair on two ranks) gives the serial velocity
+/// within 1e-6 of the peak, mid-transient and at the end.
+#[test]
+fn openfoam_a_periodic_axis_carries_the_channel_flow_and_two_ranks_match_serial() {
+    let t0 = std::time::Instant::now();
+    let (h, mu, f, height) = (0.001, 0.1, 80.0, 0.01);
+    let (_, late, _) = channel(1, false, 1.0, "channel");
+    let want = discrete_channel(10, h, mu, f);
+    let peak = want.iter().cloned().fold(0.0, f64::max);
+    let worst = late.iter().zip(&want).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / peak;
+    let mean = late.iter().sum::<f64>() / 10.0;
+    let poiseuille = f * height * height / (12.0 * mu);
+    eprintln!(
+        "channel: u_x layers {late:.5?}; max |u - discrete| {worst:.2e} of the peak; mean {mean:.6} m/s vs f H²/(12 μ) {poiseuille:.6}: {:+.2} %",
+        100.0 * (mean / poiseuille - 1.0)
+    );
+    assert!(
+        worst <= 1e-3,
+        "the channel is {worst:e} of its peak off the discrete steady solution"
+    );
+    let t_serial = t0.elapsed().as_secs_f64();
+
+    let (e1, _, u1) = channel(1, true, 0.3, "cross-1");
+    let (e2, _, u2) = channel(2, true, 0.3, "cross-2");
+    let peak = u1.iter().map(|u| u.norm()).fold(0.0, f64::max);
+    let cross = u1.iter().map(|u| u[2].abs()).fold(0.0, f64::max);
+    let end_diff = u1.iter().zip(&u2).map(|(a, b)| (a - b).norm()).fold(0.0, f64::max) / peak;
+    let early_diff = e1.iter().zip(&e2).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / peak;
+    eprintln!(
+        "channel with cross-flow: peak |u| {peak:.5} m/s, peak |u_z| {cross:.5}; np 2 vs serial: {early_diff:.2e} (t = 0.1 s, layer means), {end_diff:.2e} (t = 0.3 s, every cell) of the peak"
+    );
+    eprintln!(
+        "channel runs: {t_serial:.1} s, then {:.1} s",
+        t0.elapsed().as_secs_f64() - t_serial
+    );
+    assert!(
+        cross > 0.01 * peak,
+        "the cross-flow is too weak to test the periodic plane: {cross}"
+    );
+    assert!(
+        early_diff <= 1e-6 && end_diff <= 1e-6,
+        "np 2 differs from serial by {early_diff:e}, {end_diff:e}"
+    );
 }
