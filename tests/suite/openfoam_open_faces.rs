@@ -4,7 +4,8 @@
 //! `FluidSolver` trait with prescribed void fractions and exchange fields, as the coupling drives
 //! it, so each flow has a known answer:
 //! - a velocity inlet fixes the superficial flux ρ·U_s·A whatever ε is next to it (a packed
-//!   layer resting on the distributor), and the layer's pressure drop is its drag;
+//!   layer resting on the distributor), and the layer's pressure drop is its drag; and so it does
+//!   under a real bed of particles in a `cfddem run --fluid openfoam`;
 //! - a long square duct at steady inflow gives the same pressure drop and profile on both
 //!   back-ends, and the laminar square-duct solution;
 //! - a periodic axis carries a body-force-driven channel flow through its cyclic patches, the
@@ -509,4 +510,105 @@ fn openfoam_a_periodic_axis_carries_the_channel_flow_and_two_ranks_match_serial(
         early_diff <= 1e-6 && end_diff <= 1e-6,
         "np 2 differs from serial by {early_diff:e}, {end_diff:e}"
     );
+}
+
+/// The internal field of an ascii OpenFOAM scalar field file.
+fn internal_values(file: &Path) -> Vec<f64> {
+    let text = fs::read_to_string(file).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
+    let f = &text[text.find("internalField").expect("internalField")..];
+    let f = &f[..f.find(';').unwrap()];
+    match f.find('(') {
+        Some(open) => f[open + 1..f.rfind(')').unwrap()]
+            .split_whitespace()
+            .map(|w| w.parse().unwrap())
+            .collect(),
+        None => vec![f.split_whitespace().last().unwrap().parse().unwrap()],
+    }
+}
+
+/// The whole path, `cfddem run --fluid openfoam` of a case file: 300 glass spheres (d = 1 mm)
+/// poured onto the distributor of a 9.28 × 9.28 × 27.85 mm column (4 × 4 × 11 cells) while the
+/// inlet ramps to 2 mm/s over 0.1 s (below U_mf ≈ 8 mm/s: the bed stays packed on the inlet),
+/// pressure outlet on top, 0.3 s. At the end the bed fills the lowest cells (ε < 0.7 there,
+/// from OpenFOAM's own epsilon) and the outlet still carries ρ U_s A within 1e-3 (phi).
+#[test]
+fn openfoam_a_coupled_bed_on_the_inlet_does_not_cut_the_flow() {
+    let t0 = std::time::Instant::now();
+    crate::openfoam_solver::solver();
+    let (side, u_s) = (0.00928, 0.002);
+    let dir = work_dir("coupled-bed");
+    let case = dir.join("bed-on-inlet");
+    fs::create_dir_all(&case).unwrap();
+    fs::write(
+        case.join("case.toml"),
+        format!(
+            r#"seed = 3
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [{side:?}, {side:?}, 0.02785]
+gravity = [0.0, 0.0, -9.81]
+wall_material = "glass"
+[[materials]]
+name = "glass"
+density = 2500.0
+youngs_modulus = 5.0e6
+poisson_ratio = 0.3
+restitution = 0.9
+friction = 0.3
+[[particles.fill]]
+region_min = [0.0, 0.0, 0.0]
+region_max = [{side:?}, {side:?}, 0.012]
+[[particles.fill.species]]
+material = "glass"
+count = 300
+diameter = 0.001
+[time]
+end = 0.3
+dt = "auto"
+output_interval = 0.1
+[fluid]
+backend = "openfoam"
+cells = [4, 4, 11]
+density = 1000.0
+viscosity = 1.0e-3
+sound_speed = 6.0
+[fluid.coupling]
+void_fraction = "divided"
+[faces.z_min]
+fluid = "velocity_inlet"
+schedule = [[0.0, 0.0, 0.0, 0.0], [0.1, 0.0, 0.0, {u_s:?}]]
+[faces.z_max]
+fluid = "pressure_outlet"
+"#
+        ),
+    )
+    .unwrap();
+    let (child, out) = crate::shipped::spawn_case_at(&case, false, &[]);
+    let summary = crate::shipped::finished(child, "bed on the inlet on OpenFOAM", &out);
+    assert_eq!(summary["particles"], 300, "{summary}");
+    let of = out.join("openfoam");
+    let last = last_time_dir(&of);
+    let eps = internal_values(&last.join("epsilon"));
+    assert_eq!(eps.len(), 4 * 4 * 11);
+    let bottom = eps[..16].iter().sum::<f64>() / 16.0;
+    let outlet = RHO * patch_flux(&of, "zmax");
+    let inlet = -RHO * patch_flux(&of, "zmin");
+    let want = RHO * u_s * side * side;
+    eprintln!(
+        "coupled bed at t = {}: ε of the cells on the inlet {bottom:.3}; inlet {inlet:.6e} kg/s, outlet {outlet:.6e} kg/s, ρ U_s A {want:.6e} kg/s: {:+.2e}; run {:.1} s",
+        last.file_name().unwrap().to_string_lossy(),
+        outlet / want - 1.0,
+        t0.elapsed().as_secs_f64()
+    );
+    assert!(
+        bottom < 0.7,
+        "the bed does not rest on the inlet: ε = {bottom} in the lowest cells"
+    );
+    assert!((inlet / want - 1.0).abs() <= 1e-3, "inlet {inlet:e} kg/s vs {want:e}");
+    assert!(
+        (outlet / want - 1.0).abs() <= 1e-3,
+        "outlet {outlet:e} kg/s vs {want:e}"
+    );
+    let _ = fs::remove_dir_all(&out);
+    let _ = fs::remove_dir_all(&dir);
 }
