@@ -154,17 +154,16 @@ fn patch_flux(dir: &Path, patch: &str) -> f64 {
 
 const RHO: f64 = 1000.0;
 
-/// A 10 × 10 × 40 mm column of water (4 × 4 × 16 cells, no-slip sides) with a 5 mm/s velocity
-/// inlet at z− and a pressure outlet at z+, run 0.2 s; `bed` puts a packed layer of ε = 0.4 in the
-/// lowest 10 mm (resting on the distributor) with the drag coefficient K of Ergun's viscous term
-/// for 1 mm spheres, particles at rest (the semi-implicit exchange K (0 − u)) and the reaction of
-/// their buoyancy (1 − ε) ρ g. Returns the outlet
-/// mass flux from phi (kg/s), the superficial mass flux through the top layer of cells
-/// Σ ρ ε u_z ΔA, and, with the bed, the pressure gradient inside it (Pa/m, hydrostatics removed)
-/// with the Darcy figure K U_s/ε it must equal.
-fn column(bed: bool, tag: &str) -> (f64, f64, Option<(f64, f64)>) {
+/// A 10 × 10 × 40 mm column of water (4 × 4 × 16 cells, no-slip sides) with a velocity inlet at
+/// z− stepped from 2.5 to 5 mm/s at t = 0.1 s and a pressure outlet at z+, run 0.2 s on `np`
+/// ranks; `bed` puts a packed layer of ε = 0.4 in the lowest 10 mm (resting on the distributor)
+/// with the drag coefficient K of Ergun's viscous term for 1 mm spheres, particles at rest (the
+/// semi-implicit exchange K (0 − u)) and the reaction of their buoyancy (1 − ε) ρ g. The bed's
+/// pressure gradient is taken with the hydrostatics removed, against the Darcy figure K U_s/ε.
+fn column(bed: bool, np: usize, tag: &str) -> Column {
     let (u_s, end, dt, mu) = (0.005, 0.2, 0.005, 1.0e-3);
-    let faces = "[faces.z_min]\nfluid = \"velocity_inlet\"\nvelocity = [0.0, 0.0, 0.005]\n[faces.z_max]\nfluid = \"pressure_outlet\"\n";
+    // Half the velocity until 0.1 s, then the full one: a step schedule.
+    let faces = "[faces.z_min]\nfluid = \"velocity_inlet\"\nschedule = [[0.0, 0.0, 0.0, 0.0025], [0.1, 0.0, 0.0, 0.005]]\nbetween = \"step\"\n[faces.z_max]\nfluid = \"pressure_outlet\"\n";
     let sc = scene(
         [0.01, 0.01, 0.04],
         [4, 4, 16],
@@ -181,7 +180,7 @@ fn column(bed: bool, tag: &str) -> (f64, f64, Option<(f64, f64)>) {
     let k = 150.0 * mu * (1.0 - eps_bed) * (1.0 - eps_bed) / (eps_bed * d * d);
     let in_bed = |c: usize| bed && c / 16 < 4;
     let eps: Vec<f64> = (0..n).map(|c| if in_bed(c) { eps_bed } else { 1.0 }).collect();
-    let mut s = start(&sc, dt, 1, true, &eps, &dir);
+    let mut s = start(&sc, dt, np, true, &eps, &dir);
     let mesh = s.mesh().clone();
     s.set_exchange(&ExchangeFields {
         // The reaction of the particles' buoyancy, as the coupling's F holds it: the layer then
@@ -199,11 +198,16 @@ fn column(bed: bool, tag: &str) -> (f64, f64, Option<(f64, f64)>) {
         particle_velocity: vec![Vec3::zeros(); n],
     });
     s.set_void_fraction(&eps);
+    let top = |s: &OpenFoamSolver| -> f64 {
+        (0..n)
+            .filter(|&c| mesh.ijk(c)[2] == 15)
+            .map(|c| RHO * eps[c] * s.velocity()[c][2] * mesh.width(0, 0) * mesh.width(1, 0))
+            .sum()
+    };
+    advance_to(&mut s, 0.095, dt);
+    let top_before_step = top(&s);
     advance_to(&mut s, end, dt);
-    let top: f64 = (0..n)
-        .filter(|&c| mesh.ijk(c)[2] == 15)
-        .map(|c| RHO * eps[c] * s.velocity()[c][2] * mesh.width(0, 0) * mesh.width(1, 0))
-        .sum();
+    let top = top(&s);
     // The mean dynamic pressure of two layers inside the bed (cell centres at z = 3.75 and
     // 6.25 mm), the hydrostatic ρ g (z_top − z) removed.
     let layer_p = |k: usize| {
@@ -215,43 +219,99 @@ fn column(bed: bool, tag: &str) -> (f64, f64, Option<(f64, f64)>) {
         let h = mesh.width(2, 0);
         ((layer_p(1) - layer_p(2)) / h, k * u_s / eps_bed)
     });
+    let velocity = s.velocity().to_vec();
     FluidSolver::finish(&mut s).unwrap();
-    let out = RHO * patch_flux(&dir, "zmax");
+    // phi of a decomposed run is in the ranks' folders: the serial run's is read.
+    let outlet = (np == 1).then(|| RHO * patch_flux(&dir, "zmax"));
     let _ = fs::remove_dir_all(&dir);
-    (out, top, gradient)
+    Column {
+        outlet,
+        top,
+        top_before_step,
+        gradient,
+        velocity,
+    }
+}
+
+struct Column {
+    /// The outlet's mass flux from phi at the end, kg/s (serial runs).
+    outlet: Option<f64>,
+    /// Σ ρ ε u_z ΔA over the top layer of cells at the end and at t = 0.095 s, before the step.
+    top: f64,
+    top_before_step: f64,
+    /// The bed's pressure gradient and K U_s/ε, Pa/m.
+    gradient: Option<(f64, f64)>,
+    velocity: Vec<Vec3>,
 }
 
 /// The inlet fixes the superficial mass flux ρ U_s A: the steady outlet flux equals it within
 /// 1e-3 in a clear column and with a packed layer (ε = 0.4) resting on the inlet, where a flux
-/// formed with the cell's ε would carry only 0.4 of it. The layer's pressure gradient is its drag
+/// formed with the cell's ε would carry only 0.4 of it; before the schedule's step it is half
+/// that, within 1e-3. On 2 ranks the flux is the same within 1e-3 and the velocity the serial one
+/// within 1e-4 of its peak (measured 1.1e-5: the first pressure corrector stops at relTol 0.01,
+/// where the decomposed preconditioner leaves a different remainder, and the second corrector's
+/// H starts from it; the periodic channel below, with a milder start, differs by 3e-7). The layer's pressure gradient is its drag
 /// K U_s/ε within 2 % (the layer is 4 cells deep and the Rhie-Chow flux sees the ε step at its top).
 #[test]
 fn openfoam_an_inlet_fixes_the_superficial_mass_flux_through_a_packed_layer() {
     let t0 = std::time::Instant::now();
     let want = RHO * 0.005 * 0.01 * 0.01;
+    let mut serial_bed = None;
     for bed in [false, true] {
-        let (out, top, gradient) = column(bed, if bed { "bed" } else { "clear" });
+        let c = column(bed, 1, if bed { "bed" } else { "clear" });
+        let out = c.outlet.unwrap();
         eprintln!(
-            "bed {bed}: outlet mass flux {out:.6e} kg/s (phi), top layer {top:.6e} kg/s, ρ U_s A {want:.6e} kg/s: {:+.2e}, {:+.2e}",
+            "bed {bed}: outlet mass flux {out:.6e} kg/s (phi), top layer {:.6e} kg/s, ρ U_s A {want:.6e} kg/s: {:+.2e}, {:+.2e}; before the step {:+.2e} off half",
+            c.top,
             out / want - 1.0,
-            top / want - 1.0
+            c.top / want - 1.0,
+            c.top_before_step / (0.5 * want) - 1.0
         );
         assert!(
             (out / want - 1.0).abs() <= 1e-3,
             "bed {bed}: outlet {out:e} kg/s vs ρ U_s A {want:e}"
         );
         assert!(
-            (top / want - 1.0).abs() <= 1e-3,
-            "bed {bed}: top layer {top:e} kg/s vs ρ U_s A {want:e}"
+            (c.top / want - 1.0).abs() <= 1e-3,
+            "bed {bed}: top layer {:e} kg/s vs ρ U_s A {want:e}",
+            c.top
         );
-        if let Some((g, darcy)) = gradient {
+        assert!(
+            (c.top_before_step / (0.5 * want) - 1.0).abs() <= 1e-3,
+            "bed {bed}: before the step the top layer carries {:e} kg/s, half of ρ U_s A is {:e}",
+            c.top_before_step,
+            0.5 * want
+        );
+        if let Some((g, darcy)) = c.gradient {
             eprintln!(
                 "bed: pressure gradient {g:.2} Pa/m, K U_s/ε {darcy:.2} Pa/m: {:+.2e}",
                 g / darcy - 1.0
             );
             assert!((g / darcy - 1.0).abs() <= 0.02, "bed gradient {g} Pa/m vs {darcy}");
+            serial_bed = Some(c);
         }
     }
+    // On two ranks (slabs along z: the inlet on one, the outlet on the other) the same flow.
+    let serial = serial_bed.unwrap();
+    let two = column(true, 2, "bed-np2");
+    let peak = serial.velocity.iter().map(|u| u.norm()).fold(0.0, f64::max);
+    let diff = serial
+        .velocity
+        .iter()
+        .zip(&two.velocity)
+        .map(|(a, b)| (a - b).norm())
+        .fold(0.0, f64::max)
+        / peak;
+    let (g2, _) = two.gradient.unwrap();
+    eprintln!(
+        "bed on 2 ranks: top layer {:+.2e} off ρ U_s A, velocity {diff:.2e} of the peak off serial, gradient {g2:.2} Pa/m",
+        two.top / want - 1.0
+    );
+    assert!((two.top / want - 1.0).abs() <= 1e-3, "np 2: top layer {:e}", two.top);
+    assert!(
+        diff <= 1e-4,
+        "np 2 differs from serial by {diff:e} of the peak velocity"
+    );
     eprintln!("column runs: {:.1} s", t0.elapsed().as_secs_f64());
 }
 
