@@ -317,6 +317,7 @@ fn initial_wc_crossing_time(scene: &Scene, world: &DemWorld) -> Option<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::mesh::Vec3;
     use crate::scene::load_str;
 
     const CASE: &str = r#"
@@ -361,5 +362,36 @@ walls = "free_slip"
         assert_eq!((s.dt, s.end_time, s.write_interval), (2.5e-4, 0.5, 0.05));
         assert!(openfoam_case(&scene, 0.0, 0.5).is_err());
         assert!(openfoam_case(&scene, 1e-3, f64::NAN).is_err());
+    }
+
+    #[test]
+    fn open_and_periodic_faces_become_patches_and_a_sideways_outlet_is_refused() {
+        let faces = "[faces.z_min]\nfluid = \"velocity_inlet\"\nschedule = [[0.0, 0.0, 0.0, 0.001], [1.0, 0.0, 0.0, 0.002]]\nbetween = \"step\"\n[faces.z_max]\nfluid = \"pressure_outlet\"\npressure = 101000.0\n[faces.x_min]\nfluid = \"periodic\"\n[faces.x_max]\nfluid = \"periodic\"\n";
+        let text = CASE.replace(
+            "wall_material",
+            "box_walls = [\"y-\", \"y+\", \"z-\", \"z+\"]\nwall_material",
+        ) + faces;
+        let scene = load_str(&text, Path::new("/tmp/of-case/case.toml")).unwrap();
+        let s = openfoam_case(&scene, 2.5e-4, 0.5).unwrap();
+        assert_eq!(s.faces[0], [FacePatch::Cyclic, FacePatch::Cyclic]);
+        assert_eq!(s.faces[1], [FacePatch::Slip, FacePatch::Slip]);
+        assert_eq!(
+            s.faces[2][0],
+            FacePatch::VelocityInlet {
+                rows: vec![(0.0, Vec3::new(0.0, 0.0, 0.001)), (1.0, Vec3::new(0.0, 0.0, 0.002))],
+                linear: false
+            }
+        );
+        assert_eq!(s.faces[2][1], FacePatch::PressureOutlet { pressure: 101000.0 });
+
+        // An outlet on a side face: g.h varies over it.
+        let sideways = CASE.to_string()
+            + "[faces.z_min]\nfluid = \"velocity_inlet\"\nvelocity = [0.0, 0.0, 0.001]\n[faces.x_max]\nfluid = \"pressure_outlet\"\n";
+        let scene = load_str(&sideways, Path::new("/tmp/of-case/case.toml")).unwrap();
+        let e = openfoam_case(&scene, 2.5e-4, 0.5).unwrap_err();
+        assert!(
+            e.contains("x+") && e.contains("gravity") && e.contains("--fluid wc"),
+            "{e}"
+        );
     }
 }
