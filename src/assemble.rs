@@ -5,7 +5,8 @@
 use crate::coupled_fluid::{self, CoupledFluid, CouplingFailure, ExchangeSettings};
 use crate::coupling::{Coupler, CouplerSettings, FieldSampling, VoidFractionMethod};
 use crate::dem::{ContactTable, DemWorld, Particles, PlaneWall};
-use crate::fluid::openfoam::case_dir::{aligned_write_interval, CaseSpec, PatchVelocity};
+use crate::fluid::openfoam::case_dir::{aligned_write_interval, CaseSpec};
+use crate::fluid::openfoam::patches::FacePatch;
 use crate::fluid::openfoam::setup::{self, StartSpec};
 use crate::fluid::{FluidSolver, InletBc, OutletBc, VelocitySchedule, WallBc, WcConfig, WcSolver};
 use crate::mesh::{RectilinearMesh, Vec3};
@@ -199,18 +200,31 @@ pub fn openfoam_case(scene: &Scene, coupling_dt: f64, end_time: f64) -> Result<C
         ));
     }
     let f = &scene.fluid;
-    let mut walls = [[PatchVelocity::NoSlip; 2]; 3];
+    let mut faces: [[FacePatch; 2]; 3] = std::array::from_fn(|_| [FacePatch::NoSlip, FacePatch::NoSlip]);
     for (axis, sides) in f.faces.iter().enumerate() {
         for (side, face) in sides.iter().enumerate() {
-            walls[axis][side] = match face {
-                FluidFace::NoSlip => PatchVelocity::NoSlip,
-                FluidFace::FreeSlip => PatchVelocity::Slip,
-                _ => {
-                    return Err(format!(
-                        "the {}{} face is open or periodic, which the OpenFOAM back-end's case generator does not write yet: run this case with --fluid wc",
-                        ["x", "y", "z"][axis],
-                        if side == 1 { "+" } else { "-" }
-                    ))
+            faces[axis][side] = match face {
+                FluidFace::NoSlip => FacePatch::NoSlip,
+                FluidFace::FreeSlip => FacePatch::Slip,
+                FluidFace::Periodic => FacePatch::Cyclic,
+                FluidFace::VelocityInlet(v) => FacePatch::VelocityInlet {
+                    rows: v.rows.clone(),
+                    linear: v.linear,
+                },
+                FluidFace::PressureOutlet { pressure } => {
+                    // p_rgh is uniform on the face only where g·h is: OpenFOAM's fixedValue
+                    // here is one number, and prghPressure needs a density field cfddemFoam's
+                    // kinematic equations do not have.
+                    let g = scene.gravity;
+                    if (0..3).any(|b| b != axis && g[b] != 0.0) {
+                        return Err(format!(
+                            "the pressure outlet on the {}{} face lies along gravity {:?} m/s²: the OpenFOAM back-end writes an outlet only on a face gravity is normal to (or without gravity), where the hydrostatic pressure is the same over the face; put the outlet on a face gravity is normal to, or run this case with --fluid wc",
+                            ["x", "y", "z"][axis],
+                            if side == 1 { "+" } else { "-" },
+                            [g[0], g[1], g[2]]
+                        ));
+                    }
+                    FacePatch::PressureOutlet { pressure: *pressure }
                 }
             };
         }
@@ -229,7 +243,7 @@ pub fn openfoam_case(scene: &Scene, coupling_dt: f64, end_time: f64) -> Result<C
         density: f.density,
         viscosity: f.viscosity,
         p0: f.pressure,
-        walls,
+        faces,
         dt: coupling_dt,
         end_time,
         write_interval: aligned_write_interval(scene.time.output_interval, coupling_dt, end_time),
@@ -372,6 +386,7 @@ fn initial_wc_crossing_time(scene: &Scene, world: &DemWorld) -> Option<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::mesh::Vec3;
     use crate::scene::load_str;
 
     const CASE: &str = r#"
@@ -412,9 +427,40 @@ walls = "free_slip"
             (scene.domain_min, scene.domain_max, [8, 6, 24])
         );
         assert_eq!((s.density, s.viscosity, s.p0), (998.0, 1.002e-3, 101325.0));
-        assert_eq!(s.walls, [[PatchVelocity::Slip; 2]; 3]);
+        assert!(s.faces.iter().flatten().all(|f| *f == FacePatch::Slip));
         assert_eq!((s.dt, s.end_time, s.write_interval), (2.5e-4, 0.5, 0.05));
         assert!(openfoam_case(&scene, 0.0, 0.5).is_err());
         assert!(openfoam_case(&scene, 1e-3, f64::NAN).is_err());
+    }
+
+    #[test]
+    fn open_and_periodic_faces_become_patches_and_a_sideways_outlet_is_refused() {
+        let faces = "[faces.z_min]\nfluid = \"velocity_inlet\"\nschedule = [[0.0, 0.0, 0.0, 0.001], [1.0, 0.0, 0.0, 0.002]]\nbetween = \"step\"\n[faces.z_max]\nfluid = \"pressure_outlet\"\npressure = 101000.0\n[faces.x_min]\nfluid = \"periodic\"\n[faces.x_max]\nfluid = \"periodic\"\n";
+        let text = CASE.replace(
+            "wall_material",
+            "box_walls = [\"y-\", \"y+\", \"z-\", \"z+\"]\nwall_material",
+        ) + faces;
+        let scene = load_str(&text, Path::new("/tmp/of-case/case.toml")).unwrap();
+        let s = openfoam_case(&scene, 2.5e-4, 0.5).unwrap();
+        assert_eq!(s.faces[0], [FacePatch::Cyclic, FacePatch::Cyclic]);
+        assert_eq!(s.faces[1], [FacePatch::Slip, FacePatch::Slip]);
+        assert_eq!(
+            s.faces[2][0],
+            FacePatch::VelocityInlet {
+                rows: vec![(0.0, Vec3::new(0.0, 0.0, 0.001)), (1.0, Vec3::new(0.0, 0.0, 0.002))],
+                linear: false
+            }
+        );
+        assert_eq!(s.faces[2][1], FacePatch::PressureOutlet { pressure: 101000.0 });
+
+        // An outlet on a side face: g.h varies over it.
+        let sideways = CASE.to_string()
+            + "[faces.z_min]\nfluid = \"velocity_inlet\"\nvelocity = [0.0, 0.0, 0.001]\n[faces.x_max]\nfluid = \"pressure_outlet\"\n";
+        let scene = load_str(&sideways, Path::new("/tmp/of-case/case.toml")).unwrap();
+        let e = openfoam_case(&scene, 2.5e-4, 0.5).unwrap_err();
+        assert!(
+            e.contains("x+") && e.contains("gravity") && e.contains("--fluid wc"),
+            "{e}"
+        );
     }
 }
