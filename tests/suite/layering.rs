@@ -18,14 +18,17 @@ const ALLOWED: &[(&str, &[&str])] = &[
     ("fluid", &["mesh", "cell_fields", "transport"]),
     // The case file speaks the DEM's vocabulary (materials, damping, time-step formulas).
     ("scene", &["dem", "mesh"]),
-    ("output", &["dem", "mesh", "cell_fields"]),
+    // The outputs come last: they read the DEM's state and, for the bed figures, the fluid's
+    // (through its trait, as the DEM's through `DemState`); neither reads the outputs.
+    ("output", &["dem", "mesh", "cell_fields", "fluid"]),
     (
         "coupled_fluid",
         &["coupling", "dem", "fluid", "mesh", "cell_fields", "output"],
     ),
+    // assemble reads the scene for every part below it, the bed recorder of the outputs too.
     (
         "assemble",
-        &["scene", "dem", "coupling", "fluid", "mesh", "coupled_fluid"],
+        &["scene", "dem", "coupling", "fluid", "mesh", "coupled_fluid", "output"],
     ),
 ];
 
