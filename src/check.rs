@@ -7,7 +7,7 @@
 use crate::coupling::drag::drag_law_by_name;
 use crate::coupling::{suspension_slip, terminal_velocity};
 use crate::output::bed::ergun::{wen_yu_umf, BedProperties};
-use crate::scene::{FluidBackend, FluidFace, MeanPressureGradient, ParticleFace, Scene};
+use crate::scene::{wall_name, FluidBackend, FluidFace, MeanPressureGradient, ParticleFace, Scene};
 use serde::Serialize;
 use std::fmt;
 
@@ -52,8 +52,6 @@ pub struct BedReport {
     pub wen_yu_minimum_fluidisation_velocity: f64,
 }
 
-const FACES: [&str; 6] = ["x-", "x+", "y-", "y+", "z-", "z+"];
-
 pub fn flow_report(scene: &Scene) -> FlowReport {
     let f = &scene.fluid;
     let wet = f.backend != FluidBackend::None;
@@ -62,7 +60,7 @@ pub fn flow_report(scene: &Scene) -> FlowReport {
     let mut inlets = Vec::new();
     for axis in 0..3 {
         for side in 0..2 {
-            let name = FACES[2 * axis + side];
+            let name = wall_name(axis, side == 1);
             let particles = match scene.particle_faces[axis][side] {
                 ParticleFace::Wall => "a wall for particles",
                 ParticleFace::Open => "open for particles (they leave)",
@@ -81,7 +79,7 @@ pub fn flow_report(scene: &Scene) -> FlowReport {
                         .iter()
                         .fold((f64::INFINITY, 0.0f64), |(a, b), &s| (a.min(s), b.max(s)));
                     inlets.push(InletReport {
-                        face: name.to_string(),
+                        face: name.clone(),
                         speed_min: lo,
                         speed_max: hi,
                         area,
@@ -179,5 +177,84 @@ impl fmt::Display for FlowReport {
             )?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::output::bed::ergun::ergun_umf;
+    use crate::scene::load_str;
+    use std::path::Path;
+
+    fn bed(drag: &str) -> Scene {
+        let text = format!(
+            r#"
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [0.01, 0.01, 0.03]
+wall_material = "glass"
+[[materials]]
+name = "glass"
+density = 2500.0
+youngs_modulus = 5e6
+poisson_ratio = 0.3
+restitution = 0.9
+friction = 0.3
+[[particles.lattice]]
+material = "glass"
+diameter = 0.001
+origin = [0.002, 0.002, 0.002]
+spacing = 0.002
+count = [3, 3, 3]
+[time]
+end = 0.01
+output_interval = 0.005
+[fluid]
+backend = "wc"
+cells = [4, 4, 12]
+sound_speed = 5.0
+[fluid.coupling]
+drag = "{drag}"
+[faces.z_min]
+fluid = "velocity_inlet"
+schedule = [[0.0, 0.0, 0.0, 0.002], [0.005, 0.0, 0.0, 0.02]]
+[faces.z_max]
+fluid = "pressure_outlet"
+"#
+        );
+        load_str(&text, Path::new("bed/case.toml")).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    #[test]
+    fn a_beds_figures_follow_its_drag_law_and_gidaspows_dense_branch_gives_ergun() {
+        let r = flow_report(&bed("gidaspow"));
+        assert_eq!(r.faces.len(), 2, "{:?}", r.faces);
+        let i = &r.inlets[0];
+        assert_eq!((i.face.as_str(), i.speed_min, i.speed_max), ("z-", 0.002, 0.02));
+        assert!((i.area - 1e-4).abs() < 1e-18 && (i.mass_flow_max - 1000.0 * 0.02 * 1e-4).abs() < 1e-15);
+        let b = r.bed.unwrap();
+        // Gidaspow's dense branch is Ergun's equation: its U_mf is Ergun's at the same ε.
+        let props = BedProperties {
+            diameter: 1e-3,
+            particle_density: 2500.0,
+            fluid_density: 1000.0,
+            viscosity: 1e-3,
+            gravity: 9.81,
+        };
+        let ergun = ergun_umf(EPS_MF, &props);
+        assert!(
+            (b.minimum_fluidisation_velocity - ergun).abs() < 1e-9 * ergun,
+            "{} vs Ergun {ergun}",
+            b.minimum_fluidisation_velocity
+        );
+        // Schiller-Naumann's u_t for these spheres (issue 26's figures: about 0.146 m/s) is not
+        // Gidaspow's (Wen-Yu at ε = 1); its own terminal velocity is checked in the drag tests.
+        assert!(
+            b.terminal_velocity > 0.1 && b.terminal_velocity < 0.2,
+            "{}",
+            b.terminal_velocity
+        );
+        assert!((b.wen_yu_minimum_fluidisation_velocity - 7.97e-3).abs() < 0.01e-3);
     }
 }

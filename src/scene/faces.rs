@@ -23,7 +23,7 @@ fn face_name(axis: usize, upper: bool) -> String {
 }
 
 /// The face's name in `domain.box_walls`: x- … z+.
-fn wall_name(axis: usize, upper: bool) -> String {
+pub fn wall_name(axis: usize, upper: bool) -> String {
     format!("{}{}", AXES[axis], if upper { "+" } else { "-" })
 }
 

@@ -38,6 +38,7 @@ mod timing;
 mod validate;
 
 pub use error::CaseError;
+pub use faces::wall_name;
 pub use load::{load, load_str, load_with};
 pub use materials::mixed as mixing_rule;
 pub use model::*;
