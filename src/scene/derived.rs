@@ -24,10 +24,15 @@ pub struct RayleighMin {
 impl RayleighMin {
     /// Where it comes from, for messages: `particle 12` or `particles.insert[0]`.
     pub fn source(&self) -> String {
-        match self.insert {
-            Some(k) => format!("particles.insert[{k}]"),
-            None => format!("particle {}", self.particle),
-        }
+        rayleigh_source(self.particle, self.insert)
+    }
+}
+
+/// `particle 12`, or `particles.insert[0]` when the smallest Rayleigh time is an insertion's.
+pub fn rayleigh_source(particle: usize, insert: Option<usize>) -> String {
+    match insert {
+        Some(k) => format!("particles.insert[{k}]"),
+        None => format!("particle {particle}"),
     }
 }
 

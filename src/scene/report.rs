@@ -3,7 +3,7 @@
 use super::budget::{
     bytes, memory_estimate, MemoryEstimate, BYTES_PER_PAIR, PAIRS_PER_PARTICLE, STATE_BYTES_PER_PARTICLE,
 };
-use super::derived::{resolve_dt, shortest_contact, smallest_rayleigh};
+use super::derived::{rayleigh_source, resolve_dt, shortest_contact, smallest_rayleigh};
 use super::model::{Scene, TimeStep};
 use super::validate::num;
 use serde::Serialize;
@@ -194,10 +194,7 @@ impl fmt::Display for CheckReport {
                 f,
                 "Rayleigh time   T_R = {} s  (smallest: {}, {}, d = {} m)",
                 num(r.time),
-                match r.insert {
-                    Some(k) => format!("particles.insert[{k}]"),
-                    None => format!("particle {}", r.particle),
-                },
+                rayleigh_source(r.particle, r.insert),
                 r.material,
                 num(r.diameter)
             )?,

@@ -102,17 +102,49 @@ fn summary(out: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
 }
 
+fn run(case: &Path, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec!["run", case.to_str().unwrap(), "--quiet", "--out", out.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    cfddem(&args)
+}
+
+/// The summary's simulated figures (wall-clock figures and file locations differ by run).
+fn simulated(mut v: serde_json::Value) -> serde_json::Value {
+    let m = v.as_object_mut().unwrap();
+    m.retain(|k, _| !k.contains("seconds") && !k.contains("per_second") && k != "threads" && k != "checkpoint");
+    v
+}
+
+/// Runs `case` into `b` stopped at `stop` and restarted, and asserts that it ends as the
+/// uninterrupted run in `a` did: series.csv, the summary's simulated figures and the DEM state
+/// to the bit.
+fn assert_restart_matches(case: &Path, a: &Path, b: &Path, stop: &str) {
+    assert_ok(&run(case, b, &["--stop-at", stop]), "the stopped run");
+    let o = cfddem(&[
+        "run",
+        case.to_str().unwrap(),
+        "--quiet",
+        "--restart",
+        b.to_str().unwrap(),
+    ]);
+    assert_ok(&o, "the restarted run");
+    assert!(
+        std::fs::read(a.join("series.csv")).unwrap() == std::fs::read(b.join("series.csv")).unwrap(),
+        "series.csv differs after the restart"
+    );
+    assert_eq!(simulated(summary(a)), simulated(summary(b)));
+    assert!(
+        final_state(a) == final_state(b),
+        "the final DEM states differ after the restart"
+    );
+}
+
 #[test]
 fn spheres_leave_an_open_floor_when_free_fall_says_and_a_restart_counts_the_same() {
     let dir = out_dir("fall");
     let case = falling_case(&dir);
     let (a, b) = (dir.join("a"), dir.join("b"));
-    let run = |out: &Path, extra: &[&str]| {
-        let mut args = vec!["run", case.to_str().unwrap(), "--quiet", "--out", out.to_str().unwrap()];
-        args.extend_from_slice(extra);
-        cfddem(&args)
-    };
-    assert_ok(&run(&a, &[]), "the run");
+    assert_ok(&run(&case, &a, &[]), "the run");
     let mass = 2500.0 * std::f64::consts::PI * D * D * D / 6.0;
     let n = heights().len() as f64;
     let rows = series(&a);
@@ -144,27 +176,7 @@ fn spheres_leave_an_open_floor_when_free_fall_says_and_a_restart_counts_the_same
     assert!((m - n * mass).abs() < 1e-12 * n * mass, "{m}");
 
     // Stopped when half have left, restarted: the same series and summary to the bit.
-    let o = run(&b, &["--stop-at", "0.07"]);
-    assert_ok(&o, "the stopped run");
-    let o = cfddem(&[
-        "run",
-        case.to_str().unwrap(),
-        "--quiet",
-        "--restart",
-        b.to_str().unwrap(),
-    ]);
-    assert_ok(&o, "the restarted run");
-    assert!(
-        std::fs::read(a.join("series.csv")).unwrap() == std::fs::read(b.join("series.csv")).unwrap(),
-        "series.csv differs after the restart"
-    );
-    let simulated = |v: serde_json::Value| {
-        let mut v = v;
-        let m = v.as_object_mut().unwrap();
-        m.retain(|k, _| !k.contains("seconds") && !k.contains("per_second") && k != "threads" && k != "checkpoint");
-        v
-    };
-    assert_eq!(simulated(summary(&a)), simulated(summary(&b)));
+    assert_restart_matches(&case, &a, &b, "0.07");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -227,10 +239,7 @@ fn spheres_collide_across_a_periodic_face_with_the_laws_restitution() {
     let speed = 0.1;
     let case = periodic_case(&dir, speed);
     let out = dir.join("run");
-    assert_ok(
-        &cfddem(&["run", case.to_str().unwrap(), "--quiet", "--out", out.to_str().unwrap()]),
-        "the periodic run",
-    );
+    assert_ok(&run(&case, &out, &[]), "the periodic run");
     let rows = series(&out);
     // Head-on across the x faces: the gap of 2 mm closes at 2v, the spheres touch after 10 ms at
     // the face; afterwards each moves back at e·v (equal masses, the contact law's restitution).
@@ -321,12 +330,7 @@ fn an_insertion_adds_what_its_rate_makes_due_and_a_restart_places_the_same_parti
         0.1,
     );
     let (a, b) = (dir.join("a"), dir.join("b"));
-    let run = |out: &Path, extra: &[&str]| {
-        let mut args = vec!["run", case.to_str().unwrap(), "--quiet", "--out", out.to_str().unwrap()];
-        args.extend_from_slice(extra);
-        cfddem(&args)
-    };
-    let o = run(&a, &[]);
+    let o = run(&case, &a, &[]);
     assert_ok(&o, "the run");
     assert!(
         !String::from_utf8_lossy(&o.stderr).contains("particles.insert[0] placed"),
@@ -349,22 +353,7 @@ fn an_insertion_adds_what_its_rate_makes_due_and_a_restart_places_the_same_parti
     let overlap = s["max_overlap_over_d"].as_f64().unwrap();
     assert!(overlap < 0.1, "largest overlap {overlap} d");
 
-    let o = run(&b, &["--stop-at", "0.032"]);
-    assert_ok(&o, "the stopped run");
-    let o = cfddem(&[
-        "run",
-        case.to_str().unwrap(),
-        "--quiet",
-        "--restart",
-        b.to_str().unwrap(),
-    ]);
-    assert_ok(&o, "the restarted run");
-    assert!(
-        std::fs::read(a.join("series.csv")).unwrap() == std::fs::read(b.join("series.csv")).unwrap(),
-        "series.csv differs after the restart"
-    );
-    let (ca, cb) = (final_state(&a), final_state(&b));
-    assert!(ca == cb, "the final DEM states differ after the restart");
+    assert_restart_matches(&case, &a, &b, "0.032");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -385,7 +374,7 @@ fn an_insertion_without_room_says_how_many_it_could_not_place() {
         0.01,
     );
     let out = dir.join("run");
-    let o = cfddem(&["run", case.to_str().unwrap(), "--quiet", "--out", out.to_str().unwrap()]);
+    let o = run(&case, &out, &[]);
     assert_ok(&o, "the run");
     let err = String::from_utf8_lossy(&o.stderr);
     let s = summary(&out);
