@@ -176,22 +176,19 @@ pub fn place(
         let r = 0.5 * p.diameter;
         let lo = fill.lo.add_scalar(r);
         let span = (fill.hi.add_scalar(-r) - lo).sup(&Vec3::zeros());
-        let mut found = None;
-        for _ in 0..MAX_TRIES {
-            let u = Vec3::new(seeds::unit(&mut rng), seeds::unit(&mut rng), seeds::unit(&mut rng));
-            let x = lo + span.component_mul(&u);
-            if extra_walls.iter().any(|w| (x - w.point).dot(&w.normal) < r) {
-                continue;
-            }
-            let hit = grid.any_near(&x, |i| {
-                let reach = r + 0.5 * out.diameter[i];
-                (out.position[i] - x).norm_squared() < reach * reach
-            });
-            if !hit {
-                found = Some(x);
-                break;
-            }
-        }
+        let found = random_free_centre(
+            &mut rng,
+            lo,
+            span,
+            MAX_TRIES,
+            |x| extra_walls.iter().any(|w| (x - w.point).dot(&w.normal) < r),
+            |x| {
+                grid.any_near(x, |i| {
+                    let reach = r + 0.5 * out.diameter[i];
+                    (out.position[i] - x).norm_squared() < reach * reach
+                })
+            },
+        );
         let Some(x) = found else {
             return Err(too_dense(ctx, fill, placed, p));
         };
@@ -204,6 +201,27 @@ pub fn place(
         });
     }
     Ok(())
+}
+
+/// Random sequential addition's draw: up to `tries` uniform centres in `lo .. lo + span`
+/// (three explicit draws each, x then y then z), the first that no wall `blocked` and no sphere
+/// `hit`s; None if every try failed. Fills and insertions place their spheres with it.
+pub(super) fn random_free_centre(
+    rng: &mut rand_pcg::Pcg64,
+    lo: Vec3,
+    span: Vec3,
+    tries: usize,
+    blocked: impl Fn(&Vec3) -> bool,
+    hit: impl Fn(&Vec3) -> bool,
+) -> Option<Vec3> {
+    for _ in 0..tries {
+        let u = Vec3::new(seeds::unit(rng), seeds::unit(rng), seeds::unit(rng));
+        let x = lo + span.component_mul(&u);
+        if !blocked(&x) && !hit(&x) {
+            return Some(x);
+        }
+    }
+    None
 }
 
 fn too_dense(ctx: &Ctx, fill: &Fill, placed: usize, next: &Pending) -> super::error::CaseError {

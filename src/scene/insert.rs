@@ -175,23 +175,19 @@ pub fn place(source: &InsertSource, step: u64, due: u64, around: &Surroundings) 
         if (0..3).any(|a| hi[a] < lo[a]) {
             break;
         }
-        let span = hi - lo;
-        let mut found = None;
-        for _ in 0..MAX_TRIES {
-            let u = Vec3::new(seeds::unit(&mut rng), seeds::unit(&mut rng), seeds::unit(&mut rng));
-            let x = lo + span.component_mul(&u);
-            if around.walls.iter().any(|(p, n)| (x - p).dot(n) < r) {
-                continue;
-            }
-            let hit = grid.any_near(&x, |j| {
-                let touch = r + radii[j];
-                (centres[j] - x).norm_squared() < touch * touch
-            });
-            if !hit {
-                found = Some(x);
-                break;
-            }
-        }
+        let found = super::fill::random_free_centre(
+            &mut rng,
+            lo,
+            hi - lo,
+            MAX_TRIES,
+            |x| around.walls.iter().any(|(p, n)| (x - p).dot(n) < r),
+            |x| {
+                grid.any_near(x, |j| {
+                    let touch = r + radii[j];
+                    (centres[j] - x).norm_squared() < touch * touch
+                })
+            },
+        );
         let Some(x) = found else {
             break;
         };
