@@ -469,9 +469,9 @@ fn run_case(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBack
             }
             let k = plan.steps_to_next(s, first_step, world.state.time, world.state.dt, k);
             world.run_steps(k);
-            let s = world.state.steps;
-            let exchange_due = coupling.as_ref().is_some_and(|w| s - last_exchange == w.interval);
-            let regular = s % FAULT_CHECK_INTERVAL == 0 || s % steps_per_output == 0 || s == total_steps;
+            let now = world.state.steps;
+            let exchange_due = coupling.as_ref().is_some_and(|w| now - last_exchange == w.interval);
+            let regular = now % FAULT_CHECK_INTERVAL == 0 || now % steps_per_output == 0 || now == total_steps;
             if particle_exchange.is_active() && (regular || exchange_due) {
                 // Before the exchange, the fault check and the output: a particle past an open
                 // face has left; and only at the boundaries every run has (not at a stop's).
