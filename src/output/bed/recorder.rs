@@ -5,6 +5,7 @@
 //! Serialisable: a checkpoint keeps it, so the figures of a restarted run cover all of it.
 
 use super::ergun::{ergun_gradient, evaluate, BedEvaluation, BedProperties};
+use super::expansion::{evaluate_expansion, ExpansionEvaluation};
 use super::height::{bed_height, BED_VOLUME_FRACTION};
 use super::pressure_drop::{excess_profile, pressure_drop};
 use super::step_figures::{write_steps_csv, StepFigures};
@@ -30,6 +31,10 @@ pub struct BedColumn {
     pub inlet: f64,
     pub length: f64,
     pub area: f64,
+    /// 4 A / perimeter: D of Richardson-Zaki's wall term (the side of a square column); zero in
+    /// a checkpoint written before it was kept, read as √A.
+    #[serde(default)]
+    pub hydraulic_diameter: f64,
     /// The inlet's superficial velocity into the column (m/s) in time.
     pub schedule: VelocitySchedule,
     pub fluid_density: f64,
@@ -170,12 +175,22 @@ impl BedRecorder {
         self.write_series(&dir.join("bed_series.csv"))?;
         let props = self.properties(p);
         let evaluation = evaluate(&steps, &props);
-        if let Some(e) = &evaluation {
-            let json = serde_json::to_vec_pretty(&json!({ "properties": props, "evaluation": e }))
-                .map_err(std::io::Error::other)?;
-            crate::output::write_atomic(&dir.join("bed_evaluation.json"), &json)?;
+        let expansion = evaluate_expansion(&steps, &props, self.column_diameter());
+        if evaluation.is_some() || expansion.is_some() {
+            let mut doc = json!({ "properties": props });
+            if let Some(e) = &evaluation {
+                doc["evaluation"] = json!(e);
+            }
+            if let Some(e) = &expansion {
+                doc["expansion"] = json!(e);
+            }
+            let bytes = serde_json::to_vec_pretty(&doc).map_err(std::io::Error::other)?;
+            crate::output::write_atomic(&dir.join("bed_evaluation.json"), &bytes)?;
         }
         self.plot(dir, &steps, evaluation.as_ref(), &props)?;
+        if let Some(e) = &expansion {
+            plot_expansion(&dir.join("bed_expansion.png"), e)?;
+        }
         let mut out = BTreeMap::new();
         if let Some(s) = steps.iter().rev().find(|s| s.samples > 0) {
             out.insert("inlet_velocity".into(), json!(s.inlet_velocity));
@@ -184,6 +199,16 @@ impl BedRecorder {
             out.insert("bed_void_fraction".into(), json!(s.bed_void_fraction));
         }
         Ok(out)
+    }
+
+    /// D of the wall term: the hydraulic diameter, √A where the checkpoint did not keep it.
+    fn column_diameter(&self) -> f64 {
+        let c = &self.column;
+        if c.hydraulic_diameter > 0.0 {
+            c.hydraulic_diameter
+        } else {
+            c.area.sqrt()
+        }
     }
 
     fn write_profiles(&self, path: &Path) -> std::io::Result<()> {
@@ -315,4 +340,56 @@ impl BedRecorder {
             500,
         )
     }
+}
+
+/// ε(U) of the fluidised steps with Richardson-Zaki's curve and its ±5 % band.
+fn plot_expansion(path: &Path, e: &ExpansionEvaluation) -> std::io::Result<()> {
+    let rz = &e.correlation;
+    let top = e.points.iter().map(|q| q.inlet_velocity).fold(0.0, f64::max);
+    let n = 60;
+    let curve = |scale: f64| -> Vec<(f64, f64)> {
+        (1..=n)
+            .map(|k| {
+                let u = 1.2 * top * k as f64 / n as f64;
+                (u, (scale * rz.void_fraction(u)).min(1.0))
+            })
+            .collect()
+    };
+    let rz_label = format!(
+        "Richardson-Zaki, n = {:.2}, u_i = {:.4} m/s",
+        rz.exponent, rz.intercept_velocity
+    );
+    let line = |label, points, dashed, markers| Line {
+        label,
+        points,
+        dashed,
+        markers,
+    };
+    let lines = vec![
+        line(
+            "cfddem (last quarter of each step)",
+            e.points
+                .iter()
+                .map(|q| (q.inlet_velocity, q.bed_void_fraction))
+                .collect(),
+            false,
+            true,
+        ),
+        line(&rz_label, curve(1.0), true, false),
+        line("+5 %", curve(1.05), true, false),
+        line("-5 %", curve(0.95), true, false),
+    ];
+    write_png(
+        path,
+        &Chart {
+            title: "Bed expansion: void fraction per velocity step",
+            x_label: "U (m/s)",
+            y_label: "bed void fraction",
+            lines,
+            equal_aspect: false,
+            paired_colours: false,
+        },
+        800,
+        500,
+    )
 }
