@@ -5,6 +5,7 @@
 //! move towards the incompressible one as c0 grows while its cost grows with c0 (its stable Δt
 //! is ∝ 1/c0); the report names the cheapest c0 within the user's tolerance.
 
+pub mod bed;
 pub mod curves;
 pub mod fields;
 pub mod plots;

@@ -2,14 +2,14 @@
 //! differences, the cost split and ratio, the Mach sweep and its verdict.
 
 use super::fields::{self, FieldDifference};
-use super::{curves, plots, BackendRun, Comparison};
+use super::{bed, curves, plots, BackendRun, Comparison};
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::Path;
 
 /// The figures compared, in the order the report lists them; the first one a case has is its
 /// headline (what the Mach sweep judges).
-const FIGURES: [&str; 8] = [
+const FIGURES: [&str; 11] = [
     "terminal_velocity",
     "segregation_index_final",
     "kiss_time",
@@ -18,6 +18,9 @@ const FIGURES: [&str; 8] = [
     "kiss_height_over_d",
     "max_overlap_over_d",
     "final_kinetic_energy",
+    "pressure_drop",
+    "bed_height",
+    "bed_void_fraction",
 ];
 
 #[derive(Clone, Debug, Serialize)]
@@ -72,6 +75,8 @@ pub struct Report {
     pub figures: Vec<FigureRow>,
     /// Largest difference of the case's curves over time, relative to OpenFOAM's largest value.
     pub curve_difference: Option<f64>,
+    /// A bed case: its velocity steps on both back-ends.
+    pub bed: Option<bed::BedComparison>,
     pub field_differences: Vec<FieldDifference>,
     pub profile_times: Vec<f64>,
     pub cost: Vec<CostRow>,
@@ -221,6 +226,14 @@ pub fn write(c: &Comparison) -> Result<Report, String> {
         _ => None,
     };
 
+    let bed = match bed::compare(&wc.dir, &of.dir, out)? {
+        Some((b, written)) => {
+            plots_written.extend(written);
+            Some(b)
+        }
+        None => None,
+    };
+
     // Fields at every common output time.
     let fw = fields::read_pvd(&wc.dir.join("fluid.pvd"))?;
     let fo = fields::read_pvd(&of.dir.join("fluid.pvd"))?;
@@ -355,6 +368,7 @@ pub fn write(c: &Comparison) -> Result<Report, String> {
         initial_particles_identical,
         figures,
         curve_difference,
+        bed,
         field_differences,
         profile_times,
         cost,
@@ -439,6 +453,33 @@ fn markdown(c: &Comparison, r: &Report) -> String {
             "\nThe case's curves over time differ by at most {:.2} % of OpenFOAM's largest value.\n\n![case curves](case_curves.png)",
             100.0 * d
         );
+    }
+    if let Some(b) = &r.bed {
+        let _ = writeln!(
+            s,
+            "\n## The bed, step by step\n\nEach velocity step's last-quarter means (steps.csv of each run). Over the steps with flow, wc and OpenFOAM differ by at most {:.2} % in pressure drop and {:.2} % in bed height.\n\n| U (m/s) | ΔP wc (Pa) | ΔP OpenFOAM (Pa) | wc − OpenFOAM | bed height wc (mm) | OpenFOAM (mm) | wc − OpenFOAM | ε wc | ε OpenFOAM | buoyant weight / A (Pa) |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+            100.0 * b.pressure_drop_max_difference,
+            100.0 * b.bed_height_max_difference
+        );
+        for q in &b.steps {
+            let _ = writeln!(
+                s,
+                "| {:.4} | {:.2} | {:.2} | {} | {:.2} | {:.2} | {} | {:.4} | {:.4} | {:.2} |",
+                q.inlet_velocity,
+                q.pressure_drop_wc,
+                q.pressure_drop_openfoam,
+                pct(Some(q.pressure_drop_difference)),
+                1e3 * q.bed_height_wc,
+                1e3 * q.bed_height_openfoam,
+                pct(Some(q.bed_height_difference)),
+                q.bed_void_fraction_wc,
+                q.bed_void_fraction_openfoam,
+                q.buoyant_weight
+            );
+        }
+        for p in r.plots.iter().filter(|p| p.starts_with("bed_")) {
+            let _ = writeln!(s, "\n![{p}]({p})");
+        }
     }
     let _ = writeln!(s, "\n## Fields\n");
     if r.field_differences.is_empty() {
