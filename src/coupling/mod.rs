@@ -16,7 +16,7 @@ pub use drag::{drag_law_by_name, DragInput, DragLaw, DragOutput, DEFAULT_DRAG_LA
 pub use error::CouplingError;
 pub use exchange::{Coupler, CouplerSettings, ExchangeReport, FieldSampling};
 pub use interpolate::{CellInterpolator, Stencil};
-pub use terminal_velocity::{suspension_slip, terminal_velocity};
+pub use terminal_velocity::{fluidised_void_fraction, suspension_slip, terminal_velocity};
 pub use void_fraction::{VoidFraction, VoidFractionMethod, DEFAULT_EPS_MIN};
 
 pub type Vec3 = nalgebra::Vector3<f64>;

@@ -77,3 +77,77 @@ pub fn suspension_slip(law: &dyn DragLaw, d: f64, rho_p: f64, rho_f: f64, mu: f6
     }
     0.5 * (lo + hi) * weight.signum()
 }
+
+/// The void fraction of a homogeneous bed that the law fluidises at superficial velocity `u`:
+/// the particles at rest carry their weight when the interstitial velocity u/ε is the
+/// suspension slip at ε, so u = ε · `suspension_slip`(ε), solved for ε by bisection (ε · slip
+/// grows with ε). Returns `eps_min` when u is below the bed's at `eps_min` (a packed bed) and 1
+/// when u reaches the terminal velocity (the bed is carried away); NaN as `suspension_slip`.
+#[allow(clippy::too_many_arguments)]
+pub fn fluidised_void_fraction(
+    law: &dyn DragLaw,
+    d: f64,
+    rho_p: f64,
+    rho_f: f64,
+    mu: f64,
+    g: f64,
+    u: f64,
+    eps_min: f64,
+) -> f64 {
+    let superficial = |eps: f64| eps * suspension_slip(law, d, rho_p, rho_f, mu, g, eps);
+    let (lo_u, hi_u) = (superficial(eps_min), superficial(1.0));
+    if !(lo_u.is_finite() && hi_u.is_finite() && u.is_finite()) {
+        return f64::NAN;
+    }
+    if u <= lo_u {
+        return eps_min;
+    }
+    if u >= hi_u {
+        return 1.0;
+    }
+    let (mut lo, mut hi) = (eps_min, 1.0);
+    while hi - lo > TOLERANCE {
+        let mid = 0.5 * (lo + hi);
+        if superficial(mid) < u {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::coupling::drag::DiFelice;
+
+    #[test]
+    fn a_fluidised_bed_carries_its_weight_at_the_void_fraction_found() {
+        let (d, rp, rf, mu, g) = (1e-3, 2500.0, 1000.0, 1e-3, 9.81);
+        let law = DiFelice;
+        for u in [0.02, 0.05, 0.1] {
+            let eps = fluidised_void_fraction(&law, d, rp, rf, mu, g, u, 0.4);
+            // At ε the drag of the interstitial flow u/ε balances ε (ρp − ρf) V g.
+            let drag = law
+                .drag(&DragInput {
+                    diameter: d,
+                    rho_f: rf,
+                    mu,
+                    eps,
+                    slip: Vec3::new(0.0, 0.0, u / eps),
+                })
+                .force
+                .z;
+            let weight = eps * (rp - rf) * PI * d * d * d / 6.0 * g;
+            assert!(
+                (drag / weight - 1.0).abs() < 1e-9,
+                "u = {u}: ε = {eps}, {drag} vs {weight}"
+            );
+        }
+        // Below the packed bed's velocity the bed stays packed; at u_t it is carried away.
+        assert_eq!(fluidised_void_fraction(&law, d, rp, rf, mu, g, 1e-5, 0.4), 0.4);
+        let u_t = terminal_velocity(&law, d, rp, rf, mu, g);
+        assert_eq!(fluidised_void_fraction(&law, d, rp, rf, mu, g, u_t, 0.4), 1.0);
+    }
+}

@@ -22,6 +22,7 @@ mod dem_bed_case;
 mod dkt;
 mod ergun;
 mod fluid_single_phase;
+mod fluidised_bed;
 mod fuzz_case_parser;
 mod layering;
 mod numerical_faults;
