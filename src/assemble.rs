@@ -229,10 +229,16 @@ pub fn openfoam_case(scene: &Scene, coupling_dt: f64, end_time: f64) -> Result<C
             };
         }
     }
-    if mean_pressure_gradient(scene) != Vec3::zeros() {
-        return Err(
-            "[fluid] mean_pressure_gradient: the OpenFOAM back-end's case generator does not impose a mean pressure gradient yet: run this case with --fluid wc".into(),
-        );
+    let g_mean = mean_pressure_gradient(scene);
+    for a in 0..3 {
+        // The case file refuses this already; a scene built in code must not slip through.
+        if g_mean[a] != 0.0 && faces[a][0] != FacePatch::Cyclic {
+            return Err(format!(
+                "[fluid] mean_pressure_gradient {:?} Pa/m: a mean gradient is imposed only along periodic axes ({} is not)",
+                [g_mean.x, g_mean.y, g_mean.z],
+                ["x", "y", "z"][a]
+            ));
+        }
     }
     Ok(CaseSpec {
         min: scene.domain_min,
@@ -243,6 +249,7 @@ pub fn openfoam_case(scene: &Scene, coupling_dt: f64, end_time: f64) -> Result<C
         density: f.density,
         viscosity: f.viscosity,
         p0: f.pressure,
+        mean_pressure_gradient: g_mean,
         faces,
         dt: coupling_dt,
         end_time,

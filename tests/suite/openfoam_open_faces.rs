@@ -10,7 +10,9 @@
 //!   back-ends, and the laminar square-duct solution;
 //! - a periodic axis carries a body-force-driven channel flow through its cyclic patches, the
 //!   discrete channel solution, and `--np 2` (the cyclic pair across the two ranks) gives the
-//!   serial result.
+//!   serial result;
+//! - an imposed mean pressure gradient drives plane Poiseuille flow along two periodic axes (one
+//!   along gravity) as on the wc back-end, and the particles' pressure gradient holds it.
 //!
 //! Nothing is skipped: without OpenFOAM or the built solver the tests fail and say why.
 
@@ -569,6 +571,87 @@ fn openfoam_a_periodic_axis_carries_the_channel_flow_and_two_ranks_match_serial(
     assert!(
         early_diff <= 1e-6 && end_diff <= 1e-6,
         "np 2 differs from serial by {early_diff:e}, {end_diff:e}"
+    );
+}
+
+/// The imposed mean pressure gradient (`[fluid] mean_pressure_gradient`) on both back-ends: a
+/// box periodic along x and z (4 × 10 × 2 cells over 4 × 10 × 2 mm, no-slip walls at y; ρ 1000,
+/// μ 0.1, gravity −9.81 along z), G = (−80, 0, ρ g_z + 40) Pa/m. Along x the liquid is driven by
+/// −G_x = 80 Pa/m, along z by its weight less G_z, −40 Pa/m (the periodic axis holds no
+/// hydrostatic gradient): two plane-Poiseuille flows u(y) = f/(2μ) y (h − y), run to 1 s (10
+/// viscous times h²/(π²ν)). Each back-end's profile is within 1.5 % of the peak of the analytic
+/// one at the cell centres (10 cells across: the wall cells' one-sided gradient alone is 1.0 %),
+/// OpenFOAM's within 2 % of wc's; the pressure gradient handed to the particles is ∇p' + G in
+/// every cell (p' periodic: uniform here), on both back-ends.
+#[test]
+fn openfoam_a_mean_pressure_gradient_drives_plane_poiseuille_as_on_wc() {
+    let t0 = std::time::Instant::now();
+    let (h, mu, end, dt) = (0.01, 0.1, 1.0, 0.01);
+    let (fx, fz) = (80.0, -40.0);
+    let g_mean = [-fx, 0.0, RHO * -9.81 - fz];
+    let faces = "[faces.x_min]\nfluid = \"periodic\"\n[faces.x_max]\nfluid = \"periodic\"\n[faces.z_min]\nfluid = \"periodic\"\n[faces.z_max]\nfluid = \"periodic\"\n";
+    let sc = scene(
+        [0.004, h, 0.002],
+        [4, 10, 2],
+        mu,
+        [0.0, 0.0, -9.81],
+        end,
+        faces,
+        "box_walls = [\"y-\", \"y+\"]",
+        &format!("sound_speed = 5.0\nmean_pressure_gradient = {g_mean:?}"),
+    );
+    assert_eq!(cfddem::assemble::mean_pressure_gradient(&sc), Vec3::from(g_mean));
+    let n = 4 * 10 * 2;
+    let mut wc = cfddem::assemble::wc_solver(&sc).unwrap();
+    advance_to(&mut wc, end, dt);
+    let t_wc = t0.elapsed().as_secs_f64();
+    let dir = work_dir("drive");
+    let mut of = start(&sc, dt, 1, false, &vec![1.0; n], &dir);
+    advance_to(&mut of, end, dt);
+    let mesh = of.mesh().clone();
+    let y = |c: usize| mesh.centre(c)[1];
+    let analytic = |f: f64, c: usize| f / (2.0 * mu) * y(c) * (h - y(c));
+    let peak = |f: f64| (f * h * h / (8.0 * mu)).abs();
+    for (axis, f) in [(0, fx), (2, fz)] {
+        let worst = |s: &dyn FluidSolver, other: &dyn Fn(usize) -> f64| {
+            (0..n).map(|c| (s.velocity()[c][axis] - other(c)).abs()).fold(0.0, f64::max) / peak(f)
+        };
+        let (wc_exact, of_exact) = (worst(&wc, &|c| analytic(f, c)), worst(&of, &|c| analytic(f, c)));
+        let of_wc = worst(&of, &|c| wc.velocity()[c][axis]);
+        let mean = |s: &dyn FluidSolver| (0..n).map(|c| s.velocity()[c][axis]).sum::<f64>() / n as f64;
+        eprintln!(
+            "drive along {}: f {f} Pa/m, mean u wc {:.6} m/s, OpenFOAM {:.6}, f h²/(12 μ) {:.6}; max |u − analytic| wc {:.2} %, OpenFOAM {:.2} %; |OpenFOAM − wc| {:.2} % of the peak",
+            ["x", "y", "z"][axis],
+            mean(&wc),
+            mean(&of),
+            f * h * h / (12.0 * mu),
+            100.0 * wc_exact,
+            100.0 * of_exact,
+            100.0 * of_wc
+        );
+        assert!(wc_exact <= 0.015 && of_exact <= 0.015, "profile along {axis} off the analytic one");
+        assert!(of_wc <= 0.02, "OpenFOAM's profile along {axis} is {of_wc:e} of the peak off wc's");
+    }
+    for (name, s) in [("wc", &wc as &dyn FluidSolver), ("OpenFOAM", &of)] {
+        let off = (0..n)
+            .map(|c| (s.pressure_gradient()[c] - Vec3::from(g_mean)).norm())
+            .fold(0.0, f64::max);
+        let spread = {
+            let p = s.pressure();
+            let (lo, hi) = p.iter().fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+            hi - lo
+        };
+        eprintln!("{name}: max |∇p − G| {off:.3e} Pa/m, p spread {spread:.3e} Pa");
+        assert!(
+            off <= 1e-3 * g_mean[2].abs(),
+            "{name}: the pressure gradient is {off} Pa/m off G {g_mean:?}"
+        );
+    }
+    FluidSolver::finish(&mut of).unwrap();
+    let _ = fs::remove_dir_all(&dir);
+    eprintln!(
+        "drive runs: wc {t_wc:.1} s, OpenFOAM {:.1} s",
+        t0.elapsed().as_secs_f64() - t_wc
     );
 }
 

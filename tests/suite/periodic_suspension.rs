@@ -3,7 +3,7 @@
 //! "mixture_weight"`), one sphere per cell on a regular lattice. Every sphere then sees the same
 //! uniform liquid, and the steady slip (fluid-volume mean u minus the particles' mean v) is the
 //! drag law's own uniform-suspension slip, where the drag carries ε (ρp − ρf) V g
-//! (`coupling::suspension_slip`).
+//! (`coupling::suspension_slip`), on the wc back-end and on OpenFOAM.
 
 use cfddem::assemble;
 use cfddem::coupled_fluid::CoupledFluid;
@@ -19,7 +19,7 @@ const MU: f64 = 1.0e-3;
 const G: f64 = 9.81;
 
 /// n³ spheres, one at the centre of each of n³ cells of side `h`, all axes periodic.
-fn lattice_case(n: usize, h: f64, drag: &str) -> Scene {
+fn lattice_case(n: usize, h: f64, drag: &str, backend: &str) -> Scene {
     let l = n as f64 * h;
     let periodic = ["x", "y", "z"]
         .map(|a| format!("[faces.{a}_min]\nfluid = \"periodic\"\n[faces.{a}_max]\nfluid = \"periodic\"\n"))
@@ -51,7 +51,7 @@ end = 1.0
 dt = "auto"
 output_interval = 0.1
 [fluid]
-backend = "wc"
+backend = "{backend}"
 cells = [{n}, {n}, {n}]
 density = {RHO_F}
 viscosity = {MU}
@@ -78,8 +78,8 @@ fn means(world: &cfddem::dem::DemWorld, c: &CoupledFluid) -> (f64, f64, f64, f64
     (u_mean, v_mean, fluid_volume / eps.len() as f64, momentum)
 }
 
-fn steady_slip(drag: &str) -> (f64, f64, f64) {
-    let s = lattice_case(4, 2.0e-3, drag);
+fn steady_slip(drag: &str, backend: &str) -> (f64, f64, f64) {
+    let s = lattice_case(4, 2.0e-3, drag, backend);
     let g = assemble::mean_pressure_gradient(&s);
     let phi = std::f64::consts::PI * D * D * D / 6.0 / 8.0e-9;
     let rho_mix = phi * RHO_P + (1.0 - phi) * RHO_F;
@@ -88,7 +88,12 @@ fn steady_slip(drag: &str) -> (f64, f64, f64) {
         "{g:?}"
     );
     let mut world = assemble::dem_world(&s, s.time_step()).unwrap();
-    let mut c = assemble::coupled_fluid(&s, s.fluid.backend, &mut world, Path::new("/nonexistent"), 1)
+    let dir = std::env::temp_dir().join(format!("cfddem-lattice-{drag}-{backend}-{}", std::process::id()));
+    if backend == "openfoam" {
+        crate::openfoam_solver::solver();
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+    let mut c = assemble::coupled_fluid(&s, s.fluid.backend, &mut world, &dir, 1)
         .unwrap_or_else(|e| panic!("{e:?}"))
         .unwrap();
     world.compute_forces();
@@ -120,21 +125,38 @@ fn steady_slip(drag: &str) -> (f64, f64, f64) {
         momentum.abs() < 1e-2 * particle_momentum,
         "total momentum {momentum:e} vs the particles' {particle_momentum:e}"
     );
-    (u - v, eps, c.fluid.max_mach())
+    let mach = c.fluid.max_mach();
+    c.fluid.finish().unwrap_or_else(|e| panic!("{e}"));
+    let _ = std::fs::remove_dir_all(&dir);
+    (u - v, eps, mach)
+}
+
+/// The drag law's slip of the lattice on `backend`, asserted within 2 %.
+fn slip_within_two_percent(drag: &str, backend: &str) {
+    let t0 = std::time::Instant::now();
+    let (slip, eps, mach) = steady_slip(drag, backend);
+    let law = drag_law_by_name(drag).unwrap();
+    let predicted = suspension_slip(law.as_ref(), D, RHO_P, RHO_F, MU, G, eps);
+    let err = (slip - predicted).abs() / predicted;
+    eprintln!(
+        "{backend}, {drag}: ε = {eps:.4}, slip {slip:.5} m/s, the law's {predicted:.5} m/s ({:.2} %), Mach {mach:.3}, {:.1} s",
+        100.0 * err,
+        t0.elapsed().as_secs_f64()
+    );
+    assert!(err < 0.02, "{backend}, {drag}: slip {slip} vs {predicted} ({:.2} %)", 100.0 * err);
+    assert!(mach <= 0.1, "Mach {mach}");
 }
 
 #[test]
 fn a_lattice_suspension_settles_at_the_drag_laws_own_slip() {
     for drag in ["di_felice", "beetstra"] {
-        let (slip, eps, mach) = steady_slip(drag);
-        let law = drag_law_by_name(drag).unwrap();
-        let predicted = suspension_slip(law.as_ref(), D, RHO_P, RHO_F, MU, G, eps);
-        let err = (slip - predicted).abs() / predicted;
-        eprintln!(
-            "{drag}: ε = {eps:.4}, slip {slip:.5} m/s, the law's {predicted:.5} m/s ({:.2} %), Mach {mach:.3}",
-            100.0 * err
-        );
-        assert!(err < 0.02, "{drag}: slip {slip} vs {predicted} ({:.2} %)", 100.0 * err);
-        assert!(mach <= 0.1, "Mach {mach}");
+        slip_within_two_percent(drag, "wc");
     }
+}
+
+/// The same lattice on OpenFOAM (cfddemFoam, built by adapters/openfoam/build.sh): the imposed
+/// gradient carries the mixture's weight there too, and the slip is the law's.
+#[test]
+fn openfoam_a_lattice_suspension_settles_at_the_drag_laws_own_slip() {
+    slip_within_two_percent("di_felice", "openfoam");
 }

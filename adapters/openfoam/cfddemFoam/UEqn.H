@@ -13,6 +13,7 @@ tmp<fvVectorMatrix> tUEqn
   + fvm::Sp(KExch, U)
  ==
     fExch + KExch*Us - (1.0 - eps)*g
+  + meanDrive  // the imposed mean pressure gradient of a periodic liquid (createFields.H)
 );
 fvVectorMatrix& UEqn = tUEqn.ref();
 

@@ -121,7 +121,7 @@ int main(int argc, char *argv[])
             eps.oldTime().primitiveFieldRef() = epsEnd;
             eps.oldTime().correctBoundaryConditions();
             phi = fvc::flux(eps*U);
-            p = p0 + rho*(p_rgh + gh);
+            p = p0 + rho*(p_rgh + ghp);
         }
         else
         {
@@ -129,7 +129,9 @@ int main(int argc, char *argv[])
         }
 
         // The fields cfddem takes the fluid-particle forces from, computed on this mesh
-        const volVectorField gradp(fvc::grad(p));
+        // grad(p) with the imposed mean gradient, which the periodic p does not hold: what the
+        // particles feel, as on the built-in solver
+        const volVectorField gradp(fvc::grad(p) + meanPressureGradient);
         const volVectorField divTau
         (
             rho*(fvc::laplacian(nu, U) + fvc::div(nu*dev2(T(fvc::grad(U)))))

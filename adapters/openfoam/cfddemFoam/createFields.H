@@ -29,6 +29,45 @@ const dimensionedScalar p0
 #include "readhRef.H"
 #include "gh.H"
 
+// G, Pa/m: the mean pressure gradient cfddem imposes along periodic axes (0 on the others), the
+// pressure being p' + G.x with p' periodic (docs/case-file.md, [fluid] mean_pressure_gradient)
+const dimensionedVector meanPressureGradient
+(
+    "meanPressureGradient",
+    dimPressure/dimLength,
+    transportProperties.lookupOrDefault<vector>("meanPressureGradient", Zero)
+);
+
+// Gravity along the periodic axes, where a periodic pressure holds no hydrostatic part
+const dimensionedVector gPeriodic
+(
+    "gPeriodic",
+    dimAcceleration,
+    transportProperties.lookupOrDefault<vector>("periodicGravity", Zero)
+);
+
+// UEqn.H's uniform drive per unit mass. -G/rho is not weighted by eps because the built-in solver
+// adds -G, unweighted, to its momentum per unit volume (d(eps rho u)/dt), so both back-ends drive
+// the same flow; +gPeriodic because -(1 - eps) g counts the liquid's own weight as carried by a
+// hydrostatic gradient, which the periodic p_rgh does not hold along a periodic axis.
+const dimensionedVector meanDrive("meanDrive", gPeriodic - meanPressureGradient/rho);
+
+// g.h of the reported p: gh without the periodic axes (still 0 at the top, where gravity points
+// away from), so that p is periodic where p_rgh is and its gradient is right across cyclic faces
+vector ghpTop(mesh.bounds().max());
+for (direction d = 0; d < vector::nComponents; ++d)
+{
+    if (g.value()[d] > 0)
+    {
+        ghpTop[d] = mesh.bounds().min()[d];
+    }
+}
+const volScalarField ghp
+(
+    "ghp",
+    gh - (gPeriodic & (mesh.C() - dimensionedVector("ghpTop", dimLength, ghpTop)))
+);
+
 Info<< "Reading field p_rgh\n" << endl;
 // p_rgh = p/rho - g.h (kinematic): at rest in a closed box it is uniform, so the hydrostatic state
 // is exact whatever the mesh, and the walls take fixedFluxPressure
@@ -59,7 +98,8 @@ volVectorField U
     mesh
 );
 
-// The pressure in Pa including the hydrostatic part: what cfddem takes buoyancy from
+// The pressure in Pa including the hydrostatic part (p' of a periodic axis): what cfddem takes
+// buoyancy from
 Info<< "Calculating field p\n" << endl;
 volScalarField p
 (
@@ -71,7 +111,7 @@ volScalarField p
         IOobject::NO_READ,
         IOobject::AUTO_WRITE
     ),
-    p0 + rho*(p_rgh + gh)
+    p0 + rho*(p_rgh + ghp)
 );
 
 // Fluid volume fraction; 1 unless a file says otherwise, replaced by cfddem's at every step

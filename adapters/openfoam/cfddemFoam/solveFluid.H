@@ -21,4 +21,4 @@ while (pimple.loop())
 }
 
 // The pressure in Pa with its hydrostatic part, as cfddem expects it
-p = p0 + rho*(p_rgh + gh);
+p = p0 + rho*(p_rgh + ghp);

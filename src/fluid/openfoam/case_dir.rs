@@ -49,6 +49,8 @@ pub struct CaseSpec {
     pub density: f64,
     pub viscosity: f64,
     pub p0: f64,
+    /// G, Pa/m: the mean pressure gradient imposed along the periodic axes (zero on the others).
+    pub mean_pressure_gradient: Vec3,
     /// What the liquid sees at each face: per axis, the low and the high face.
     pub faces: [[FacePatch; 2]; 3],
     /// controlDict deltaT: the coupling interval (the standalone time step).
@@ -101,6 +103,19 @@ impl CaseSpec {
     /// The kinematic p_rgh = (p − p0)/ρ − g·h an outlet at `pressure` holds on its face.
     fn outlet_p_rgh(&self, axis: usize, upper: bool, pressure: f64) -> f64 {
         (pressure - self.p0) / self.density - self.gh_on_face(axis, upper)
+    }
+
+    /// Gravity along the cyclic axes (zero on the others): cfddemFoam leaves it out of the reported
+    /// pressure's hydrostatic part and gives it back to the liquid's momentum, as a periodic
+    /// pressure holds no hydrostatic gradient.
+    pub fn periodic_gravity(&self) -> Vec3 {
+        Vec3::from_fn(|a, _| {
+            if self.faces[a][0] == FacePatch::Cyclic {
+                self.gravity[a]
+            } else {
+                0.0
+            }
+        })
     }
 
     /// The point whose cell fixes the pressure level in the closed box: the centre of the cell at
@@ -250,10 +265,17 @@ fn transport_properties(s: &CaseSpec) -> String {
              transportModel  Newtonian;\n\
              nu              [0 2 -1 0 0 0 0] {nu};\n\
              rho             [1 -3 0 0 0 0 0] {rho};\n\
-             p0              {p0};\n",
+             p0              {p0};\n\
+             // The mean pressure gradient G (Pa/m) along the periodic axes: the liquid's momentum gets -G,\n\
+             // the particles feel grad(p') + G; and gravity along the periodic axes, where p holds no\n\
+             // hydrostatic part.\n\
+             meanPressureGradient {g_mean};\n\
+             periodicGravity {g_per};\n",
             nu = num(s.viscosity / s.density),
             rho = num(s.density),
             p0 = num(s.p0),
+            g_mean = vec3(s.mean_pressure_gradient),
+            g_per = vec3(s.periodic_gravity()),
         )
 }
 
@@ -575,6 +597,7 @@ mod tests {
             density: 998.0,
             viscosity: 1.002e-3,
             p0: 101325.0,
+            mean_pressure_gradient: Vec3::zeros(),
             faces: std::array::from_fn(|_| [FacePatch::Slip, FacePatch::Slip]),
             dt,
             end_time,

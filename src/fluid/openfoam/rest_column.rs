@@ -1,7 +1,8 @@
 //! The liquid at rest as the generated OpenFOAM case defines it: p_rgh uniform (zero) and
 //! p = p0 + ρ g·h with g·h = 0 at the box corner gravity points away from (case_dir.rs,
-//! `constant/hRef`), i.e. p_rest = p0 + ρ g·(x − x_top). Computed on cfddem's side from ρ, g
-//! and p0, so a pressure drop needs no extra field from the solver.
+//! `constant/hRef`), i.e. p_rest = p0 + ρ g·(x − x_top), g without its components along periodic
+//! axes (cfddemFoam's reported p holds no hydrostatic part there). Computed on cfddem's side from
+//! ρ, g and p0, so a pressure drop needs no extra field from the solver.
 
 use crate::mesh::{RectilinearMesh, Vec3};
 

@@ -22,7 +22,7 @@ impl StartSpec {
         let c = &self.case;
         let mut config = OpenFoamConfig::new(launch, c.density, c.end_time, c.dt);
         config.semi_implicit = self.semi_implicit;
-        (config.gravity, config.p0) = (c.gravity, c.p0);
+        (config.gravity, config.p0) = (c.gravity - c.periodic_gravity(), c.p0);
         config
     }
 }

@@ -23,8 +23,9 @@ pub struct OpenFoamConfig {
     /// sub-steps inside an exchange).
     pub coupling_dt: f64,
     pub semi_implicit: bool,
-    /// Gravity and the pressure p0 at the top of the box of the generated case: its liquid at
-    /// rest (`FluidSolver::rest_pressure`).
+    /// Gravity (without its components along periodic axes, where the pressure holds no
+    /// hydrostatic part) and the pressure p0 at the top of the box of the generated case: its
+    /// liquid at rest (`FluidSolver::rest_pressure`).
     pub gravity: Vec3,
     pub p0: f64,
     /// The longest silence (no message, no heartbeat) of a peer before it is reported as hung.

@@ -10,9 +10,15 @@ use super::hydrostatic::hydrostatic_q;
 use super::tait::Tait;
 use crate::fluid::FluidError;
 
+/// Gravity along the axes that are not periodic: a periodic axis holds no hydrostatic
+/// stratification (`WcSolver::set_hydrostatic`).
+fn hydrostatic_gravity(cfg: &WcConfig) -> [f64; 3] {
+    [0, 1, 2].map(|a| if cfg.periodic(a) { 0.0 } else { cfg.gravity[a] })
+}
+
 /// The pressure on the face the gravity points away from: that face's outlet pressure, or p0.
 pub(crate) fn top_pressure(cfg: &WcConfig) -> f64 {
-    let g = [cfg.gravity.x, cfg.gravity.y, cfg.gravity.z];
+    let g = hydrostatic_gravity(cfg);
     let Some(axis) = (0..3).find(|&a| g[a] != 0.0) else {
         return cfg.p0;
     };
@@ -25,7 +31,7 @@ pub(crate) fn top_pressure(cfg: &WcConfig) -> f64 {
 
 /// The rest state's cell pressures in mesh order.
 pub(crate) fn rest_pressure(grid: &Grid, tait: &Tait, cfg: &WcConfig) -> Result<Vec<f64>, FluidError> {
-    let g = [cfg.gravity.x, cfg.gravity.y, cfg.gravity.z];
+    let g = hydrostatic_gravity(cfg);
     let eps = vec![1.0; grid.len];
     let mut q = vec![0.0; grid.len];
     hydrostatic_q(grid, tait, g, top_pressure(cfg), &eps, &mut q)?;
