@@ -1,18 +1,27 @@
 #!/usr/bin/env bash
 # Hindered settling of a homogeneous suspension (openfoam-case/periodic-suspension) at solid
-# fractions 0.05 ... 0.3 on the wc back-end, reported against Richardson-Zaki (VALIDATION.md,
-# "Periodic suspension"). No tolerance: the correlation is for settling in a container, the
-# periodic box has no walls and a suspension of finite size.
-#   benches/periodic-suspension.sh [out-dir]
+# fractions 0.05 ... 0.3 on the wc back-end (or OpenFOAM), reported against Richardson-Zaki
+# (VALIDATION.md, "Periodic suspension"). No tolerance: the correlation is for settling in a
+# container, the periodic box has no walls and a suspension of finite size.
+#   benches/periodic-suspension.sh [--fluid wc|openfoam] [out-dir]
 set -euo pipefail
 cd "$(dirname "$0")/.."
-out=${1:-target/periodic-suspension}
+fluid=wc
+if [ "${1:-}" = "--fluid" ]; then
+  fluid=${2:?--fluid needs wc or openfoam}
+  shift 2
+fi
+out=${1:-target/periodic-suspension-$fluid}
 mkdir -p "$out"
+target=${CARGO_TARGET_DIR:-target}
 cargo build --release --quiet
+if [ "$fluid" = openfoam ]; then
+  adapters/openfoam/build.sh >/dev/null
+fi
 case=openfoam-case/periodic-suspension
 # 1 mm spheres in a 10 mm cube: N = φ V / V_p = 1909.9 φ.
 for n in 95 191 382 573; do
-  ./target/release/cfddem run "$case" --quiet --no-vtk --out "$out/n$n" \
+  "$target/release/cfddem" run "$case" --quiet --no-vtk --fluid "$fluid" --out "$out/n$n" \
     --set "particles.fill.0.species.0.count=$n" >/dev/null
 done
 python3 - "$out" <<'PY'
@@ -31,7 +40,7 @@ for _ in range(200):
 ut = 0.5 * (lo + hi)
 re_t = rho_f * ut * d / mu
 n_rz = 4.45 * re_t ** -0.1
-print(f"u_t (Schiller-Naumann) {ut:.4f} m/s, Re_t {re_t:.0f}, Richardson-Zaki n = {n_rz:.2f} (unbounded)")
+print(f"{out}: u_t (Schiller-Naumann) {ut:.4f} m/s, Re_t {re_t:.0f}, Richardson-Zaki n = {n_rz:.2f} (unbounded)")
 print("phi    slip (m/s)  RZ u_t eps^(n-1)  ratio")
 for n in (95, 191, 382, 573):
     run = f"{out}/n{n}"

@@ -396,6 +396,10 @@ impl FluidSolver for OpenFoamSolver {
             .sum()
     }
 
+    // `inflow_mass` keeps the trait's 0: a measured inflow needs the open patches' flux summed
+    // over each exchange's sub-steps in the step report, a bridge protocol change
+    // (adapters/openfoam/README.md, "What cfddem reads back").
+
     fn total_momentum(&self) -> Vec3 {
         let m = &self.map.mesh;
         (0..m.n_cells())
