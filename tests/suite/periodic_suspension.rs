@@ -158,5 +158,7 @@ fn a_lattice_suspension_settles_at_the_drag_laws_own_slip() {
 /// gradient carries the mixture's weight there too, and the slip is the law's.
 #[test]
 fn openfoam_a_lattice_suspension_settles_at_the_drag_laws_own_slip() {
-    slip_within_two_percent("di_felice", "openfoam");
+    for drag in ["di_felice", "beetstra"] {
+        slip_within_two_percent(drag, "openfoam");
+    }
 }
