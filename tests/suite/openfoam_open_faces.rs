@@ -614,7 +614,10 @@ fn openfoam_a_mean_pressure_gradient_drives_plane_poiseuille_as_on_wc() {
     let peak = |f: f64| (f * h * h / (8.0 * mu)).abs();
     for (axis, f) in [(0, fx), (2, fz)] {
         let worst = |s: &dyn FluidSolver, other: &dyn Fn(usize) -> f64| {
-            (0..n).map(|c| (s.velocity()[c][axis] - other(c)).abs()).fold(0.0, f64::max) / peak(f)
+            (0..n)
+                .map(|c| (s.velocity()[c][axis] - other(c)).abs())
+                .fold(0.0, f64::max)
+                / peak(f)
         };
         let (wc_exact, of_exact) = (worst(&wc, &|c| analytic(f, c)), worst(&of, &|c| analytic(f, c)));
         let of_wc = worst(&of, &|c| wc.velocity()[c][axis]);
@@ -629,8 +632,14 @@ fn openfoam_a_mean_pressure_gradient_drives_plane_poiseuille_as_on_wc() {
             100.0 * of_exact,
             100.0 * of_wc
         );
-        assert!(wc_exact <= 0.015 && of_exact <= 0.015, "profile along {axis} off the analytic one");
-        assert!(of_wc <= 0.02, "OpenFOAM's profile along {axis} is {of_wc:e} of the peak off wc's");
+        assert!(
+            wc_exact <= 0.015 && of_exact <= 0.015,
+            "profile along {axis} off the analytic one"
+        );
+        assert!(
+            of_wc <= 0.02,
+            "OpenFOAM's profile along {axis} is {of_wc:e} of the peak off wc's"
+        );
     }
     for (name, s) in [("wc", &wc as &dyn FluidSolver), ("OpenFOAM", &of)] {
         let off = (0..n)

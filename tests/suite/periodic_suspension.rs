@@ -143,7 +143,11 @@ fn slip_within_two_percent(drag: &str, backend: &str) {
         100.0 * err,
         t0.elapsed().as_secs_f64()
     );
-    assert!(err < 0.02, "{backend}, {drag}: slip {slip} vs {predicted} ({:.2} %)", 100.0 * err);
+    assert!(
+        err < 0.02,
+        "{backend}, {drag}: slip {slip} vs {predicted} ({:.2} %)",
+        100.0 * err
+    );
     assert!(mach <= 0.1, "Mach {mach}");
 }
 
