@@ -658,6 +658,19 @@ mod tests {
     }
 
     #[test]
+    fn the_mean_gradient_and_the_periodic_gravity_reach_cfddem_foam() {
+        let mut s = spec(1e-3, 1.0);
+        let t = file(&case_files(&s), "constant/transportProperties");
+        assert_eq!(t.get("meanPressureGradient").numbers(), vec![0.0; 3]);
+        assert_eq!(t.get("periodicGravity").numbers(), vec![0.0; 3]);
+        s.faces[2] = [FacePatch::Cyclic, FacePatch::Cyclic];
+        s.mean_pressure_gradient = Vec3::new(0.0, 0.0, -11281.6);
+        let t = file(&case_files(&s), "constant/transportProperties");
+        assert_eq!(t.get("meanPressureGradient").numbers(), vec![0.0, 0.0, -11281.6]);
+        assert_eq!(t.get("periodicGravity").numbers(), vec![0.0, 0.0, -9.81]);
+    }
+
+    #[test]
     fn h_ref_puts_the_zero_on_the_face_gravity_points_away_from() {
         let mut s = spec(1e-3, 1.0);
         for (g, top) in [

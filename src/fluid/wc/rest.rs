@@ -78,4 +78,21 @@ mod tests {
         let rho_g_s = 1000.0 * 9.81 * (0.06 - mesh.centre(0).z);
         assert!(bottom / rho_g_s - 1.0 > 0.002);
     }
+
+    /// A periodic axis along gravity holds no stratification at rest, as `set_hydrostatic` starts
+    /// it: the rest pressure is p0 everywhere.
+    #[test]
+    fn a_periodic_axis_along_gravity_rests_at_p0() {
+        let cfg = WcConfig {
+            sound_speed: 10.0,
+            p0: 100.0,
+            walls: [[WallBc::STILL; 2], [WallBc::STILL; 2], [WallBc::Periodic; 2]],
+            ..WcConfig::default()
+        };
+        let mesh = RectilinearMesh::uniform(Vec3::zeros(), Vec3::new(0.02, 0.02, 0.06), [2, 2, 6]);
+        let grid = Grid::from_mesh(&mesh).unwrap();
+        let tait = Tait::new(cfg.rho0, cfg.p0, cfg.n, cfg.sound_speed);
+        let p = rest_pressure(&grid, &tait, &cfg).unwrap();
+        assert!(p.iter().all(|&x| (x - 100.0).abs() < 1e-9), "{p:?}");
+    }
 }
