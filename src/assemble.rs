@@ -470,4 +470,17 @@ walls = "free_slip"
             "{e}"
         );
     }
+
+    #[test]
+    fn the_mean_gradient_reaches_the_openfoam_case_only_along_periodic_axes() {
+        let text = CASE.to_string() + "[faces.x_min]\nfluid = \"periodic\"\n[faces.x_max]\nfluid = \"periodic\"\n";
+        let text = text.replace("[fluid]\n", "[fluid]\nmean_pressure_gradient = [-80.0, 0.0, 0.0]\n");
+        let mut scene = load_str(&text, Path::new("/tmp/of-case/case.toml")).unwrap();
+        let s = openfoam_case(&scene, 2.5e-4, 0.5).unwrap();
+        assert_eq!(s.mean_pressure_gradient, Vec3::new(-80.0, 0.0, 0.0));
+        // A scene edited in code past the case file's check.
+        scene.fluid.mean_pressure_gradient = MeanPressureGradient::Fixed(Vec3::new(0.0, 0.0, 5.0));
+        let e = openfoam_case(&scene, 2.5e-4, 0.5).unwrap_err();
+        assert!(e.contains("only along periodic axes (z is not)"), "{e}");
+    }
 }
