@@ -10,9 +10,15 @@ use super::hydrostatic::hydrostatic_q;
 use super::tait::Tait;
 use crate::fluid::FluidError;
 
+/// Gravity along the axes that are not periodic: a periodic axis holds no hydrostatic
+/// stratification (`WcSolver::set_hydrostatic`).
+fn hydrostatic_gravity(cfg: &WcConfig) -> [f64; 3] {
+    [0, 1, 2].map(|a| if cfg.periodic(a) { 0.0 } else { cfg.gravity[a] })
+}
+
 /// The pressure on the face the gravity points away from: that face's outlet pressure, or p0.
 pub(crate) fn top_pressure(cfg: &WcConfig) -> f64 {
-    let g = [cfg.gravity.x, cfg.gravity.y, cfg.gravity.z];
+    let g = hydrostatic_gravity(cfg);
     let Some(axis) = (0..3).find(|&a| g[a] != 0.0) else {
         return cfg.p0;
     };
@@ -25,7 +31,7 @@ pub(crate) fn top_pressure(cfg: &WcConfig) -> f64 {
 
 /// The rest state's cell pressures in mesh order.
 pub(crate) fn rest_pressure(grid: &Grid, tait: &Tait, cfg: &WcConfig) -> Result<Vec<f64>, FluidError> {
-    let g = [cfg.gravity.x, cfg.gravity.y, cfg.gravity.z];
+    let g = hydrostatic_gravity(cfg);
     let eps = vec![1.0; grid.len];
     let mut q = vec![0.0; grid.len];
     hydrostatic_q(grid, tait, g, top_pressure(cfg), &eps, &mut q)?;
@@ -71,5 +77,22 @@ mod tests {
         let bottom = p[0] - 50.0;
         let rho_g_s = 1000.0 * 9.81 * (0.06 - mesh.centre(0).z);
         assert!(bottom / rho_g_s - 1.0 > 0.002);
+    }
+
+    /// A periodic axis along gravity holds no stratification at rest, as `set_hydrostatic` starts
+    /// it: the rest pressure is p0 everywhere.
+    #[test]
+    fn a_periodic_axis_along_gravity_rests_at_p0() {
+        let cfg = WcConfig {
+            sound_speed: 10.0,
+            p0: 100.0,
+            walls: [[WallBc::STILL; 2], [WallBc::STILL; 2], [WallBc::Periodic; 2]],
+            ..WcConfig::default()
+        };
+        let mesh = RectilinearMesh::uniform(Vec3::zeros(), Vec3::new(0.02, 0.02, 0.06), [2, 2, 6]);
+        let grid = Grid::from_mesh(&mesh).unwrap();
+        let tait = Tait::new(cfg.rho0, cfg.p0, cfg.n, cfg.sound_speed);
+        let p = rest_pressure(&grid, &tait, &cfg).unwrap();
+        assert!(p.iter().all(|&x| (x - 100.0).abs() < 1e-9), "{p:?}");
     }
 }
