@@ -5,8 +5,9 @@
 //! lives above the scene, not in it.
 
 use crate::coupling::drag::drag_law_by_name;
-use crate::coupling::{suspension_slip, terminal_velocity};
+use crate::coupling::{fluidised_void_fraction, suspension_slip, terminal_velocity};
 use crate::output::bed::ergun::{wen_yu_umf, BedProperties};
+use crate::output::bed::RichardsonZaki;
 use crate::scene::{wall_name, FluidBackend, FluidFace, MeanPressureGradient, ParticleFace, Scene};
 use serde::Serialize;
 use std::fmt;
@@ -50,6 +51,9 @@ pub struct BedReport {
     pub eps_mf: f64,
     /// Wen-Yu's correlation, m/s.
     pub wen_yu_minimum_fluidisation_velocity: f64,
+    /// Per distinct inlet speed above U_mf: (U, the law's homogeneous-bed ε, Richardson-Zaki's
+    /// ε with the wall term of the inlet face's hydraulic diameter).
+    pub expansion: Vec<(f64, f64, f64)>,
 }
 
 pub fn flow_report(scene: &Scene) -> FlowReport {
@@ -58,6 +62,7 @@ pub fn flow_report(scene: &Scene) -> FlowReport {
     let size = scene.domain_max - scene.domain_min;
     let mut faces = Vec::new();
     let mut inlets = Vec::new();
+    let mut column: Option<(Vec<f64>, f64)> = None;
     for axis in 0..3 {
         for side in 0..2 {
             let name = wall_name(axis, side == 1);
@@ -78,6 +83,8 @@ pub fn flow_report(scene: &Scene) -> FlowReport {
                     let (lo, hi) = speeds
                         .iter()
                         .fold((f64::INFINITY, 0.0f64), |(a, b), &s| (a.min(s), b.max(s)));
+                    let (a, b) = (size[(axis + 1) % 3], size[(axis + 2) % 3]);
+                    column = Some((speeds.clone(), 2.0 * a * b / (a + b)));
                     inlets.push(InletReport {
                         face: name.clone(),
                         speed_min: lo,
@@ -107,15 +114,16 @@ pub fn flow_report(scene: &Scene) -> FlowReport {
     };
     FlowReport {
         faces,
-        bed: (!inlets.is_empty()).then(|| bed_report(scene)).flatten(),
+        bed: column.and_then(|(speeds, diameter)| bed_report(scene, &speeds, diameter)),
         inlets,
         mean_pressure_gradient,
     }
 }
 
 /// The bed's velocities for its first particles' material and diameter (the Sauter mean of
-/// a polydisperse bed would be the better choice; the shipped beds are monodisperse).
-fn bed_report(scene: &Scene) -> Option<BedReport> {
+/// a polydisperse bed would be the better choice; the shipped beds are monodisperse), and the
+/// expansion at the inlet's `speeds` in a column of hydraulic diameter `column_diameter`.
+fn bed_report(scene: &Scene, speeds: &[f64], column_diameter: f64) -> Option<BedReport> {
     let p = &scene.particles;
     let (material, d) = match p.len() {
         0 => {
@@ -138,11 +146,24 @@ fn bed_report(scene: &Scene) -> Option<BedReport> {
         viscosity: mu,
         gravity: g,
     };
+    let umf = EPS_MF * suspension_slip(law.as_ref(), d, rho_p, rho_f, mu, g, EPS_MF);
+    let rz = RichardsonZaki::new(&props, column_diameter);
+    let mut fluidised: Vec<f64> = speeds.iter().copied().filter(|&u| u > umf).collect();
+    fluidised.sort_by(f64::total_cmp);
+    fluidised.dedup();
+    let expansion = fluidised
+        .into_iter()
+        .map(|u| {
+            let by_law = fluidised_void_fraction(law.as_ref(), d, rho_p, rho_f, mu, g, u, EPS_MF);
+            (u, by_law, rz.void_fraction(u).min(1.0))
+        })
+        .collect();
     Some(BedReport {
+        expansion,
         drag: scene.fluid.coupling.drag.clone(),
         diameter: d,
         terminal_velocity: terminal_velocity(law.as_ref(), d, rho_p, rho_f, mu, g),
-        minimum_fluidisation_velocity: EPS_MF * suspension_slip(law.as_ref(), d, rho_p, rho_f, mu, g, EPS_MF),
+        minimum_fluidisation_velocity: umf,
         eps_mf: EPS_MF,
         wen_yu_minimum_fluidisation_velocity: wen_yu_umf(&props),
     })
@@ -175,6 +196,13 @@ impl fmt::Display for FlowReport {
                 b.diameter,
                 b.wen_yu_minimum_fluidisation_velocity
             )?;
+            for (u, by_law, rz) in &b.expansion {
+                writeln!(
+                    f,
+                    "expansion       U = {u:.4e} m/s: ε = {by_law:.4} (homogeneous bed by the {} drag), {rz:.4} (Richardson-Zaki with its wall term)",
+                    b.drag
+                )?;
+            }
         }
         Ok(())
     }
@@ -256,5 +284,14 @@ fluid = "pressure_outlet"
             b.terminal_velocity
         );
         assert!((b.wen_yu_minimum_fluidisation_velocity - 7.97e-3).abs() < 0.01e-3);
+        // The 20 mm/s step is above U_mf, the 2 mm/s one is not: one expansion line, whose ε
+        // carries the bed by the law, and Richardson-Zaki's at D = 10 mm (n = 3.80, u_i = 0.116).
+        assert_eq!(b.expansion.len(), 1);
+        let (u, by_law, rz) = b.expansion[0];
+        assert_eq!(u, 0.02);
+        let law = drag_law_by_name(&b.drag).unwrap();
+        let slip = suspension_slip(law.as_ref(), 1e-3, 2500.0, 1000.0, 1e-3, 9.81, by_law);
+        assert!((by_law * slip / u - 1.0).abs() < 1e-9, "{by_law} {slip}");
+        assert!((rz - (0.02f64 / 0.11593).powf(1.0 / 3.797)).abs() < 2e-4, "{rz}");
     }
 }
