@@ -226,7 +226,7 @@ impl Outputs {
         self.figures.record(world.state.time, &world.state.particles, self.z0);
         if let (Some(bed), Some(c)) = (self.bed.as_mut(), coupling) {
             let eps = c.coupler.void_fraction().eps();
-            bed.record(world.state.time, &world.state.particles, c.fluid.as_ref(), eps);
+            bed.record(world.state.time, &world.state.particles, c.fluid.as_ref(), eps, true);
         }
         if self.vtk {
             self.frames
@@ -486,6 +486,15 @@ fn run_case(scene: &Scene, opts: &RunOptions, threads: usize, backend: FluidBack
                     let steps = world.state.steps - last_exchange;
                     w.advance(&mut world, steps)?;
                     last_exchange = world.state.steps;
+                    // The bed's step means take every exchange of a step's last quarter; the
+                    // output times are sampled by outputs.write.
+                    if let Some(bed) = outputs.bed.as_mut() {
+                        let (t, last) = (world.state.time, world.state.steps == total_steps);
+                        if !output_due && !last && bed.averaging(t) {
+                            let eps = w.coupler.void_fraction().eps();
+                            bed.record(t, &world.state.particles, w.fluid.as_ref(), eps, false);
+                        }
+                    }
                 }
             }
             if world.state.steps % FAULT_CHECK_INTERVAL == 0 || world.state.steps == total_steps {

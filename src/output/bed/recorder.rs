@@ -76,8 +76,17 @@ impl BedRecorder {
         }
     }
 
+    /// Whether a sample at time `t` counts for a step's means (it lies in a step's last quarter).
+    pub fn averaging(&self, t: f64) -> bool {
+        let n = self.steps.len();
+        (0..n).any(|k| self.steps[k].averages(t, k + 1 == n))
+    }
+
     /// Samples the bed at time `t`: the particles, the fluid and its void fraction `eps` (cells).
-    pub fn record(&mut self, t: f64, p: &Particles, fluid: &dyn FluidSolver, eps: &[f64]) {
+    /// Every call counts for the step means; `series_row` also writes the sample to
+    /// bed_series.csv (at output times, while the means take every exchange of the last quarter:
+    /// a fluidised bed's pressure drop fluctuates faster than the output frames follow).
+    pub fn record(&mut self, t: f64, p: &Particles, fluid: &dyn FluidSolver, eps: &[f64], series_row: bool) {
         let c = &self.column;
         let Some(rest) = fluid.rest_pressure() else {
             return;
@@ -110,7 +119,9 @@ impl BedRecorder {
             flux / volume,
             weight,
         ];
-        self.series.push([t, u_in, dp, h, values[3], weight]);
+        if series_row {
+            self.series.push([t, u_in, dp, h, values[3], weight]);
+        }
         if self.heights.is_empty() {
             self.heights = profile.iter().map(|q| q.0).collect();
         }
