@@ -143,3 +143,14 @@ volScalarField dEpsdt
     mesh,
     dimensionedScalar("zero", inv(dimTime), 0.0)
 );
+
+// The explicit forces per unit mass of liquid, F/rho + K/rho Us - (1 - eps) g (set in UEqn.H): one
+// field, so that any further uniform or body force is added to it and enters the face flux with it.
+// zeroGradient: a boundary face (the outlet's) sees its cell's force.
+volVectorField bodyForce
+(
+    IOobject("bodyForce", runTime.timeName(), mesh),
+    mesh,
+    dimensionedVector("zero", dimAcceleration, Zero),
+    zeroGradientFvPatchVectorField::typeName
+);

@@ -1,12 +1,20 @@
 // Pressure corrector for the volume-averaged continuity  d(eps)/dt + div(phi) = 0,
-// phi = (eps U)_f & Sf: with U = HbyA - rAU grad(p_rgh),
-//     laplacian((eps rAU)_f, p_rgh) = div((eps HbyA)_f & Sf) + d(eps)/dt.
+// phi = (eps U)_f & Sf: with U = HbyA + rAU (bodyForce - grad(p_rgh)),
+//     laplacian((eps rAU)_f, p_rgh) = div((eps HbyA)_f & Sf + (eps rAU)_f bodyForce_f & Sf) + d(eps)/dt.
 // At eps = 1 every term reduces to pimpleFoam's.
 const clockTime pressureClock;
 
 volScalarField rAU(1.0/UEqn.A());
 surfaceScalarField rAUepsf("rAUepsf", fvc::interpolate(eps*rAU));
 volVectorField HbyA(constrainHbyA(rAU*UEqn.H(), U, p_rgh));
+
+// The body forces' face flux with the pressure gradient's weight (eps rAU)_f, so that where they
+// balance -grad(p_rgh) on a face they do so exactly, whatever their jump between the cells
+surfaceScalarField phiForces
+(
+    "phiForces",
+    rAUepsf*(fvc::interpolate(bodyForce) & mesh.Sf())
+);
 
 // eps plays the part rho plays in the compressible ddtCorr (the Rhie-Chow time-derivative
 // correction), which compares phi.oldTime() with the interpolated eps.oldTime()*U.oldTime(); the
@@ -18,6 +26,7 @@ surfaceScalarField phiHbyA
     "phiHbyA",
     fvc::flux(eps*HbyA)
   + rAUepsf*fvc::ddtCorr(eps, U, phi)
+  + phiForces
 );
 
 if (p_rgh.needReference())
@@ -30,7 +39,8 @@ if (pimple.nCorrPISO() <= 1)
     tUEqn.clear();
 }
 
-// Zero flux through the walls whatever the body forces: fixedFluxPressure gets its gradient here
+// Zero flux through the walls and the inlet's own flux whatever the body forces: fixedFluxPressure
+// gets its gradient here from the phiHbyA that holds them
 constrainPressure(p_rgh, eps, U, phiHbyA, rAUepsf);
 
 while (pimple.correctNonOrthogonal())
@@ -47,6 +57,12 @@ while (pimple.correctNonOrthogonal())
     if (pimple.finalNonOrthogonalIter())
     {
         phi = phiHbyA - pEqn.flux();
+
+        p_rgh.relax();
+
+        // The cell velocity from the face balance of forces and pressure, as buoyantPimpleFoam
+        U = HbyA + rAU*fvc::reconstruct((phiForces - pEqn.flux())/rAUepsf);
+        U.correctBoundaryConditions();
     }
 }
 
@@ -66,10 +82,5 @@ while (pimple.correctNonOrthogonal())
         << ", cumulative = " << cumulativeContErr
         << endl;
 }
-
-p_rgh.relax();
-
-U = HbyA - rAU*fvc::grad(p_rgh);
-U.correctBoundaryConditions();
 
 pressureSeconds += pressureClock.elapsedTime();
