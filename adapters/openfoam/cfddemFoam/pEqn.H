@@ -26,13 +26,16 @@ surfaceScalarField phiHbyA
     "phiHbyA",
     fvc::flux(eps*HbyA)
   + rAUepsf*fvc::ddtCorr(eps, U, phi)
-  + phiForces
 );
 
 if (p_rgh.needReference())
 {
     adjustPhi(phiHbyA, U, p_rgh);
 }
+
+// After adjustPhi, which would take the forces' flux through the walls for a specified inflow;
+// constrainPressure balances it with the walls' pressure gradient
+phiHbyA += phiForces;
 
 if (pimple.nCorrPISO() <= 1)
 {
