@@ -13,8 +13,9 @@
 //! The inlet's ε_b = 1 is the plenum below a distributor, pure liquid: with U_b = U_s the face
 //! carries exactly U_s·A of liquid whatever ε is in the cell next to it. The outlet's p_rgh is the
 //! face's pressure in cfddemFoam's kinematic p_rgh = (p − p0)/ρ − g·h. The fields cfddemFoam makes
-//! itself (the exchange fields, d(ε)/dt, p) take OpenFOAM's `calculated` default, which becomes
-//! `cyclic` on a cyclic patch by OpenFOAM's constraint rule.
+//! itself (the exchange fields, d(ε)/dt, p) take OpenFOAM's `calculated` default, its bodyForce
+//! `zeroGradient` (a boundary face's flux sees its cell's force); both become `cyclic` on a cyclic
+//! patch by OpenFOAM's constraint rule.
 
 use crate::mesh::Vec3;
 
