@@ -31,20 +31,12 @@ const dimensionedScalar p0
 
 // G, Pa/m: the mean pressure gradient cfddem imposes along periodic axes (0 on the others), the
 // pressure being p' + G.x with p' periodic (docs/case-file.md, [fluid] mean_pressure_gradient)
-const dimensionedVector meanPressureGradient
-(
-    "meanPressureGradient",
-    dimPressure/dimLength,
-    transportProperties.lookupOrDefault<vector>("meanPressureGradient", Zero)
-);
+const dimensionedVector meanPressureGradient("meanPressureGradient", dimPressure/dimLength,
+    transportProperties.lookupOrDefault<vector>("meanPressureGradient", Zero));
 
 // Gravity along the periodic axes, where a periodic pressure holds no hydrostatic part
-const dimensionedVector gPeriodic
-(
-    "gPeriodic",
-    dimAcceleration,
-    transportProperties.lookupOrDefault<vector>("periodicGravity", Zero)
-);
+const dimensionedVector gPeriodic("gPeriodic", dimAcceleration,
+    transportProperties.lookupOrDefault<vector>("periodicGravity", Zero));
 
 // UEqn.H's uniform drive per unit mass. -G/rho is not weighted by eps because the built-in solver
 // adds -G, unweighted, to its momentum per unit volume (d(eps rho u)/dt), so both back-ends drive
@@ -57,10 +49,7 @@ const dimensionedVector meanDrive("meanDrive", gPeriodic - meanPressureGradient/
 vector ghpTop(mesh.bounds().max());
 for (direction d = 0; d < vector::nComponents; ++d)
 {
-    if (g.value()[d] > 0)
-    {
-        ghpTop[d] = mesh.bounds().min()[d];
-    }
+    if (g.value()[d] > 0) ghpTop[d] = mesh.bounds().min()[d];
 }
 const volScalarField ghp
 (
@@ -182,4 +171,15 @@ volScalarField dEpsdt
     IOobject("ddt(epsilon)", runTime.timeName(), mesh),
     mesh,
     dimensionedScalar("zero", inv(dimTime), 0.0)
+);
+
+// The explicit forces per unit mass of liquid, F/rho + K/rho Us - (1 - eps) g (set in UEqn.H): one
+// field, so that any further uniform or body force is added to it and enters the face flux with it.
+// zeroGradient: a boundary face (the outlet's) sees its cell's force.
+volVectorField bodyForce
+(
+    IOobject("bodyForce", runTime.timeName(), mesh),
+    mesh,
+    dimensionedVector("zero", dimAcceleration, Zero),
+    zeroGradientFvPatchVectorField::typeName
 );
