@@ -16,14 +16,6 @@
 use crate::shipped::{case_edited, finished, run_case, spawn_case_at};
 use cfddem::output::bed::{evaluate, read_steps_csv, BedProperties, StepFigures};
 
-const GLASS_IN_WATER: BedProperties = BedProperties {
-    diameter: 1e-3,
-    particle_density: 2500.0,
-    fluid_density: 1000.0,
-    viscosity: 1e-3,
-    gravity: 9.81,
-};
-
 #[test]
 fn a_small_bed_follows_ergun_fixed_and_carries_its_weight_fluidised() {
     let (summary, out) = run_case("ergun-small", &["--threads", "2"]);
@@ -51,7 +43,7 @@ fn a_small_bed_follows_ergun_fixed_and_carries_its_weight_fluidised() {
             s.inlet_velocity
         );
     }
-    let e = evaluate(&steps, &GLASS_IN_WATER).expect("fixed and fluidised steps");
+    let e = evaluate(&steps, &BedProperties::GLASS_IN_WATER).expect("fixed and fluidised steps");
     println!("{e:#?}");
     assert_eq!((e.fixed_bed.len(), e.plateau.len()), (3, 2));
     // Fixed bed: ΔP ∝ U (Darcy at Re ≤ 5; Ergun's inertial term is 2–7 % of it here) and below

@@ -22,14 +22,6 @@ use crate::shipped::run_case;
 use cfddem::coupling::{drag_law_by_name, fluidised_void_fraction};
 use cfddem::output::bed::{evaluate_expansion, read_steps_csv, BedProperties};
 
-const GLASS_IN_WATER: BedProperties = BedProperties {
-    diameter: 1e-3,
-    particle_density: 2500.0,
-    fluid_density: 1000.0,
-    viscosity: 1e-3,
-    gravity: 9.81,
-};
-
 #[test]
 fn a_small_fluidised_bed_carries_its_weight_and_expands_as_its_drag_law_says() {
     let (summary, out) = run_case("fluidised-bed-small", &["--threads", "2"]);
@@ -44,10 +36,10 @@ fn a_small_fluidised_bed_carries_its_weight_and_expands_as_its_drag_law_says() {
             s.inlet_velocity
         );
     }
-    let e = evaluate_expansion(&steps, &GLASS_IN_WATER, 0.01).expect("fluidised steps");
+    let e = evaluate_expansion(&steps, &BedProperties::GLASS_IN_WATER, 0.01).expect("fluidised steps");
     println!("{e:#?}");
     assert_eq!(e.points.len(), 2);
-    let p = GLASS_IN_WATER;
+    let p = BedProperties::GLASS_IN_WATER;
     let law = drag_law_by_name("di_felice").unwrap();
     for q in &e.points {
         let by_law = fluidised_void_fraction(

@@ -28,6 +28,18 @@ pub struct BedProperties {
     pub gravity: f64,
 }
 
+impl BedProperties {
+    /// 1 mm glass spheres (2500 kg/m³) in water (1000 kg/m³, 1 mPa s) under 9.81 m/s²: the
+    /// shipped bed cases' particles and liquid.
+    pub const GLASS_IN_WATER: BedProperties = BedProperties {
+        diameter: 1e-3,
+        particle_density: 2500.0,
+        fluid_density: 1000.0,
+        viscosity: 1e-3,
+        gravity: 9.81,
+    };
+}
+
 /// Ergun's coefficients (a, b) of ΔP/L = a U + b U²: 150 μ (1−ε)²/(ε³ d²) and 1.75 ρ (1−ε)/(ε³ d).
 fn ergun_coefficients(eps: f64, p: &BedProperties) -> (f64, f64) {
     let (phi, e3, d) = (1.0 - eps, eps.powi(3), p.diameter);
@@ -186,13 +198,7 @@ pub fn evaluate(steps: &[StepFigures], p: &BedProperties) -> Option<BedEvaluatio
 mod tests {
     use super::*;
 
-    const GLASS_IN_WATER: BedProperties = BedProperties {
-        diameter: 1e-3,
-        particle_density: 2500.0,
-        fluid_density: 1000.0,
-        viscosity: 1e-3,
-        gravity: 9.81,
-    };
+    const GLASS_IN_WATER: BedProperties = BedProperties::GLASS_IN_WATER;
 
     #[test]
     fn the_correlations_give_the_figures_of_the_case_notes() {

@@ -160,13 +160,7 @@ pub fn evaluate_expansion(
 mod tests {
     use super::*;
 
-    const GLASS_IN_WATER: BedProperties = BedProperties {
-        diameter: 1e-3,
-        particle_density: 2500.0,
-        fluid_density: 1000.0,
-        viscosity: 1e-3,
-        gravity: 9.81,
-    };
+    const GLASS_IN_WATER: BedProperties = BedProperties::GLASS_IN_WATER;
 
     #[test]
     fn the_correlation_gives_the_figures_of_the_case_notes() {
