@@ -368,10 +368,7 @@ pub fn bed_recorder(scene: &Scene) -> Option<BedRecorder> {
             inlet: if upper { hi[axis] } else { lo[axis] },
             length: side(axis),
             area: side((axis + 1) % 3) * side((axis + 2) % 3),
-            hydraulic_diameter: {
-                let (a, b) = (side((axis + 1) % 3), side((axis + 2) % 3));
-                2.0 * a * b / (a + b)
-            },
+            hydraulic_diameter: crate::output::bed::hydraulic_diameter(side((axis + 1) % 3), side((axis + 2) % 3)),
             schedule: VelocitySchedule {
                 rows: v.rows.iter().map(|&(t, u)| (t, sign * u[axis])).collect(),
                 linear: v.linear,

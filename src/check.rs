@@ -7,7 +7,7 @@
 use crate::coupling::drag::drag_law_by_name;
 use crate::coupling::{fluidised_void_fraction, suspension_slip, terminal_velocity};
 use crate::output::bed::ergun::{wen_yu_umf, BedProperties};
-use crate::output::bed::RichardsonZaki;
+use crate::output::bed::{hydraulic_diameter, RichardsonZaki};
 use crate::scene::{wall_name, FluidBackend, FluidFace, MeanPressureGradient, ParticleFace, Scene};
 use serde::Serialize;
 use std::fmt;
@@ -83,8 +83,8 @@ pub fn flow_report(scene: &Scene) -> FlowReport {
                     let (lo, hi) = speeds
                         .iter()
                         .fold((f64::INFINITY, 0.0f64), |(a, b), &s| (a.min(s), b.max(s)));
-                    let (a, b) = (size[(axis + 1) % 3], size[(axis + 2) % 3]);
-                    column = Some((speeds.clone(), 2.0 * a * b / (a + b)));
+                    let d = hydraulic_diameter(size[(axis + 1) % 3], size[(axis + 2) % 3]);
+                    column = Some((speeds.clone(), d));
                     inlets.push(InletReport {
                         face: name.clone(),
                         speed_min: lo,

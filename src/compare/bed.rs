@@ -33,16 +33,13 @@ pub struct BedComparison {
     pub bed_height_max_difference: f64,
 }
 
-fn read_series(path: &Path) -> Result<Vec<[f64; 6]>, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    text.lines()
-        .skip(1)
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| {
-            let v: Vec<f64> = l.split(',').filter_map(|x| x.trim().parse().ok()).collect();
-            <[f64; 6]>::try_from(v).map_err(|_| format!("{}: a row that is not six numbers: {l}", path.display()))
-        })
-        .collect()
+/// bed_series.csv: time, inlet velocity, pressure drop, bed height, bed ε, buoyant weight.
+fn read_series(path: &Path) -> Result<Vec<Vec<f64>>, String> {
+    let rows = super::curves::read_csv(path)?;
+    match rows.iter().find(|r| r.len() != 6) {
+        Some(r) => Err(format!("{}: a row of {} numbers, not six", path.display(), r.len())),
+        None => Ok(rows),
+    }
 }
 
 /// The comparison of two bed runs, or None when either run has no `steps.csv` (not a bed case).
@@ -103,7 +100,7 @@ pub fn compare(wc: &Path, of: &Path, out: &Path) -> Result<Option<(BedComparison
                 3,
             ),
         ] {
-            let curve = |r: &[[f64; 6]]| r.iter().map(|x| (x[0], x[column])).collect::<Vec<_>>();
+            let curve = |r: &[Vec<f64>]| r.iter().map(|x| (x[0], x[column])).collect::<Vec<_>>();
             let line = |label, points, dashed| Line {
                 label,
                 points,

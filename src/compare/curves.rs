@@ -19,7 +19,8 @@ pub struct CaseCurves {
     pub curves: Vec<Curve>,
 }
 
-fn read_csv(path: &Path) -> Result<Vec<Vec<f64>>, String> {
+/// The numeric rows of a CSV file with one header line.
+pub fn read_csv(path: &Path) -> Result<Vec<Vec<f64>>, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
     text.lines()
         .skip(1)

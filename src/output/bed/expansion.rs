@@ -54,6 +54,12 @@ pub fn richardson_zaki_exponent(re_t: f64, d_over_column: f64) -> f64 {
     }
 }
 
+/// The hydraulic diameter 4A/perimeter of a rectangular cross-section a × b: D of the wall term
+/// (the side of a square column).
+pub fn hydraulic_diameter(a: f64, b: f64) -> f64 {
+    2.0 * a * b / (a + b)
+}
+
 /// Richardson-Zaki for one bed in one column.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct RichardsonZaki {
@@ -178,6 +184,13 @@ mod tests {
         for eps in [0.5, 0.7, 0.9] {
             assert!((rz.void_fraction(rz.velocity(eps)) - eps).abs() < 1e-14);
         }
+    }
+
+    #[test]
+    fn a_square_column_s_hydraulic_diameter_is_its_side() {
+        assert_eq!(hydraulic_diameter(0.03, 0.03), 0.03);
+        // 4 · 2e-4 / 0.06 for a 10 × 20 mm column.
+        assert!((hydraulic_diameter(0.01, 0.02) - 0.8e-3 / 0.06).abs() < 1e-15);
     }
 
     #[test]

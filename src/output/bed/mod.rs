@@ -12,6 +12,6 @@ pub mod steps;
 pub mod void_fraction;
 
 pub use ergun::{evaluate, BedEvaluation, BedProperties};
-pub use expansion::{evaluate_expansion, ExpansionEvaluation, RichardsonZaki};
+pub use expansion::{evaluate_expansion, hydraulic_diameter, ExpansionEvaluation, RichardsonZaki};
 pub use recorder::{BedColumn, BedRecorder};
 pub use step_figures::{read_steps_csv, StepFigures};
