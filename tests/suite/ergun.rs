@@ -20,29 +20,10 @@ use cfddem::output::bed::{evaluate, read_steps_csv, BedProperties, StepFigures};
 fn a_small_bed_follows_ergun_fixed_and_carries_its_weight_fluidised() {
     let (summary, out) = run_case("ergun-small", &["--threads", "2"]);
     let steps = read_steps_csv(&out.join("steps.csv")).unwrap();
-    for s in &steps {
-        println!(
-            "U = {:.4} m/s: ΔP = {:.3} Pa, bed {:.3} mm, ε = {:.4}, εu = {:.5} m/s, W = {:.3} Pa ({} samples)",
-            s.inlet_velocity,
-            s.pressure_drop,
-            1e3 * s.bed_height,
-            s.bed_void_fraction,
-            s.superficial_velocity,
-            s.buoyant_weight,
-            s.samples
-        );
-    }
+    print_steps(&steps);
     assert_eq!(steps.len(), 6);
     assert!(steps.iter().all(|s| s.samples >= 10 && s.particles == 800.0));
-    // The liquid's mass flux: the column's mean ε u is the inlet's U in every flowing step.
-    for s in steps.iter().filter(|s| s.inlet_velocity > 0.0) {
-        let e = s.superficial_velocity / s.inlet_velocity - 1.0;
-        assert!(
-            e.abs() < 0.01,
-            "mass flux at U = {}: ε u off by {e:.4}",
-            s.inlet_velocity
-        );
-    }
+    assert_mass_flux(&steps);
     let e = evaluate(&steps, &BedProperties::GLASS_IN_WATER).expect("fixed and fluidised steps");
     println!("{e:#?}");
     assert_eq!((e.fixed_bed.len(), e.plateau.len()), (3, 2));
@@ -136,4 +117,77 @@ fn the_bed_recorder_survives_a_restart() {
     for d in [&whole, &parts, &case] {
         let _ = std::fs::remove_dir_all(d);
     }
+}
+
+/// Each step's figures, for the test's log.
+pub fn print_steps(steps: &[StepFigures]) {
+    for s in steps {
+        println!(
+            "U = {:.4} m/s: ΔP = {:.3} Pa, bed {:.3} mm, ε = {:.4}, εu = {:.5} m/s, W = {:.3} Pa ({} samples)",
+            s.inlet_velocity,
+            s.pressure_drop,
+            1e3 * s.bed_height,
+            s.bed_void_fraction,
+            s.superficial_velocity,
+            s.buoyant_weight,
+            s.samples
+        );
+    }
+}
+
+/// The liquid's mass flux: the column's mean ε u is the inlet's U within 1 % in every flowing step.
+pub fn assert_mass_flux(steps: &[StepFigures]) {
+    for s in steps.iter().filter(|s| s.inlet_velocity > 0.0) {
+        let e = s.superficial_velocity / s.inlet_velocity - 1.0;
+        assert!(
+            e.abs() < 0.01,
+            "mass flux at U = {}: ε u off by {e:.4}",
+            s.inlet_velocity
+        );
+    }
+}
+
+/// profiles.csv: per step index, the cross-section mean excess pressure of each cell layer, from
+/// the inlet up.
+fn read_profiles(path: &std::path::Path) -> Vec<(f64, Vec<f64>)> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut steps: Vec<(f64, Vec<f64>)> = Vec::new();
+    for line in text.lines().skip(1) {
+        let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+        let k = v[0] as usize;
+        if steps.len() <= k {
+            steps.resize(k + 1, (v[1], Vec::new()));
+        }
+        steps[k].1.push(v[3]);
+    }
+    steps
+}
+
+/// The bed on OpenFOAM: through a bed with upward flow the excess pressure can only fall with
+/// height, in every flowing step; cell-centred body forces beside a face pressure gradient made
+/// it oscillate from layer to layer where the bed's ε and drag jump (26.1 then 30.9 Pa at 3 and
+/// 5 mm in the 30 mm/s step). Bound: a rise of at most 1 Pa between neighbouring layers, 1.6 %
+/// of the bed's 61.6 Pa buoyant weight, for the samples' noise above the bed, where the excess
+/// pressure is level.
+#[test]
+fn openfoam_a_bed_s_pressure_falls_through_it_layer_by_layer() {
+    let (_, out) = run_case("ergun-small", &["--fluid", "openfoam", "--threads", "2"]);
+    let steps = read_steps_csv(&out.join("steps.csv")).unwrap();
+    print_steps(&steps);
+    assert_mass_flux(&steps);
+    let profiles = read_profiles(&out.join("profiles.csv"));
+    assert_eq!(profiles.len(), steps.len());
+    for (u, p) in profiles.iter().filter(|(u, _)| *u > 0.0) {
+        println!("U = {u:.4} m/s: layers {p:.2?} Pa");
+        for (k, w) in p.windows(2).enumerate() {
+            assert!(
+                w[1] <= w[0] + 1.0,
+                "U = {u} m/s: the excess pressure rises from layer {k} to {} ({:.2} → {:.2} Pa)",
+                k + 1,
+                w[0],
+                w[1]
+            );
+        }
+    }
+    std::fs::remove_dir_all(&out).unwrap();
 }

@@ -18,6 +18,7 @@
 //!   2.5 d do not resolve (measured −21 % at 30 mm/s, −11 % at 60 mm/s); the full case
 //!   (d/D = 1/30) is where VALIDATION.md compares with it.
 
+use crate::ergun::{assert_mass_flux, print_steps};
 use crate::shipped::run_case;
 use cfddem::coupling::{drag_law_by_name, fluidised_void_fraction};
 use cfddem::output::bed::{evaluate_expansion, read_steps_csv, BedProperties};
@@ -28,14 +29,8 @@ fn a_small_fluidised_bed_carries_its_weight_and_expands_as_its_drag_law_says() {
     let steps = read_steps_csv(&out.join("steps.csv")).unwrap();
     assert_eq!(steps.len(), 3);
     assert!(steps.iter().all(|s| s.samples >= 10 && s.particles == 1000.0));
-    for s in steps.iter().filter(|s| s.inlet_velocity > 0.0) {
-        let e = s.superficial_velocity / s.inlet_velocity - 1.0;
-        assert!(
-            e.abs() < 0.01,
-            "mass flux at U = {}: ε u off by {e:.4}",
-            s.inlet_velocity
-        );
-    }
+    print_steps(&steps);
+    assert_mass_flux(&steps);
     let e = evaluate_expansion(&steps, &BedProperties::GLASS_IN_WATER, 0.01).expect("fluidised steps");
     println!("{e:#?}");
     assert_eq!(e.points.len(), 2);
