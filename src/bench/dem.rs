@@ -2,7 +2,9 @@
 //! dense bed, then timed with no output. Optionally runs LIGGGHTS on the same set-up
 //! (benches/peers/liggghts-dem-bed.sh) on the same cores and prints the ratio.
 
+use super::stats;
 use crate::assemble;
+use crate::dem::{DemState, DemWorld, MemoryReport};
 use crate::scene;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -96,22 +98,12 @@ pub struct DemBenchResult {
     pub contacts: usize,
 }
 
-/// Settles the bed, then times `repeats` blocks of `steps` steps; `between` runs after each
-/// block (the peer, so the two codes alternate on the same cores). Returns each block.
-pub fn measure(
-    n: [usize; 3],
-    threads: usize,
-    settle: u64,
-    steps: u64,
-    repeats: usize,
-    mut between: impl FnMut() -> Result<(), String> + Send,
-) -> Result<Vec<DemBenchResult>, String> {
-    let text = case_text(n, settle + steps * repeats as u64);
+/// The dem-bed after `settle` steps. The team size only says who computes what: the state is
+/// the same bits whatever `threads` is, so one settled bed serves every team of the run.
+pub fn settled(n: [usize; 3], threads: usize, settle: u64, timed: u64) -> Result<DemState, String> {
+    let text = case_text(n, settle + timed);
     let scene = scene::load_str(&text, Path::new("dem-bed/case.toml")).map_err(|e| e.to_string())?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| e.to_string())?;
+    let pool = team_pool(threads)?;
     pool.install(|| {
         let mut world = assemble::dem_world(&scene, scene.time_step())?;
         // CFDDEM_DEM_SNAPSHOT=file: the settled state is read from the file if it exists (no
@@ -129,45 +121,76 @@ pub fn measure(
             }
         }
         world.check_faults().map_err(|e| e.to_string())?;
-        let mut blocks = Vec::with_capacity(repeats);
-        for _ in 0..repeats {
-            world.reset_phase_times();
-            let t0 = Instant::now();
-            world.run_steps(steps);
-            let seconds = t0.elapsed().as_secs_f64();
-            world.check_faults().map_err(|e| e.to_string())?;
-            let contacts = world.state.contact_count();
-            let np = world.state.particles.len();
-            let pt = world.phase_times();
-            let near = world.near_list_report();
-            eprintln!(
-                "  split (thread 0): sweep {:.0} %, deferred sums and late particles {:.0} % ({} deferred, {:?} late), neighbour check/build {:.0} % ({} builds), first half-steps and waits {:.0} %; {:.2} list pairs, {:.2} near pairs ({} near-list builds) and {:.2} contacts per particle",
-                100.0 * pt.pairs / seconds,
-                100.0 * pt.sums / seconds,
-                world.deferred_particles(),
-                world.late_particles(),
-                100.0 * pt.neighbours / seconds,
-                world.state.neighbours.builds,
-                100.0 * pt.integrate / seconds,
-                world.state.neighbours.pair_count() as f64 / np as f64,
-                near.1 as f64 / np as f64,
-                near.0,
-                contacts as f64 / np as f64
-            );
-            let r = DemBenchResult { particles: np, threads, steps, seconds, particle_steps_per_second: np as f64 * steps as f64 / seconds, contacts };
-            println!(
-                "cfddem particles={} steps={} threads={} seconds={:.3} particle_steps_per_second={:.4e} contacts={}",
-                r.particles, r.steps, r.threads, r.seconds, r.particle_steps_per_second, r.contacts
-            );
-            blocks.push(r);
-            between()?;
-        }
-        // CFDDEM_DEM_SNAPSHOT_OUT=file: the final state, to compare code versions bit for bit.
-        if let Some(path) = std::env::var_os("CFDDEM_DEM_SNAPSHOT_OUT") {
-            write_snapshot(Path::new(&path), &world.state.particles)?;
-        }
-        Ok(blocks)
+        Ok(world.state)
     })
+}
+
+fn team_pool(threads: usize) -> Result<rayon::ThreadPool, String> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| e.to_string())
+}
+
+/// Times `steps` steps of `world` on the current pool and prints the block's line and where
+/// the time of thread 0 went.
+pub fn time_block(world: &mut DemWorld, threads: usize, steps: u64) -> Result<DemBenchResult, String> {
+    world.reset_phase_times();
+    let t0 = Instant::now();
+    world.run_steps(steps);
+    let seconds = t0.elapsed().as_secs_f64();
+    world.check_faults().map_err(|e| e.to_string())?;
+    let contacts = world.state.contact_count();
+    let np = world.state.particles.len();
+    let pt = world.phase_times();
+    let near = world.near_list_report();
+    eprintln!(
+        "  split (thread 0): sweep {:.0} %, deferred sums and late particles {:.0} % ({} deferred, {:?} late), neighbour check/build {:.0} % ({} builds), first half-steps and waits {:.0} %; {:.2} list pairs, {:.2} near pairs ({} near-list builds) and {:.2} contacts per particle",
+        100.0 * pt.pairs / seconds,
+        100.0 * pt.sums / seconds,
+        world.deferred_particles(),
+        world.late_particles(),
+        100.0 * pt.neighbours / seconds,
+        world.state.neighbours.builds,
+        100.0 * pt.integrate / seconds,
+        world.state.neighbours.pair_count() as f64 / np as f64,
+        near.1 as f64 / np as f64,
+        near.0,
+        contacts as f64 / np as f64
+    );
+    let r = DemBenchResult {
+        particles: np,
+        threads,
+        steps,
+        seconds,
+        particle_steps_per_second: np as f64 * steps as f64 / seconds,
+        contacts,
+    };
+    println!(
+        "cfddem particles={} steps={} threads={} seconds={:.3} particle_steps_per_second={:.4e} contacts={}",
+        r.particles, r.steps, r.threads, r.seconds, r.particle_steps_per_second, r.contacts
+    );
+    Ok(r)
+}
+
+/// Each world's arrays after its first block (its workspace in use), and the process's resident
+/// growth since before the bed was assembled, per particle and world.
+fn print_memory(teams: &[(usize, rayon::ThreadPool, DemWorld)], np: usize, before: Option<u64>) {
+    for (t, _, world) in teams {
+        let m: MemoryReport = world.memory();
+        println!(
+            "memory at {t} thread(s): {:.0} bytes per particle in the world's arrays ({})",
+            m.total() as f64 / np.max(1) as f64,
+            m.per_particle(np)
+        );
+    }
+    if let (Some(a), Some(b)) = (before, stats::resident_bytes()) {
+        println!(
+            "memory resident: {:.0} bytes per particle and world ({} world(s) alive)",
+            b.saturating_sub(a) as f64 / (np.max(1) * teams.len().max(1)) as f64,
+            teams.len()
+        );
+    }
 }
 
 /// Position, velocity, spin of every particle as raw f64 bits (little endian).
@@ -229,13 +252,10 @@ pub fn liggghts(n: [usize; 3], ranks: usize, settle: u64, steps: u64) -> Result<
         .ok_or_else(|| format!("cannot read particle_steps_per_second from: {line}"))
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(|a, b| a.total_cmp(b));
-    v[v.len() / 2]
-}
-
-/// Runs cfddem (and LIGGGHTS) `repeats` times, alternating, and prints the medians and ratio:
-/// this machine's speed drifts by ±20 % from minute to minute, which alternation cancels.
+/// Settles the bed once, then times `repeats` rounds; a round is one block per thread count
+/// (and, with `with_liggghts`, LIGGGHTS's block after each), in ascending order in even
+/// rounds and descending in odd ones, so that a drift of the host's speed during the run hits
+/// every series alike. Prints the medians with their spreads, the ratios and the scaling.
 pub fn run(
     particles: usize,
     threads: &[usize],
@@ -255,27 +275,90 @@ pub fn run(
         crate::dem::SimdLevel::best()
     );
     let repeats = repeats.max(1);
+    let most = threads.iter().copied().max().unwrap_or(1);
+    let resident_before = stats::resident_bytes();
+    let state = settled(n, most, settle, steps * repeats as u64)?;
+    let np = state.particles.len();
+    let mut teams = Vec::with_capacity(threads.len());
     for &t in threads {
-        let mut peer = Vec::new();
-        let blocks = measure(n, t, settle, steps, repeats, || {
+        teams.push((t, team_pool(t)?, DemWorld::from_state(state.clone())));
+    }
+    drop(state);
+    let mut ours = vec![Vec::new(); threads.len()];
+    let mut theirs = vec![Vec::new(); threads.len()];
+    for round in 0..repeats {
+        let order: Vec<usize> = if round % 2 == 0 {
+            (0..teams.len()).collect()
+        } else {
+            (0..teams.len()).rev().collect()
+        };
+        for k in order {
+            let (t, pool, world) = &mut teams[k];
+            let r = pool.install(|| time_block(world, *t, steps))?;
+            ours[k].push(r.particle_steps_per_second);
             if with_liggghts {
-                peer.push(liggghts(n, t, settle, steps)?);
+                theirs[k].push(liggghts(n, *t, settle, steps)?);
             }
-            Ok(())
-        })?;
-        let ours = median(blocks.iter().map(|b| b.particle_steps_per_second).collect());
+        }
+        if round == 0 {
+            print_memory(&teams, np, resident_before);
+        }
+    }
+    // CFDDEM_DEM_SNAPSHOT_OUT=file: the final state, to compare code versions bit for bit
+    // (every team ran the same steps from the same bed, so any team's state is the one).
+    if let (Some(path), Some((_, _, world))) = (std::env::var_os("CFDDEM_DEM_SNAPSHOT_OUT"), teams.first()) {
+        write_snapshot(Path::new(&path), &world.state.particles)?;
+    }
+    let mut series: Vec<(String, Vec<f64>)> = Vec::new();
+    for (k, &t) in threads.iter().enumerate() {
+        let a = &ours[k];
         println!(
-            "median cfddem {} particles, {t} thread(s): {ours:.4e} particle-steps/s over {repeats} runs",
-            blocks[0].particles
+            "median cfddem {np} particles, {t} thread(s): {:.4e} particle-steps/s over {repeats} runs, spread {:.1} % ({:.4e} … {:.4e})",
+            stats::median(a),
+            100.0 * stats::spread(a),
+            a.iter().cloned().fold(f64::MAX, f64::min),
+            a.iter().cloned().fold(f64::MIN, f64::max)
+        );
+        series.push((format!("cfddem {t} thread(s)"), a.clone()));
+        if with_liggghts {
+            let b = &theirs[k];
+            println!(
+                "median LIGGGHTS {t} rank(s): {:.4e} particle-steps/s over {repeats} runs, spread {:.1} %",
+                stats::median(b),
+                100.0 * stats::spread(b)
+            );
+            let per_round = stats::ratios(a, b);
+            println!(
+                "ratio cfddem/LIGGGHTS at {t} thread(s) vs {t} rank(s): {:.2} (per round {:.2} … {:.2})",
+                stats::median(a) / stats::median(b),
+                per_round.iter().cloned().fold(f64::MAX, f64::min),
+                per_round.iter().cloned().fold(f64::MIN, f64::max)
+            );
+            series.push((format!("LIGGGHTS {t} rank(s)"), b.clone()));
+        }
+    }
+    for k in 1..threads.len() {
+        let (t, t0) = (threads[k], threads[0]);
+        let per_round = stats::ratios(&ours[k], &ours[0]);
+        println!(
+            "scaling cfddem {t} vs {t0} thread(s): {:.2}× (median of the rounds; {:.2} … {:.2})",
+            stats::median(&per_round),
+            per_round.iter().cloned().fold(f64::MAX, f64::min),
+            per_round.iter().cloned().fold(f64::MIN, f64::max)
         );
         if with_liggghts {
-            let theirs = median(peer);
-            println!("median LIGGGHTS {t} rank(s): {theirs:.4e} particle-steps/s over {repeats} runs");
+            let per_round = stats::ratios(&theirs[k], &theirs[0]);
             println!(
-                "ratio cfddem/LIGGGHTS at {t} thread(s) vs {t} rank(s): {:.2}",
-                ours / theirs
+                "scaling LIGGGHTS {t} vs {t0} rank(s): {:.2}× (median of the rounds; {:.2} … {:.2})",
+                stats::median(&per_round),
+                per_round.iter().cloned().fold(f64::MAX, f64::min),
+                per_round.iter().cloned().fold(f64::MIN, f64::max)
             );
         }
+    }
+    let refs: Vec<(&str, &[f64])> = series.iter().map(|(s, v)| (s.as_str(), v.as_slice())).collect();
+    if let Some(note) = stats::drift_note(&refs, 0.1) {
+        println!("note: {note}");
     }
     Ok(())
 }

@@ -122,6 +122,39 @@ fn counting_sort(keys: &[u32], buckets: usize, start: &mut Vec<u32>, items: &mut
 }
 
 impl NeighbourList {
+    /// The list's arrays and its build scratch (kept between builds to avoid reallocating).
+    pub(crate) fn memory(&self, r: &mut crate::dem::MemoryReport) {
+        use crate::dem::memory::bytes;
+        r.add(
+            "list pairs (i, j, offsets, j order)",
+            bytes(&self.offsets)
+                + bytes(&self.pair_i)
+                + bytes(&self.pair_j)
+                + bytes(&self.pair_shift)
+                + bytes(&self.j_offsets)
+                + bytes(&self.j_pairs),
+        );
+        r.add("pair springs", bytes(&self.history));
+        r.add("list reference positions", bytes(&self.reference));
+        let s = &self.scratch;
+        r.add(
+            "list build scratch",
+            bytes(&s.cell_of)
+                + bytes(&s.cell_start)
+                + bytes(&s.cell_items)
+                + bytes(&s.sorted)
+                + bytes(&s.counts)
+                + bytes(&s.offsets)
+                + bytes(&s.pair_j)
+                + bytes(&s.history)
+                + bytes(&s.blocks)
+                + s.blocks.iter().map(bytes).sum::<usize>()
+                + bytes(&s.periodic_blocks)
+                + s.periodic_blocks.iter().map(bytes).sum::<usize>()
+                + bytes(&s.pair_shift),
+        );
+    }
+
     pub fn new(skin: f64) -> Self {
         NeighbourList {
             skin,

@@ -28,6 +28,28 @@ pub struct Particles {
 }
 
 impl Particles {
+    pub(crate) fn memory(&self, r: &mut crate::dem::MemoryReport) {
+        use crate::dem::memory::bytes;
+        let vectors = [
+            &self.position,
+            &self.velocity,
+            &self.spin,
+            &self.force,
+            &self.torque,
+            &self.velocity_predicted,
+            &self.spin_predicted,
+            &self.external_force,
+            &self.external_torque,
+        ];
+        let scalars = [&self.radius, &self.mass, &self.inv_mass, &self.inv_inertia];
+        r.add(
+            "particles",
+            vectors.iter().map(|v| bytes(v)).sum::<usize>()
+                + scalars.iter().map(|v| bytes(v)).sum::<usize>()
+                + bytes(&self.material),
+        );
+    }
+
     pub fn len(&self) -> usize {
         self.position.len()
     }

@@ -41,6 +41,15 @@ pub struct DemState {
 }
 
 impl DemState {
+    /// The state's arrays: particles, wall springs, pair overlaps and the neighbour list.
+    pub fn memory(&self, r: &mut crate::dem::MemoryReport) {
+        use crate::dem::memory::bytes;
+        self.particles.memory(r);
+        r.add("wall springs", bytes(&self.wall_history));
+        r.add("pair overlaps", bytes(&self.pair_overlap));
+        self.neighbours.memory(r);
+    }
+
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         particles: Particles,

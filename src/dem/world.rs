@@ -131,6 +131,14 @@ impl DemWorld {
         self.engine.phase_times = PhaseTimes::default();
     }
 
+    /// The heap bytes of the state and of the step engine's workspace, by part.
+    pub fn memory(&self) -> super::MemoryReport {
+        let mut r = super::MemoryReport::default();
+        self.state.memory(&mut r);
+        self.engine.memory(&mut r);
+        r
+    }
+
     /// Near lists built so far, and the pairs of the one in use (0: none; see `step::near_list`).
     pub fn near_list_report(&self) -> (u64, usize) {
         self.engine.near_list_report()

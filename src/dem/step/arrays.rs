@@ -151,7 +151,10 @@ impl StepArrays {
             && nl.j_pairs.len() == np
             && e.wall_candidates.len() == n
             && e.split.is_for(nl, n, rayon::current_num_threads())
-            && (!e.split.any_deferred() || (e.kept_i.len() >= np && e.kept_j.len() >= np));
+            && (!e.split.any_deferred() || {
+                let [ki, kj] = e.split.kept_len();
+                e.kept_i.len() >= ki && e.kept_j.len() >= kj
+            });
         StepArrays {
             pairs_ok,
             nw,

@@ -36,9 +36,9 @@ impl PhaseTimes {
 
 #[derive(Debug)]
 pub struct StepEngine {
-    /// The shares of deferred particles (see `split`): as i by list pair, as j by position in
-    /// the list's j order (`NeighbourList::j_pairs`). At least as long as the list; an entry
-    /// is taken only in the sweep that wrote it (`Share::stamp`), so never cleared.
+    /// The shares of deferred particles (see `split`), theirs only: as i in list order, as j
+    /// in the list's j order (`NeighbourList::j_pairs`), at the split's slots. An entry is
+    /// taken only in the sweep that wrote it (`Share::stamp`), so never cleared.
     pub(super) kept_i: Vec<Share>,
     pub(super) kept_j: Vec<Share>,
     /// Sweeps of the whole team so far (steps and force evaluations): the stamp of the shares.
@@ -94,6 +94,20 @@ impl Default for StepEngine {
 }
 
 impl StepEngine {
+    /// The workspace's arrays (all derived from the state: see the module doc).
+    pub(crate) fn memory(&self, r: &mut crate::dem::MemoryReport) {
+        use crate::dem::memory::bytes;
+        r.add("packed records", bytes(&self.packed) + bytes(&self.place));
+        r.add(
+            "kept shares of deferred particles",
+            bytes(&self.kept_i) + bytes(&self.kept_j),
+        );
+        r.add("pair effective values", bytes(&self.pair_eff));
+        r.add("thread split", self.split.memory());
+        r.add("near list", self.near.memory());
+        r.add("wall candidates", bytes(&self.wall_candidates));
+    }
+
     /// A new engine with this one's choices (instruction set, near list) and timers, for a
     /// state whose particles changed (everything else is derived again from the state).
     pub(crate) fn fresh(&self) -> StepEngine {
@@ -298,7 +312,10 @@ impl StepEngine {
             && self.pair_eff_key == Some((state.neighbours.builds, n))
             && self.wall_candidates.len() == n
             && self.split.is_for(&state.neighbours, n, rayon::current_num_threads())
-            && (!self.split.any_deferred() || (self.kept_i.len() >= np && self.kept_j.len() >= np))
+            && (!self.split.any_deferred() || {
+                let [ki, kj] = self.split.kept_len();
+                self.kept_i.len() >= ki && self.kept_j.len() >= kj
+            })
     }
 
     /// Makes what `pair_arrays_match` checks: after a build, a restart (none of it is stored
@@ -332,9 +349,10 @@ impl StepEngine {
                 });
             self.pair_eff_key = key;
         }
-        if self.split.any_deferred() && (self.kept_i.len() < np || self.kept_j.len() < np) {
-            huge_pages::resize(&mut self.kept_i, np, Share::default());
-            huge_pages::resize(&mut self.kept_j, np, Share::default());
+        let [ki, kj] = self.split.kept_len();
+        if self.split.any_deferred() && (self.kept_i.len() < ki || self.kept_j.len() < kj) {
+            huge_pages::resize(&mut self.kept_i, ki, Share::default());
+            huge_pages::resize(&mut self.kept_j, kj, Share::default());
         }
     }
 

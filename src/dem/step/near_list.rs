@@ -106,6 +106,11 @@ impl NearState {
 }
 
 impl NearList {
+    pub(crate) fn memory(&self) -> usize {
+        use crate::dem::memory::bytes;
+        bytes(&self.k) + bytes(&self.i) + bytes(&self.j) + bytes(&self.len)
+    }
+
     /// The state a region or force evaluation starts from, for the split (so the list),
     /// particles and members of `key` (a near list built for another is not used), a list of `pairs` and
     /// the skin.

@@ -41,12 +41,31 @@ pub(crate) struct Split {
     /// Per member, the particles at the end of its range it completes after the barrier (as
     /// learnt: `rebalance_late`; capped by its range).
     late: Vec<f64>,
-    /// List pair k's position in the list's j order (`NeighbourList::j_pairs`), where a
-    /// deferred partner j's share is kept (with more than one member).
+    /// Where list pair k's share for a deferred partner j is kept (with more than one
+    /// member): j's slot in the kept j shares (`kept_j_of`).
     j_pos: Vec<u32>,
+    /// Per deferred particle, where its kept shares start, less its first pair's index (as i:
+    /// in the list; as j: in the list's j order), wrapping: a slot is the pair's index plus
+    /// this. The kept shares hold the deferred particles' pairs only, a few per cent of the
+    /// list, instead of 128 bytes for every pair.
+    i_delta: Vec<u32>,
+    j_delta: Vec<u32>,
+    /// The slots of the kept i and j shares.
+    kept_len: [usize; 2],
 }
 
 impl Split {
+    pub(crate) fn memory(&self) -> usize {
+        use crate::dem::memory::bytes;
+        bytes(&self.starts)
+            + bytes(&self.deferred)
+            + bytes(&self.list)
+            + bytes(&self.by_member)
+            + bytes(&self.j_pos)
+            + bytes(&self.i_delta)
+            + bytes(&self.j_delta)
+    }
+
     /// Whether the split fits this list, particle count and team size.
     pub fn is_for(&self, nl: &NeighbourList, n: usize, members: usize) -> bool {
         self.key == Some((nl.builds, n, members)) && self.deferred.len() == n
@@ -90,11 +109,27 @@ impl Split {
             }
             self.by_member.push(self.list.len());
         }
+        self.i_delta.clear();
+        self.j_delta.clear();
         self.j_pos.clear();
+        self.kept_len = [0, 0];
         if members > 1 {
+            self.i_delta.resize(n, 0);
+            self.j_delta.resize(n, 0);
+            let [mut at_i, mut at_j] = [0u32, 0u32];
+            for &p in &self.list {
+                let p = p as usize;
+                self.i_delta[p] = at_i.wrapping_sub(nl.offsets[p]);
+                self.j_delta[p] = at_j.wrapping_sub(nl.j_offsets[p]);
+                at_i += nl.offsets[p + 1] - nl.offsets[p];
+                at_j += nl.j_offsets[p + 1] - nl.j_offsets[p];
+            }
+            self.kept_len = [at_i as usize, at_j as usize];
             self.j_pos.resize(nl.j_pairs.len(), 0);
-            for (pos, &k) in nl.j_pairs.iter().enumerate() {
-                self.j_pos[k as usize] = pos as u32;
+            for j in 0..n {
+                for pos in nl.j_offsets[j]..nl.j_offsets[j + 1] {
+                    self.j_pos[nl.j_pairs[pos as usize] as usize] = pos.wrapping_add(self.j_delta[j]);
+                }
             }
         }
         self.key = Some((nl.builds, n, members));
@@ -196,11 +231,28 @@ impl Split {
         &self.list[self.by_member[member]..self.by_member[member + 1]]
     }
 
-    /// Where list pair k's share for its partner j is kept (see `j_pos`; k a pair of the
-    /// list the split was made for, with more than one member).
+    /// Where list pair k's share for its deferred partner j is kept (k a pair of the list the
+    /// split was made for, with more than one member).
     #[inline(always)]
-    pub fn j_position(&self, k: usize) -> usize {
+    pub fn kept_j_slot(&self, k: usize) -> usize {
         self.j_pos[k] as usize
+    }
+
+    /// Where list pair k's share for its deferred first particle i is kept.
+    #[inline(always)]
+    pub fn kept_i_slot(&self, i: usize, k: usize) -> usize {
+        (k as u32).wrapping_add(self.i_delta[i]) as usize
+    }
+
+    /// Where the share of deferred particle q's pair at `pos` of the list's j order is kept.
+    #[inline(always)]
+    pub fn kept_j_slot_at(&self, q: usize, pos: usize) -> usize {
+        (pos as u32).wrapping_add(self.j_delta[q]) as usize
+    }
+
+    /// The slots the kept i and j shares need.
+    pub fn kept_len(&self) -> [usize; 2] {
+        self.kept_len
     }
 
     /// The team size of the plan (0 before one).

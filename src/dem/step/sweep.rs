@@ -305,14 +305,14 @@ impl StepArrays {
                 let force = Vec3::new(batch.fx[s], batch.fy[s], batch.fz[s]);
                 let arm = Vec3::new(batch.cx[s], batch.cy[s], batch.cz[s]);
                 if deferred[i] {
-                    *self.kept_i.0.add(k) = Share {
+                    *self.kept_i.0.add(c.split.kept_i_slot(i, k)) = Share {
                         force,
                         torque: arm * -batch.ri[s],
                         stamp,
                     };
                 }
                 if deferred[j] {
-                    *self.kept_j.0.add(c.split.j_position(k)) = Share {
+                    *self.kept_j.0.add(c.split.kept_j_slot(k)) = Share {
                         force,
                         torque: arm * -batch.rj[s],
                         stamp,
@@ -356,14 +356,14 @@ impl StepArrays {
             *self.overlaps.0.add(k) = batch.delta[s];
             let j_deferred = keep && deferred[j];
             if keep && deferred[i] {
-                *self.kept_i.0.add(k) = Share {
+                *self.kept_i.0.add(c.split.kept_i_slot(i, k)) = Share {
                     force,
                     torque: t_i,
                     stamp,
                 };
             }
             if j_deferred {
-                *self.kept_j.0.add(c.split.j_position(k)) = Share {
+                *self.kept_j.0.add(c.split.kept_j_slot(k)) = Share {
                     force,
                     torque: t_j,
                     stamp,
@@ -444,10 +444,10 @@ impl StepArrays {
             if let Some(&ahead) = list.get(x + DEFERRED_AHEAD) {
                 let a = ahead as usize;
                 for pos in nl.j_offsets[a] as usize..nl.j_offsets[a + 1] as usize {
-                    prefetch_line(self.kept_j.0.add(pos) as *const u8);
+                    prefetch_line(self.kept_j.0.add(c.split.kept_j_slot_at(a, pos)) as *const u8);
                 }
                 for k in nl.offsets[a] as usize..nl.offsets[a + 1] as usize {
-                    prefetch_line(self.kept_i.0.add(k) as *const u8);
+                    prefetch_line(self.kept_i.0.add(c.split.kept_i_slot(a, k)) as *const u8);
                 }
             }
             let (mut f, mut t) = c.base(q);
@@ -455,13 +455,13 @@ impl StepArrays {
             // touches), without a branch (a test per pair would mispredict on about every
             // other one); the others are stale or default, never used. Both runs are contiguous.
             for pos in nl.j_offsets[q] as usize..nl.j_offsets[q + 1] as usize {
-                let r = &*self.kept_j.0.add(pos);
+                let r = &*self.kept_j.0.add(c.split.kept_j_slot_at(q, pos));
                 let on = r.stamp == stamp;
                 f = pick(on, f - r.force, f);
                 t = pick(on, t + r.torque, t);
             }
             for k in nl.offsets[q] as usize..nl.offsets[q + 1] as usize {
-                let r = &*self.kept_i.0.add(k);
+                let r = &*self.kept_i.0.add(c.split.kept_i_slot(q, k));
                 let on = r.stamp == stamp;
                 f = pick(on, f + r.force, f);
                 t = pick(on, t + r.torque, t);
