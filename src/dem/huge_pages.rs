@@ -41,9 +41,19 @@ fn advise(ptr: *const u8, len: usize) {
 /// bed compacts, and an allocation of the exact size would be made afresh, its new pages
 /// zeroed (some 90 MB at 100,000 particles), at nearly every build.
 pub(crate) fn resize<T: Clone>(v: &mut Vec<T>, n: usize, value: T) {
+    grow(v, n, value, n / HEADROOM);
+}
+
+/// As `resize` with no room to spare: for per-particle arrays of the step engine, which a
+/// change of the particle count makes afresh anyway.
+pub(crate) fn resize_exact<T: Clone>(v: &mut Vec<T>, n: usize, value: T) {
+    grow(v, n, value, 0);
+}
+
+fn grow<T: Clone>(v: &mut Vec<T>, n: usize, value: T, spare: usize) {
     let bytes = n.saturating_mul(std::mem::size_of::<T>());
     if n > v.capacity() && bytes >= MIN_BYTES {
-        let room = n.saturating_add(n / HEADROOM);
+        let room = n.saturating_add(spare);
         let mut fresh: Vec<T> = Vec::with_capacity(room);
         advise(
             fresh.as_ptr() as *const u8,

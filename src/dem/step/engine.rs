@@ -148,8 +148,8 @@ impl StepEngine {
             vectors.into_iter().for_each(huge_pages::rehome);
             huge_pages::rehome(&mut p.inv_mass);
         }
-        huge_pages::resize(&mut self.packed, n, PackedParticle::default());
-        huge_pages::resize(&mut self.place, n, Place::default());
+        huge_pages::resize_exact(&mut self.packed, n, PackedParticle::default());
+        huge_pages::resize_exact(&mut self.place, n, Place::default());
         self.shifts = periodic::shift_table(&state.bounds_lo, &state.bounds_hi);
     }
 
