@@ -159,6 +159,26 @@ enum BenchCommand {
         #[arg(long)]
         liggghts: bool,
     },
+    /// The pour case: particle-steps per second of a loose lattice falling into the box, timed
+    /// from release (docs/cases.md, "pour").
+    Pour {
+        /// Particle count (the dem-bed's lattice of nx × ny × 25, at spacing 2 d).
+        #[arg(long, default_value_t = 10_000)]
+        particles: usize,
+        /// Worker threads; a list such as 1,2 runs each.
+        #[arg(long, value_delimiter = ',', default_value = "1")]
+        threads: Vec<usize>,
+        /// Timed steps from release (20,000: 0.2 s).
+        #[arg(long, default_value_t = cfddem::bench::pour::STEPS)]
+        steps: u64,
+        /// Pours per thread count, each from a fresh lattice (medians are reported; with
+        /// --liggghts the two alternate).
+        #[arg(long, default_value_t = 3)]
+        repeat: usize,
+        /// Also run LIGGGHTS on the same set-up, with as many MPI ranks as threads, and print the ratio.
+        #[arg(long)]
+        liggghts: bool,
+    },
     /// A coupled case's wall time per simulated second on the wc and OpenFOAM back-ends, and
     /// OpenFOAM's DPMFoam on the equivalent set-up (benches/peers/dpmfoam-segregation.sh).
     Coupled {
@@ -393,6 +413,16 @@ fn main() -> ExitCode {
                     Err(e) => fail(&e, 1),
                 }
             }
+            BenchCommand::Pour {
+                particles,
+                threads,
+                steps,
+                repeat,
+                liggghts,
+            } => match cfddem::bench::pour::run(particles, &threads, steps, repeat, liggghts) {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(e) => fail(&e, 1),
+            },
             BenchCommand::Coupled {
                 case,
                 end,

@@ -27,12 +27,51 @@ pub fn lattice_for(particles: usize) -> [usize; 3] {
 /// text for 20 × 20 × 25; a test keeps the two equal).
 pub fn case_text(n: [usize; 3], end_steps: u64) -> String {
     let [nx, ny, nz] = n;
-    format!(
-        r#"# DEM benchmark bed (docs/cases.md, "dem-bed"); the same set-up as
+    lattice_case_text(&LatticeCase {
+        name: "dem-bed",
+        header: format!(
+            r#"# DEM benchmark bed (docs/cases.md, "dem-bed"); the same set-up as
 # benches/peers/liggghts/dem-bed-settle.in: {nx} x {ny} x {nz} spheres of d = 1 mm on a lattice of spacing
 # 1.1 d, random velocities in ±0.05 m/s, settling in a closed box. LIGGGHTS damping form, so the
 # two codes integrate the same equations.
-name = "dem-bed"
+"#
+        ),
+        n,
+        spacing: A,
+        random_velocity: 0.05,
+        end_steps,
+    })
+}
+
+/// A DEM benchmark set-up on a lattice of the dem-bed material (d = 1 mm glass, LIGGGHTS damping,
+/// dt 1e-5, skin 0.2 mm): what differs between the dem-bed and the pour.
+pub struct LatticeCase {
+    pub name: &'static str,
+    /// Comment lines at the top of the file, each starting with `#` and ending with a newline.
+    pub header: String,
+    pub n: [usize; 3],
+    /// Lattice spacing a in m; the first site is at a/2 from the walls.
+    pub spacing: f64,
+    /// Half-width in m/s of the seeded uniform random velocity per component.
+    pub random_velocity: f64,
+    pub end_steps: u64,
+}
+
+/// The box of a lattice case, from the origin: [nx·a, ny·a, (nz + 2)·a], so that the lattice
+/// has a/2 to the side walls and the floor and 2.5 a to the lid.
+pub fn lattice_box(n: [usize; 3], spacing: f64) -> [f64; 3] {
+    [
+        n[0] as f64 * spacing,
+        n[1] as f64 * spacing,
+        (n[2] + 2) as f64 * spacing,
+    ]
+}
+
+pub fn lattice_case_text(c: &LatticeCase) -> String {
+    let [nx, ny, nz] = c.n;
+    let [lx, ly, lz] = lattice_box(c.n, c.spacing);
+    format!(
+        r#"{header}name = "{name}"
 seed = 1
 
 [domain]
@@ -55,7 +94,7 @@ diameter = 0.001
 origin = [{h}, {h}, {h}]
 spacing = {a}
 count = [{nx}, {ny}, {nz}]
-random_velocity = 0.05
+random_velocity = {rv}
 
 [time]
 end = {end}
@@ -66,12 +105,15 @@ output_interval = 0.01
 damping = "liggghts"
 skin = 0.0002
 "#,
-        lx = toml_float(nx as f64 * A),
-        ly = toml_float(ny as f64 * A),
-        lz = toml_float((nz + 2) as f64 * A),
-        h = toml_float(0.5 * A),
-        a = toml_float(A),
-        end = toml_float(end_steps as f64 * 1.0e-5),
+        header = c.header,
+        name = c.name,
+        lx = toml_float(lx),
+        ly = toml_float(ly),
+        lz = toml_float(lz),
+        h = toml_float(0.5 * c.spacing),
+        a = toml_float(c.spacing),
+        rv = toml_float(c.random_velocity),
+        end = toml_float(c.end_steps as f64 * 1.0e-5),
     )
 }
 
@@ -138,23 +180,15 @@ pub fn measure(
             world.check_faults().map_err(|e| e.to_string())?;
             let contacts = world.state.contact_count();
             let np = world.state.particles.len();
-            let pt = world.phase_times();
-            let near = world.near_list_report();
-            eprintln!(
-                "  split (thread 0): sweep {:.0} %, deferred sums and late particles {:.0} % ({} deferred, {:?} late), neighbour check/build {:.0} % ({} builds), first half-steps and waits {:.0} %; {:.2} list pairs, {:.2} near pairs ({} near-list builds) and {:.2} contacts per particle",
-                100.0 * pt.pairs / seconds,
-                100.0 * pt.sums / seconds,
-                world.deferred_particles(),
-                world.late_particles(),
-                100.0 * pt.neighbours / seconds,
-                world.state.neighbours.builds,
-                100.0 * pt.integrate / seconds,
-                world.state.neighbours.pair_count() as f64 / np as f64,
-                near.1 as f64 / np as f64,
-                near.0,
-                contacts as f64 / np as f64
-            );
-            let r = DemBenchResult { particles: np, threads, steps, seconds, particle_steps_per_second: np as f64 * steps as f64 / seconds, contacts };
+            print_split(&world, seconds, contacts);
+            let r = DemBenchResult {
+                particles: np,
+                threads,
+                steps,
+                seconds,
+                particle_steps_per_second: np as f64 * steps as f64 / seconds,
+                contacts,
+            };
             println!(
                 "cfddem particles={} steps={} threads={} seconds={:.3} particle_steps_per_second={:.4e} contacts={}",
                 r.particles, r.steps, r.threads, r.seconds, r.particle_steps_per_second, r.contacts
@@ -168,6 +202,28 @@ pub fn measure(
         }
         Ok(blocks)
     })
+}
+
+/// The `split (thread 0)` line on stderr: where the block's `seconds` went, and the list and
+/// contact densities at its end.
+pub fn print_split(world: &crate::dem::DemWorld, seconds: f64, contacts: usize) {
+    let np = world.state.particles.len();
+    let pt = world.phase_times();
+    let near = world.near_list_report();
+    eprintln!(
+        "  split (thread 0): sweep {:.0} %, deferred sums and late particles {:.0} % ({} deferred, {:?} late), neighbour check/build {:.0} % ({} builds), first half-steps and waits {:.0} %; {:.2} list pairs, {:.2} near pairs ({} near-list builds) and {:.2} contacts per particle",
+        100.0 * pt.pairs / seconds,
+        100.0 * pt.sums / seconds,
+        world.deferred_particles(),
+        world.late_particles(),
+        100.0 * pt.neighbours / seconds,
+        world.state.neighbours.builds,
+        100.0 * pt.integrate / seconds,
+        world.state.neighbours.pair_count() as f64 / np as f64,
+        near.1 as f64 / np as f64,
+        near.0,
+        contacts as f64 / np as f64
+    );
 }
 
 /// Position, velocity, spin of every particle as raw f64 bits (little endian).
@@ -200,19 +256,22 @@ fn read_snapshot(path: &Path, p: &mut crate::dem::Particles) -> Result<(), Strin
     Ok(())
 }
 
-fn peer_script() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("benches/peers/liggghts-dem-bed.sh")
+/// A peer script of benches/peers/.
+pub fn peer_script(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("benches/peers")
+        .join(name)
 }
 
-/// Runs the LIGGGHTS peer script and returns its particle-steps per second.
-pub fn liggghts(n: [usize; 3], ranks: usize, settle: u64, steps: u64) -> Result<f64, String> {
+/// Runs a LIGGGHTS peer script with `args`, prints its result line (the last line starting with
+/// `LIGGGHTS `) and returns it.
+pub fn run_liggghts_script(script: &Path, args: &[String]) -> Result<String, String> {
     let out = std::process::Command::new("bash")
-        .arg(peer_script())
-        .args([n[0], n[1], n[2]].map(|v| v.to_string()))
-        .args([settle.to_string(), steps.to_string(), ranks.to_string()])
+        .arg(script)
+        .args(args)
         .stderr(std::process::Stdio::inherit())
         .output()
-        .map_err(|e| format!("cannot start the LIGGGHTS peer script {}: {e}", peer_script().display()))?;
+        .map_err(|e| format!("cannot start the LIGGGHTS peer script {}: {e}", script.display()))?;
     let text = String::from_utf8_lossy(&out.stdout);
     if !out.status.success() {
         return Err(format!("the LIGGGHTS peer script failed ({}): {text}", out.status));
@@ -223,15 +282,34 @@ pub fn liggghts(n: [usize; 3], ranks: usize, settle: u64, steps: u64) -> Result<
         .find(|l| l.starts_with("LIGGGHTS "))
         .ok_or("the LIGGGHTS peer script printed no result line")?;
     println!("{line}");
-    line.split_whitespace()
-        .find_map(|f| f.strip_prefix("particle_steps_per_second="))
-        .and_then(|v| v.parse().ok())
-        .ok_or_else(|| format!("cannot read particle_steps_per_second from: {line}"))
+    Ok(line.to_string())
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
+/// The number after `key=` in a result line.
+pub fn field(line: &str, key: &str) -> Result<f64, String> {
+    line.split_whitespace()
+        .find_map(|f| f.strip_prefix(key)?.strip_prefix('='))
+        .and_then(|v| v.parse().ok())
+        .ok_or_else(|| format!("cannot read {key} from: {line}"))
+}
+
+/// Runs the LIGGGHTS peer script and returns its particle-steps per second.
+pub fn liggghts(n: [usize; 3], ranks: usize, settle: u64, steps: u64) -> Result<f64, String> {
+    let args = [n[0], n[1], n[2], settle as usize, steps as usize, ranks].map(|v| v.to_string());
+    let line = run_liggghts_script(&peer_script("liggghts-dem-bed.sh"), &args)?;
+    field(&line, "particle_steps_per_second")
+}
+
+pub fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(|a, b| a.total_cmp(b));
     v[v.len() / 2]
+}
+
+/// max/min − 1 of the blocks, in %: how far the machine drifted between them.
+pub fn spread_percent(v: &[f64]) -> f64 {
+    let max = v.iter().copied().fold(f64::MIN, f64::max);
+    let min = v.iter().copied().fold(f64::MAX, f64::min);
+    100.0 * (max / min - 1.0)
 }
 
 /// Runs cfddem (and LIGGGHTS) `repeats` times, alternating, and prints the medians and ratio:

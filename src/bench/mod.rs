@@ -3,6 +3,7 @@
 pub mod coupled;
 pub mod dem;
 pub mod exchange;
+pub mod pour;
 pub mod wc;
 
 /// The CPU model from /proc/cpuinfo, for the record beside a measurement.
