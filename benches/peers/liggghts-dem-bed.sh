@@ -24,8 +24,10 @@
 # the command line is relative to the current directory.
 set -euo pipefail
 
-die() { echo "liggghts-dem-bed: ERROR: $*" >&2; exit 1; }
-log() { echo "liggghts-dem-bed: $*" >&2; }
+PEER=liggghts-dem-bed
+SCRIPT_DIR=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+# shellcheck source=liggghts-lib.sh
+source "$SCRIPT_DIR/liggghts-lib.sh"
 
 usage="usage: $(basename "$0") NX NY NZ NSETTLE NSTEPS NP [WORKDIR]"
 [[ $# -eq 6 || $# -eq 7 ]] || die "$usage"
@@ -36,7 +38,6 @@ done
 NEXPECT=$((NX * NY * NZ))
 
 # --- locate repo and inputs ----------------------------------------------------
-SCRIPT_DIR=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 REPO=$(git -C "$SCRIPT_DIR" rev-parse --show-toplevel 2>/dev/null) || REPO=$(cd "$SCRIPT_DIR/../.." && pwd)
 INPUTS=$SCRIPT_DIR/liggghts
 IN_SETTLE=$INPUTS/dem-bed-settle.in
@@ -53,76 +54,7 @@ mkdir -p "$WORKDIR" || die "cannot create WORKDIR $WORKDIR"
 WORKDIR=$(cd "$WORKDIR" && pwd)
 
 # --- make sure LIGGGHTS (and mpirun, if needed) are installed -----------------
-apt_install() {  # apt_install PKG...
-  command -v apt-get >/dev/null || die "apt-get not available; install $* by hand"
-  local sudo=""
-  [[ $EUID -eq 0 ]] || { command -v sudo >/dev/null && sudo="sudo"; } || die "not root and no sudo: install $* by hand"
-  log "installing $* with apt-get"
-  export DEBIAN_FRONTEND=noninteractive
-  if ! $sudo env DEBIAN_FRONTEND=noninteractive apt-get install -y -q "$@" >&2; then
-    log "apt-get install failed; running apt-get update and retrying"
-    $sudo apt-get update -q >&2 || die "apt-get update failed"
-    $sudo env DEBIAN_FRONTEND=noninteractive apt-get install -y -q "$@" >&2 || die "apt-get install $* failed"
-  fi
-}
-LIGGGHTS_BIN=${LIGGGHTS_BIN:-liggghts}
-if ! command -v "$LIGGGHTS_BIN" >/dev/null; then
-  apt_install liggghts
-  command -v "$LIGGGHTS_BIN" >/dev/null || die "'$LIGGGHTS_BIN' still not found after installing liggghts"
-fi
-MPIRUN=${MPIRUN:-mpirun}
-if [[ $NP -gt 1 ]] && ! command -v "$MPIRUN" >/dev/null; then
-  apt_install openmpi-bin
-  command -v "$MPIRUN" >/dev/null || die "'$MPIRUN' still not found after installing openmpi-bin"
-fi
-export OMP_NUM_THREADS=${OMP_NUM_THREADS:-1}
-
-run_lig() {  # run_lig LOGFILE ARGS...  (stdout/stderr -> LOGFILE.screen)
-  local logfile=$1; shift
-  local -a cmd
-  if [[ $NP -eq 1 ]]; then
-    cmd=("$LIGGGHTS_BIN")
-  else
-    cmd=("$MPIRUN")
-    if [[ $EUID -eq 0 ]]; then
-      cmd+=(--allow-run-as-root)
-      export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
-    fi
-    # shellcheck disable=SC2206
-    cmd+=(-np "$NP" ${MPIRUN_ARGS:-} "$LIGGGHTS_BIN")
-  fi
-  cmd+=(-log "$logfile" "$@")
-  log "running (in $WORKDIR): ${cmd[*]}"
-  local rc=0
-  (cd "$WORKDIR" && "${cmd[@]}") >"$logfile.screen" 2>&1 || rc=$?
-  if [[ $rc -ne 0 ]] || grep -q '^ERROR' "$logfile.screen" "$logfile" 2>/dev/null; then
-    grep -h -m5 -E '^ERROR|rror' "$logfile.screen" "$logfile" 2>/dev/null | sed 's/^/  /' >&2 || true
-    tail -n 15 "$logfile.screen" | sed 's/^/  | /' >&2
-    die "LIGGGHTS run failed (exit $rc); see $logfile and $logfile.screen"
-  fi
-}
-
-# parse_loop LOGFILE -> "seconds procs steps atoms" from the last "Loop time of" line
-parse_loop() {
-  awk '/^Loop time of /{t=$4; p=$6; s=$9; n=$12} END{ if (t=="") exit 1; print t, p, s, n }' "$1"
-}
-
-# parse_contacts LOGFILE -> particle-particle contacts (pairs) at the last thermo line of the run
-parse_contacts() {
-  awk '$1 == "Step" { for (i = 1; i <= NF; i++) if ($i == "ncontact" || $i == "c_ncontact") k = i; inrun = 1; next }
-       /^Loop time of / { inrun = 0 }
-       inrun && k && $1 ~ /^[0-9]+$/ { c = $k }
-       END { if (c == "") exit 1; printf "%d\n", c / 2 }' "$1"
-}
-
-warn_log() {  # report warnings / lost atoms of a log
-  local n
-  n=$(grep -c '^WARNING' "$1" 2>/dev/null || true)
-  if [[ ${n:-0} -gt 0 ]]; then
-    log "$n WARNING line(s) in $(basename "$1"), first ones:"
-    grep '^WARNING' "$1" | sort | uniq -c | head -5 | sed 's/^/  /' >&2
-  fi
-}
+ensure_liggghts
 
 KEY="nx${NX}_ny${NY}_nz${NZ}_settle${NSETTLE}_np${NP}_in${INPUTS_ID}"
 RESTART=$WORKDIR/bed_$KEY.restart
