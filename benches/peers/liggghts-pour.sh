@@ -9,7 +9,7 @@
 #      liggghts/dem-bed-model.in; NP=1: plain `liggghts`, no mpirun);
 #   3. parses the "Loop time of" line (the NSTEPS steps from release, setup not counted) and
 #      prints, as last line:
-#      LIGGGHTS particles=<N> steps=<NSTEPS> ranks=<NP> loop_seconds=<t> particle_steps_per_second=<N*NSTEPS/t> contacts=<pairs> mean_z=<m>
+#      LIGGGHTS particles=<N> steps=<NSTEPS> ranks=<NP> loop_seconds=<t> particle_steps_per_second=<N*NSTEPS/t> contacts=<pairs> mean_z=<m> builds=<neighbour-list builds>
 #
 # Environment: LIGGGHTS_BIN, MPIRUN, MPIRUN_ARGS, OMP_NUM_THREADS as liggghts-dem-bed.sh.
 #
@@ -58,4 +58,5 @@ log "${VERSION:-LIGGGHTS version unknown}; log: $LOG"
 pss=$(awk -v n="$n" -v s="$NSTEPS" -v t="$t" 'BEGIN{ printf "%.6g", n * s / t }')
 contacts=$(parse_contacts "$LOG") || contacts=unknown
 mean_z=$(parse_column "$LOG" zmean) || mean_z=unknown
-echo "LIGGGHTS particles=$n steps=$NSTEPS ranks=$NP loop_seconds=$t particle_steps_per_second=$pss contacts=$contacts mean_z=$mean_z"
+builds=$(awk '/^Neighbor list builds = /{b=$5} END{ if (b == "") exit 1; print b }' "$LOG") || builds=unknown
+echo "LIGGGHTS particles=$n steps=$NSTEPS ranks=$NP loop_seconds=$t particle_steps_per_second=$pss contacts=$contacts mean_z=$mean_z builds=$builds"
