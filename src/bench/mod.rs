@@ -3,6 +3,7 @@
 pub mod coupled;
 pub mod dem;
 pub mod exchange;
+pub mod pour;
 pub mod stats;
 pub mod wc;
 
