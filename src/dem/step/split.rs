@@ -306,6 +306,51 @@ mod tests {
         assert_eq!(s.range(2).end, n);
     }
 
+    /// The kept shares hold the deferred particles' pairs only, each at its own slot: as i and
+    /// as j, every pair of every deferred particle lands on a distinct slot below `kept_len`,
+    /// and the slots fill it (a bed of 4 × 4 × 4 touching spheres: many partners per particle).
+    #[test]
+    fn kept_slots_are_the_deferred_pairs_one_each() {
+        let x: Vec<Vec3> = (0..64)
+            .map(|i| Vec3::new((i % 4) as f64, ((i / 4) % 4) as f64, (i / 16) as f64) * 0.95)
+            .collect();
+        let mut nl = NeighbourList::new(0.5);
+        nl.build(
+            &x,
+            &vec![0.5; 64],
+            &Vec3::new(-1.0, -1.0, -1.0),
+            &Vec3::new(4.0, 4.0, 4.0),
+        );
+        for members in [2, 3, 5] {
+            let mut s = Split::default();
+            s.plan(&nl, 64, members, 2);
+            assert!(s.any_deferred());
+            let [ki, kj] = s.kept_len();
+            let (mut seen_i, mut seen_j) = (vec![false; ki], vec![false; kj]);
+            for &q in &s.list {
+                let q = q as usize;
+                for k in nl.offsets[q] as usize..nl.offsets[q + 1] as usize {
+                    let slot = s.kept_i_slot(q, k);
+                    assert!(slot < ki && !seen_i[slot], "i slot {slot} of pair {k}");
+                    seen_i[slot] = true;
+                }
+                for pos in nl.j_offsets[q] as usize..nl.j_offsets[q + 1] as usize {
+                    let slot = s.kept_j_slot_at(q, pos);
+                    // The sweep finds the same slot from the pair's index.
+                    assert_eq!(slot, s.kept_j_slot(nl.j_pairs[pos] as usize));
+                    assert!(slot < kj && !seen_j[slot], "j slot {slot} at {pos}");
+                    seen_j[slot] = true;
+                }
+            }
+            assert!(seen_i.iter().all(|&b| b) && seen_j.iter().all(|&b| b));
+            assert!(
+                ki + kj < 2 * nl.pair_count(),
+                "{ki} + {kj} of {} pairs",
+                nl.pair_count()
+            );
+        }
+    }
+
     /// A member whose sweep took twice as long is given less work, halfway towards equal sweep
     /// times (1/3 of the work at once would equalise them); a move of more than 1 % asks for a
     /// new plan, whose generation differs.
