@@ -18,7 +18,8 @@
 use super::drag::{DragInput, DragLaw};
 use super::interpolate::{CellInterpolator, Stencil};
 use super::void_fraction::{
-    mesh_has_cells, nearest_cell, sphere_volume, wrap_point, VoidFraction, VoidFractionMethod, DEFAULT_EPS_MIN,
+    mesh_has_cells, nearest_cell, sphere_volume, wrap_point, VoidFraction, VoidFractionMethod, CELLS_PER_TASK,
+    DEFAULT_EPS_MIN, PARTICLES_PER_TASK,
 };
 use super::{drag_law_by_name, CouplingError, Vec3};
 use crate::cell_fields::{CellScalar, ExchangeFields, FluidFields};
@@ -86,9 +87,6 @@ pub struct Coupler {
     fluid_force: Vec<Vec3>,
     drag_force: Vec<Vec3>,
     drag_coefficient: Vec<f64>,
-    // Per cell accumulators, reused.
-    beta_sum: Vec<f64>,
-    beta_velocity_sum: Vec<Vec3>,
     fields: ExchangeFields,
 }
 
@@ -103,8 +101,6 @@ impl Coupler {
             fluid_force: Vec::new(),
             drag_force: Vec::new(),
             drag_coefficient: Vec::new(),
-            beta_sum: Vec::new(),
-            beta_velocity_sum: Vec::new(),
             fields: ExchangeFields::default(),
         }
     }
@@ -179,7 +175,7 @@ impl Coupler {
         self.drag_coefficient.resize(n, 0.0);
 
         // Per particle, in parallel: each writes only its own slots, so the result does not depend
-        // on the thread count.
+        // on the thread count. Small tasks, so that a thread that comes late still finds work.
         let sampling = self.settings.sampling;
         let interp = &self.interpolator;
         let eps_field = self.void_fraction.eps();
@@ -193,9 +189,15 @@ impl Coupler {
             .zip(self.fluid_force.par_iter_mut())
             .zip(self.drag_force.par_iter_mut())
             .zip(self.drag_coefficient.par_iter_mut())
+            .zip(particles.external_force.par_iter_mut())
             .enumerate()
-            .for_each(|(i, (((st, f), dr), beta))| {
-                let cell = nearest_cell(mesh, &wrap_point(mesh, &pos[i], axes));
+            .with_max_len(PARTICLES_PER_TASK)
+            .for_each(|(i, ((((st, f), dr), beta), external))| {
+                // The cell holding the centre only where it is read (`sample` with CellValue).
+                let cell = match sampling {
+                    FieldSampling::Interpolated => 0,
+                    FieldSampling::CellValue => nearest_cell(mesh, &wrap_point(mesh, &pos[i], axes)),
+                };
                 *st = match sampling {
                     FieldSampling::Interpolated => interp.stencil(mesh, &pos[i]),
                     FieldSampling::CellValue => Stencil::single(cell),
@@ -218,17 +220,9 @@ impl Coupler {
                 *dr = out.force;
                 *beta = out.coefficient;
                 *f = (div_tau - grad_p) * v + out.force;
+                *external = *f;
             });
-
-        particles
-            .external_force
-            .par_iter_mut()
-            .zip(self.fluid_force.par_iter())
-            .for_each(|(e, f)| *e = *f);
-        particles
-            .external_torque
-            .par_iter_mut()
-            .for_each(|t| *t = Vec3::zeros());
+        particles.external_torque.fill(Vec3::zeros());
 
         self.scatter(mesh, particles, fluid.velocity);
 
@@ -247,49 +241,118 @@ impl Coupler {
         Ok(report)
     }
 
-    /// The per-cell sums, serially in particle order (deterministic on any thread count).
+    /// The per-cell sums, cell by cell in parallel over the void fraction's by-cell weights
+    /// (particle order in each cell): the bits of `scatter_reference` on any thread count.
     fn scatter(&mut self, mesh: &RectilinearMesh, particles: &Particles, u_cell: &[Vec3]) {
         let cells = mesh.n_cells();
         let semi = self.settings.semi_implicit;
-        let fd = &mut self.fields.force_density;
-        fd.clear();
-        fd.resize(cells, Vec3::zeros());
-        self.beta_sum.clear();
-        self.beta_sum.resize(cells, 0.0);
-        self.beta_velocity_sum.clear();
-        self.beta_velocity_sum.resize(cells, Vec3::zeros());
-        for i in 0..particles.len() {
-            let beta = self.drag_coefficient[i];
-            let v = particles.velocity[i];
-            for &(c, w) in self.void_fraction.weights(i) {
-                let explicit = if semi {
-                    self.fluid_force[i] - (u_cell[c] - v) * beta
-                } else {
-                    self.fluid_force[i]
-                };
-                fd[c] += explicit * w;
-                self.beta_sum[c] += w * beta;
-                self.beta_velocity_sum[c] += v * (w * beta);
+        let f = &mut self.fields;
+        for field in [&mut f.force_density, &mut f.particle_velocity] {
+            field.clear();
+            field.resize(cells, Vec3::zeros());
+        }
+        f.implicit_coefficient.clear();
+        f.implicit_coefficient.resize(cells, 0.0);
+        let sources = Sources {
+            semi,
+            fluid_force: &self.fluid_force,
+            beta: &self.drag_coefficient,
+            velocity: &particles.velocity,
+        };
+        let vf = &self.void_fraction;
+        f.force_density
+            .par_iter_mut()
+            .zip(f.implicit_coefficient.par_iter_mut())
+            .zip(f.particle_velocity.par_iter_mut())
+            .enumerate()
+            .with_max_len(CELLS_PER_TASK)
+            .for_each(|(c, ((fd, k), vbar))| {
+                (*fd, *k, *vbar) = sources.cell(mesh, c, vf.cell_weights(c), u_cell[c]);
+            });
+    }
+}
+
+/// The per-particle inputs of the cells' sources.
+struct Sources<'a> {
+    semi: bool,
+    fluid_force: &'a [Vec3],
+    beta: &'a [f64],
+    velocity: &'a [Vec3],
+}
+
+impl Sources<'_> {
+    /// Cell c's (force_density, K, v̄) from its (particle, share) entries, summed in their order.
+    fn cell(&self, mesh: &RectilinearMesh, c: usize, entries: &[(usize, f64)], u: Vec3) -> (Vec3, f64, Vec3) {
+        let (mut fd, mut beta_sum, mut beta_velocity_sum) = (Vec3::zeros(), 0.0, Vec3::zeros());
+        for &(i, w) in entries {
+            let beta = self.beta[i];
+            let v = self.velocity[i];
+            let explicit = if self.semi {
+                self.fluid_force[i] - (u - v) * beta
+            } else {
+                self.fluid_force[i]
+            };
+            fd += explicit * w;
+            beta_sum += w * beta;
+            beta_velocity_sum += v * (w * beta);
+        }
+        let dv = mesh.volume(c);
+        let inv = if dv > 0.0 && dv.is_finite() { 1.0 / dv } else { 0.0 };
+        fd *= -inv;
+        let (mut k, mut vbar) = (0.0, Vec3::zeros());
+        if beta_sum > 0.0 {
+            vbar = beta_velocity_sum / beta_sum;
+            if self.semi {
+                k = beta_sum * inv;
             }
         }
-        let k = &mut self.fields.implicit_coefficient;
-        let vbar = &mut self.fields.particle_velocity;
-        k.clear();
-        k.resize(cells, 0.0);
-        vbar.clear();
-        vbar.resize(cells, Vec3::zeros());
-        for c in 0..cells {
-            let dv = mesh.volume(c);
-            let inv = if dv > 0.0 && dv.is_finite() { 1.0 / dv } else { 0.0 };
-            fd[c] *= -inv;
-            if self.beta_sum[c] > 0.0 {
-                vbar[c] = self.beta_velocity_sum[c] / self.beta_sum[c];
-                if semi {
-                    k[c] = self.beta_sum[c] * inv;
-                }
+        (fd, k, vbar)
+    }
+}
+
+/// The plain form of the sources (`Coupler::scatter`): every particle's terms added to its cells
+/// particle by particle, then each cell finished. Returns (force_density, K, v̄).
+pub fn scatter_reference(
+    mesh: &RectilinearMesh,
+    weights: &dyn Fn(usize) -> Vec<(usize, f64)>,
+    particles: &Particles,
+    fluid_force: &[Vec3],
+    beta_i: &[f64],
+    u_cell: &[Vec3],
+    semi: bool,
+) -> (Vec<Vec3>, Vec<f64>, Vec<Vec3>) {
+    let cells = mesh.n_cells();
+    let mut fd = vec![Vec3::zeros(); cells];
+    let mut beta_sum = vec![0.0; cells];
+    let mut beta_velocity_sum = vec![Vec3::zeros(); cells];
+    for i in 0..particles.len() {
+        let beta = beta_i[i];
+        let v = particles.velocity[i];
+        for (c, w) in weights(i) {
+            let explicit = if semi {
+                fluid_force[i] - (u_cell[c] - v) * beta
+            } else {
+                fluid_force[i]
+            };
+            fd[c] += explicit * w;
+            beta_sum[c] += w * beta;
+            beta_velocity_sum[c] += v * (w * beta);
+        }
+    }
+    let mut k = vec![0.0; cells];
+    let mut vbar = vec![Vec3::zeros(); cells];
+    for c in 0..cells {
+        let dv = mesh.volume(c);
+        let inv = if dv > 0.0 && dv.is_finite() { 1.0 / dv } else { 0.0 };
+        fd[c] *= -inv;
+        if beta_sum[c] > 0.0 {
+            vbar[c] = beta_velocity_sum[c] / beta_sum[c];
+            if semi {
+                k[c] = beta_sum[c] * inv;
             }
         }
     }
+    (fd, k, vbar)
 }
 
 fn check_particles(p: &Particles) -> Result<(), CouplingError> {
@@ -342,5 +405,97 @@ fn sample(s: &CellScalar, st: &Stencil, cell: usize, sampling: FieldSampling) ->
         (CellScalar::Uniform(v), _) => *v,
         (CellScalar::PerCell(f), FieldSampling::Interpolated) => st.scalar(f),
         (CellScalar::PerCell(f), FieldSampling::CellValue) => f.get(cell).copied().unwrap_or(0.0),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::coupling::void_fraction::solid_volume_reference;
+
+    fn scene(n: usize) -> (RectilinearMesh, Particles, FluidFields<'static>) {
+        let axis = |m: usize, h: f64| (0..=m).map(|i| h * (i as f64).powf(1.05)).collect::<Vec<f64>>();
+        let mesh = RectilinearMesh {
+            faces: [axis(6, 2.5e-3), axis(5, 2.7e-3), axis(9, 2.4e-3)],
+        };
+        let hi = mesh.max();
+        let mut p = Particles::default();
+        // A fixed low-discrepancy sequence: reproducible without a random generator.
+        let frac = |k: usize, a: f64| (k as f64 * a).fract();
+        for k in 0..n {
+            let x = Vec3::new(frac(k, 0.754877), frac(k, 0.569840), frac(k, 0.438965)).component_mul(&hi);
+            let v = Vec3::new(frac(k, 0.31) - 0.5, frac(k, 0.17) - 0.5, frac(k, 0.23) - 0.5) * 0.01;
+            p.push(x, v, Vec3::zeros(), 4e-4 + 2e-4 * frac(k, 0.61), 2500.0, 0);
+        }
+        let cells = mesh.n_cells();
+        let field = |s: f64| -> &'static [Vec3] {
+            Box::leak(
+                (0..cells)
+                    .map(|c| Vec3::new((c as f64 * s).sin(), (c as f64 * s).cos(), 0.3) * 0.02)
+                    .collect::<Vec<_>>()
+                    .into_boxed_slice(),
+            )
+        };
+        let fluid = FluidFields {
+            velocity: field(0.7),
+            grad_p: field(1.3),
+            div_tau: field(2.9),
+            density: CellScalar::Uniform(1000.0),
+            viscosity: CellScalar::Uniform(1e-3),
+        };
+        (mesh, p, fluid)
+    }
+
+    /// The by-cell sums (solid volume, sources) are the bits of the plain particle-by-particle
+    /// scatter, and the whole exchange the same bits on 1, 2 and 3 threads.
+    #[test]
+    fn the_cell_sums_are_the_serial_scatter_on_any_thread_count() {
+        let (mesh, particles, fluid) = scene(5000);
+        for semi in [false, true] {
+            for method in [VoidFractionMethod::kernel(), VoidFractionMethod::divided()] {
+                let settings = CouplerSettings {
+                    void_fraction: method,
+                    semi_implicit: semi,
+                    ..Default::default()
+                };
+                let mut first: Option<(ExchangeFields, Vec<Vec3>, Vec<f64>)> = None;
+                for threads in [1, 2, 3] {
+                    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+                    let mut c = Coupler::with_law_name(settings, "di_felice").unwrap();
+                    let mut p = particles.clone();
+                    pool.install(|| c.exchange(&mesh, &mut p, &fluid)).unwrap();
+                    let vf = c.void_fraction();
+                    let weights: Vec<Vec<(usize, f64)>> = (0..p.len()).map(|i| vf.weights(i).to_vec()).collect();
+                    assert_eq!(
+                        vf.solid_volume(),
+                        solid_volume_reference(mesh.n_cells(), &weights, &p.radius).as_slice()
+                    );
+                    let (fd, k, vbar) = scatter_reference(
+                        &mesh,
+                        &|i| weights[i].clone(),
+                        &p,
+                        c.fluid_force(),
+                        c.drag_coefficient(),
+                        fluid.velocity,
+                        semi,
+                    );
+                    assert_eq!(c.fields().force_density, fd);
+                    assert_eq!(c.fields().implicit_coefficient, k);
+                    assert_eq!(c.fields().particle_velocity, vbar);
+                    assert_eq!(p.external_force.as_slice(), c.fluid_force());
+                    let now = (c.fields().clone(), p.external_force.clone(), vf.eps().to_vec());
+                    match &first {
+                        None => first = Some(now),
+                        Some(f) => {
+                            assert_eq!(f.0.force_density, now.0.force_density, "{threads} threads");
+                            assert_eq!(f.0.implicit_coefficient, now.0.implicit_coefficient);
+                            assert_eq!(f.0.particle_velocity, now.0.particle_velocity);
+                            assert_eq!(f.1, now.1);
+                            assert_eq!(f.2, now.2);
+                        }
+                    }
+                }
+            }
+        }
     }
 }

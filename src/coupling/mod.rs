@@ -3,6 +3,7 @@
 //! source. It knows the mesh (`RectilinearMesh`) and the particles (`dem::Particles`) but not the
 //! fluid solver: a back-end hands in cell-centred fields and takes back `ExchangeFields`.
 
+pub mod cell_index;
 pub mod drag;
 pub mod error;
 pub mod exchange;

@@ -11,6 +11,7 @@
 //! other (a particle straddling the face puts its volume on both sides), and a kernel wider
 //! than the period wraps onto itself. A closed axis is computed as it always was.
 
+use super::cell_index::CellIndex;
 use super::Vec3;
 use crate::dem::periodic::{self, Axes};
 use crate::mesh::RectilinearMesh;
@@ -113,6 +114,11 @@ pub struct VoidFraction {
     /// Per particle: (cell, share of the particle's volume), shares summing to 1. One buffer per
     /// particle so that the lists can be filled in parallel and keep their capacity between steps.
     weights: Vec<Vec<(usize, f64)>>,
+    /// The same weights by cell, in particle order (for the per-cell sums, here and in the
+    /// exchange's sources).
+    by_cell: CellIndex,
+    /// Per particle V_i (`sphere_volume` of its radius).
+    volume: Vec<f64>,
     /// Divided: the sample points in units of the radius, inside the unit sphere.
     unit_samples: Vec<Vec3>,
     /// The mesh's periodic axes.
@@ -143,6 +149,8 @@ impl VoidFraction {
             clamped_cells: 0,
             min_unclamped_eps: 1.0,
             weights: Vec::new(),
+            by_cell: CellIndex::default(),
+            volume: Vec::new(),
             unit_samples,
             periodic: [false; 3],
             computed_for: None,
@@ -193,6 +201,16 @@ impl VoidFraction {
         self.weights.get(i).map(|w| w.as_slice()).unwrap_or(&[])
     }
 
+    /// Cell c's (particle, share) entries of the last `compute`, in particle order.
+    pub fn cell_weights(&self, c: usize) -> &[(usize, f64)] {
+        self.by_cell.cell(c)
+    }
+
+    /// Per particle V_i of the last `compute`.
+    pub fn particle_volume(&self) -> &[f64] {
+        &self.volume
+    }
+
     /// Recompute weights and ε. A mesh without cells leaves everything empty. Allocates only when
     /// the particle or cell count grows (or a particle reaches more cells than before).
     pub fn compute(&mut self, mesh: &RectilinearMesh, position: &[Vec3], radius: &[f64]) {
@@ -212,44 +230,53 @@ impl VoidFraction {
             self.eps.clear();
             self.solid_volume.clear();
             self.weights.iter_mut().for_each(|w| w.clear());
+            self.by_cell.rebuild(0, &[]);
+            self.volume.clear();
             self.clamped_cells = 0;
             self.min_unclamped_eps = 1.0;
             return;
         }
         self.weights.resize_with(n, Vec::new);
+        self.volume.resize(n, 0.0);
         let method = self.method;
         let samples = &self.unit_samples;
         let axes = self.periodic;
         let wraps = periodic::any(axes);
-        self.weights.par_iter_mut().enumerate().for_each(|(i, w)| {
-            w.clear();
-            let r = if radius[i].is_finite() { radius[i].max(0.0) } else { 0.0 };
-            if wraps {
-                let x = wrap_point(mesh, &position[i], axes);
-                match method {
-                    VoidFractionMethod::Centre => w.push((nearest_cell(mesh, &x), 1.0)),
-                    VoidFractionMethod::Divided { .. } => divided_periodic(mesh, &x, r, samples, axes, w),
-                    VoidFractionMethod::Kernel { bandwidth } => kernel_periodic(mesh, &x, r, bandwidth, axes, w),
+        // Small tasks: a thread that comes late (woken, or given its core back) still finds work.
+        self.weights
+            .par_iter_mut()
+            .zip(self.volume.par_iter_mut())
+            .enumerate()
+            .with_max_len(PARTICLES_PER_TASK)
+            .for_each(|(i, (w, v))| {
+                w.clear();
+                *v = sphere_volume(radius[i]);
+                let r = if radius[i].is_finite() { radius[i].max(0.0) } else { 0.0 };
+                if wraps {
+                    let x = wrap_point(mesh, &position[i], axes);
+                    match method {
+                        VoidFractionMethod::Centre => w.push((nearest_cell(mesh, &x), 1.0)),
+                        VoidFractionMethod::Divided { .. } => divided_periodic(mesh, &x, r, samples, axes, w),
+                        VoidFractionMethod::Kernel { bandwidth } => kernel_periodic(mesh, &x, r, bandwidth, axes, w),
+                    }
+                    return;
                 }
-                return;
-            }
-            match method {
-                VoidFractionMethod::Centre => w.push((nearest_cell(mesh, &position[i]), 1.0)),
-                VoidFractionMethod::Divided { .. } => divided(mesh, &position[i], r, samples, w),
-                VoidFractionMethod::Kernel { bandwidth } => kernel(mesh, &position[i], r, bandwidth, w),
-            }
-        });
-        // Serial scatter in particle order: the per-cell sums are the same bits on any number of
-        // threads.
+                match method {
+                    VoidFractionMethod::Centre => w.push((nearest_cell(mesh, &position[i]), 1.0)),
+                    VoidFractionMethod::Divided { .. } => divided(mesh, &position[i], r, samples, w),
+                    VoidFractionMethod::Kernel { bandwidth } => kernel(mesh, &position[i], r, bandwidth, w),
+                }
+            });
         let cells = mesh.n_cells();
+        self.by_cell.rebuild(cells, &self.weights);
         self.solid_volume.clear();
         self.solid_volume.resize(cells, 0.0);
-        for (i, w) in self.weights.iter().enumerate() {
-            let v = sphere_volume(radius[i]);
-            for &(c, share) in w {
-                self.solid_volume[c] += share * v;
-            }
-        }
+        let (by_cell, volume) = (&self.by_cell, &self.volume);
+        self.solid_volume
+            .par_iter_mut()
+            .enumerate()
+            .with_max_len(CELLS_PER_TASK)
+            .for_each(|(c, s)| *s = cell_solid_volume(by_cell.cell(c), volume));
         self.eps.clear();
         self.eps.resize(cells, 1.0);
         self.clamped_cells = 0;
@@ -278,6 +305,34 @@ impl VoidFraction {
         inputs.2.extend_from_slice(radius);
         self.computed_for = Some(inputs);
     }
+}
+
+/// Particles per rayon task of the per-particle loops of the coupling.
+pub(crate) const PARTICLES_PER_TASK: usize = 256;
+/// Cells per rayon task of the per-cell sums.
+pub(crate) const CELLS_PER_TASK: usize = 128;
+
+/// Σ_i w_ic V_i over a cell's entries in particle order from 0: the bits of a serial scatter
+/// over the particles (`solid_volume_reference`).
+fn cell_solid_volume(entries: &[(usize, f64)], volume: &[f64]) -> f64 {
+    let mut s = 0.0;
+    for &(i, share) in entries {
+        s += share * volume[i];
+    }
+    s
+}
+
+/// The plain per-cell solid volume: every particle's shares added to its cells, particle by
+/// particle, the order the by-cell sums of `compute` keep.
+pub fn solid_volume_reference(cells: usize, weights: &[Vec<(usize, f64)>], radius: &[f64]) -> Vec<f64> {
+    let mut solid = vec![0.0; cells];
+    for (i, w) in weights.iter().enumerate() {
+        let v = sphere_volume(radius[i]);
+        for &(c, share) in w {
+            solid[c] += share * v;
+        }
+    }
+    solid
 }
 
 /// Stratified lattice of s³ points at the centres of the sub-cubes of [−1, 1]³, kept if inside
@@ -477,9 +532,8 @@ fn kernel_periodic(mesh: &RectilinearMesh, x: &Vec3, r: f64, bandwidth: f64, axe
 
 fn kernel(mesh: &RectilinearMesh, x: &Vec3, r: f64, bandwidth: f64, w: &mut Vec<(usize, f64)>) {
     let sigma = bandwidth * 2.0 * r;
-    let centre_cell = nearest_cell(mesh, x);
     if !(sigma > 0.0 && sigma.is_finite() && x.iter().all(|v| v.is_finite())) {
-        w.push((centre_cell, 1.0));
+        w.push((nearest_cell(mesh, x), 1.0));
         return;
     }
     let reach = 3.0 * sigma;
@@ -492,24 +546,32 @@ fn kernel(mesh: &RectilinearMesh, x: &Vec3, r: f64, bandwidth: f64, w: &mut Vec<
         // The Gaussian is a product over the axes: 3 × span exponentials per particle instead of
         // one per cell (span³), and no index arithmetic per cell. The distances, the truncation
         // test and the volumes are the same bits as `mesh.centre`/`mesh.volume` give.
-        let mut d = [[0.0; KERNEL_AXIS_CAP]; 3];
+        // The squared distances per axis: d2 below is (dx² + dy²) + dz² as the per-cell loop
+        // adds them.
+        let mut sq = [[0.0; KERNEL_AXIS_CAP]; 3];
         let mut e = [[0.0; KERNEL_AXIS_CAP]; 3];
         let mut width = [[0.0; KERNEL_AXIS_CAP]; 3];
         for a in 0..3 {
             let f = &mesh.faces[a];
             for t in 0..span[a] {
                 let i = lo[a] + t;
-                d[a][t] = 0.5 * (f[i] + f[i + 1]) - x[a];
-                e[a][t] = (-(d[a][t] * d[a][t]) * inv_two_var).exp();
+                let d = 0.5 * (f[i] + f[i + 1]) - x[a];
+                sq[a][t] = d * d;
+                e[a][t] = (-sq[a][t] * inv_two_var).exp();
                 width[a][t] = f[i + 1] - f[i];
             }
         }
         let reach2 = reach * reach;
         for tk in 0..span[2] {
             for tj in 0..span[1] {
+                // Rounding is monotonic and dx² ≥ 0, so (dx² + dy²) + dz² ≥ dy² + dz²: a row
+                // whose dy² + dz² is past reach has no cell within it.
+                if sq[1][tj] + sq[2][tk] > reach2 {
+                    continue;
+                }
                 let eyz = e[1][tj] * e[2][tk];
                 for ti in 0..span[0] {
-                    let d2 = d[0][ti] * d[0][ti] + d[1][tj] * d[1][tj] + d[2][tk] * d[2][tk];
+                    let d2 = sq[0][ti] + sq[1][tj] + sq[2][tk];
                     if d2 <= reach2 {
                         let g = e[0][ti] * eyz * (width[0][ti] * width[1][tj] * width[2][tk]);
                         if g > 0.0 && g.is_finite() {
@@ -526,7 +588,7 @@ fn kernel(mesh: &RectilinearMesh, x: &Vec3, r: f64, bandwidth: f64, w: &mut Vec<
     if !(total > 0.0 && total.is_finite()) {
         // No cell centre within reach (bandwidth far below the cell size): fall back to Centre.
         w.clear();
-        w.push((centre_cell, 1.0));
+        w.push((nearest_cell(mesh, x), 1.0));
         return;
     }
     let inv = 1.0 / total;
