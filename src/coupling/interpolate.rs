@@ -52,6 +52,17 @@ impl Stencil {
     }
 }
 
+/// For c[0] ≤ x < c[n − 1] (n ≥ 2 strictly increasing centres): the i with c[i] ≤ x < c[i + 1].
+/// First the i a uniform spacing gives (right on a uniform mesh), else the search.
+fn lower_centre(c: &[f64], x: f64) -> usize {
+    let n = c.len();
+    let guess = (((x - c[0]) / (c[n - 1] - c[0]) * (n - 1) as f64) as usize).min(n - 2);
+    if c[guess] <= x && x < c[guess + 1] {
+        return guess;
+    }
+    c.partition_point(|&v| v <= x).saturating_sub(1).min(n - 2)
+}
+
 /// Cell-centre coordinates per axis, rebuilt from the mesh faces into reused buffers.
 #[derive(Clone, Debug, Default)]
 pub struct CellInterpolator {
@@ -101,7 +112,7 @@ impl CellInterpolator {
         if x >= c[n - 1] {
             return (n - 1, n - 1, 0.0);
         }
-        let i = c.partition_point(|&v| v <= x).saturating_sub(1).min(n - 2);
+        let i = lower_centre(c, x);
         let t = ((x - c[i]) / (c[i + 1] - c[i])).clamp(0.0, 1.0);
         (i, i + 1, t)
     }
@@ -125,7 +136,7 @@ impl CellInterpolator {
         if x >= c[n - 1] {
             return (n - 1, 0, across(c[n - 1], c[0] + period));
         }
-        let i = c.partition_point(|&v| v <= x).saturating_sub(1).min(n - 2);
+        let i = lower_centre(c, x);
         let t = ((x - c[i]) / (c[i + 1] - c[i])).clamp(0.0, 1.0);
         (i, i + 1, t)
     }
@@ -151,5 +162,37 @@ impl CellInterpolator {
             }
         }
         st
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The guessed lower centre is the search's, on uniform and graded axes.
+    #[test]
+    fn lower_centre_is_the_search() {
+        for c in [
+            (0..9).map(|i| 1.25e-3 + 2.5e-3 * i as f64).collect::<Vec<f64>>(),
+            (0..12).map(|i| (i as f64).powf(1.7) * 1e-3).collect(),
+        ] {
+            let n = c.len();
+            for k in 0..=5000 {
+                let x = c[0] + (c[n - 1] - c[0]) * k as f64 / 5000.0;
+                let x = if x >= c[n - 1] {
+                    f64::from_bits(c[n - 1].to_bits() - 1)
+                } else {
+                    x
+                };
+                let search = c.partition_point(|&v| v <= x).saturating_sub(1).min(n - 2);
+                assert_eq!(lower_centre(&c, x), search, "x {x}");
+            }
+            for &v in &c[..n - 1] {
+                assert_eq!(
+                    lower_centre(&c, v),
+                    c.partition_point(|&u| u <= v).saturating_sub(1).min(n - 2)
+                );
+            }
+        }
     }
 }

@@ -81,6 +81,12 @@ pub fn nearest_axis(mesh: &RectilinearMesh, axis: usize, x: f64) -> usize {
     } else if x >= f[n] {
         n - 1
     } else {
+        // The cell a uniform spacing puts x in, when it holds x (always on a uniform axis): the
+        // faces are strictly increasing, so that is the cell the search finds.
+        let guess = (((x - f[0]) / (f[n] - f[0]) * n as f64) as usize).min(n - 1);
+        if f[guess] <= x && x < f[guess + 1] {
+            return guess;
+        }
         mesh.locate_axis(axis, x).unwrap_or(0).min(n - 1)
     }
 }
@@ -542,46 +548,11 @@ fn kernel(mesh: &RectilinearMesh, x: &Vec3, r: f64, bandwidth: f64, w: &mut Vec<
     let inv_two_var = 1.0 / (2.0 * sigma * sigma);
     let mut total = 0.0;
     let span = [0, 1, 2].map(|a| hi[a] - lo[a] + 1);
-    if span.iter().all(|&m| m <= KERNEL_AXIS_CAP) {
-        // The Gaussian is a product over the axes: 3 × span exponentials per particle instead of
-        // one per cell (span³), and no index arithmetic per cell. The distances, the truncation
-        // test and the volumes are the same bits as `mesh.centre`/`mesh.volume` give.
-        // The squared distances per axis: d2 below is (dx² + dy²) + dz² as the per-cell loop
-        // adds them.
-        let mut sq = [[0.0; KERNEL_AXIS_CAP]; 3];
-        let mut e = [[0.0; KERNEL_AXIS_CAP]; 3];
-        let mut width = [[0.0; KERNEL_AXIS_CAP]; 3];
-        for a in 0..3 {
-            let f = &mesh.faces[a];
-            for t in 0..span[a] {
-                let i = lo[a] + t;
-                let d = 0.5 * (f[i] + f[i + 1]) - x[a];
-                sq[a][t] = d * d;
-                e[a][t] = (-sq[a][t] * inv_two_var).exp();
-                width[a][t] = f[i + 1] - f[i];
-            }
-        }
-        let reach2 = reach * reach;
-        for tk in 0..span[2] {
-            for tj in 0..span[1] {
-                // Rounding is monotonic and dx² ≥ 0, so (dx² + dy²) + dz² ≥ dy² + dz²: a row
-                // whose dy² + dz² is past reach has no cell within it.
-                if sq[1][tj] + sq[2][tk] > reach2 {
-                    continue;
-                }
-                let eyz = e[1][tj] * e[2][tk];
-                for ti in 0..span[0] {
-                    let d2 = sq[0][ti] + sq[1][tj] + sq[2][tk];
-                    if d2 <= reach2 {
-                        let g = e[0][ti] * eyz * (width[0][ti] * width[1][tj] * width[2][tk]);
-                        if g > 0.0 && g.is_finite() {
-                            w.push((mesh.index(lo[0] + ti, lo[1] + tj, lo[2] + tk), g));
-                            total += g;
-                        }
-                    }
-                }
-            }
-        }
+    if span.iter().all(|&m| m <= KERNEL_AXIS_SMALL) {
+        // The same sums on arrays sized for the usual few cells per axis (no wide zeroing).
+        total = kernel_axes::<KERNEL_AXIS_SMALL>(mesh, x, lo, span, reach, inv_two_var, w);
+    } else if span.iter().all(|&m| m <= KERNEL_AXIS_CAP) {
+        total = kernel_axes::<KERNEL_AXIS_CAP>(mesh, x, lo, span, reach, inv_two_var, w);
     } else {
         kernel_per_cell(mesh, x, lo, hi, reach, inv_two_var, w, &mut total);
     }
@@ -598,6 +569,63 @@ fn kernel(mesh: &RectilinearMesh, x: &Vec3, r: f64, bandwidth: f64, w: &mut Vec<
 /// Cells per axis up to which `kernel` evaluates the Gaussian axis by axis (larger reaches, a
 /// kernel much wider than the cells, take the per-cell loop).
 const KERNEL_AXIS_CAP: usize = 24;
+/// The axis-by-axis arrays' size for kernels reaching few cells per axis.
+const KERNEL_AXIS_SMALL: usize = 8;
+
+/// `kernel`'s Gaussian axis by axis, for at most CAP cells per axis from `lo`: pushes the cells'
+/// unnormalised weights and returns their sum. The Gaussian is a product over the axes: 3 × span
+/// exponentials per particle instead of one per cell (span³), and no index arithmetic per cell.
+/// The distances, the truncation test and the volumes are the same bits as
+/// `mesh.centre`/`mesh.volume` give, and d2 is (dx² + dy²) + dz² as the per-cell loop adds it.
+fn kernel_axes<const CAP: usize>(
+    mesh: &RectilinearMesh,
+    x: &Vec3,
+    lo: [usize; 3],
+    span: [usize; 3],
+    reach: f64,
+    inv_two_var: f64,
+    w: &mut Vec<(usize, f64)>,
+) -> f64 {
+    let mut sq = [[0.0; CAP]; 3];
+    let mut e = [[0.0; CAP]; 3];
+    let mut width = [[0.0; CAP]; 3];
+    for a in 0..3 {
+        let f = &mesh.faces[a];
+        for t in 0..span[a] {
+            let i = lo[a] + t;
+            let d = 0.5 * (f[i] + f[i + 1]) - x[a];
+            sq[a][t] = d * d;
+            e[a][t] = (-sq[a][t] * inv_two_var).exp();
+            width[a][t] = f[i + 1] - f[i];
+        }
+    }
+    let dims = mesh.dims();
+    let reach2 = reach * reach;
+    let mut total = 0.0;
+    w.reserve(span[0] * span[1] * span[2]);
+    for tk in 0..span[2] {
+        for tj in 0..span[1] {
+            // Rounding is monotonic and dx² ≥ 0, so (dx² + dy²) + dz² ≥ dy² + dz²: a row whose
+            // dy² + dz² is past reach has no cell within it.
+            if sq[1][tj] + sq[2][tk] > reach2 {
+                continue;
+            }
+            let eyz = e[1][tj] * e[2][tk];
+            let row = ((lo[2] + tk) * dims[1] + lo[1] + tj) * dims[0] + lo[0];
+            for ti in 0..span[0] {
+                let d2 = sq[0][ti] + sq[1][tj] + sq[2][tk];
+                if d2 <= reach2 {
+                    let g = e[0][ti] * eyz * (width[0][ti] * width[1][tj] * width[2][tk]);
+                    if g > 0.0 && g.is_finite() {
+                        w.push((row + ti, g));
+                        total += g;
+                    }
+                }
+            }
+        }
+    }
+    total
+}
 
 /// `kernel`'s sum cell by cell.
 #[allow(clippy::too_many_arguments)]
@@ -670,6 +698,59 @@ mod tests {
                     "cell {cf}: {wf} vs {}",
                     ws / total
                 );
+            }
+        }
+    }
+
+    /// The guessed cell of `nearest_axis` is the search's (faces included), and the small
+    /// axis-by-axis arrays give the wide ones' bits.
+    #[test]
+    fn the_fast_look_ups_and_small_arrays_give_the_same_bits() {
+        let graded = |n: usize, h: f64| (0..=n).map(|i| h * (i as f64).powf(1.3)).collect::<Vec<f64>>();
+        for mesh in [
+            RectilinearMesh::uniform(Vec3::zeros(), Vec3::new(0.02, 0.02, 0.06), [8, 8, 24]),
+            RectilinearMesh {
+                faces: [graded(12, 1e-3), graded(7, 2e-3), graded(20, 0.5e-3)],
+            },
+        ] {
+            for a in 0..3 {
+                let f = &mesh.faces[a];
+                let n = f.len() - 1;
+                let search = |x: f64| {
+                    if x <= f[0] {
+                        0
+                    } else if x >= f[n] {
+                        n - 1
+                    } else {
+                        f.partition_point(|&v| v <= x).saturating_sub(1).min(n - 1)
+                    }
+                };
+                for k in 0..=4000 {
+                    let x = f[0] - 1e-3 + (f[n] - f[0] + 2e-3) * k as f64 / 4000.0;
+                    assert_eq!(nearest_axis(&mesh, a, x), search(x), "axis {a}, x {x}");
+                }
+                for &x in f {
+                    assert_eq!(nearest_axis(&mesh, a, x), search(x));
+                }
+            }
+            for k in 0..200 {
+                let t = |s: f64| (k as f64 * s).fract();
+                let x = Vec3::new(t(0.7548), t(0.5698), t(0.4389)).component_mul(&mesh.max());
+                let r = 0.3e-3 + 0.4e-3 * t(0.31);
+                let sigma = 2.0 * r;
+                let reach = 3.0 * sigma;
+                let lo = [0, 1, 2].map(|a| nearest_axis(&mesh, a, x[a] - reach));
+                let hi = [0, 1, 2].map(|a| nearest_axis(&mesh, a, x[a] + reach));
+                let span = [0, 1, 2].map(|a| hi[a] - lo[a] + 1);
+                if span.iter().any(|&m| m > KERNEL_AXIS_SMALL) {
+                    continue;
+                }
+                let inv_two_var = 1.0 / (2.0 * sigma * sigma);
+                let (mut small, mut wide) = (Vec::new(), Vec::new());
+                let ts = kernel_axes::<KERNEL_AXIS_SMALL>(&mesh, &x, lo, span, reach, inv_two_var, &mut small);
+                let tw = kernel_axes::<KERNEL_AXIS_CAP>(&mesh, &x, lo, span, reach, inv_two_var, &mut wide);
+                assert!(!small.is_empty());
+                assert_eq!((ts, &small), (tw, &wide));
             }
         }
     }
