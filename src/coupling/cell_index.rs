@@ -12,8 +12,9 @@
 use rayon::prelude::*;
 
 /// Particles per block of the counting sort, fixed so that the work units do not depend on the
-/// thread count (a block's count row is `cells` long, so blocks stay large).
-const BLOCK: usize = 2048;
+/// thread count: small enough for some 20 blocks on 10,000 particles (two threads share them
+/// evenly), large against a block's count row of `cells`.
+pub const BLOCK: usize = 512;
 
 #[derive(Clone, Debug, Default)]
 pub struct CellIndex {
@@ -54,11 +55,9 @@ impl CellIndex {
     /// `cells`). Allocates only when the cell, block or entry count grows.
     pub fn rebuild(&mut self, cells: usize, weights: &[Vec<(usize, f64)>]) {
         let n = weights.len();
-        let blocks = n.div_ceil(BLOCK);
-        self.counts.clear();
-        self.counts.resize(blocks * cells.max(1), 0);
+        let counts = self.zeroed_counts(cells, n);
         if cells > 0 {
-            self.counts.par_chunks_mut(cells).enumerate().for_each(|(b, count)| {
+            counts.par_chunks_mut(cells).enumerate().for_each(|(b, count)| {
                 for w in &weights[b * BLOCK..((b + 1) * BLOCK).min(n)] {
                     for &(c, _) in w {
                         count[c] += 1;
@@ -66,6 +65,22 @@ impl CellIndex {
                 }
             });
         }
+        self.finish(cells, weights);
+    }
+
+    /// The per-block count rows for `n` particles on `cells` cells, zeroed: block b (particles
+    /// b·BLOCK …) counts its entries of cell c in row b, `[b * cells + c]`, before `finish`.
+    pub fn zeroed_counts(&mut self, cells: usize, n: usize) -> &mut [usize] {
+        self.counts.clear();
+        self.counts.resize(n.div_ceil(BLOCK) * cells, 0);
+        &mut self.counts
+    }
+
+    /// The index from the counts of `zeroed_counts`, filled in by every block of `weights`.
+    pub fn finish(&mut self, cells: usize, weights: &[Vec<(usize, f64)>]) {
+        let n = weights.len();
+        let blocks = n.div_ceil(BLOCK);
+        debug_assert_eq!(self.counts.len(), blocks * cells);
         self.start.clear();
         self.start.resize(cells + 1, 0);
         let mut at = 0;
@@ -93,9 +108,11 @@ impl CellIndex {
                 .skip(b * BLOCK)
             {
                 for &(c, share) in w {
-                    // The positions of block b in cell c are counts' [start, start + count) of
-                    // the prefix sum above: no other block and no other entry writes there, and
-                    // they are all below `at`.
+                    // The positions of block b in cell c are [start, start + count) of the
+                    // prefix sum above: no other block and no other entry writes there, and
+                    // they are all below `at` (the assert stops counts that do not match the
+                    // weights, a caller's bug, from writing out of bounds).
+                    assert!(next[c] < at, "the by-cell counts do not match the weights");
                     unsafe { out.write(next[c], (i, share)) };
                     next[c] += 1;
                 }
@@ -115,7 +132,7 @@ mod tests {
     fn the_index_is_the_serial_transpose() {
         let cells = 37;
         let mut index = CellIndex::default();
-        for n in [0usize, 1, 5, 2047, 2048, 2049, 9000] {
+        for n in [0usize, 1, 5, 511, 512, 513, 9000] {
             let weights: Vec<Vec<(usize, f64)>> = (0..n)
                 .map(|i| {
                     (0..(i * 7 % 5))

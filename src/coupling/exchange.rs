@@ -202,12 +202,8 @@ impl Coupler {
                     FieldSampling::Interpolated => interp.stencil(mesh, &pos[i]),
                     FieldSampling::CellValue => Stencil::single(cell),
                 };
-                let (u, grad_p, div_tau, eps) = (
-                    st.vector(fluid.velocity),
-                    st.vector(fluid.grad_p),
-                    st.vector(fluid.div_tau),
-                    st.scalar(eps_field),
-                );
+                let (u, grad_p, div_tau, eps) =
+                    st.vectors3_scalar(fluid.velocity, fluid.grad_p, fluid.div_tau, eps_field);
                 let r = if rad[i].is_finite() { rad[i].max(0.0) } else { 0.0 };
                 let out = law.drag(&DragInput {
                     diameter: 2.0 * r,

@@ -41,6 +41,23 @@ impl Stencil {
         s
     }
 
+    /// `vector` of three fields and `scalar` of one in one pass over the corners: each sum in
+    /// the same order, so the same bits as the four calls.
+    pub fn vectors3_scalar(&self, a: &[Vec3], b: &[Vec3], c: &[Vec3], s: &[f64]) -> (Vec3, Vec3, Vec3, f64) {
+        let (mut sa, mut sb, mut sc, mut ss) = (Vec3::zeros(), Vec3::zeros(), Vec3::zeros(), 0.0);
+        for k in 0..8 {
+            let w = self.weights[k];
+            if w != 0.0 {
+                let cell = self.cells[k];
+                sa += a.get(cell).copied().unwrap_or_else(Vec3::zeros) * w;
+                sb += b.get(cell).copied().unwrap_or_else(Vec3::zeros) * w;
+                sc += c.get(cell).copied().unwrap_or_else(Vec3::zeros) * w;
+                ss += s.get(cell).copied().unwrap_or(0.0) * w;
+            }
+        }
+        (sa, sb, sc, ss)
+    }
+
     pub fn scalar(&self, field: &[f64]) -> f64 {
         let mut s = 0.0;
         for k in 0..8 {
@@ -168,6 +185,31 @@ impl CellInterpolator {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The one-pass sampling is the four separate ones, bit for bit.
+    #[test]
+    fn one_pass_sampling_is_the_separate_sums() {
+        let mesh = RectilinearMesh::uniform(Vec3::zeros(), Vec3::new(0.02, 0.02, 0.06), [8, 8, 24]);
+        let interp = CellInterpolator::new(&mesh);
+        let n = mesh.n_cells();
+        let f = |s: f64| {
+            (0..n)
+                .map(|c| Vec3::new((c as f64 * s).sin(), (c as f64 * s).cos(), s))
+                .collect::<Vec<_>>()
+        };
+        let (a, b, c) = (f(0.3), f(1.7), f(2.3));
+        let e: Vec<f64> = (0..n).map(|c| 0.4 + 0.5 * (c as f64 * 0.9).sin().abs()).collect();
+        for k in 0..500 {
+            let t = |s: f64| (k as f64 * s).fract();
+            let x = Vec3::new(t(0.7548), t(0.5698), t(0.4389)).component_mul(&mesh.max());
+            let st = interp.stencil(&mesh, &x);
+            let one = st.vectors3_scalar(&a, &b, &c, &e[..n - 3]);
+            assert_eq!(
+                one,
+                (st.vector(&a), st.vector(&b), st.vector(&c), st.scalar(&e[..n - 3]))
+            );
+        }
+    }
 
     /// The guessed lower centre is the search's, on uniform and graded axes.
     #[test]

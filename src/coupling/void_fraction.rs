@@ -11,7 +11,7 @@
 //! other (a particle straddling the face puts its volume on both sides), and a kernel wider
 //! than the period wraps onto itself. A closed axis is computed as it always was.
 
-use super::cell_index::CellIndex;
+use super::cell_index::{self, CellIndex};
 use super::Vec3;
 use crate::dem::periodic::{self, Axes};
 use crate::mesh::RectilinearMesh;
@@ -248,33 +248,44 @@ impl VoidFraction {
         let samples = &self.unit_samples;
         let axes = self.periodic;
         let wraps = periodic::any(axes);
-        // Small tasks: a thread that comes late (woken, or given its core back) still finds work.
-        self.weights
-            .par_iter_mut()
-            .zip(self.volume.par_iter_mut())
-            .enumerate()
-            .with_max_len(PARTICLES_PER_TASK)
-            .for_each(|(i, (w, v))| {
-                w.clear();
-                *v = sphere_volume(radius[i]);
-                let r = if radius[i].is_finite() { radius[i].max(0.0) } else { 0.0 };
-                if wraps {
-                    let x = wrap_point(mesh, &position[i], axes);
-                    match method {
-                        VoidFractionMethod::Centre => w.push((nearest_cell(mesh, &x), 1.0)),
-                        VoidFractionMethod::Divided { .. } => divided_periodic(mesh, &x, r, samples, axes, w),
-                        VoidFractionMethod::Kernel { bandwidth } => kernel_periodic(mesh, &x, r, bandwidth, axes, w),
-                    }
-                    return;
-                }
+        let one = |i: usize, w: &mut Vec<(usize, f64)>| {
+            w.clear();
+            let r = if radius[i].is_finite() { radius[i].max(0.0) } else { 0.0 };
+            if wraps {
+                let x = wrap_point(mesh, &position[i], axes);
                 match method {
-                    VoidFractionMethod::Centre => w.push((nearest_cell(mesh, &position[i]), 1.0)),
-                    VoidFractionMethod::Divided { .. } => divided(mesh, &position[i], r, samples, w),
-                    VoidFractionMethod::Kernel { bandwidth } => kernel(mesh, &position[i], r, bandwidth, w),
+                    VoidFractionMethod::Centre => w.push((nearest_cell(mesh, &x), 1.0)),
+                    VoidFractionMethod::Divided { .. } => divided_periodic(mesh, &x, r, samples, axes, w),
+                    VoidFractionMethod::Kernel { bandwidth } => kernel_periodic(mesh, &x, r, bandwidth, axes, w),
+                }
+                return;
+            }
+            match method {
+                VoidFractionMethod::Centre => w.push((nearest_cell(mesh, &position[i]), 1.0)),
+                VoidFractionMethod::Divided { .. } => divided(mesh, &position[i], r, samples, w),
+                VoidFractionMethod::Kernel { bandwidth } => kernel(mesh, &position[i], r, bandwidth, w),
+            }
+        };
+        // Block by block of the by-cell index, each counting its entries per cell while its
+        // weights are in cache.
+        let cells = mesh.n_cells();
+        let counts = self.by_cell.zeroed_counts(cells, n);
+        self.weights
+            .par_chunks_mut(cell_index::BLOCK)
+            .zip(self.volume.par_chunks_mut(cell_index::BLOCK))
+            .zip(counts.par_chunks_mut(cells))
+            .enumerate()
+            .for_each(|(b, ((ws, vs), count))| {
+                for (k, (w, v)) in ws.iter_mut().zip(vs.iter_mut()).enumerate() {
+                    let i = b * cell_index::BLOCK + k;
+                    *v = sphere_volume(radius[i]);
+                    one(i, w);
+                    for &(c, _) in w.iter() {
+                        count[c] += 1;
+                    }
                 }
             });
-        let cells = mesh.n_cells();
-        self.by_cell.rebuild(cells, &self.weights);
+        self.by_cell.finish(cells, &self.weights);
         self.solid_volume.clear();
         self.solid_volume.resize(cells, 0.0);
         let (by_cell, volume) = (&self.by_cell, &self.volume);
