@@ -238,11 +238,27 @@ impl Coupler {
     }
 
     /// The per-cell sums, cell by cell in parallel over the void fraction's by-cell weights
-    /// (particle order in each cell): the bits of `scatter_reference` on any thread count.
+    /// (particle order in each cell): the bits of `scatter_reference`, which one thread (or a
+    /// void fraction without the index) runs itself.
     fn scatter(&mut self, mesh: &RectilinearMesh, particles: &Particles, u_cell: &[Vec3]) {
         let cells = mesh.n_cells();
         let semi = self.settings.semi_implicit;
         let f = &mut self.fields;
+        let index = match self.void_fraction.by_cell() {
+            Some(index) if rayon::current_num_threads() > 1 && index.cells() == cells => index,
+            _ => {
+                (f.force_density, f.implicit_coefficient, f.particle_velocity) = scatter_reference(
+                    mesh,
+                    self.void_fraction.all_weights(),
+                    particles,
+                    &self.fluid_force,
+                    &self.drag_coefficient,
+                    u_cell,
+                    semi,
+                );
+                return;
+            }
+        };
         for field in [&mut f.force_density, &mut f.particle_velocity] {
             field.clear();
             field.resize(cells, Vec3::zeros());
@@ -255,7 +271,6 @@ impl Coupler {
             beta: &self.drag_coefficient,
             velocity: &particles.velocity,
         };
-        let vf = &self.void_fraction;
         f.force_density
             .par_iter_mut()
             .zip(f.implicit_coefficient.par_iter_mut())
@@ -263,7 +278,7 @@ impl Coupler {
             .enumerate()
             .with_max_len(CELLS_PER_TASK)
             .for_each(|(c, ((fd, k), vbar))| {
-                (*fd, *k, *vbar) = sources.cell(mesh, c, vf.cell_weights(c), u_cell[c]);
+                (*fd, *k, *vbar) = sources.cell(mesh, c, index.cell(c), u_cell[c]);
             });
     }
 }
@@ -310,7 +325,7 @@ impl Sources<'_> {
 /// particle by particle, then each cell finished. Returns (force_density, K, v̄).
 pub fn scatter_reference(
     mesh: &RectilinearMesh,
-    weights: &dyn Fn(usize) -> Vec<(usize, f64)>,
+    weights: &[Vec<(usize, f64)>],
     particles: &Particles,
     fluid_force: &[Vec3],
     beta_i: &[f64],
@@ -324,7 +339,7 @@ pub fn scatter_reference(
     for i in 0..particles.len() {
         let beta = beta_i[i];
         let v = particles.velocity[i];
-        for (c, w) in weights(i) {
+        for &(c, w) in &weights[i] {
             let explicit = if semi {
                 fluid_force[i] - (u_cell[c] - v) * beta
             } else {
@@ -468,7 +483,7 @@ mod tests {
                     );
                     let (fd, k, vbar) = scatter_reference(
                         &mesh,
-                        &|i| weights[i].clone(),
+                        &weights,
                         &p,
                         c.fluid_force(),
                         c.drag_coefficient(),

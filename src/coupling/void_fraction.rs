@@ -121,8 +121,12 @@ pub struct VoidFraction {
     /// particle so that the lists can be filled in parallel and keep their capacity between steps.
     weights: Vec<Vec<(usize, f64)>>,
     /// The same weights by cell, in particle order (for the per-cell sums, here and in the
-    /// exchange's sources).
+    /// exchange's sources), when `indexed`.
     by_cell: CellIndex,
+    /// Whether `by_cell` is the last `compute`'s: built on more than one thread only, where
+    /// the per-cell sums run in parallel; one thread adds particle by particle instead (the
+    /// same bits, without the index's extra pass).
+    indexed: bool,
     /// Per particle V_i (`sphere_volume` of its radius).
     volume: Vec<f64>,
     /// Divided: the sample points in units of the radius, inside the unit sphere.
@@ -156,6 +160,7 @@ impl VoidFraction {
             min_unclamped_eps: 1.0,
             weights: Vec::new(),
             by_cell: CellIndex::default(),
+            indexed: false,
             volume: Vec::new(),
             unit_samples,
             periodic: [false; 3],
@@ -207,9 +212,15 @@ impl VoidFraction {
         self.weights.get(i).map(|w| w.as_slice()).unwrap_or(&[])
     }
 
-    /// Cell c's (particle, share) entries of the last `compute`, in particle order.
-    pub fn cell_weights(&self, c: usize) -> &[(usize, f64)] {
-        self.by_cell.cell(c)
+    /// Every particle's (cell, share) list of the last `compute`.
+    pub fn all_weights(&self) -> &[Vec<(usize, f64)>] {
+        &self.weights
+    }
+
+    /// The last `compute`'s weights by cell (each cell's entries in particle order), if it
+    /// built them (on more than one thread).
+    pub fn by_cell(&self) -> Option<&CellIndex> {
+        self.indexed.then_some(&self.by_cell)
     }
 
     /// Per particle V_i of the last `compute`.
@@ -237,6 +248,7 @@ impl VoidFraction {
             self.solid_volume.clear();
             self.weights.iter_mut().for_each(|w| w.clear());
             self.by_cell.rebuild(0, &[]);
+            self.indexed = false;
             self.volume.clear();
             self.clamped_cells = 0;
             self.min_unclamped_eps = 1.0;
@@ -266,34 +278,48 @@ impl VoidFraction {
                 VoidFractionMethod::Kernel { bandwidth } => kernel(mesh, &position[i], r, bandwidth, w),
             }
         };
-        // Block by block of the by-cell index, each counting its entries per cell while its
-        // weights are in cache.
         let cells = mesh.n_cells();
-        let counts = self.by_cell.zeroed_counts(cells, n);
-        self.weights
-            .par_chunks_mut(cell_index::BLOCK)
-            .zip(self.volume.par_chunks_mut(cell_index::BLOCK))
-            .zip(counts.par_chunks_mut(cells))
-            .enumerate()
-            .for_each(|(b, ((ws, vs), count))| {
-                for (k, (w, v)) in ws.iter_mut().zip(vs.iter_mut()).enumerate() {
-                    let i = b * cell_index::BLOCK + k;
-                    *v = sphere_volume(radius[i]);
-                    one(i, w);
-                    for &(c, _) in w.iter() {
-                        count[c] += 1;
-                    }
-                }
-            });
-        self.by_cell.finish(cells, &self.weights);
         self.solid_volume.clear();
         self.solid_volume.resize(cells, 0.0);
-        let (by_cell, volume) = (&self.by_cell, &self.volume);
-        self.solid_volume
-            .par_iter_mut()
-            .enumerate()
-            .with_max_len(CELLS_PER_TASK)
-            .for_each(|(c, s)| *s = cell_solid_volume(by_cell.cell(c), volume));
+        self.indexed = rayon::current_num_threads() > 1;
+        if self.indexed {
+            // Block by block of the by-cell index, each counting its entries per cell while its
+            // weights are in cache; then the cells' sums in parallel.
+            let counts = self.by_cell.zeroed_counts(cells, n);
+            self.weights
+                .par_chunks_mut(cell_index::BLOCK)
+                .zip(self.volume.par_chunks_mut(cell_index::BLOCK))
+                .zip(counts.par_chunks_mut(cells))
+                .enumerate()
+                .for_each(|(b, ((ws, vs), count))| {
+                    for (k, (w, v)) in ws.iter_mut().zip(vs.iter_mut()).enumerate() {
+                        let i = b * cell_index::BLOCK + k;
+                        *v = sphere_volume(radius[i]);
+                        one(i, w);
+                        for &(c, _) in w.iter() {
+                            count[c] += 1;
+                        }
+                    }
+                });
+            self.by_cell.finish(cells, &self.weights);
+            let (by_cell, volume) = (&self.by_cell, &self.volume);
+            self.solid_volume
+                .par_iter_mut()
+                .enumerate()
+                .with_max_len(CELLS_PER_TASK)
+                .for_each(|(c, s)| *s = cell_solid_volume(by_cell.cell(c), volume));
+        } else {
+            for (i, (w, v)) in self.weights.iter_mut().zip(self.volume.iter_mut()).enumerate() {
+                *v = sphere_volume(radius[i]);
+                one(i, w);
+            }
+            // `solid_volume_reference`, with the volumes already at hand.
+            for (w, &v) in self.weights.iter().zip(&self.volume) {
+                for &(c, share) in w {
+                    self.solid_volume[c] += share * v;
+                }
+            }
+        }
         self.eps.clear();
         self.eps.resize(cells, 1.0);
         self.clamped_cells = 0;
