@@ -639,7 +639,6 @@ fn kernel_axes<const CAP: usize>(
     let dims = mesh.dims();
     let reach2 = reach * reach;
     let mut total = 0.0;
-    w.reserve(span[0] * span[1] * span[2]);
     for tk in 0..span[2] {
         for tj in 0..span[1] {
             // Rounding is monotonic and dx² ≥ 0, so (dx² + dy²) + dz² ≥ dy² + dz²: a row whose
