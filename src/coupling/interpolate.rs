@@ -41,6 +41,23 @@ impl Stencil {
         s
     }
 
+    /// `vector` of three fields and `scalar` of one in one pass over the corners: each sum in
+    /// the same order, so the same bits as the four calls.
+    pub fn vectors3_scalar(&self, a: &[Vec3], b: &[Vec3], c: &[Vec3], s: &[f64]) -> (Vec3, Vec3, Vec3, f64) {
+        let (mut sa, mut sb, mut sc, mut ss) = (Vec3::zeros(), Vec3::zeros(), Vec3::zeros(), 0.0);
+        for k in 0..8 {
+            let w = self.weights[k];
+            if w != 0.0 {
+                let cell = self.cells[k];
+                sa += a.get(cell).copied().unwrap_or_else(Vec3::zeros) * w;
+                sb += b.get(cell).copied().unwrap_or_else(Vec3::zeros) * w;
+                sc += c.get(cell).copied().unwrap_or_else(Vec3::zeros) * w;
+                ss += s.get(cell).copied().unwrap_or(0.0) * w;
+            }
+        }
+        (sa, sb, sc, ss)
+    }
+
     pub fn scalar(&self, field: &[f64]) -> f64 {
         let mut s = 0.0;
         for k in 0..8 {
@@ -50,6 +67,17 @@ impl Stencil {
         }
         s
     }
+}
+
+/// For c[0] ≤ x < c[n − 1] (n ≥ 2 strictly increasing centres): the i with c[i] ≤ x < c[i + 1].
+/// First the i a uniform spacing gives (right on a uniform mesh), else the search.
+fn lower_centre(c: &[f64], x: f64) -> usize {
+    let n = c.len();
+    let guess = (((x - c[0]) / (c[n - 1] - c[0]) * (n - 1) as f64) as usize).min(n - 2);
+    if c[guess] <= x && x < c[guess + 1] {
+        return guess;
+    }
+    c.partition_point(|&v| v <= x).saturating_sub(1).min(n - 2)
 }
 
 /// Cell-centre coordinates per axis, rebuilt from the mesh faces into reused buffers.
@@ -101,7 +129,7 @@ impl CellInterpolator {
         if x >= c[n - 1] {
             return (n - 1, n - 1, 0.0);
         }
-        let i = c.partition_point(|&v| v <= x).saturating_sub(1).min(n - 2);
+        let i = lower_centre(c, x);
         let t = ((x - c[i]) / (c[i + 1] - c[i])).clamp(0.0, 1.0);
         (i, i + 1, t)
     }
@@ -125,7 +153,7 @@ impl CellInterpolator {
         if x >= c[n - 1] {
             return (n - 1, 0, across(c[n - 1], c[0] + period));
         }
-        let i = c.partition_point(|&v| v <= x).saturating_sub(1).min(n - 2);
+        let i = lower_centre(c, x);
         let t = ((x - c[i]) / (c[i + 1] - c[i])).clamp(0.0, 1.0);
         (i, i + 1, t)
     }
@@ -151,5 +179,62 @@ impl CellInterpolator {
             }
         }
         st
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The one-pass sampling is the four separate ones, bit for bit.
+    #[test]
+    fn one_pass_sampling_is_the_separate_sums() {
+        let mesh = RectilinearMesh::uniform(Vec3::zeros(), Vec3::new(0.02, 0.02, 0.06), [8, 8, 24]);
+        let interp = CellInterpolator::new(&mesh);
+        let n = mesh.n_cells();
+        let f = |s: f64| {
+            (0..n)
+                .map(|c| Vec3::new((c as f64 * s).sin(), (c as f64 * s).cos(), s))
+                .collect::<Vec<_>>()
+        };
+        let (a, b, c) = (f(0.3), f(1.7), f(2.3));
+        let e: Vec<f64> = (0..n).map(|c| 0.4 + 0.5 * (c as f64 * 0.9).sin().abs()).collect();
+        for k in 0..500 {
+            let t = |s: f64| (k as f64 * s).fract();
+            let x = Vec3::new(t(0.7548), t(0.5698), t(0.4389)).component_mul(&mesh.max());
+            let st = interp.stencil(&mesh, &x);
+            let one = st.vectors3_scalar(&a, &b, &c, &e[..n - 3]);
+            assert_eq!(
+                one,
+                (st.vector(&a), st.vector(&b), st.vector(&c), st.scalar(&e[..n - 3]))
+            );
+        }
+    }
+
+    /// The guessed lower centre is the search's, on uniform and graded axes.
+    #[test]
+    fn lower_centre_is_the_search() {
+        for c in [
+            (0..9).map(|i| 1.25e-3 + 2.5e-3 * i as f64).collect::<Vec<f64>>(),
+            (0..12).map(|i| (i as f64).powf(1.7) * 1e-3).collect(),
+        ] {
+            let n = c.len();
+            for k in 0..=5000 {
+                let x = c[0] + (c[n - 1] - c[0]) * k as f64 / 5000.0;
+                let x = if x >= c[n - 1] {
+                    f64::from_bits(c[n - 1].to_bits() - 1)
+                } else {
+                    x
+                };
+                let search = c.partition_point(|&v| v <= x).saturating_sub(1).min(n - 2);
+                assert_eq!(lower_centre(&c, x), search, "x {x}");
+            }
+            for &v in &c[..n - 1] {
+                assert_eq!(
+                    lower_centre(&c, v),
+                    c.partition_point(|&u| u <= v).saturating_sub(1).min(n - 2)
+                );
+            }
+        }
     }
 }

@@ -11,6 +11,7 @@
 //! other (a particle straddling the face puts its volume on both sides), and a kernel wider
 //! than the period wraps onto itself. A closed axis is computed as it always was.
 
+use super::cell_index::{self, CellIndex};
 use super::Vec3;
 use crate::dem::periodic::{self, Axes};
 use crate::mesh::RectilinearMesh;
@@ -80,6 +81,12 @@ pub fn nearest_axis(mesh: &RectilinearMesh, axis: usize, x: f64) -> usize {
     } else if x >= f[n] {
         n - 1
     } else {
+        // The cell a uniform spacing puts x in, when it holds x (always on a uniform axis): the
+        // faces are strictly increasing, so that is the cell the search finds.
+        let guess = (((x - f[0]) / (f[n] - f[0]) * n as f64) as usize).min(n - 1);
+        if f[guess] <= x && x < f[guess + 1] {
+            return guess;
+        }
         mesh.locate_axis(axis, x).unwrap_or(0).min(n - 1)
     }
 }
@@ -113,6 +120,15 @@ pub struct VoidFraction {
     /// Per particle: (cell, share of the particle's volume), shares summing to 1. One buffer per
     /// particle so that the lists can be filled in parallel and keep their capacity between steps.
     weights: Vec<Vec<(usize, f64)>>,
+    /// The same weights by cell, in particle order (for the per-cell sums, here and in the
+    /// exchange's sources), when `indexed`.
+    by_cell: CellIndex,
+    /// Whether `by_cell` is the last `compute`'s: built on more than one thread only, where
+    /// the per-cell sums run in parallel; one thread adds particle by particle instead (the
+    /// same bits, without the index's extra pass).
+    indexed: bool,
+    /// Per particle V_i (`sphere_volume` of its radius).
+    volume: Vec<f64>,
     /// Divided: the sample points in units of the radius, inside the unit sphere.
     unit_samples: Vec<Vec3>,
     /// The mesh's periodic axes.
@@ -143,6 +159,9 @@ impl VoidFraction {
             clamped_cells: 0,
             min_unclamped_eps: 1.0,
             weights: Vec::new(),
+            by_cell: CellIndex::default(),
+            indexed: false,
+            volume: Vec::new(),
             unit_samples,
             periodic: [false; 3],
             computed_for: None,
@@ -193,6 +212,22 @@ impl VoidFraction {
         self.weights.get(i).map(|w| w.as_slice()).unwrap_or(&[])
     }
 
+    /// Every particle's (cell, share) list of the last `compute`.
+    pub fn all_weights(&self) -> &[Vec<(usize, f64)>] {
+        &self.weights
+    }
+
+    /// The last `compute`'s weights by cell (each cell's entries in particle order), if it
+    /// built them (on more than one thread).
+    pub fn by_cell(&self) -> Option<&CellIndex> {
+        self.indexed.then_some(&self.by_cell)
+    }
+
+    /// Per particle V_i of the last `compute`.
+    pub fn particle_volume(&self) -> &[f64] {
+        &self.volume
+    }
+
     /// Recompute weights and ε. A mesh without cells leaves everything empty. Allocates only when
     /// the particle or cell count grows (or a particle reaches more cells than before).
     pub fn compute(&mut self, mesh: &RectilinearMesh, position: &[Vec3], radius: &[f64]) {
@@ -212,16 +247,20 @@ impl VoidFraction {
             self.eps.clear();
             self.solid_volume.clear();
             self.weights.iter_mut().for_each(|w| w.clear());
+            self.by_cell.rebuild(0, &[]);
+            self.indexed = false;
+            self.volume.clear();
             self.clamped_cells = 0;
             self.min_unclamped_eps = 1.0;
             return;
         }
         self.weights.resize_with(n, Vec::new);
+        self.volume.resize(n, 0.0);
         let method = self.method;
         let samples = &self.unit_samples;
         let axes = self.periodic;
         let wraps = periodic::any(axes);
-        self.weights.par_iter_mut().enumerate().for_each(|(i, w)| {
+        let one = |i: usize, w: &mut Vec<(usize, f64)>| {
             w.clear();
             let r = if radius[i].is_finite() { radius[i].max(0.0) } else { 0.0 };
             if wraps {
@@ -238,16 +277,47 @@ impl VoidFraction {
                 VoidFractionMethod::Divided { .. } => divided(mesh, &position[i], r, samples, w),
                 VoidFractionMethod::Kernel { bandwidth } => kernel(mesh, &position[i], r, bandwidth, w),
             }
-        });
-        // Serial scatter in particle order: the per-cell sums are the same bits on any number of
-        // threads.
+        };
         let cells = mesh.n_cells();
         self.solid_volume.clear();
         self.solid_volume.resize(cells, 0.0);
-        for (i, w) in self.weights.iter().enumerate() {
-            let v = sphere_volume(radius[i]);
-            for &(c, share) in w {
-                self.solid_volume[c] += share * v;
+        self.indexed = rayon::current_num_threads() > 1;
+        if self.indexed {
+            // Block by block of the by-cell index, each counting its entries per cell while its
+            // weights are in cache; then the cells' sums in parallel.
+            let counts = self.by_cell.zeroed_counts(cells, n);
+            self.weights
+                .par_chunks_mut(cell_index::BLOCK)
+                .zip(self.volume.par_chunks_mut(cell_index::BLOCK))
+                .zip(counts.par_chunks_mut(cells))
+                .enumerate()
+                .for_each(|(b, ((ws, vs), count))| {
+                    for (k, (w, v)) in ws.iter_mut().zip(vs.iter_mut()).enumerate() {
+                        let i = b * cell_index::BLOCK + k;
+                        *v = sphere_volume(radius[i]);
+                        one(i, w);
+                        for &(c, _) in w.iter() {
+                            count[c] += 1;
+                        }
+                    }
+                });
+            self.by_cell.finish(cells, &self.weights);
+            let (by_cell, volume) = (&self.by_cell, &self.volume);
+            self.solid_volume
+                .par_iter_mut()
+                .enumerate()
+                .with_max_len(CELLS_PER_TASK)
+                .for_each(|(c, s)| *s = cell_solid_volume(by_cell.cell(c), volume));
+        } else {
+            for (i, (w, v)) in self.weights.iter_mut().zip(self.volume.iter_mut()).enumerate() {
+                *v = sphere_volume(radius[i]);
+                one(i, w);
+            }
+            // `solid_volume_reference`, with the volumes already at hand.
+            for (w, &v) in self.weights.iter().zip(&self.volume) {
+                for &(c, share) in w {
+                    self.solid_volume[c] += share * v;
+                }
             }
         }
         self.eps.clear();
@@ -278,6 +348,34 @@ impl VoidFraction {
         inputs.2.extend_from_slice(radius);
         self.computed_for = Some(inputs);
     }
+}
+
+/// Particles per rayon task of the per-particle loops of the coupling.
+pub(crate) const PARTICLES_PER_TASK: usize = 256;
+/// Cells per rayon task of the per-cell sums.
+pub(crate) const CELLS_PER_TASK: usize = 128;
+
+/// Σ_i w_ic V_i over a cell's entries in particle order from 0: the bits of a serial scatter
+/// over the particles (`solid_volume_reference`).
+fn cell_solid_volume(entries: &[(usize, f64)], volume: &[f64]) -> f64 {
+    let mut s = 0.0;
+    for &(i, share) in entries {
+        s += share * volume[i];
+    }
+    s
+}
+
+/// The plain per-cell solid volume: every particle's shares added to its cells, particle by
+/// particle, the order the by-cell sums of `compute` keep.
+pub fn solid_volume_reference(cells: usize, weights: &[Vec<(usize, f64)>], radius: &[f64]) -> Vec<f64> {
+    let mut solid = vec![0.0; cells];
+    for (i, w) in weights.iter().enumerate() {
+        let v = sphere_volume(radius[i]);
+        for &(c, share) in w {
+            solid[c] += share * v;
+        }
+    }
+    solid
 }
 
 /// Stratified lattice of s³ points at the centres of the sub-cubes of [−1, 1]³, kept if inside
@@ -477,9 +575,8 @@ fn kernel_periodic(mesh: &RectilinearMesh, x: &Vec3, r: f64, bandwidth: f64, axe
 
 fn kernel(mesh: &RectilinearMesh, x: &Vec3, r: f64, bandwidth: f64, w: &mut Vec<(usize, f64)>) {
     let sigma = bandwidth * 2.0 * r;
-    let centre_cell = nearest_cell(mesh, x);
     if !(sigma > 0.0 && sigma.is_finite() && x.iter().all(|v| v.is_finite())) {
-        w.push((centre_cell, 1.0));
+        w.push((nearest_cell(mesh, x), 1.0));
         return;
     }
     let reach = 3.0 * sigma;
@@ -488,45 +585,18 @@ fn kernel(mesh: &RectilinearMesh, x: &Vec3, r: f64, bandwidth: f64, w: &mut Vec<
     let inv_two_var = 1.0 / (2.0 * sigma * sigma);
     let mut total = 0.0;
     let span = [0, 1, 2].map(|a| hi[a] - lo[a] + 1);
-    if span.iter().all(|&m| m <= KERNEL_AXIS_CAP) {
-        // The Gaussian is a product over the axes: 3 × span exponentials per particle instead of
-        // one per cell (span³), and no index arithmetic per cell. The distances, the truncation
-        // test and the volumes are the same bits as `mesh.centre`/`mesh.volume` give.
-        let mut d = [[0.0; KERNEL_AXIS_CAP]; 3];
-        let mut e = [[0.0; KERNEL_AXIS_CAP]; 3];
-        let mut width = [[0.0; KERNEL_AXIS_CAP]; 3];
-        for a in 0..3 {
-            let f = &mesh.faces[a];
-            for t in 0..span[a] {
-                let i = lo[a] + t;
-                d[a][t] = 0.5 * (f[i] + f[i + 1]) - x[a];
-                e[a][t] = (-(d[a][t] * d[a][t]) * inv_two_var).exp();
-                width[a][t] = f[i + 1] - f[i];
-            }
-        }
-        let reach2 = reach * reach;
-        for tk in 0..span[2] {
-            for tj in 0..span[1] {
-                let eyz = e[1][tj] * e[2][tk];
-                for ti in 0..span[0] {
-                    let d2 = d[0][ti] * d[0][ti] + d[1][tj] * d[1][tj] + d[2][tk] * d[2][tk];
-                    if d2 <= reach2 {
-                        let g = e[0][ti] * eyz * (width[0][ti] * width[1][tj] * width[2][tk]);
-                        if g > 0.0 && g.is_finite() {
-                            w.push((mesh.index(lo[0] + ti, lo[1] + tj, lo[2] + tk), g));
-                            total += g;
-                        }
-                    }
-                }
-            }
-        }
+    if span.iter().all(|&m| m <= KERNEL_AXIS_SMALL) {
+        // The same sums on arrays sized for the usual few cells per axis (no wide zeroing).
+        total = kernel_axes::<KERNEL_AXIS_SMALL>(mesh, x, lo, span, reach, inv_two_var, w);
+    } else if span.iter().all(|&m| m <= KERNEL_AXIS_CAP) {
+        total = kernel_axes::<KERNEL_AXIS_CAP>(mesh, x, lo, span, reach, inv_two_var, w);
     } else {
         kernel_per_cell(mesh, x, lo, hi, reach, inv_two_var, w, &mut total);
     }
     if !(total > 0.0 && total.is_finite()) {
         // No cell centre within reach (bandwidth far below the cell size): fall back to Centre.
         w.clear();
-        w.push((centre_cell, 1.0));
+        w.push((nearest_cell(mesh, x), 1.0));
         return;
     }
     let inv = 1.0 / total;
@@ -536,6 +606,62 @@ fn kernel(mesh: &RectilinearMesh, x: &Vec3, r: f64, bandwidth: f64, w: &mut Vec<
 /// Cells per axis up to which `kernel` evaluates the Gaussian axis by axis (larger reaches, a
 /// kernel much wider than the cells, take the per-cell loop).
 const KERNEL_AXIS_CAP: usize = 24;
+/// The axis-by-axis arrays' size for kernels reaching few cells per axis.
+const KERNEL_AXIS_SMALL: usize = 8;
+
+/// `kernel`'s Gaussian axis by axis, for at most CAP cells per axis from `lo`: pushes the cells'
+/// unnormalised weights and returns their sum. The Gaussian is a product over the axes: 3 × span
+/// exponentials per particle instead of one per cell (span³), and no index arithmetic per cell.
+/// The distances, the truncation test and the volumes are the same bits as
+/// `mesh.centre`/`mesh.volume` give, and d2 is (dx² + dy²) + dz² as the per-cell loop adds it.
+fn kernel_axes<const CAP: usize>(
+    mesh: &RectilinearMesh,
+    x: &Vec3,
+    lo: [usize; 3],
+    span: [usize; 3],
+    reach: f64,
+    inv_two_var: f64,
+    w: &mut Vec<(usize, f64)>,
+) -> f64 {
+    let mut sq = [[0.0; CAP]; 3];
+    let mut e = [[0.0; CAP]; 3];
+    let mut width = [[0.0; CAP]; 3];
+    for a in 0..3 {
+        let f = &mesh.faces[a];
+        for t in 0..span[a] {
+            let i = lo[a] + t;
+            let d = 0.5 * (f[i] + f[i + 1]) - x[a];
+            sq[a][t] = d * d;
+            e[a][t] = (-sq[a][t] * inv_two_var).exp();
+            width[a][t] = f[i + 1] - f[i];
+        }
+    }
+    let dims = mesh.dims();
+    let reach2 = reach * reach;
+    let mut total = 0.0;
+    for tk in 0..span[2] {
+        for tj in 0..span[1] {
+            // Rounding is monotonic and dx² ≥ 0, so (dx² + dy²) + dz² ≥ dy² + dz²: a row whose
+            // dy² + dz² is past reach has no cell within it.
+            if sq[1][tj] + sq[2][tk] > reach2 {
+                continue;
+            }
+            let eyz = e[1][tj] * e[2][tk];
+            let row = ((lo[2] + tk) * dims[1] + lo[1] + tj) * dims[0] + lo[0];
+            for ti in 0..span[0] {
+                let d2 = sq[0][ti] + sq[1][tj] + sq[2][tk];
+                if d2 <= reach2 {
+                    let g = e[0][ti] * eyz * (width[0][ti] * width[1][tj] * width[2][tk]);
+                    if g > 0.0 && g.is_finite() {
+                        w.push((row + ti, g));
+                        total += g;
+                    }
+                }
+            }
+        }
+    }
+    total
+}
 
 /// `kernel`'s sum cell by cell.
 #[allow(clippy::too_many_arguments)]
@@ -609,6 +735,61 @@ mod tests {
                     ws / total
                 );
             }
+        }
+    }
+
+    /// The guessed cell of `nearest_axis` is the search's (faces included), and the small
+    /// axis-by-axis arrays give the wide ones' bits.
+    #[test]
+    fn the_fast_look_ups_and_small_arrays_give_the_same_bits() {
+        let graded = |n: usize, h: f64| (0..=n).map(|i| h * (i as f64).powf(1.3)).collect::<Vec<f64>>();
+        for mesh in [
+            RectilinearMesh::uniform(Vec3::zeros(), Vec3::new(0.02, 0.02, 0.06), [8, 8, 24]),
+            RectilinearMesh {
+                faces: [graded(12, 1e-3), graded(7, 2e-3), graded(20, 0.5e-3)],
+            },
+        ] {
+            for a in 0..3 {
+                let f = &mesh.faces[a];
+                let n = f.len() - 1;
+                let search = |x: f64| {
+                    if x <= f[0] {
+                        0
+                    } else if x >= f[n] {
+                        n - 1
+                    } else {
+                        f.partition_point(|&v| v <= x).saturating_sub(1).min(n - 1)
+                    }
+                };
+                for k in 0..=4000 {
+                    let x = f[0] - 1e-3 + (f[n] - f[0] + 2e-3) * k as f64 / 4000.0;
+                    assert_eq!(nearest_axis(&mesh, a, x), search(x), "axis {a}, x {x}");
+                }
+                for &x in f {
+                    assert_eq!(nearest_axis(&mesh, a, x), search(x));
+                }
+            }
+            let mut compared = 0;
+            for k in 0..200 {
+                let t = |s: f64| (k as f64 * s).fract();
+                let x = Vec3::new(t(0.7548), t(0.5698), t(0.4389)).component_mul(&mesh.max());
+                let r = 0.3e-3 + 0.4e-3 * t(0.31);
+                let sigma = 2.0 * r;
+                let reach = 3.0 * sigma;
+                let lo = [0, 1, 2].map(|a| nearest_axis(&mesh, a, x[a] - reach));
+                let hi = [0, 1, 2].map(|a| nearest_axis(&mesh, a, x[a] + reach));
+                let span = [0, 1, 2].map(|a| hi[a] - lo[a] + 1);
+                if span.iter().any(|&m| m > KERNEL_AXIS_SMALL) {
+                    continue;
+                }
+                let inv_two_var = 1.0 / (2.0 * sigma * sigma);
+                let (mut small, mut wide) = (Vec::new(), Vec::new());
+                let ts = kernel_axes::<KERNEL_AXIS_SMALL>(&mesh, &x, lo, span, reach, inv_two_var, &mut small);
+                let tw = kernel_axes::<KERNEL_AXIS_CAP>(&mesh, &x, lo, span, reach, inv_two_var, &mut wide);
+                compared += usize::from(!small.is_empty());
+                assert_eq!((ts, &small), (tw, &wide));
+            }
+            assert!(compared > 100, "{compared} kernels compared");
         }
     }
 
