@@ -20,4 +20,5 @@ pub mod output;
 pub mod particle_exchange;
 pub mod run;
 pub mod scene;
+pub mod threads;
 pub mod transport;

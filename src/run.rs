@@ -108,10 +108,7 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, RunError> {
     let threads = opts
         .threads
         .unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| RunError::Io(format!("cannot start {threads} worker threads: {e}")))?;
+    let pool = crate::threads::pool(threads, false).map_err(RunError::Io)?;
     pool.install(|| run_case(scene, opts, threads, backend))
 }
 

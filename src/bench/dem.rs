@@ -168,10 +168,8 @@ pub fn settled(n: [usize; 3], threads: usize, settle: u64, timed: u64) -> Result
 }
 
 pub fn team_pool(threads: usize) -> Result<rayon::ThreadPool, String> {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| e.to_string())
+    // A benchmark owns the machine: its threads are pinned, as MPI binds the peer's ranks.
+    crate::threads::pool(threads, true)
 }
 
 /// Times `steps` steps of `world` on the current pool and prints the block's line and where
