@@ -232,8 +232,8 @@ pub fn report(np: usize, threads: &[usize], ours: &[Vec<f64>], theirs: &[Vec<f64
             "median cfddem {np} particles, {t} thread(s): {:.4e} particle-steps/s over {repeats} runs, spread {:.1} % ({:.4e} … {:.4e})",
             stats::median(a),
             100.0 * stats::spread(a),
-            a.iter().cloned().fold(f64::MAX, f64::min),
-            a.iter().cloned().fold(f64::MIN, f64::max)
+            stats::range(a).0,
+            stats::range(a).1
         );
         series.push((format!("cfddem {t} thread(s)"), a.clone()));
         if with_liggghts {
@@ -247,28 +247,25 @@ pub fn report(np: usize, threads: &[usize], ours: &[Vec<f64>], theirs: &[Vec<f64
             println!(
                 "ratio cfddem/LIGGGHTS at {t} thread(s) vs {t} rank(s): {:.2} (per round {:.2} … {:.2})",
                 stats::median(a) / stats::median(b),
-                per_round.iter().cloned().fold(f64::MAX, f64::min),
-                per_round.iter().cloned().fold(f64::MIN, f64::max)
+                stats::range(&per_round).0,
+                stats::range(&per_round).1
             );
             series.push((format!("LIGGGHTS {t} rank(s)"), b.clone()));
         }
     }
+    let codes: &[(&str, &str, &[Vec<f64>])] = if with_liggghts {
+        &[("cfddem", "thread(s)", ours), ("LIGGGHTS", "rank(s)", theirs)]
+    } else {
+        &[("cfddem", "thread(s)", ours)]
+    };
     for k in 1..threads.len() {
         let (t, t0) = (threads[k], threads[0]);
-        let per_round = stats::ratios(&ours[k], &ours[0]);
-        println!(
-            "scaling cfddem {t} vs {t0} thread(s): {:.2}× (median of the rounds; {:.2} … {:.2})",
-            stats::median(&per_round),
-            per_round.iter().cloned().fold(f64::MAX, f64::min),
-            per_round.iter().cloned().fold(f64::MIN, f64::max)
-        );
-        if with_liggghts {
-            let per_round = stats::ratios(&theirs[k], &theirs[0]);
+        for (code, unit, blocks) in codes {
+            let per_round = stats::ratios(&blocks[k], &blocks[0]);
+            let (lo, hi) = stats::range(&per_round);
             println!(
-                "scaling LIGGGHTS {t} vs {t0} rank(s): {:.2}× (median of the rounds; {:.2} … {:.2})",
-                stats::median(&per_round),
-                per_round.iter().cloned().fold(f64::MAX, f64::min),
-                per_round.iter().cloned().fold(f64::MIN, f64::max)
+                "scaling {code} {t} vs {t0} {unit}: {:.2}× (median of the rounds; {lo:.2} … {hi:.2})",
+                stats::median(&per_round)
             );
         }
     }
@@ -407,12 +404,7 @@ pub fn run(
     let mut ours = vec![Vec::new(); threads.len()];
     let mut theirs = vec![Vec::new(); threads.len()];
     for round in 0..repeats {
-        let order: Vec<usize> = if round % 2 == 0 {
-            (0..teams.len()).collect()
-        } else {
-            (0..teams.len()).rev().collect()
-        };
-        for k in order {
+        for k in stats::round_order(round, teams.len()) {
             let (t, pool, world) = &mut teams[k];
             let r = pool.install(|| time_block(world, *t, steps))?;
             ours[k].push(r.particle_steps_per_second);

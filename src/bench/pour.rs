@@ -5,6 +5,7 @@
 //! (benches/peers/liggghts-pour.sh) block by block on the same cores and prints the ratio.
 
 use super::dem::{self, LatticeCase};
+use super::stats;
 use crate::assemble;
 use crate::scene;
 use std::path::Path;
@@ -117,12 +118,7 @@ pub fn run(particles: usize, threads: &[usize], steps: u64, repeats: usize, with
     // Rounds as in `bench dem`: every thread count once per round, in ascending order in even
     // rounds and descending in odd ones, each cfddem block followed by LIGGGHTS's.
     for round in 0..repeats {
-        let order: Vec<usize> = if round % 2 == 0 {
-            (0..threads.len()).collect()
-        } else {
-            (0..threads.len()).rev().collect()
-        };
-        for k in order {
+        for k in stats::round_order(round, threads.len()) {
             let t = threads[k];
             let b = pools[k].install(|| pour_once(&scene, t, steps))?;
             np = b.particles;

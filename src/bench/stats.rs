@@ -8,10 +8,26 @@ pub fn median(values: &[f64]) -> f64 {
     v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
 }
 
+/// (min, max) of the blocks (±∞ reversed for none).
+pub fn range(values: &[f64]) -> (f64, f64) {
+    let min = values.iter().cloned().fold(f64::MAX, f64::min);
+    let max = values.iter().cloned().fold(f64::MIN, f64::max);
+    (min, max)
+}
+
+/// The order of the series in round `round`: ascending in even rounds, descending in odd ones,
+/// so that a steady drift of the host's speed falls alike on every series.
+pub fn round_order(round: usize, series: usize) -> Vec<usize> {
+    if round % 2 == 0 {
+        (0..series).collect()
+    } else {
+        (0..series).rev().collect()
+    }
+}
+
 /// max/min − 1 of the blocks (0 for one block): the figure the "≤ 10 %" is about.
 pub fn spread(values: &[f64]) -> f64 {
-    let max = values.iter().cloned().fold(f64::MIN, f64::max);
-    let min = values.iter().cloned().fold(f64::MAX, f64::min);
+    let (min, max) = range(values);
     if values.is_empty() || !(min > 0.0) {
         return f64::NAN;
     }
@@ -72,6 +88,9 @@ mod tests {
         assert!(median(&[]).is_nan());
         assert!((spread(&[2.0, 2.2, 2.1]) - 0.1).abs() < 1e-12);
         assert_eq!(spread(&[5.0]), 0.0);
+        assert_eq!(range(&[2.0, 1.0, 3.0]), (1.0, 3.0));
+        assert_eq!(round_order(0, 3), vec![0, 1, 2]);
+        assert_eq!(round_order(1, 3), vec![2, 1, 0]);
     }
 
     /// Two series that double together drifted; the ratio of their rounds did not move.
