@@ -60,6 +60,7 @@ pub fn dem_world(scene: &Scene, dt: f64) -> Result<DemWorld, String> {
         scene.dem.skin,
     );
     world.state.max_overlap_fraction = scene.dem.max_overlap_fraction;
+    world.state.sort_interval = scene.dem.sort_interval;
     world.set_periodic(scene.periodic())?;
     Ok(world)
 }

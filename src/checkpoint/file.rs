@@ -18,7 +18,7 @@ use std::path::Path;
 
 pub const MAGIC: &[u8; 8] = b"CFDDEMCK";
 /// Bump on any change of the payload's layout: old files are then refused by name, not misread.
-pub const FORMAT_VERSION: u32 = 4;
+pub const FORMAT_VERSION: u32 = 5;
 const HEADER: usize = 32;
 
 /// FNV-1a, 64 bit: enough to catch damage and changed cases, and needs no dependency.

@@ -76,6 +76,20 @@ pub(crate) fn rehome<T: Clone>(v: &mut Vec<T>) {
     }
 }
 
+/// `order.iter().map(|&k| v[k])`, in parallel, into an allocation advised for huge pages.
+pub(crate) fn gather<T: Copy + Send + Sync>(v: &[T], order: &[u32]) -> Vec<T> {
+    use rayon::prelude::*;
+    let mut out = Vec::new();
+    if let Some(&first) = v.first() {
+        grow(&mut out, order.len(), first, 0);
+        out.par_iter_mut()
+            .zip(order.par_iter())
+            .with_min_len(4096)
+            .for_each(|(o, &k)| *o = v[k as usize]);
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     /// The helpers change no contents, whatever the size.

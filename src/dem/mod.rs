@@ -25,6 +25,7 @@ pub mod periodic;
 pub mod reference;
 pub mod restitution;
 pub mod simd;
+pub mod spatial_order;
 pub mod state;
 pub mod step;
 pub mod time_step;

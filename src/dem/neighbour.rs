@@ -241,6 +241,107 @@ impl NeighbourList {
         }
     }
 
+    /// After the particles were put in the order `order` (`order[new] = old`, a permutation):
+    /// the same pairs with their springs, shifts and `overlap` (one per pair, or empty),
+    /// renumbered and sorted again by (i, j). A pair whose two particles swapped places
+    /// (i > j now) is seen from the other side: its spring, which is i's, changes sign, and
+    /// its shift (of j's image) is reversed. The positions of the last build move with the
+    /// particles, so no rebuild is due. A list not built for these particles is dropped.
+    pub fn permute_particles(&mut self, order: &[u32], overlap: &mut Vec<f64>) {
+        let n = order.len();
+        let np = self.pair_j.len();
+        if self.offsets.len() != n + 1 || self.pair_i.len() != np || self.history.len() != np {
+            let skin = self.skin;
+            let builds = self.builds;
+            *self = NeighbourList::new(skin);
+            self.builds = builds;
+            overlap.clear();
+            return;
+        }
+        let mut new_index = vec![0u32; n];
+        for (new, &old) in order.iter().enumerate() {
+            new_index[old as usize] = new as u32;
+        }
+        let with_overlap = overlap.len() == np;
+        let with_shift = self.pair_shift.len() == np;
+        // Each pair's new (i, j) and whether it is now seen from j's side.
+        let renumbered: Vec<(u32, u32, bool)> = (0..np)
+            .into_par_iter()
+            .with_min_len(4096)
+            .map(|k| {
+                let (a, b) = (new_index[self.pair_i[k] as usize], new_index[self.pair_j[k] as usize]);
+                if a < b {
+                    (a, b, false)
+                } else {
+                    (b, a, true)
+                }
+            })
+            .collect();
+        let keys: Vec<u32> = renumbered.iter().map(|r| r.0).collect();
+        let (mut offsets, mut by_i) = (Vec::new(), Vec::new());
+        counting_sort(&keys, n, &mut offsets, &mut by_i, &mut self.scratch.counts);
+        // Within each i, by j.
+        {
+            let ptr = SharedMut(by_i.as_mut_ptr());
+            let offsets = &offsets;
+            let renumbered = &renumbered;
+            (0..n).into_par_iter().with_min_len(BUILD_BLOCK).for_each(|i| {
+                let ptr = ptr;
+                let (a, b) = (offsets[i] as usize, offsets[i + 1] as usize);
+                // SAFETY: the segments of different i are disjoint ranges of `by_i`.
+                unsafe { ptr.slice(a, b - a) }.sort_unstable_by_key(|&k| renumbered[k as usize].1);
+            });
+        }
+        let flip = |k: usize| renumbered[k].2;
+        self.pair_i = huge_pages::gather(&keys, &by_i);
+        let js: Vec<u32> = renumbered.iter().map(|r| r.1).collect();
+        self.pair_j = huge_pages::gather(&js, &by_i);
+        let history = std::mem::take(&mut self.history);
+        self.history = huge_pages::gather(&history, &by_i);
+        self.history
+            .par_iter_mut()
+            .zip(by_i.par_iter())
+            .with_min_len(4096)
+            .for_each(|(h, &k)| {
+                if flip(k as usize) {
+                    *h = -*h;
+                }
+            });
+        if with_shift {
+            let shift = std::mem::take(&mut self.pair_shift);
+            self.pair_shift = by_i
+                .iter()
+                .map(|&k| {
+                    let c = shift[k as usize];
+                    if flip(k as usize) {
+                        let s = periodic::shift_of(c);
+                        periodic::shift_code([-s[0], -s[1], -s[2]])
+                    } else {
+                        c
+                    }
+                })
+                .collect();
+        }
+        if with_overlap {
+            *overlap = huge_pages::gather(overlap, &by_i);
+        } else {
+            overlap.clear();
+        }
+        self.offsets = offsets;
+        counting_sort(
+            &self.pair_j,
+            n,
+            &mut self.j_offsets,
+            &mut self.j_pairs,
+            &mut self.scratch.counts,
+        );
+        if self.reference.len() == n {
+            self.reference = huge_pages::gather(&self.reference, order);
+        } else {
+            self.reference.clear();
+        }
+    }
+
     /// After `added` particles were appended: they have no pairs until the next build, which
     /// the next force evaluation makes (the positions of the last one are dropped); the
     /// springs of the others carry over it.
@@ -763,5 +864,76 @@ mod tests {
             assert!(ks.windows(2).all(|w| w[0] < w[1]) && ks.iter().all(|&k| nl.pair_j[k as usize] as usize == j));
         }
         assert_eq!(nl.reference().len(), m);
+    }
+
+    /// Permuting the particles gives the list a fresh build at the permuted positions would
+    /// give (the same pairs, each segment sorted by j, the transpose by pair index), every
+    /// pair keeping its spring (negated where its two particles swapped roles), its overlap,
+    /// and its shift (reversed where swapped); the positions of the build move along, so no
+    /// rebuild is due. Closed and periodic boxes.
+    #[test]
+    fn permuting_the_particles_renumbers_every_pair_and_its_spring() {
+        for axes in [[false; 3], [true, false, true]] {
+            let mut rng = rand_pcg::Pcg64::seed_from_u64(23);
+            let n = 400;
+            let (lo, hi) = (Vec3::zeros(), Vec3::new(5.0, 4.0, 3.0));
+            let x: Vec<Vec3> = (0..n)
+                .map(|_| {
+                    Vec3::new(
+                        rng.gen_range(0.0..5.0),
+                        rng.gen_range(0.0..4.0),
+                        rng.gen_range(0.0..3.0),
+                    )
+                })
+                .collect();
+            let r: Vec<f64> = (0..n).map(|_| rng.gen_range(0.2..0.4)).collect();
+            let mut nl = NeighbourList::new(0.1);
+            nl.build_periodic(&x, &r, &lo, &hi, axes);
+            let np = nl.pair_count();
+            // Each pair's spring and overlap tell which pair, and from which side, it is.
+            let spring = |i: u32, j: u32| Vec3::new(i as f64, j as f64, (i * 1000 + j) as f64);
+            for k in 0..np {
+                nl.history[k] = spring(nl.pair_i[k], nl.pair_j[k]);
+            }
+            let mut overlap: Vec<f64> = (0..np).map(|k| k as f64).collect();
+            let before = nl.clone();
+            let mut order: Vec<u32> = (0..n as u32).collect();
+            for k in (1..n).rev() {
+                order.swap(k, rng.gen_range(0..=k));
+            }
+            nl.permute_particles(&order, &mut overlap);
+            let xp: Vec<Vec3> = order.iter().map(|&o| x[o as usize]).collect();
+            let rp: Vec<f64> = order.iter().map(|&o| r[o as usize]).collect();
+            let mut fresh = NeighbourList::new(0.1);
+            fresh.build_periodic(&xp, &rp, &lo, &hi, axes);
+            assert_eq!(nl.offsets, fresh.offsets);
+            assert_eq!(nl.pair_i, fresh.pair_i);
+            assert_eq!(nl.pair_j, fresh.pair_j);
+            assert_eq!(nl.pair_shift, fresh.pair_shift);
+            assert_eq!(nl.j_offsets, fresh.j_offsets);
+            assert_eq!(nl.j_pairs, fresh.j_pairs);
+            assert!(!nl.needs_rebuild(&xp), "the build's positions moved with the particles");
+            let mut swapped = 0;
+            for k in 0..np {
+                let (a, b) = (order[nl.pair_i[k] as usize], order[nl.pair_j[k] as usize]);
+                let (h, o) = if a < b {
+                    (spring(a, b), before.offsets[a as usize]..before.offsets[a as usize + 1])
+                } else {
+                    swapped += 1;
+                    (
+                        -spring(b, a),
+                        before.offsets[b as usize]..before.offsets[b as usize + 1],
+                    )
+                };
+                assert_eq!(nl.history[k], h, "pair {k}");
+                let (lo_, hi_) = (a.min(b), a.max(b));
+                let old = o
+                    .map(|q| q as usize)
+                    .find(|&q| before.pair_i[q] == lo_ && before.pair_j[q] == hi_)
+                    .unwrap();
+                assert_eq!(overlap[k], old as f64, "pair {k}'s overlap");
+            }
+            assert!(swapped > np / 4, "a shuffle swaps many pairs ({swapped} of {np})");
+        }
     }
 }

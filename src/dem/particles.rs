@@ -25,6 +25,11 @@ pub struct Particles {
     /// 1/I with I = m d²/10 = 2/5 m r² (solid sphere).
     pub inv_inertia: Vec<f64>,
     pub material: Vec<u16>,
+    /// Each particle's number for life, given in insertion order (`next_id` is the next one):
+    /// indices change when particles leave or are put in spatial order (`spatial_order`), ids
+    /// do not, so outputs and anyone following a particle use them.
+    pub id: Vec<u32>,
+    pub next_id: u32,
 }
 
 impl Particles {
@@ -46,7 +51,8 @@ impl Particles {
             "particles",
             vectors.iter().map(|v| bytes(v)).sum::<usize>()
                 + scalars.iter().map(|v| bytes(v)).sum::<usize>()
-                + bytes(&self.material),
+                + bytes(&self.material)
+                + bytes(&self.id),
         );
     }
 
@@ -75,6 +81,10 @@ impl Particles {
         self.inv_mass.push(1.0 / mass);
         self.inv_inertia.push(1.0 / inertia);
         self.material.push(material);
+        self.id.push(self.next_id);
+        // A run inserting more than 4.29e9 particles over its life wraps the numbering; ids
+        // then repeat (the physics does not read them).
+        self.next_id = self.next_id.wrapping_add(1);
     }
 
     /// Keeps the particles with `keep[i]` (every array alike), in their order.
@@ -98,6 +108,40 @@ impl Particles {
         cut(&mut self.inv_mass, keep);
         cut(&mut self.inv_inertia, keep);
         cut(&mut self.material, keep);
+        cut(&mut self.id, keep);
+    }
+
+    /// Puts the particles in the order `order` (`order[new] = old`, a permutation), every
+    /// array alike.
+    pub fn permute(&mut self, order: &[u32]) {
+        fn pick<T: Copy + Send + Sync>(v: &mut Vec<T>, order: &[u32]) {
+            *v = super::huge_pages::gather(v, order);
+        }
+        assert_eq!(order.len(), self.len());
+        pick(&mut self.position, order);
+        pick(&mut self.velocity, order);
+        pick(&mut self.spin, order);
+        pick(&mut self.force, order);
+        pick(&mut self.torque, order);
+        pick(&mut self.velocity_predicted, order);
+        pick(&mut self.spin_predicted, order);
+        pick(&mut self.external_force, order);
+        pick(&mut self.external_torque, order);
+        pick(&mut self.radius, order);
+        pick(&mut self.mass, order);
+        pick(&mut self.inv_mass, order);
+        pick(&mut self.inv_inertia, order);
+        pick(&mut self.material, order);
+        pick(&mut self.id, order);
+    }
+
+    /// Numbers the particles 0, 1, … in index order if they carry no ids (made as plain
+    /// arrays, not by `push`).
+    pub fn ensure_ids(&mut self) {
+        if self.id.len() != self.len() {
+            self.id = (0..self.len() as u32).collect();
+            self.next_id = self.len() as u32;
+        }
     }
 
     pub fn volume(&self, i: usize) -> f64 {

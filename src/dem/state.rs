@@ -38,6 +38,11 @@ pub struct DemState {
     /// Whether `particles.force` and `torque` hold the forces at the current positions, which
     /// the next step's first half kick uses.
     pub forces_ready: bool,
+    /// Neighbour builds between two sorts of the particles into spatial order (0: never; see
+    /// `spatial_order`).
+    pub sort_interval: u64,
+    /// The build count at the last sort (none yet).
+    pub sorted_at_build: Option<u64>,
 }
 
 impl DemState {
@@ -82,6 +87,8 @@ impl DemState {
             max_overlap_fraction: 0.1,
             largest_overlap: 0.0,
             forces_ready: false,
+            sort_interval: super::spatial_order::DEFAULT_SORT_INTERVAL,
+            sorted_at_build: None,
         }
     }
 

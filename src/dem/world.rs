@@ -34,7 +34,8 @@ impl DemWorld {
     }
 
     /// Continues from a saved state (a checkpoint) with a fresh engine.
-    pub fn from_state(state: DemState) -> Self {
+    pub fn from_state(mut state: DemState) -> Self {
+        state.particles.ensure_ids();
         DemWorld {
             state,
             engine: StepEngine::default(),

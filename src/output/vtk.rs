@@ -46,7 +46,7 @@ impl ParticleFrame {
             spin: flat(&p.spin),
             force: flat(&p.force),
             material: p.material.iter().map(|&m| m as i32).collect(),
-            id: (0..p.len() as i64).collect(),
+            id: p.id.iter().map(|&i| i as i64).collect(),
         }
     }
 }

@@ -56,5 +56,8 @@ pub fn build_dem(
         skin,
         max_overlap_fraction,
         rolling_resistance,
+        sort_interval: raw
+            .sort_interval
+            .unwrap_or(crate::dem::spatial_order::DEFAULT_SORT_INTERVAL),
     })
 }

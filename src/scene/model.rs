@@ -73,6 +73,8 @@ pub struct DemSettings {
     /// Fault limit: the run stops when an overlap exceeds this fraction of the smaller diameter.
     pub max_overlap_fraction: f64,
     pub rolling_resistance: bool,
+    /// Neighbour builds between two sorts of the particles into spatial order (0: never).
+    pub sort_interval: u64,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]

@@ -323,6 +323,7 @@ pub struct RawDem {
     pub damping: Option<RawDamping>,
     pub skin: Option<f64>,
     pub max_overlap: Option<f64>,
+    pub sort_interval: Option<u64>,
 }
 
 #[derive(Clone, Copy, Debug, Deserialize)]

@@ -16,7 +16,7 @@
 //! comparison as 1e-5 to 1: so did each fault put into the reference to check these tests (the
 //! rolling torque dropped, the ½ of the second kick dropped, the springs not carried over, the
 //! current instead of the predicted velocities in the contacts, the wall torque's sign, no
-//! force evaluation before the first kick). Each tolerance is 14 to 19 times the largest
+//! force evaluation before the first kick). Each tolerance is 8 to 19 times the largest
 //! difference its test measured and five orders of magnitude below the smallest fault's.
 //! Engine and reference are deterministic, so the figures below are those of every run.
 
@@ -35,19 +35,24 @@ struct Differences {
 }
 
 impl Differences {
+    /// Particle by particle, matched by id (the engine may have put its particles in
+    /// spatial order; the reference keeps them as given).
     fn between(engine: &Particles, reference: &Particles) -> Self {
         let largest = |a: &[cfddem::dem::Vec3]| a.iter().map(|v| v.norm()).fold(0.0, f64::max);
         let (speed, spin) = (largest(&reference.velocity), largest(&reference.spin));
+        let at: std::collections::HashMap<u32, usize> = engine.id.iter().enumerate().map(|(k, &id)| (id, k)).collect();
+        assert_eq!(at.len(), reference.len(), "the same particles, each id once");
         let mut d = Differences::default();
-        for i in 0..reference.len() {
-            let diameter = 2.0 * reference.radius[i];
+        for (r, id) in reference.id.iter().enumerate() {
+            let i = at[id];
+            let diameter = 2.0 * reference.radius[r];
             d.position = d
                 .position
-                .max((engine.position[i] - reference.position[i]).norm() / diameter);
+                .max((engine.position[i] - reference.position[r]).norm() / diameter);
             d.velocity = d
                 .velocity
-                .max((engine.velocity[i] - reference.velocity[i]).norm() / speed);
-            d.spin = d.spin.max((engine.spin[i] - reference.spin[i]).norm() / spin);
+                .max((engine.velocity[i] - reference.velocity[r]).norm() / speed);
+            d.spin = d.spin.max((engine.spin[i] - reference.spin[r]).norm() / spin);
         }
         d
     }
@@ -163,6 +168,8 @@ fn reordered(p: &Particles, order: &[usize]) -> Particles {
         inv_mass: pick(&p.inv_mass, order),
         inv_inertia: pick(&p.inv_inertia, order),
         material: pick(&p.material, order),
+        id: pick(&p.id, order),
+        next_id: p.next_id,
     }
 }
 
@@ -207,9 +214,10 @@ output_interval = 0.01
 "#;
 
 /// 1,440 spheres released from a loose lattice towards the floor at about 1 m/s: they hit the
-/// floor and each other, some 1,800 contacts by step 400, half of them sliding. Tolerance 1e-9;
-/// largest differences over 400 steps 1.1e-11 d (positions), 3.5e-11 (velocities), 6.9e-11
-/// (spins), all at the last step (2.8e-13 d, 5.0e-13 and 8.7e-13 at step 200).
+/// floor and each other, some 1,800 contacts by step 400, half of them sliding. The engine
+/// puts them in spatial order at its first build (and every 25th). Tolerance 1e-9; largest
+/// differences over 400 steps 7.6e-12 d (positions), 4.9e-11 (velocities), 1.1e-10 (spins),
+/// all at the last step (2.8e-13 d, 6.0e-13 and 1.1e-12 at step 200).
 #[test]
 fn a_pour_agrees_with_the_reference() {
     let s = scene(POUR);
@@ -221,6 +229,50 @@ fn a_pour_agrees_with_the_reference() {
         "{} contacts, {} sliding",
         run.contacts,
         run.sliding
+    );
+}
+
+/// The pour with the engine sorting its particles into spatial order at every other
+/// neighbour build (`DemState::sort_interval` = 2), so that the sorts come while some 1,800
+/// contacts carry springs, half of them sliding: every pair's spring, overlap and wall spring
+/// must follow its particles through the permutation: with the sign of a swapped pair's spring
+/// kept, or the wall springs left in the old order, the engine is 2e-3 d from the reference at
+/// step 40. Compared by particle id, tolerance 1e-9 as for the pour; largest differences
+/// 1.1e-11 d, 5.5e-11, 1.2e-10, at the last step; 30 sorts in 61 builds.
+#[test]
+fn a_pour_sorted_at_every_other_build_agrees_with_the_reference() {
+    let s = scene(POUR);
+    let mut w = world(&s);
+    w.state.sort_interval = 2;
+    let run = side_by_side("pour, sorted every 2 builds", &w, 400, 20, 1e-9);
+    assert!(
+        run.contacts > 1500 && run.sliding > 500,
+        "{} contacts, {} sliding",
+        run.contacts,
+        run.sliding
+    );
+    let mut after = DemWorld::from_state(w.state.clone());
+    after.run_steps(400);
+    let builds = after.state.neighbours.builds;
+    let moved = after
+        .state
+        .particles
+        .id
+        .iter()
+        .enumerate()
+        .filter(|&(k, &id)| k as u32 != id)
+        .count();
+    println!(
+        "{builds} builds, last sort at {:?}, {moved} particles off their first index",
+        after.state.sorted_at_build
+    );
+    assert!(
+        builds >= 10 && after.state.sorted_at_build >= Some(builds - 2),
+        "sorted late in the run"
+    );
+    assert!(
+        moved > 1000,
+        "the sorts moved the particles ({moved} of 1440 off their first index)"
     );
 }
 

@@ -181,13 +181,18 @@ impl StepEngine {
     /// once the forces are summed.
     pub(crate) fn forces(&mut self, state: &mut DemState, moved: Option<bool>, kick: Option<f64>) {
         let t0 = Instant::now();
-        if !self.kin_fresh || self.packed.len() != state.particles.len() || self.place.len() != state.particles.len() {
-            self.pack(state);
-        }
         let rebuild = match moved {
             Some(m) => m,
             None => state.neighbours.needs_rebuild(&state.particles.position),
         };
+        if rebuild && state.sort_due() {
+            // Everything the engine derived is of the old order (as after an insertion).
+            state.put_in_spatial_order();
+            *self = self.fresh();
+        }
+        if !self.kin_fresh || self.packed.len() != state.particles.len() || self.place.len() != state.particles.len() {
+            self.pack(state);
+        }
         if rebuild {
             // Cells cover the box with a margin, so a particle pushed slightly through a wall is
             // still found; a particle far outside is reported by `check_faults`.
