@@ -295,6 +295,14 @@ fn main() -> ExitCode {
                         100.0 * s.max_overlap_over_d,
                         s.final_kinetic_energy
                     );
+                    if s.threads > 1 && s.particles > 0 {
+                        println!(
+                            "  {} neighbour-list builds; {} particles ({:.1} %) summed after the threads' barrier in the last step",
+                            s.neighbour_list_builds,
+                            s.deferred_particles,
+                            100.0 * s.deferred_particles as f64 / s.particles as f64
+                        );
+                    }
                     println!(
                         "  output in {} (summary.json, series.csv, particles.pvd)",
                         out_dir.display()

@@ -758,6 +758,7 @@ fn summarize(
         threads,
         particle_steps_per_second: world.state.particles.len() as f64 * world.state.steps as f64 / wall.max(1e-9),
         neighbour_list_builds: world.state.neighbours.builds,
+        deferred_particles: world.deferred_particles(),
         final_kinetic_energy: d.kinetic_translational + d.kinetic_rotational,
         max_overlap_over_d: d.max_overlap_over_d.max(world.state.largest_overlap),
         final_max_overlap_over_d: d.max_overlap_over_d,

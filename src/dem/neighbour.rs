@@ -104,6 +104,57 @@ impl Grid {
 /// Stable counting sort of item indices by key into CSR form: the items with key k are
 /// `items[start[k]..start[k + 1]]`, in increasing index order. `fill` is scratch.
 fn counting_sort(keys: &[u32], buckets: usize, start: &mut Vec<u32>, items: &mut Vec<u32>, fill: &mut Vec<u32>) {
+    let chunks = rayon::current_num_threads().min(MAX_SORT_CHUNKS);
+    if chunks < 2 || keys.len() < PARALLEL_SORT_MIN {
+        return counting_sort_serial(keys, buckets, start, items, fill);
+    }
+    // Each chunk of keys counts its own buckets, and its items go after those of every
+    // earlier chunk in the same bucket: a stable sort, so the same result as the serial one
+    // whatever the chunk count.
+    let per = keys.len().div_ceil(chunks);
+    fill.clear();
+    fill.resize(chunks * buckets, 0);
+    fill.par_chunks_mut(buckets)
+        .zip(keys.par_chunks(per))
+        .for_each(|(count, ks)| ks.iter().for_each(|&k| count[k as usize] += 1));
+    start.clear();
+    start.resize(buckets + 1, 0);
+    // Per bucket, the chunks' counts become their first slots (bucket-major, chunk order).
+    let mut next = 0u32;
+    for b in 0..buckets {
+        start[b] = next;
+        for c in 0..chunks {
+            let slot = &mut fill[c * buckets + b];
+            let count = *slot;
+            *slot = next;
+            next += count;
+        }
+    }
+    start[buckets] = next;
+    items.resize(keys.len(), 0);
+    let out = SharedMut(items.as_mut_ptr());
+    fill.par_chunks_mut(buckets)
+        .zip(keys.par_chunks(per))
+        .enumerate()
+        .for_each(|(c, (slot, ks))| {
+            let out = out;
+            for (t, &k) in ks.iter().enumerate() {
+                let q = &mut slot[k as usize];
+                // SAFETY: every slot is handed out once: chunk c's slots in bucket k are its own
+                // range, after the earlier chunks' and before the later ones'.
+                unsafe { *out.0.add(*q as usize) = (c * per + t) as u32 };
+                *q += 1;
+            }
+        });
+}
+
+/// Chunks of a parallel counting sort at most (each holds a count per bucket).
+const MAX_SORT_CHUNKS: usize = 8;
+/// Keys below which the counting sort runs on one thread.
+const PARALLEL_SORT_MIN: usize = 1 << 15;
+
+/// The plain stable counting sort `counting_sort` is held to.
+fn counting_sort_serial(keys: &[u32], buckets: usize, start: &mut Vec<u32>, items: &mut Vec<u32>, fill: &mut Vec<u32>) {
     start.clear();
     start.resize(buckets + 1, 0);
     for &k in keys {
@@ -934,6 +985,25 @@ mod tests {
                 assert_eq!(overlap[k], old as f64, "pair {k}'s overlap");
             }
             assert!(swapped > np / 4, "a shuffle swaps many pairs ({swapped} of {np})");
+        }
+    }
+
+    /// The parallel counting sort gives the serial one's starts and items (a stable sort) at
+    /// every thread count, for keys spread over few buckets and over many.
+    #[test]
+    fn the_parallel_counting_sort_is_the_serial_one() {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(5);
+        for (len, buckets) in [(100_000usize, 7usize), (200_000, 150_000), (40_000, 1)] {
+            let keys: Vec<u32> = (0..len).map(|_| rng.gen_range(0..buckets as u32)).collect();
+            let (mut s0, mut i0, mut f0) = (Vec::new(), Vec::new(), Vec::new());
+            counting_sort_serial(&keys, buckets, &mut s0, &mut i0, &mut f0);
+            for threads in [1, 2, 3, 8] {
+                let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+                let (mut s1, mut i1, mut f1) = (Vec::new(), Vec::new(), Vec::new());
+                pool.install(|| counting_sort(&keys, buckets, &mut s1, &mut i1, &mut f1));
+                assert_eq!(s1, s0, "{len} keys, {buckets} buckets, {threads} threads: starts");
+                assert_eq!(i1, i0, "{len} keys, {buckets} buckets, {threads} threads: items");
+            }
         }
     }
 }

@@ -23,6 +23,9 @@ pub struct Summary {
     pub threads: usize,
     pub particle_steps_per_second: f64,
     pub neighbour_list_builds: u64,
+    /// Particles summed after the threads' barrier in the last step (their partners belong to
+    /// another thread; 0 on one thread): what the particles' order costs the parallel step.
+    pub deferred_particles: usize,
     pub final_kinetic_energy: f64,
     /// The largest overlap over the smaller diameter of any contact at any step of the run.
     pub max_overlap_over_d: f64,

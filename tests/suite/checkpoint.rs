@@ -87,12 +87,10 @@ fn assert_same_run(a: &Path, b: &Path) {
         );
     }
     let summary = |d: &Path| -> serde_json::Value {
-        let mut v: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
-        let m = v.as_object_mut().unwrap();
-        // Wall-clock figures and where the files are differ; everything simulated must not.
-        m.retain(|k, _| !k.contains("seconds") && !k.contains("per_second") && k != "threads" && k != "checkpoint");
-        v
+        // Everything simulated must be the same.
+        crate::common::simulated_figures(
+            serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap(),
+        )
     };
     assert_eq!(summary(a), summary(b));
 }

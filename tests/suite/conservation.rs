@@ -123,6 +123,10 @@ fn dense_bed_at(threads: usize, steps: usize, shuffled: bool, simd: Option<SimdL
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     pool.install(|| {
         let mut w = boxed_bed(p, hi, law, 2.0e-4);
+        if shuffled {
+            // Kept in random order (no spatial sort), so that the deferred path stays busy.
+            w.state.sort_interval = 0;
+        }
         if let Some(level) = simd {
             w.set_simd(level).unwrap();
         }

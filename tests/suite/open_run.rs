@@ -109,10 +109,8 @@ fn run(case: &Path, out: &Path, extra: &[&str]) -> Output {
 }
 
 /// The summary's simulated figures (wall-clock figures and file locations differ by run).
-fn simulated(mut v: serde_json::Value) -> serde_json::Value {
-    let m = v.as_object_mut().unwrap();
-    m.retain(|k, _| !k.contains("seconds") && !k.contains("per_second") && k != "threads" && k != "checkpoint");
-    v
+fn simulated(v: serde_json::Value) -> serde_json::Value {
+    crate::common::simulated_figures(v)
 }
 
 /// Runs `case` into `b` stopped at `stop` and restarted, and asserts that it ends as the

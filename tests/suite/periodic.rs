@@ -175,6 +175,10 @@ fn periodic_bed(threads: usize, steps: u64, shuffled: bool, simd: Option<SimdLev
             2.0e-4,
         );
         w.set_periodic([true, true, false]).unwrap();
+        if shuffled {
+            // Kept in random order (no spatial sort), so that the deferred path stays busy.
+            w.state.sort_interval = 0;
+        }
         if let Some(level) = simd {
             w.set_simd(level).unwrap();
         }
@@ -245,21 +249,25 @@ fn a_periodic_bed_gives_the_same_bits_at_any_thread_count_and_simd_level() {
 
 /// The largest distance between the engine's and the reference's positions (over the
 /// diameter, modulo the period along the periodic axes), velocities (over the largest speed)
-/// and spins (over the largest spin).
+/// and spins (over the largest spin), particle by particle matched by id (the engine puts
+/// its particles in spatial order; the reference keeps them as given).
 fn differences(engine: &Particles, reference: &Particles, hi: Vec3, axes: [bool; 3]) -> f64 {
     let largest = |a: &[Vec3]| a.iter().map(|v| v.norm()).fold(0.0, f64::max);
     let (speed, spin) = (largest(&reference.velocity), largest(&reference.spin));
+    let at: std::collections::HashMap<u32, usize> = engine.id.iter().enumerate().map(|(k, &id)| (id, k)).collect();
+    assert_eq!(at.len(), reference.len(), "the same particles, each id once");
     let mut worst: f64 = 0.0;
-    for i in 0..reference.len() {
-        let mut d = engine.position[i] - reference.position[i];
+    for (r, id) in reference.id.iter().enumerate() {
+        let e = at[id];
+        let mut d = engine.position[e] - reference.position[r];
         let s = periodic::nearest_image_shift(&d, &Vec3::zeros(), &hi, axes);
         for k in 0..3 {
             d[k] -= s[k] as f64 * hi[k];
         }
         worst = worst
-            .max(d.norm() / (2.0 * reference.radius[i]))
-            .max((engine.velocity[i] - reference.velocity[i]).norm() / speed)
-            .max((engine.spin[i] - reference.spin[i]).norm() / spin);
+            .max(d.norm() / (2.0 * reference.radius[r]))
+            .max((engine.velocity[e] - reference.velocity[r]).norm() / speed)
+            .max((engine.spin[e] - reference.spin[r]).norm() / spin);
     }
     worst
 }

@@ -16,7 +16,8 @@
 //! last pair and the next step's sweep, so when it is completed changes no result.
 
 use super::team;
-use crate::dem::neighbour::NeighbourList;
+use crate::dem::neighbour::{NeighbourList, SharedMut};
+use rayon::prelude::*;
 use std::ops::Range;
 
 #[derive(Clone, Debug, Default)]
@@ -126,11 +127,16 @@ impl Split {
             }
             self.kept_len = [at_i as usize, at_j as usize];
             self.j_pos.resize(nl.j_pairs.len(), 0);
-            for j in 0..n {
+            let out = SharedMut(self.j_pos.as_mut_ptr());
+            let j_delta = &self.j_delta;
+            (0..n).into_par_iter().with_min_len(4096).for_each(|j| {
+                let out = out;
                 for pos in nl.j_offsets[j]..nl.j_offsets[j + 1] {
-                    self.j_pos[nl.j_pairs[pos as usize] as usize] = pos.wrapping_add(self.j_delta[j]);
+                    // SAFETY: `j_pairs` holds each list pair once, so each slot is written once,
+                    // and every pair index is below `j_pos.len()`.
+                    unsafe { *out.0.add(nl.j_pairs[pos as usize] as usize) = pos.wrapping_add(j_delta[j]) };
                 }
-            }
+            });
         }
         self.key = Some((nl.builds, n, members));
         self.planned.clone_from(&self.fractions);

@@ -94,3 +94,17 @@ pub fn lattice(n: [usize; 3], a: f64, d: f64, v_amp: f64, seed: u64, extra_layer
 pub fn box_walls(hi: Vec3) -> Vec<PlaneWall> {
     cfddem::dem::walls::box_walls(Vec3::zeros(), hi, 0)
 }
+
+/// A summary.json without what differs between runs of the same simulation: wall-clock
+/// figures, where the files are, and what the thread count sets (the threads, the particles
+/// deferred past their barrier).
+pub fn simulated_figures(mut summary: serde_json::Value) -> serde_json::Value {
+    if let Some(m) = summary.as_object_mut() {
+        m.retain(|k, _| {
+            !k.contains("seconds")
+                && !k.contains("per_second")
+                && !["threads", "checkpoint", "deferred_particles"].contains(&k.as_str())
+        });
+    }
+    summary
+}
