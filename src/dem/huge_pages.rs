@@ -52,7 +52,10 @@ pub(crate) fn resize_exact<T: Clone>(v: &mut Vec<T>, n: usize, value: T) {
 
 fn grow<T: Clone>(v: &mut Vec<T>, n: usize, value: T, spare: usize) {
     let bytes = n.saturating_mul(std::mem::size_of::<T>());
-    if n > v.capacity() && bytes >= MIN_BYTES {
+    if n > v.capacity() && bytes < MIN_BYTES {
+        // The same room to spare, not `Vec`'s doubling (a grown list would hold twice its pairs).
+        v.reserve_exact(n.saturating_add(spare) - v.len());
+    } else if n > v.capacity() {
         let room = n.saturating_add(spare);
         let mut fresh: Vec<T> = Vec::with_capacity(room);
         advise(

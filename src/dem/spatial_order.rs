@@ -1,13 +1,19 @@
-//! The particles in spatial order: sorted along a Morton (Z-order) curve over the neighbour
-//! cells, so that particles near in space are near in index.
+//! The particles in spatial order: sorted by the cell of the neighbour grid they are in, the
+//! cells in row order with the box's longest axis slowest (as LAMMPS's `atom_modify sort`), so
+//! that particles near in space are near in index.
 //!
 //! Why: the step sweeps the particles in index order and gives each thread a range of indices
 //! (`step::split`). In index order that is also spatial order, a particle's partners are a
-//! few records away (in cache when it needs them) and a thread's range is a compact block
+//! few records away (in cache when it needs them) and a thread's range is a slab of the box
 //! whose particles have few partners in another thread's (the ones it must defer). A random
-//! fill or a mixing flow leaves the indices random in space: then a third of the particles
-//! are deferred at two threads, and partners sit anywhere in memory. LAMMPS and LIGGGHTS sort
-//! their atoms by bins for the same reason (`atom_modify sort`).
+//! fill or a mixing flow leaves the indices random in space: then a third to a half of the
+//! particles are deferred at two threads, and partners sit anywhere in memory.
+//!
+//! Why row order and not a space-filling curve: a cut of a Morton curve is a staircase of the
+//! curve's blocks, whose surface defers more particles than the flat face between two slabs
+//! (on the 10,000 dem-bed at two threads 838 against 477 particles); a curve's compact pieces
+//! pay only once a thread's slab would be thinner than a few cells (docs/dem.md, "Threads").
+//! The order must not depend on the thread count (the bits would), so one order serves all.
 //!
 //! The sort runs at a neighbour build, every `DemState::sort_interval` builds (a settled bed
 //! seldom rebuilds, so seldom sorts; a flow that mixes rebuilds, so sorts, often). It changes
@@ -27,20 +33,6 @@ pub const SORT_MIN_PARTICLES: usize = 1024;
 /// about one build; 25 keeps its share of the build work near 4 %.
 pub const DEFAULT_SORT_INTERVAL: u64 = 25;
 
-/// Interleaves the low 21 bits of `x`, `y`, `z` into `…z1y1x1 z0y0x0`.
-pub fn morton(x: u32, y: u32, z: u32) -> u64 {
-    fn spread(v: u32) -> u64 {
-        let mut v = (v as u64) & 0x1f_ffff;
-        v = (v | v << 32) & 0x1f_0000_0000_ffff;
-        v = (v | v << 16) & 0x1f_0000_ff00_00ff;
-        v = (v | v << 8) & 0x100f_00f0_0f00_f00f;
-        v = (v | v << 4) & 0x10c3_0c30_c30c_30c3;
-        v = (v | v << 2) & 0x1249_2492_4924_9249;
-        v
-    }
-    spread(x) | spread(y) << 1 | spread(z) << 2
-}
-
 impl DemState {
     /// Whether the build about to be made should sort first (see the module doc).
     pub fn sort_due(&self) -> bool {
@@ -51,23 +43,27 @@ impl DemState {
                 .is_none_or(|b| self.neighbours.builds >= b + self.sort_interval)
     }
 
-    /// The spatial order of the particles now: `order[new] = old`, along the Morton curve of
-    /// cells of the neighbour list's size (twice the largest radius plus the skin) from the
-    /// box's low corner, particles of one cell in index order.
+    /// The spatial order of the particles now: `order[new] = old`, by cell of the neighbour
+    /// list's size (twice the largest radius plus the skin) over the box, the cells in row
+    /// order with the longest axis slowest, particles of one cell in index order.
     pub fn spatial_order(&self) -> Vec<u32> {
         let p = &self.particles;
         let cell = 2.0 * p.max_radius() + self.neighbours.skin;
-        let inv = if cell > 0.0 { 1.0 / cell } else { 0.0 };
+        let span = self.bounds_hi - self.bounds_lo;
+        let dims = [0, 1, 2].map(|k| ((span[k] / cell).floor().clamp(1.0, (1 << 20) as f64)) as u64);
+        // Slowest first: the longest axis, then the next (z before y before x among equals).
+        let mut axes = [2usize, 1, 0];
+        axes.sort_by(|&a, &b| span[b].partial_cmp(&span[a]).unwrap_or(std::cmp::Ordering::Equal));
         let lo = self.bounds_lo;
-        let coord = |v: f64| (v * inv).clamp(0.0, ((1u32 << 21) - 1) as f64) as u32;
+        let coord = |k: usize, v: f64| ((v - lo[k]) / cell).clamp(0.0, (dims[k] - 1) as f64) as u64;
         let mut keys: Vec<(u64, u32)> = p
             .position
             .par_iter()
             .enumerate()
             .with_min_len(4096)
             .map(|(i, x)| {
-                let d = x - lo;
-                (morton(coord(d.x), coord(d.y), coord(d.z)), i as u32)
+                let key = axes.iter().fold(0u64, |key, &k| key * dims[k] + coord(k, x[k]));
+                (key, i as u32)
             })
             .collect();
         // Keys are unique with the index, so the order is the same whatever the threads.
@@ -105,18 +101,42 @@ impl DemState {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::dem::{ContactLaw, ContactTable, Particles, Vec3};
 
-    /// The interleave puts bit b of x, y, z at 3b, 3b + 1, 3b + 2, and orders the eight
-    /// corners of a cube as the Z curve does.
+    /// The order runs by cell rows, the longest axis (here y) slowest, then x, and z (the
+    /// shortest) fastest, and keeps the index order within a cell.
     #[test]
-    fn morton_interleaves_the_bits() {
-        assert_eq!(morton(1, 0, 0), 1);
-        assert_eq!(morton(0, 1, 0), 2);
-        assert_eq!(morton(0, 0, 1), 4);
-        assert_eq!(morton(2, 0, 0), 8);
-        assert_eq!(morton(0, 0, 1 << 20), 1 << 62);
-        assert_eq!(morton(0x1f_ffff, 0x1f_ffff, 0x1f_ffff), (1u64 << 63) - 1);
-        let corners: Vec<u64> = (0..8).map(|k| morton(k & 1, (k >> 1) & 1, k >> 2)).collect();
-        assert_eq!(corners, (0..8).collect::<Vec<u64>>());
+    fn the_order_is_by_cell_rows_with_the_longest_axis_slowest() {
+        let mut p = Particles::default();
+        // Cells of 1.2 (two radii of 0.5 plus the skin 0.2) over a box 6 × 12 × 3.
+        let at = [
+            [0.1, 5.0, 0.1], // cell (x, y, z) = (0, 4, 0)
+            [0.1, 0.1, 1.5], // (0, 0, 1)
+            [4.9, 0.1, 0.1], // (4, 0, 0)
+            [0.1, 0.2, 0.2], // (0, 0, 0), the same cell as the next, its index first
+            [0.2, 0.1, 0.1],
+        ];
+        for x in at {
+            p.push(Vec3::from(x), Vec3::zeros(), Vec3::zeros(), 0.5, 1000.0, 0);
+        }
+        let state = DemState::new(
+            p,
+            Vec::new(),
+            ContactTable::uniform(ContactLaw {
+                e_star: 1e6,
+                g_star: 4e5,
+                damping: 0.0,
+                tangential_damping_ratio: 1.0,
+                friction: 0.5,
+                rolling_friction: 0.0,
+                allow_tension: false,
+            }),
+            Vec3::zeros(),
+            1e-4,
+            Vec3::zeros(),
+            Vec3::new(6.0, 12.0, 3.0),
+            0.2,
+        );
+        assert_eq!(state.spatial_order(), vec![3, 4, 1, 2, 0]);
     }
 }

@@ -216,8 +216,8 @@ output_interval = 0.01
 /// 1,440 spheres released from a loose lattice towards the floor at about 1 m/s: they hit the
 /// floor and each other, some 1,800 contacts by step 400, half of them sliding. The engine
 /// puts them in spatial order at its first build (and every 25th). Tolerance 1e-9; largest
-/// differences over 400 steps 7.6e-12 d (positions), 4.9e-11 (velocities), 1.1e-10 (spins),
-/// all at the last step (2.8e-13 d, 6.0e-13 and 1.1e-12 at step 200).
+/// differences over 400 steps 5.1e-12 d (positions), 4.7e-11 (velocities), 9.9e-11 (spins),
+/// all at the last step.
 #[test]
 fn a_pour_agrees_with_the_reference() {
     let s = scene(POUR);
@@ -238,7 +238,7 @@ fn a_pour_agrees_with_the_reference() {
 /// must follow its particles through the permutation: with the sign of a swapped pair's spring
 /// kept, or the wall springs left in the old order, the engine is 2e-3 d from the reference at
 /// step 40. Compared by particle id, tolerance 1e-9 as for the pour; largest differences
-/// 1.1e-11 d, 5.5e-11, 1.2e-10, at the last step; 30 sorts in 61 builds.
+/// 7.1e-12 d, 5.1e-11, 1.0e-10, at the last step; 30 sorts in 61 builds.
 #[test]
 fn a_pour_sorted_at_every_other_build_agrees_with_the_reference() {
     let s = scene(POUR);

@@ -55,6 +55,48 @@ pub(crate) struct Split {
     kept_len: [usize; 2],
 }
 
+/// A cut moves at most 1/(CUT_WINDOW · members) of the particles from where the work would
+/// balance, to where it defers fewest: with the particles along a Morton curve, the count
+/// deferred at a cut ranges over about 2× within that window (a cut at a block of the curve
+/// is a flat face, one inside it a staircase), and the imbalance it leaves (≤ 1.6 % of the
+/// work at two members) is learnt away by `rebalance` and the late particles.
+const CUT_WINDOW: usize = 64;
+
+/// For every cut c in 0..=n, the particles a cut there would defer: those p ≥ c whose lowest
+/// partner is below c. A particle p with lowest partner q < p is deferred by the cuts
+/// q < c ≤ p, so the counts are a prefix sum of +1 at q + 1 and −1 at p + 1.
+fn cut_crossings(nl: &NeighbourList, n: usize) -> Vec<u32> {
+    let mut diff = vec![0i64; n + 2];
+    for p in 0..n {
+        let (a, b) = (nl.j_offsets[p] as usize, nl.j_offsets[p + 1] as usize);
+        if a < b {
+            // Partners below p in increasing order: the first is the lowest.
+            let q = nl.pair_i[nl.j_pairs[a] as usize] as usize;
+            diff[q + 1] += 1;
+            diff[p + 1] -= 1;
+        }
+    }
+    let mut running = 0i64;
+    diff[..=n]
+        .iter()
+        .map(|d| {
+            running += d;
+            running as u32
+        })
+        .collect()
+}
+
+/// The cut within `window` of `cut` that defers fewest particles (`cut_crossings`), the
+/// nearest to `cut` among equals.
+fn fewest_deferred_near(crossing: &[u32], cut: usize, window: usize) -> usize {
+    if crossing.is_empty() {
+        return cut;
+    }
+    let last = crossing.len() - 1;
+    let (lo, hi) = (cut.saturating_sub(window), (cut + window).min(last));
+    (lo..=hi).min_by_key(|&c| (crossing[c], c.abs_diff(cut))).unwrap_or(cut)
+}
+
 impl Split {
     pub(crate) fn memory(&self) -> usize {
         use crate::dem::memory::bytes;
@@ -84,10 +126,12 @@ impl Split {
         let mut cumulative = 0.0;
         self.starts.clear();
         self.starts.push(0);
+        let crossing = if members > 1 { cut_crossings(nl, n) } else { Vec::new() };
         for m in 1..members {
             cumulative += self.fractions[m - 1];
             let millionths = (cumulative * 1e6).round().clamp(0.0, 1e6) as usize;
             let cut = team::weighted_cut(&nl.offsets, per_particle, millionths, 1_000_000);
+            let cut = fewest_deferred_near(&crossing, cut, n / (CUT_WINDOW * members));
             self.starts.push(cut.max(self.starts[m - 1]));
         }
         self.starts.push(n);
@@ -401,5 +445,47 @@ mod tests {
         // One member: nothing waits, nothing is late.
         s.plan(&nl, n, 1, 2);
         assert_eq!(s.late_start(0), n);
+    }
+
+    /// The count `cut_crossings` gives each cut is the number of particles a plan cut there
+    /// defers (checked against the definition on a random cloud), and a two-member plan cuts
+    /// where that count is least within its window of the balanced cut.
+    #[test]
+    fn a_cut_goes_where_fewest_particles_are_deferred_near_the_balance() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(3);
+        let n = 3000;
+        let x: Vec<Vec3> = (0..n)
+            .map(|_| {
+                Vec3::new(
+                    rng.gen_range(0.0..12.0),
+                    rng.gen_range(0.0..12.0),
+                    rng.gen_range(0.0..12.0),
+                )
+            })
+            .collect();
+        let mut nl = NeighbourList::new(0.3);
+        nl.build(&x, &vec![0.5; n], &Vec3::zeros(), &Vec3::new(12.0, 12.0, 12.0));
+        let crossing = cut_crossings(&nl, n);
+        let lowest = |p: usize| {
+            let (a, b) = (nl.j_offsets[p] as usize, nl.j_offsets[p + 1] as usize);
+            (a < b).then(|| nl.pair_i[nl.j_pairs[a] as usize] as usize)
+        };
+        for c in (0..=n).step_by(97) {
+            let direct = (c..n).filter(|&p| lowest(p).is_some_and(|q| q < c)).count();
+            assert_eq!(crossing[c] as usize, direct, "cut {c}");
+        }
+        let mut s = Split::default();
+        s.plan(&nl, n, 2, 2);
+        let balanced = team::weighted_cut(&nl.offsets, 2, 500_000, 1_000_000);
+        let window = n / (CUT_WINDOW * 2);
+        let cut = s.range(1).start;
+        assert!(cut.abs_diff(balanced) <= window, "cut {cut}, balanced {balanced}");
+        let least = (balanced - window..=balanced + window)
+            .map(|c| crossing[c])
+            .min()
+            .unwrap();
+        assert_eq!(crossing[cut], least);
+        assert_eq!(s.deferred_count(), least as usize);
     }
 }
