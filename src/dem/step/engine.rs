@@ -186,9 +186,14 @@ impl StepEngine {
             None => state.neighbours.needs_rebuild(&state.particles.position),
         };
         if rebuild && state.sort_due() {
-            // Everything the engine derived is of the old order (as after an insertion).
             state.put_in_spatial_order();
+            // All else the engine derived is of the old order (as after an insertion). The
+            // split's learnt shares of the work are of the threads, not of the order: kept,
+            // and cut again for the list built below.
+            let mut split = std::mem::take(&mut self.split);
+            split.expire();
             *self = self.fresh();
+            self.split = split;
         }
         if !self.kin_fresh || self.packed.len() != state.particles.len() || self.place.len() != state.particles.len() {
             self.pack(state);
