@@ -2,7 +2,9 @@
 # Same bits: the 10,000 dem-bed after 500 steps from one settled state, run by this checkout's
 # cfddem and by another commit's, at every SIMD level this CPU runs and at 1 and 2 threads.
 # Prints the md5 of each final state (positions, velocities, spins as raw f64 bits); exits 1
-# unless all of them, HEAD's and the base's, are one value.
+# unless all of them, HEAD's and the base's, are one value. A base older than 8abd23a (the
+# particles first put in spatial order) sums each particle's contacts in another order, so its
+# bits differ by round-off: compare against a later one.
 #
 #   benches/bits.sh BASE_COMMIT [PARTICLES] [STEPS]
 #
