@@ -233,12 +233,7 @@ impl NeighbourList {
         let n = new_index.len();
         let np = self.pair_j.len();
         let m = new_index.iter().filter(|&&q| q != u32::MAX).count();
-        if self.offsets.len() != n + 1 || self.pair_i.len() != np || self.history.len() != np {
-            let skin = self.skin;
-            let builds = self.builds;
-            *self = NeighbourList::new(skin);
-            self.builds = builds;
-            overlap.clear();
+        if !self.is_built_for(n, overlap) {
             return;
         }
         let with_overlap = overlap.len() == np;
@@ -292,6 +287,20 @@ impl NeighbourList {
         }
     }
 
+    /// Whether the list was built for `n` particles; if not, it is dropped (skin and build
+    /// count kept) with the pair `overlap`, so that the next force evaluation builds it anew.
+    fn is_built_for(&mut self, n: usize, overlap: &mut Vec<f64>) -> bool {
+        let np = self.pair_j.len();
+        if self.offsets.len() == n + 1 && self.pair_i.len() == np && self.history.len() == np {
+            return true;
+        }
+        let builds = self.builds;
+        *self = NeighbourList::new(self.skin);
+        self.builds = builds;
+        overlap.clear();
+        false
+    }
+
     /// After the particles were put in the order `order` (`order[new] = old`, a permutation):
     /// the same pairs with their springs, shifts and `overlap` (one per pair, or empty),
     /// renumbered and sorted again by (i, j). A pair whose two particles swapped places
@@ -301,12 +310,7 @@ impl NeighbourList {
     pub fn permute_particles(&mut self, order: &[u32], overlap: &mut Vec<f64>) {
         let n = order.len();
         let np = self.pair_j.len();
-        if self.offsets.len() != n + 1 || self.pair_i.len() != np || self.history.len() != np {
-            let skin = self.skin;
-            let builds = self.builds;
-            *self = NeighbourList::new(skin);
-            self.builds = builds;
-            overlap.clear();
+        if !self.is_built_for(n, overlap) {
             return;
         }
         let mut new_index = vec![0u32; n];
